@@ -1,0 +1,51 @@
+"""Command-line interface: ``autopilot <command> ...`` (also ``python -m autopilot``).
+
+Each command lives in its own module of this package exposing ``add_parser(subparsers)`` and ``run(args) -> int``.
+User errors (:class:`autopilot.errors.UserInputError`, bad flags) print one line on stderr and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from autopilot.errors import UserInputError
+
+COMMANDS: tuple[str, ...] = (
+    "analyze",
+)
+"""Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage dump) with exit code 2."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="autopilot",
+                     description="Asseo flight-path decoupling autopilot hosted on JSBSim.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        module = importlib.import_module(f"autopilot.cli.{name}")
+        sp = module.add_parser(sub)
+        sp.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except UserInputError as exc:
+        print(f"autopilot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"autopilot {args.command}: interrupted", file=sys.stderr)
+        return 130
