@@ -1,0 +1,488 @@
+"""The one module that imports :mod:`jsbsim`: loading, trim, per-step I/O, linearization.
+
+Everything else in the package reaches JSBSim through :class:`FDM`. Signals are named once, in
+:data:`STATE_NAMES` (units in the names); property paths are checked against the loaded model's property catalog
+when the aircraft loads, and read through cached ``FGPropertyNode`` handles.
+
+Facts this module relies on (``../shared/JSBSIM-NOTES.md``, measured on jsbsim 1.3.3):
+
+* JSBSim's C++ side prints banners straight to file descriptor 1: :func:`quiet_stdout` redirects it around model
+  loading and trim, on top of ``set_debug_level(0)``.
+* Trim recipe: set ``ic/*``, start the engines, raise the gear, ``run_ic()``, ``do_trim(1)`` (full) or
+  ``do_trim(5)`` (steady turn, with ``ic/phi-deg``). Failure raises ``jsbsim.TrimFailureError``.
+* ``FGLinearization`` leaves dt = 0 and integration suspended: :meth:`FDM.linearize` restores both.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import jsbsim
+import numpy as np
+
+from autopilot.conventions import DEG_PER_RAD, RAD_PER_DEG
+from autopilot.errors import TrimError, UserInputError
+from autopilot.host import variants as _variants
+from autopilot.host.variants import AircraftConfig, VariantInfo
+
+JSBSIM_VERSION: str = jsbsim.__version__
+"""Version of the installed jsbsim package."""
+
+DEFAULT_DT_S: float = 1.0 / 120.0
+"""Integration step used by the project (120 Hz)."""
+
+
+def jsbsim_root_dir() -> Path:
+    """Root folder of the installed jsbsim package (``aircraft/``, ``engine/``, ``systems/``)."""
+    return Path(jsbsim.get_default_root_dir())
+
+
+def package_aircraft_names() -> tuple[str, ...]:
+    """Aircraft shipped with the jsbsim package."""
+    return _variants.package_aircraft_names(jsbsim_root_dir())
+
+
+@contextlib.contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Redirect file descriptor 1 to /dev/null (JSBSim's C++ banners bypass ``sys.stdout``)."""
+    try:
+        sys.stdout.flush()
+    except (AttributeError, ValueError):
+        pass
+    try:
+        saved = os.dup(1)
+    except OSError:  # no fd 1 (embedded interpreter)
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def resolve_config(aircraft: str) -> AircraftConfig:
+    """Project configuration ``jsbsim_models/<aircraft>/config.toml``, else the defaults of a JSBSim aircraft.
+
+    Raises
+    ------
+    UserInputError
+        Neither exists; the message lists close names from both places.
+    """
+    if not isinstance(aircraft, str) or not aircraft.strip():
+        raise UserInputError(f"aircraft name {aircraft!r} is empty")
+    cfg = _variants.load_config(aircraft)
+    if cfg is not None:
+        return cfg
+    if (jsbsim_root_dir() / "aircraft" / aircraft / f"{aircraft}.xml").is_file():
+        return _variants.default_config(aircraft)
+    raise _variants.unknown_aircraft_error(aircraft, jsbsim_root_dir())
+
+
+# ------------------------------------------------------------------------------------------------ records
+STATE_NAMES: tuple[str, ...] = (
+    "t_s", "phi_rad", "theta_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad",
+    "beta_dot_rad_s", "gamma_rad", "psi_gt_rad", "vt_fps", "vc_kts", "h_ft",
+    "elevator_pos_rad", "aileron_pos_rad", "rudder_pos_rad",
+    "elevator_pos_norm", "aileron_pos_norm", "rudder_pos_norm", "throttle_pos_norm",
+)
+"""Order of :meth:`FDM.state_array`. Surface ``*_pos_rad`` are NaN on models without a rad position (T38)."""
+
+_FIXED_PATHS: dict[str, str] = {
+    "t_s": "simulation/sim-time-sec", "phi_rad": "attitude/phi-rad", "theta_rad": "attitude/theta-rad",
+    "p_rad_s": "velocities/p-rad_sec", "q_rad_s": "velocities/q-rad_sec", "r_rad_s": "velocities/r-rad_sec",
+    "alpha_rad": "aero/alpha-rad", "alpha_dot_rad_s": "aero/alphadot-rad_sec", "beta_rad": "aero/beta-rad",
+    "beta_dot_rad_s": "aero/betadot-rad_sec", "gamma_rad": "flight-path/gamma-rad",
+    "psi_gt_rad": "flight-path/psi-gt-rad", "vt_fps": "velocities/vt-fps", "vc_kts": "velocities/vc-kts",
+    "h_ft": "position/h-sl-ft", "throttle_pos_norm": "fcs/throttle-pos-norm",
+}
+
+
+@dataclass(frozen=True)
+class State:
+    """One snapshot of the aircraft (field order = :data:`STATE_NAMES`). Angles rad, rates rad/s."""
+
+    t_s: float
+    phi_rad: float
+    theta_rad: float
+    p_rad_s: float
+    q_rad_s: float
+    r_rad_s: float
+    alpha_rad: float
+    alpha_dot_rad_s: float
+    beta_rad: float
+    beta_dot_rad_s: float
+    gamma_rad: float
+    psi_gt_rad: float
+    vt_fps: float
+    vc_kts: float
+    h_ft: float
+    elevator_pos_rad: float
+    aileron_pos_rad: float
+    rudder_pos_rad: float
+    elevator_pos_norm: float
+    aileron_pos_norm: float
+    rudder_pos_norm: float
+    throttle_pos_norm: float
+
+    @property
+    def q_w_rad_s(self) -> float:
+        """Wind-referenced pitch rate ``q - alpha_dot`` (Eq. A3)."""
+        return self.q_rad_s - self.alpha_dot_rad_s
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """A trimmed flight condition (JSBSim full trim, or steady turn when ``phi_rad`` was requested).
+
+    Attributes
+    ----------
+    altitude_ft, speed_kcas, gamma_rad, heading_rad, phi_rad : float
+        The requested condition (``phi_rad`` 0 for wings-level trim); ``speed_kcas`` as reached.
+    vt_fps, mach : float
+        True airspeed (ft/s) and Mach number at trim.
+    alpha_rad, beta_rad, theta_rad : float
+        Attitude at trim.
+    throttle_norm : float
+        Throttle command (mean over engines), 0..1.
+    commands_norm : Mapping[str, float]
+        Every pilot and trim command property at trim, e.g. ``fcs/pitch-trim-cmd-norm``.
+    surfaces : Mapping[str, float]
+        Surface position properties at trim (rad where the model has them, and the normalized positions).
+    """
+
+    aircraft: str
+    altitude_ft: float
+    speed_kcas: float
+    gamma_rad: float
+    heading_rad: float
+    phi_rad: float
+    vt_fps: float
+    mach: float
+    alpha_rad: float
+    beta_rad: float
+    theta_rad: float
+    throttle_norm: float
+    commands_norm: Mapping[str, float] = field(default_factory=dict)
+    surfaces: Mapping[str, float] = field(default_factory=dict)
+
+    def describe(self) -> str:
+        return (f"{self.aircraft} at {self.altitude_ft:.0f} ft, {self.speed_kcas:.1f} KCAS, "
+                f"gamma {self.gamma_rad * DEG_PER_RAD:.1f} deg")
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """JSBSim's ``FGLinearization`` at a trim point: ``x_dot = A x + B u`` (inputs are ``fcs/*-cmd-norm``)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    x_names: tuple[str, ...]
+    u_names: tuple[str, ...]
+    x_units: tuple[str, ...]
+    u_units: tuple[str, ...]
+
+    def index(self, name: str) -> int:
+        return self.x_names.index(name)
+
+
+# ------------------------------------------------------------------------------------------------ FDM
+class FDM:
+    """A loaded JSBSim aircraft with checked property handles, trim, fast per-step I/O and linearization.
+
+    Parameters
+    ----------
+    aircraft : str
+        A project configuration name (``jsbsim_models/<aircraft>/config.toml``) or a JSBSim aircraft name.
+    variant : {"original", "bare"} or None
+        Override of the configuration's variant (None: the configuration's; ``"original"``: the stock FCS).
+    dt_s : float
+        Integration step in s (default 1/120).
+
+    Raises
+    ------
+    UserInputError
+        Unknown aircraft (close names listed), bad variant or dt, or a property the adapter needs is missing
+        from the model's catalog (the path is named).
+    """
+
+    def __init__(self, aircraft: str, variant: str | None = None, dt_s: float = DEFAULT_DT_S):
+        if not (isinstance(dt_s, (int, float)) and 0.0 < dt_s <= 0.1):
+            raise UserInputError(f"dt_s = {dt_s!r} must be in (0, 0.1] s")
+        self.config: AircraftConfig = resolve_config(aircraft)
+        self.variant_info: VariantInfo = _variants.build_variant(self.config, jsbsim_root_dir(), variant)
+        self.name: str = self.config.name
+        self.variant: str = self.variant_info.meta["variant"]
+        root = jsbsim_root_dir()
+        with quiet_stdout():
+            fdm = jsbsim.FGFDMExec(str(root), None)
+            fdm.set_debug_level(0)
+            ok = fdm.load_model_with_paths(self.variant_info.model_name, str(self.variant_info.aircraft_dir),
+                                           str(root / "engine"), str(root / "systems"))
+        if not ok:
+            raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
+        fdm.disable_output()
+        self._fdm = fdm
+        self._pm = fdm.get_property_manager()
+        self._nodes: dict[str, Any] = {}
+        self.n_engines: int = 0
+        while self._pm.hasNode(f"fcs/throttle-cmd-norm[{self.n_engines}]"):
+            self.n_engines += 1
+        if self.n_engines == 0:
+            raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
+        for path, value in self.config.properties.items():
+            self.node(path).set_double_value(value)
+        s = self.config.surfaces
+        self._cmd_paths = {axis: s[axis].command for axis in ("elevator", "aileron", "rudder")}
+        self._trim_paths = {axis: s[axis].trim for axis in ("elevator", "aileron", "rudder") if s[axis].trim}
+        paths = dict(_FIXED_PATHS)
+        for axis in ("elevator", "aileron", "rudder"):
+            paths[f"{axis}_pos_rad"] = s[axis].position_rad or ""
+            paths[f"{axis}_pos_norm"] = s[axis].position_norm
+        self._state_nodes = tuple(self.node(paths[n]) if paths[n] else None for n in STATE_NAMES)
+        self._cmd_nodes = {axis: self.node(p) for axis, p in self._cmd_paths.items()}
+        self._throttle_nodes = tuple(self.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(self.n_engines))
+        for p in self._trim_paths.values():
+            self.node(p)
+        self.dt_s: float = float(dt_s)
+        fdm.set_dt(self.dt_s)
+
+    # -------------------------------------------------------------- properties
+    @property
+    def raw(self) -> Any:
+        """The underlying ``jsbsim.FGFDMExec`` (for what this adapter does not wrap; prefer the methods)."""
+        return self._fdm
+
+    def has_property(self, path: str) -> bool:
+        return bool(self._pm.hasNode(path))
+
+    def node(self, path: str) -> Any:
+        """Cached ``FGPropertyNode`` of ``path``, checked against the model's property catalog.
+
+        Raises
+        ------
+        UserInputError
+            The model has no such property.
+        """
+        n = self._nodes.get(path)
+        if n is None:
+            if not self._pm.hasNode(path):
+                raise UserInputError(f"aircraft {self.name!r} ({self.variant}) has no property {path!r}")
+            n = self._pm.get_node(path, False)
+            self._nodes[path] = n
+        return n
+
+    def get(self, path: str) -> float:
+        return self.node(path).get_double_value()
+
+    def set(self, path: str, value: float) -> None:
+        self.node(path).set_double_value(float(value))
+
+    @property
+    def surface_paths(self) -> dict[str, _variants.SurfaceConfig]:
+        return dict(self.config.surfaces)
+
+    # -------------------------------------------------------------- per step
+    def state(self) -> State:
+        """Snapshot of :data:`STATE_NAMES` as a frozen :class:`State`."""
+        return State(*self.state_array().tolist())
+
+    def state_array(self) -> np.ndarray:
+        """Snapshot as a float array in the order of :data:`STATE_NAMES` (NaN where a model lacks a signal)."""
+        return np.array([n.get_double_value() if n is not None else math.nan for n in self._state_nodes])
+
+    def command(self, elevator_norm: float | None = None, aileron_norm: float | None = None,
+                rudder_norm: float | None = None, throttle_norm: float | None = None) -> None:
+        """Write pilot commands (``fcs/*-cmd-norm``, -1..1; throttle 0..1 to every engine). None leaves one as is.
+
+        Trim commands (``fcs/pitch-trim-cmd-norm`` etc.) are not touched: the FCS sums them with these.
+        """
+        if elevator_norm is not None:
+            self._cmd_nodes["elevator"].set_double_value(elevator_norm)
+        if aileron_norm is not None:
+            self._cmd_nodes["aileron"].set_double_value(aileron_norm)
+        if rudder_norm is not None:
+            self._cmd_nodes["rudder"].set_double_value(rudder_norm)
+        if throttle_norm is not None:
+            for n in self._throttle_nodes:
+                n.set_double_value(throttle_norm)
+
+    def step(self, n: int = 1) -> None:
+        """Run ``n`` integration steps of ``dt_s``."""
+        run = self._fdm.run
+        for _ in range(n):
+            run()
+
+    def set_dt(self, dt_s: float) -> None:
+        """Set the integration step (s) and resume integration (both undone by ``FGLinearization``)."""
+        if not (isinstance(dt_s, (int, float)) and 0.0 < dt_s <= 0.1):
+            raise UserInputError(f"dt_s = {dt_s!r} must be in (0, 0.1] s")
+        self.dt_s = float(dt_s)
+        self._fdm.set_dt(self.dt_s)
+        if self._fdm.integration_suspended():
+            self._fdm.resume_integration()
+
+    @property
+    def sim_time_s(self) -> float:
+        return float(self._fdm.get_sim_time())
+
+    # -------------------------------------------------------------- trim
+    def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
+                phi_deg: float) -> None:
+        f = self._fdm
+        for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-deg", gamma_deg),
+                            ("ic/psi-true-deg", heading_deg), ("ic/phi-deg", phi_deg), ("ic/beta-deg", 0.0),
+                            ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0), ("ic/r-rad_sec", 0.0)):
+            f[path] = value
+        for axis in ("elevator", "aileron", "rudder"):
+            self._cmd_nodes[axis].set_double_value(0.0)
+        for p in self._trim_paths.values():
+            self.set(p, 0.0)
+        f["propulsion/set-running"] = -1
+        f["gear/gear-cmd-norm"] = 0.0
+        if self.has_property("gear/gear-pos-norm"):
+            f["gear/gear-pos-norm"] = 0.0
+        f.set_dt(self.dt_s)
+        if f.integration_suspended():
+            f.resume_integration()
+        with quiet_stdout():
+            f.run_ic()
+
+    def _try_trim(self, mode: int) -> bool:
+        with quiet_stdout():
+            try:
+                self._fdm.do_trim(mode)
+            except jsbsim.TrimFailureError:
+                return False
+        return True
+
+    def trim(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
+             phi_deg: float | None = None, hint: bool = True) -> TrimPoint:
+        """Trim at a condition: JSBSim full trim (mode 1), or steady turn (mode 5) when ``phi_deg`` is given.
+
+        Parameters
+        ----------
+        altitude_ft : float
+            Altitude above sea level, ft.
+        speed_kcas : float
+            Calibrated airspeed, kt.
+        gamma_deg : float
+            Flight-path angle, deg (> 0 climbing).
+        heading_deg : float
+            True heading, deg.
+        phi_deg : float or None
+            Bank angle of a steady turn, deg; None for wings-level full trim.
+        hint : bool
+            On failure, scan ``config.trim_scan_kcas`` at the same altitude for the message (a handful of trims).
+
+        Raises
+        ------
+        UserInputError
+            A non-finite or out-of-range condition.
+        TrimError
+            JSBSim's trim failed: one line naming the condition and the speeds that trim at that altitude.
+        """
+        for label, v, lo, hi in (("altitude_ft", altitude_ft, -1000.0, 100000.0),
+                                 ("speed_kcas", speed_kcas, 1.0, 2000.0), ("gamma_deg", gamma_deg, -60.0, 60.0),
+                                 ("heading_deg", heading_deg, -360.0, 720.0),
+                                 ("phi_deg", 0.0 if phi_deg is None else phi_deg, -80.0, 80.0)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise UserInputError(f"{label} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        mode = 1 if phi_deg is None else 5
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+        if not self._try_trim(mode):
+            cond = (f"{self.name} at {altitude_ft:g} ft, {speed_kcas:g} KCAS, gamma {gamma_deg:g} deg"
+                    + ("" if phi_deg is None else f", phi {phi_deg:g} deg"))
+            msg = f"JSBSim {'full' if mode == 1 else 'steady-turn'} trim failed for {cond}"
+            if hint:
+                good = self.trimmable_speeds(altitude_ft, gamma_deg)
+                scan = ", ".join(f"{v:g}" for v in self.config.trim_scan_kcas)
+                msg += (f"; speeds that trim at {altitude_ft:g} ft: {', '.join(f'{v:g}' for v in good)} KCAS"
+                        if good else f"; none of {scan} KCAS trims at {altitude_ft:g} ft (try a lower altitude)")
+            raise TrimError(msg)
+        self.set_dt(self.dt_s)
+        return self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+
+    def trimmable_speeds(self, altitude_ft: float, gamma_deg: float = 0.0) -> tuple[float, ...]:
+        """Speeds of ``config.trim_scan_kcas`` (KCAS) at which a full trim succeeds at ``altitude_ft``."""
+        good = []
+        for v in self.config.trim_scan_kcas:
+            self._set_ic(altitude_ft, v, gamma_deg, 0.0, 0.0)
+            if self._try_trim(1):
+                good.append(v)
+        return tuple(good)
+
+    def trim_point(self, altitude_ft: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
+                   phi_deg: float | None = None) -> TrimPoint:
+        """The current (trimmed) condition as a :class:`TrimPoint`."""
+        f = self._fdm
+        cmds = {p: self.get(p) for p in list(self._cmd_paths.values()) + list(self._trim_paths.values())}
+        thr = [n.get_double_value() for n in self._throttle_nodes]
+        for i, v in enumerate(thr):
+            cmds[f"fcs/throttle-cmd-norm[{i}]"] = v
+        surf = {}
+        for s in self.config.surfaces.values():
+            for p in (s.position_rad, s.position_norm):
+                if p:
+                    surf[p] = self.get(p)
+        return TrimPoint(aircraft=self.name, altitude_ft=float(f["position/h-sl-ft"]),
+                         speed_kcas=float(f["velocities/vc-kts"]), gamma_rad=gamma_deg * RAD_PER_DEG,
+                         heading_rad=heading_deg * RAD_PER_DEG,
+                         phi_rad=0.0 if phi_deg is None else phi_deg * RAD_PER_DEG,
+                         vt_fps=float(f["velocities/vt-fps"]), mach=float(f["velocities/mach"]),
+                         alpha_rad=float(f["aero/alpha-rad"]), beta_rad=float(f["aero/beta-rad"]),
+                         theta_rad=float(f["attitude/theta-rad"]), throttle_norm=float(np.mean(thr)),
+                         commands_norm=cmds, surfaces=surf)
+
+    # -------------------------------------------------------------- linearization helpers
+    def linearize(self) -> Linearization:
+        """``jsbsim.FGLinearization`` at the current (trimmed) state; dt and integration are restored after.
+
+        The FCS runs while JSBSim differentiates: use the ``bare`` variant for bare-airframe derivatives.
+        """
+        with quiet_stdout():
+            lin = jsbsim.FGLinearization(self._fdm)
+        self.set_dt(self.dt_s)
+        return Linearization(A=np.array(lin.system_matrix, dtype=float), B=np.array(lin.input_matrix, dtype=float),
+                             x_names=tuple(lin.x_names), u_names=tuple(lin.u_names), x_units=tuple(lin.x_units),
+                             u_units=tuple(lin.u_units))
+
+    def surface_gains(self, delta_norm: float = 0.01) -> dict[str, float]:
+        """Surface deflection per unit command at the current trim, ``d position / d cmd`` (rad, or norm for T38).
+
+        Measured by central difference, setting the command ``+-delta_norm`` away from trim and running
+        the FCS once with integration suspended and the trim flag set (so rate limiters pass the input through).
+        The state is not advanced; commands are restored afterwards.
+        """
+        f = self._fdm
+        out: dict[str, float] = {}
+        f.suspend_integration()
+        f.set_trim_status(True)
+        try:
+            for axis in ("elevator", "aileron", "rudder"):
+                s = self.config.surfaces[axis]
+                pos = self.node(s.position_rad or s.position_norm)
+                cmd = self._cmd_nodes[axis]
+                c0 = cmd.get_double_value()
+                vals = []
+                for d in (delta_norm, -delta_norm):
+                    cmd.set_double_value(c0 + d)
+                    f.run()
+                    vals.append(pos.get_double_value())
+                cmd.set_double_value(c0)
+                f.run()
+                out[axis] = (vals[0] - vals[1]) / (2.0 * delta_norm)
+        finally:
+            f.set_trim_status(False)
+            self.set_dt(self.dt_s)
+        return out

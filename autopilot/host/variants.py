@@ -1,0 +1,351 @@
+"""Per-aircraft project configuration and the bare-airframe variants derived from JSBSim's own XML.
+
+A project aircraft lives in ``jsbsim_models/<name>/config.toml``. It names the base JSBSim aircraft, the variant
+transformation to apply, property settings made after loading, the reference identification condition and notes.
+The variant itself is never committed: :func:`build_variant` derives it from the installed jsbsim package's XML
+and caches it under ``jsbsim_models/.cache/`` (git-ignored), keyed by a hash of the source XML and of the
+transformation spec, so a new jsbsim release or an edited config rebuilds it.
+
+Transformations
+---------------
+``original``
+    The stock aircraft with its ``<input>`` (sockets) and ``<output>`` (CSV logs) directives removed; FCS unchanged.
+``bare``
+    As ``original``, and each channel listed under ``[variant.channels.<Channel>]`` of the config is replaced by a
+    straight command-to-surface chain: a summer of the listed ``inputs`` (pilot command plus trim) clipped to
+    ``clip_norm``, an optional rate limit (``travel_time_s`` per unit of normalized travel, a JSBSim
+    ``<kinematic>``) writing ``position_norm``, and an ``<aerosurface_scale>`` to ``position_rad`` over
+    ``range_rad`` (the original throws). Components of that channel named in ``keep`` (e.g. the f16 flaperon
+    mixing, driven by the aileron position) are kept after the chain; every other component of the channel is
+    removed and recorded as *bypassed*. A removed component whose inputs read aircraft motion (``velocities/``,
+    ``accelerations/``, ``aero/``, ``attitude/``) is recorded as *feedback* (SAS, damper, PID loop); the others
+    as *replaced* (summers, limiters and scales that the generated chain stands in for).
+
+This module does not import jsbsim: :mod:`autopilot.host.jsbsim_adapter` passes it the package root directory.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import shutil
+import tomllib
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from autopilot.errors import UserInputError
+
+MODELS_DIR: Path = Path(__file__).resolve().parents[2] / "jsbsim_models"
+"""The project's aircraft configurations: ``jsbsim_models/<name>/config.toml``."""
+
+CACHE_DIR: Path = MODELS_DIR / ".cache"
+"""Generated aircraft folders (git-ignored)."""
+
+VARIANTS: tuple[str, ...] = ("original", "bare")
+
+_MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
+_TRANSFORM_VERSION = 1  # bump when the generated XML changes for the same spec
+
+
+@dataclass(frozen=True)
+class SurfaceConfig:
+    """Where one control axis lives in a model.
+
+    Attributes
+    ----------
+    command : str
+        Pilot command property, normalized (``fcs/elevator-cmd-norm``).
+    trim : str or None
+        Trim command property summed with ``command`` (``fcs/pitch-trim-cmd-norm``), or None.
+    position_rad : str or None
+        Surface deflection in rad used by the aero model; None when the aero model reads a normalized position
+        only (T38), in which case control derivatives are per unit of normalized position.
+    position_norm : str
+        Normalized surface position property.
+    """
+
+    command: str
+    trim: str | None
+    position_rad: str | None
+    position_norm: str
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    """A project aircraft: ``jsbsim_models/<name>/config.toml`` or the defaults for a bare JSBSim name."""
+
+    name: str
+    base: str
+    variant: str = "original"
+    properties: dict[str, float] = field(default_factory=dict)
+    surfaces: dict[str, SurfaceConfig] = field(default_factory=dict)
+    channels: dict[str, dict[str, Any]] = field(default_factory=dict)
+    reference: dict[str, float] = field(default_factory=dict)
+    trim_scan_kcas: tuple[float, ...] = (60.0, 100.0, 150.0, 200.0, 300.0, 400.0, 500.0)
+    notes: tuple[str, ...] = ()
+    path: Path | None = None
+
+    @property
+    def config_dir(self) -> Path | None:
+        return None if self.path is None else self.path.parent
+
+
+DEFAULT_SURFACES: dict[str, SurfaceConfig] = {
+    "elevator": SurfaceConfig("fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/elevator-pos-rad",
+                              "fcs/elevator-pos-norm"),
+    "aileron": SurfaceConfig("fcs/aileron-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/left-aileron-pos-rad",
+                             "fcs/left-aileron-pos-norm"),
+    "rudder": SurfaceConfig("fcs/rudder-cmd-norm", "fcs/yaw-trim-cmd-norm", "fcs/rudder-pos-rad",
+                            "fcs/rudder-pos-norm"),
+}
+
+
+def project_aircraft_names(models_dir: Path = MODELS_DIR) -> tuple[str, ...]:
+    """Names of the project configurations (folders of ``jsbsim_models`` holding a ``config.toml``)."""
+    if not models_dir.is_dir():
+        return ()
+    return tuple(sorted(p.parent.name for p in models_dir.glob("*/config.toml")))
+
+
+def package_aircraft_names(root_dir: Path) -> tuple[str, ...]:
+    """JSBSim aircraft of the package: folders ``aircraft/<name>/<name>.xml``."""
+    adir = root_dir / "aircraft"
+    return tuple(sorted(p.name for p in adir.iterdir() if (p / f"{p.name}.xml").is_file()))
+
+
+def unknown_aircraft_error(name: str, root_dir: Path, models_dir: Path = MODELS_DIR) -> UserInputError:
+    """A one-line error listing the close names among package aircraft and project configurations."""
+    names = sorted(set(package_aircraft_names(root_dir)) | set(project_aircraft_names(models_dir)))
+    lower = {n.lower(): n for n in names}
+    close = [lower[c] for c in difflib.get_close_matches(name.lower(), list(lower), n=5, cutoff=0.4)]
+    hint = f"close names: {', '.join(close)}" if close else f"available: {', '.join(names)}"
+    return UserInputError(f"unknown aircraft {name!r}; {hint}")
+
+
+def _parse_surfaces(raw: dict[str, Any], source: str) -> dict[str, SurfaceConfig]:
+    out = dict(DEFAULT_SURFACES)
+    for axis, spec in raw.items():
+        if axis not in DEFAULT_SURFACES:
+            raise UserInputError(f"{source}: unknown surface {axis!r}; allowed: {', '.join(DEFAULT_SURFACES)}")
+        base = DEFAULT_SURFACES[axis]
+        out[axis] = SurfaceConfig(command=spec.get("command", base.command), trim=spec.get("trim", base.trim),
+                                  position_rad=spec.get("position_rad", base.position_rad) or None,
+                                  position_norm=spec.get("position_norm", base.position_norm))
+    return out
+
+
+def load_config(name: str, models_dir: Path = MODELS_DIR) -> AircraftConfig | None:
+    """Read ``jsbsim_models/<name>/config.toml``; None if there is none.
+
+    Raises
+    ------
+    UserInputError
+        The file exists but is invalid (unknown variant, bad table), with the offending value named.
+    """
+    path = models_dir / name / "config.toml"
+    if not path.is_file():
+        return None
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise UserInputError(f"{path}: invalid TOML: {exc}") from None
+    variant_tbl = data.get("variant", {})
+    kind = variant_tbl.get("kind", "original")
+    if kind not in VARIANTS:
+        raise UserInputError(f"{path}: variant kind {kind!r} unknown; allowed: {', '.join(VARIANTS)}")
+    props = {str(k): float(v) for k, v in data.get("properties", {}).items()}
+    scan = tuple(float(v) for v in data.get("trim_scan", {}).get("speed_kcas", AircraftConfig.trim_scan_kcas))
+    return AircraftConfig(name=name, base=str(data.get("base", name)), variant=kind, properties=props,
+                          surfaces=_parse_surfaces(data.get("surfaces", {}), str(path)),
+                          channels=dict(variant_tbl.get("channels", {})),
+                          reference={k: float(v) for k, v in data.get("reference", {}).items()},
+                          trim_scan_kcas=scan, notes=tuple(data.get("notes", ())), path=path)
+
+
+def default_config(name: str) -> AircraftConfig:
+    """Configuration of a plain JSBSim aircraft with no project folder: stock FCS, default surface names."""
+    return AircraftConfig(name=name, base=name, variant="original", surfaces=dict(DEFAULT_SURFACES))
+
+
+# ------------------------------------------------------------------------------------------------ XML surgery
+def _component_property(elem: ET.Element) -> str:
+    """The property a JSBSim FCS component defines: its name, lower-cased with spaces as dashes, under fcs/."""
+    name = elem.get("name", "")
+    if "/" in name:
+        return name
+    return "fcs/" + name.strip().lower().replace(" ", "-")
+
+
+def _component_inputs(elem: ET.Element) -> list[str]:
+    texts = [e.text or "" for e in elem.iter() if e.tag in ("input", "property", "independentVar")]
+    texts += [t.text or "" for t in elem.iter("test")]
+    return [t.strip().lstrip("-") for t in texts if t.strip()]
+
+
+def _is_feedback(elem: ET.Element) -> bool:
+    return any(tok.startswith(_MOTION_PREFIXES) for text in _component_inputs(elem) for tok in text.split())
+
+
+def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrs: str) -> ET.Element:
+    e = ET.SubElement(parent, tag, attrs)
+    if text is not None:
+        e.text = text
+    return e
+
+
+def _bare_chain(channel: ET.Element, cname: str, spec: dict[str, Any]) -> list[ET.Element]:
+    """Generated command -> surface chain for one channel (see the module docstring)."""
+    tag = cname.lower().replace(" ", "-")
+    out: list[ET.Element] = []
+    summer = ET.Element("summer", {"name": f"fcs/bare-{tag}-command"})
+    for inp in spec["inputs"]:
+        _sub(summer, "input", inp)
+    lo, hi = spec.get("clip_norm", [-1.0, 1.0])
+    clip = _sub(summer, "clipto")
+    _sub(clip, "min", repr(float(lo)))
+    _sub(clip, "max", repr(float(hi)))
+    out.append(summer)
+    src = f"fcs/bare-{tag}-command"
+    travel = spec.get("travel_time_s")
+    if travel:
+        kin = ET.Element("kinematic", {"name": f"fcs/bare-{tag}-actuator"})
+        _sub(kin, "input", src)
+        trav = _sub(kin, "traverse")
+        for pos in (-1.0, 1.0):
+            st = _sub(trav, "setting")
+            _sub(st, "position", repr(pos))
+            _sub(st, "time", repr(float(travel)))
+        _sub(kin, "output", spec["position_norm"])
+        out.append(kin)
+        src = f"fcs/bare-{tag}-actuator"
+    elif spec.get("position_norm"):
+        gain = ET.Element("pure_gain", {"name": f"fcs/bare-{tag}-position"})
+        _sub(gain, "input", src)
+        _sub(gain, "gain", "1.0")
+        _sub(gain, "output", spec["position_norm"])
+        out.append(gain)
+    if spec.get("position_rad"):
+        lo_r, hi_r = spec["range_rad"]
+        scale = ET.Element("aerosurface_scale", {"name": f"fcs/bare-{tag}-surface"})
+        _sub(scale, "input", src)
+        rng = _sub(scale, "range")
+        _sub(rng, "min", repr(float(lo_r)))
+        _sub(rng, "max", repr(float(hi_r)))
+        _sub(scale, "output", spec["position_rad"])
+        out.append(scale)
+    return out
+
+
+def transform(root: ET.Element, kind: str, channels: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Apply a variant transformation in place to a parsed ``<fdm_config>``; return its metadata.
+
+    Returns
+    -------
+    dict
+        ``{"variant", "bypassed_feedback", "bypassed_replaced", "kept", "removed_directives"}``: names of the FCS
+        components removed (feedback loops and plain command-path elements), kept, and of the top-level
+        ``<input>``/``<output>`` directives dropped.
+    """
+    meta: dict[str, Any] = {"variant": kind, "bypassed_feedback": [], "bypassed_replaced": [], "kept": [],
+                            "removed_directives": []}
+    for tag in ("input", "output"):
+        for e in root.findall(tag):
+            meta["removed_directives"].append(f"<{tag} {' '.join(f'{k}={v}' for k, v in e.attrib.items())}>")
+            root.remove(e)
+    if kind == "original":
+        return meta
+    fcs = root.find("flight_control")
+    if fcs is None:
+        raise UserInputError("variant 'bare': the aircraft has no <flight_control> section")
+    found = {ch.get("name"): ch for ch in fcs.findall("channel")}
+    for cname, spec in channels.items():
+        ch = found.get(cname)
+        if ch is None:
+            raise UserInputError(f"variant 'bare': channel {cname!r} not in the aircraft's FCS; "
+                                 f"channels: {', '.join(str(k) for k in found)}")
+        keep = set(spec.get("keep", ()))
+        kept_elems = []
+        for comp in list(ch):
+            prop = _component_property(comp)
+            ch.remove(comp)
+            if prop in keep:
+                kept_elems.append(comp)
+                meta["kept"].append(prop)
+            else:
+                meta["bypassed_feedback" if _is_feedback(comp) else "bypassed_replaced"].append(prop)
+        missing = keep - set(meta["kept"])
+        if missing:
+            raise UserInputError(f"variant 'bare': channel {cname!r} has no component {sorted(missing)[0]!r} to keep")
+        for comp in _bare_chain(ch, cname, spec) + kept_elems:
+            ch.append(comp)
+    return meta
+
+
+@dataclass(frozen=True)
+class VariantInfo:
+    """A generated aircraft folder ready for ``load_model_with_paths``.
+
+    Attributes
+    ----------
+    model_name : str
+        JSBSim model name (the base aircraft's file name).
+    aircraft_dir : Path
+        Folder holding ``<model_name>/<model_name>.xml``.
+    meta : dict
+        Output of :func:`transform` plus ``source_xml`` and ``source_sha256``.
+    """
+
+    model_name: str
+    aircraft_dir: Path
+    meta: dict[str, Any]
+
+
+def build_variant(config: AircraftConfig, root_dir: Path, variant: str | None = None,
+                  cache_dir: Path = CACHE_DIR) -> VariantInfo:
+    """Derive (or reuse from the cache) the aircraft folder of ``config`` with the chosen variant.
+
+    Parameters
+    ----------
+    config : AircraftConfig
+        Project configuration (or :func:`default_config`).
+    root_dir : Path
+        jsbsim package root (``jsbsim.get_default_root_dir()``), holding ``aircraft/<base>/``.
+    variant : {"original", "bare"} or None
+        Override of ``config.variant``.
+    """
+    kind = variant or config.variant
+    if kind not in VARIANTS:
+        raise UserInputError(f"variant {kind!r} unknown; allowed: {', '.join(VARIANTS)}")
+    if kind == "bare" and not config.channels and config.variant != "bare":
+        raise UserInputError(f"aircraft {config.name!r} has no bare-airframe spec "
+                             f"(jsbsim_models/{config.name}/config.toml [variant.channels])")
+    src_dir = root_dir / "aircraft" / config.base
+    src_xml = src_dir / f"{config.base}.xml"
+    if not src_xml.is_file():
+        raise unknown_aircraft_error(config.base, root_dir)
+    text = src_xml.read_bytes()
+    spec = json.dumps({"kind": kind, "channels": config.channels if kind == "bare" else {},
+                       "v": _TRANSFORM_VERSION}, sort_keys=True)
+    key = hashlib.sha256(text + spec.encode()).hexdigest()[:16]
+    out_root = cache_dir / f"{config.name}-{kind}-{key}"
+    out_dir = out_root / config.base
+    meta_path = out_root / "variant.json"
+    if meta_path.is_file() and (out_dir / f"{config.base}.xml").is_file():
+        return VariantInfo(config.base, out_root, json.loads(meta_path.read_text()))
+    tree = ET.ElementTree(ET.fromstring(text))
+    meta = transform(tree.getroot(), kind, config.channels if kind == "bare" else {})
+    meta.update(source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
+                base=config.base)
+    tmp = out_root.with_name(out_root.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src_dir, tmp / config.base)  # side files (Systems/, reset*.xml) unchanged
+    ET.indent(tree)
+    tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
+    (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
+    shutil.rmtree(out_root, ignore_errors=True)
+    tmp.rename(out_root)
+    return VariantInfo(config.base, out_root, meta)
+
