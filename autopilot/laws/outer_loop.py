@@ -1,0 +1,188 @@
+"""Outer loop (Eqs. 23-31): decouples gamma from psi after the dynamic extension of w1.
+
+On the closed inner loop (Eq. 22) the outer plant is Eq. 23 (inputs w1, w2), whose D(x) is singular; treating w1 as a
+state with ``w1_dot = w3`` gives Eq. 24 (state ``phi, p, q_w, w1, gamma, psi``; inputs ``w2, w3``; d = (2, 2)).
+Eq. 29 (errata applied)::
+
+    xi = q_w sin(phi) + (g/V0) sin(2 phi),   zeta = q_w cos(phi) + (g/V0) cos(2 phi)
+    mu = (q_w cos(phi) + 2 (g/V0) cos(2 phi)) p + w1 sin(phi)
+    nu = -(q_w sin(phi) + 2 (g/V0) sin(2 phi)) p + w1 cos(phi)
+    [w2, w3] = (1/|D|) [[sin(phi), -cos(phi)], [-zeta, -xi]] [r1, r2],   |D| = -(q_w + (g/V0) cos(phi))
+    r1 = -(a1 gamma + b1 gamma_dot + c1 gamma_ddot - a1 gamma_c) + mu p + p w1 sin(phi)
+    r2 = -(a2 psi + b2 psi_dot + c2 psi_ddot - a2 psi_c) - nu p - p w1 cos(phi)
+
+with gamma_dot, psi_dot from Eq. 17 and gamma_ddot, psi_ddot from Eq. 30; the closed loop obeys Eq. 31,
+``gamma''' + c1 gamma'' + b1 gamma' + a1 (gamma - gamma_c) = 0`` (and the same for psi).
+
+Gains (Eq. 28) come from chosen poles, three per channel (:meth:`OuterGains.from_poles`). The default,
+:data:`DEFAULT_POLES`, puts the gamma channel at ``-3, -3 +- 3j`` rad/s and the psi channel at ``-1, -1 +- 1j``
+rad/s. Why: the coupling into gamma on the real aircraft comes from the inner-loop mismatch during roll (the 10 %
+gain errors on w1, w2 and the q feedback), so it shrinks with a *stiff* gamma regulator and with a *gentle* roll
+(a slower psi channel asks for smaller p); measured on the f16 derivative set with +-10 % offsets, the pair above
+gives gamma/phi about 0.0003-0.0008 against 0.0014-0.0023 with both channels at -1.5, -1.5 +- 1.5j. Both sets are
+well damped (a few percent overshoot), a decade below the q/delta_e internal mode (about 18 rad/s on the f16).
+
+The zero-g guard (:class:`ZeroGGuard`) keeps ``n = q_w + (g/V0) cos(phi)`` (``|D|``, proportional to the normal
+load factor) away from zero by limiting the pair (w2, w3), as the paper proposes ("limiting w2 as a function of w3").
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.errors import UserInputError
+from autopilot.models.derivatives import IdealConstants
+
+OuterFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]
+"""``fn((phi, p, q_w, w1, gamma, psi), (gamma_c, psi_c)) -> (w2, w3)``: the state order of Eq. 24."""
+
+DEFAULT_POLES: tuple[tuple[complex, ...], tuple[complex, ...]] = (
+    (-3.0, complex(-3.0, 3.0), complex(-3.0, -3.0)),
+    (-1.0, complex(-1.0, 1.0), complex(-1.0, -1.0)),
+)
+"""Closed-loop poles of Eq. 31 (rad/s): gamma channel, psi channel."""
+
+
+@dataclass(frozen=True)
+class ChannelGains:
+    """Gains of one channel of Eq. 28/31: ``y''' + c y'' + b y' + a (y - y_c) = 0``."""
+
+    a: float
+    b: float
+    c: float
+
+    @classmethod
+    def from_poles(cls, poles: Sequence[complex]) -> ChannelGains:
+        poles = list(poles)
+        if len(poles) != 3:
+            raise UserInputError(f"an outer-loop channel needs 3 poles (d = 2), got {len(poles)}")
+        if any(complex(p).real >= 0 for p in poles):
+            raise UserInputError(f"outer-loop poles {poles} must all have negative real parts")
+        coeffs = np.real_if_close(np.poly(poles))
+        if np.iscomplexobj(coeffs):
+            raise UserInputError(f"outer-loop poles {poles} are not closed under conjugation")
+        _one, c, b, a = (float(v) for v in coeffs)
+        return cls(a=a, b=b, c=c)
+
+    def poles(self) -> np.ndarray:
+        return np.roots([1.0, self.c, self.b, self.a])
+
+
+@dataclass(frozen=True)
+class OuterGains:
+    """Eq. 28: gamma channel (a1, b1, c1) and psi channel (a2, b2, c2)."""
+
+    gamma: ChannelGains
+    psi: ChannelGains
+
+    @classmethod
+    def from_poles(cls, gamma_poles: Sequence[complex] = DEFAULT_POLES[0],
+                   psi_poles: Sequence[complex] = DEFAULT_POLES[1]) -> OuterGains:
+        return cls(ChannelGains.from_poles(gamma_poles), ChannelGains.from_poles(psi_poles))
+
+
+def eq29(gV: float, g: OuterGains, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
+    """Eq. 29 typed by hand: ``(w2 [rad/s^2], w3 [rad/s^3])``; ``gV`` is g/V0 in 1/s."""
+    phi, p, q_w, w1, gamma, psi = x
+    gamma_c, psi_c = v
+    s, c = math.sin(phi), math.cos(phi)
+    s2, c2 = math.sin(2.0 * phi), math.cos(2.0 * phi)
+    xi = q_w * s + gV * s2
+    zeta = q_w * c + gV * c2
+    mu = (q_w * c + 2.0 * gV * c2) * p + w1 * s
+    nu = -(q_w * s + 2.0 * gV * s2) * p + w1 * c
+    gamma_d = q_w * c - gV * s * s
+    psi_d = q_w * s + gV * s * c
+    gamma_dd = -xi * p + w1 * c
+    psi_dd = zeta * p + w1 * s
+    G, P = g.gamma, g.psi
+    r1 = -(G.a * gamma + G.b * gamma_d + G.c * gamma_dd - G.a * gamma_c) + mu * p + p * w1 * s
+    r2 = -(P.a * psi + P.b * psi_d + P.c * psi_dd - P.a * psi_c) - nu * p - p * w1 * c
+    det = -(q_w + gV * c)
+    return (s * r1 - c * r2) / det, (-zeta * r1 - xi * r2) / det
+
+
+def hand_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
+    """:func:`eq29` bound to ``c`` and ``gains``."""
+    gV = c.g_over_V
+    return lambda x, v: eq29(gV, gains, x, v)
+
+
+def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
+    """Eq. 29 derived by the theory engine from Eq. 24 (``outer_loop_system(extended=True)``) with Eq. 28 gains."""
+    import sympy
+
+    from autopilot.models import ideal_aircraft
+
+    system = ideal_aircraft.outer_loop_system(extended=True)
+    analysis = system.decoupling()
+    G, P = gains.gamma, gains.psi
+    K = sympy.Matrix([[-G.a, -G.b, -G.c, 0, 0, 0], [0, 0, 0, -P.a, -P.b, -P.c]])
+    Lam = sympy.diag(G.a, P.a)
+    law = analysis.control_law(K=K, Lambda=Lam)
+    return law.bind(ideal_aircraft.parameter_values(c))
+
+
+def outer_law(c: IdealConstants, gains: OuterGains, source: str = "engine") -> OuterFn:
+    """Eq. 29 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq29`)."""
+    if source == "engine":
+        return engine_outer_law(c, gains)
+    if source == "hand":
+        return hand_outer_law(c, gains)
+    raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+
+
+def normal_term(gV: float, q_w: float, phi: float) -> float:
+    """``n = q_w + (g/V0) cos(phi)`` in rad/s: ``-|D|`` of Eq. 27, ``g/V0`` times the normal load factor."""
+    return q_w + gV * math.cos(phi)
+
+
+@dataclass(frozen=True)
+class ZeroGGuard:
+    """Keeps ``n = q_w + (g/V0) cos(phi)`` at or above ``n_min_g`` g by limiting (w2, w3).
+
+    On the ideal model ``n_dot = w1 - (g/V0) p sin(phi)`` and ``n_ddot = w3 - (g/V0)(w2 sin(phi) + p^2 cos(phi))``.
+    The guard enforces the barrier ``n_ddot >= -omega^2 (n - n_min) - 2 omega n_dot`` (critically damped approach to
+    ``n_min``): when Eq. 29's (w2, w3) violate it, they are moved onto the constraint by the smallest change in the
+    metric ``diag(weight_w2, 1)``. At wings level only w3 acts on n (the change is all in w3); in a bank w2 is limited
+    too (rolling towards wings level raises n), which is the paper's "limiting w2 as a function of w3".
+
+    Parameters
+    ----------
+    n_min_g : float
+        Smallest normal load factor allowed, g (0 < n_min_g < 1).
+    omega_rad_s : float
+        Bandwidth of the barrier, rad/s.
+    weight_w2 : float
+        Relative share of the correction carried by w2 (0: w3 only).
+    """
+
+    n_min_g: float = 0.25
+    omega_rad_s: float = 3.0
+    weight_w2: float = 1.0
+
+    def __post_init__(self):
+        if not 0.0 < self.n_min_g < 1.0:
+            raise UserInputError(f"zero-g guard n_min_g = {self.n_min_g!r}; allowed: 0 < n_min_g < 1")
+        if self.omega_rad_s <= 0.0 or self.weight_w2 < 0.0:
+            raise UserInputError("zero-g guard needs omega_rad_s > 0 and weight_w2 >= 0")
+
+    def limit(self, gV: float, phi: float, p: float, q_w: float, w1: float, w2: float,
+              w3: float) -> tuple[float, float, bool]:
+        """Return ``(w2, w3, active)`` with the barrier enforced."""
+        s, c = math.sin(phi), math.cos(phi)
+        n = q_w + gV * c
+        n_dot = w1 - gV * p * s
+        om = self.omega_rad_s
+        bound = gV * p * p * c - om * om * (n - self.n_min_g * gV) - 2.0 * om * n_dot
+        a2, a3 = -gV * s, 1.0
+        lhs = a2 * w2 + a3 * w3
+        if lhs >= bound:
+            return w2, w3, False
+        wa2, wa3 = self.weight_w2 * a2, a3
+        lam = (bound - lhs) / (a2 * wa2 + a3 * wa3)
+        return w2 + lam * wa2, w3 + lam * wa3, True
