@@ -15,6 +15,7 @@ which the paper obtains with an approximate differentiator: here ``w2 = (w4 - z)
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -84,6 +85,7 @@ def alternative_outer_system():
                            output_names=["gamma", "psi"], params=[gV])
 
 
+@functools.lru_cache(maxsize=32)
 def alt_law(c: IdealConstants, gains: AltGains, source: str = "engine") -> OuterFn:
     """The alternative outer law as ``fn((phi, q_w, gamma, psi), (gamma_c, psi_c)) -> (w1, w4)``."""
     gV = c.g_over_V

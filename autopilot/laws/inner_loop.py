@@ -20,6 +20,7 @@ feedback: the "underdamped oscillation in q and delta_e" of the paper.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -60,9 +61,10 @@ def engine_inner_law(c: IdealConstants) -> InnerFn:
     dims = [1 + d for d in analysis.relative_degrees]
     K = sympy.zeros(m, sum(dims))
     law = analysis.control_law(K=K, Lambda=sympy.eye(m))
-    return law.bind(ideal_aircraft.parameter_values(c))
+    return law.bind(ideal_aircraft.param_values(c, tuple(system.params)))
 
 
+@functools.lru_cache(maxsize=32)
 def inner_law(c: IdealConstants, source: str = "engine") -> InnerFn:
     """Eq. 21 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq21`)."""
     if source == "engine":

@@ -28,6 +28,7 @@ load factor) away from zero by limiting the pair (w2, w3), as the paper proposes
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -124,9 +125,10 @@ def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
     K = sympy.Matrix([[-G.a, -G.b, -G.c, 0, 0, 0], [0, 0, 0, -P.a, -P.b, -P.c]])
     Lam = sympy.diag(G.a, P.a)
     law = analysis.control_law(K=K, Lambda=Lam)
-    return law.bind(ideal_aircraft.parameter_values(c))
+    return law.bind(ideal_aircraft.param_values(c, tuple(system.params)))
 
 
+@functools.lru_cache(maxsize=32)
 def outer_law(c: IdealConstants, gains: OuterGains, source: str = "engine") -> OuterFn:
     """Eq. 29 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq29`)."""
     if source == "engine":

@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 from autopilot.errors import FlightStopped, UserInputError
@@ -63,7 +64,38 @@ def _rk4(f: Callable, t: float, x: tuple[float, ...], h: float):
     return tuple(a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)), out
 
 
-def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = DEFAULT_DT_S) -> SimulationResult:
+def closed_loop_rhs(plant, autopilot: PaperAutopilot, gamma_cmd: Callable[[float], float],
+                    psi_cmd: Callable[[float], float]) -> Callable:
+    """``f(t, x) -> (x_dot, ControlOutput)`` of plant + controller, ``x`` = plant state then controller state."""
+    n_p = len(plant.state_names)
+
+    def f(t: float, x: tuple[float, ...]) -> tuple[tuple[float, ...], ControlOutput]:
+        xp, xc = x[:n_p], x[n_p:]
+        de = autopilot.elevator_position(xc, plant.q_rad_s(xp))
+        snap = plant.snapshot(xp, de)
+        out = autopilot.step(snap, xc, gamma_cmd(t), psi_cmd(t))
+        return tuple(plant.derivatives(xp, out)) + out.state_dot, out
+
+    return f
+
+
+def closed_loop_linearization(plant, autopilot: PaperAutopilot, eps: float = 1e-6) -> np.ndarray:
+    """Eigenvalues (1/s) of the closed loop (plant + controller state) linearized at trim with zero commands."""
+    zero = lambda t: 0.0  # noqa: E731
+    f = closed_loop_rhs(plant, autopilot, zero, zero)
+    x0 = tuple(plant.initial_state()) + autopilot.initial_state()
+    n = len(x0)
+    J = np.zeros((n, n))
+    for j in range(n):
+        xp, xm = list(x0), list(x0)
+        xp[j] += eps
+        xm[j] -= eps
+        J[:, j] = (np.array(f(0.0, tuple(xp))[0]) - np.array(f(0.0, tuple(xm))[0])) / (2.0 * eps)
+    return np.linalg.eigvals(J)
+
+
+def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = DEFAULT_DT_S,
+             initial_state: tuple[float, ...] | None = None) -> SimulationResult:
     """Fly ``profile`` (a closed-loop one) with ``autopilot`` on ``plant``.
 
     Parameters
@@ -74,6 +106,8 @@ def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = D
         Commands ``gamma_cmd_rad(t)``, ``psi_cmd_rad(t)``.
     dt_s : float
         Fixed step, s.
+    initial_state : tuple of float, optional
+        Plant state then controller state (default: trim, controller at rest).
     """
     if not profile.closed_loop:
         raise UserInputError(f"profile {profile.name!r} is open loop; use simulate_open_loop")
@@ -82,15 +116,10 @@ def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = D
     n_p = len(plant.state_names)
     names = tuple(plant.state_names) + tuple(autopilot.state_names)
     gcmd, pcmd = profile.gamma_cmd_rad, profile.psi_cmd_rad
-
-    def f(t: float, x: tuple[float, ...]) -> tuple[tuple[float, ...], ControlOutput]:
-        xp, xc = x[:n_p], x[n_p:]
-        de = autopilot.elevator_position(xc, plant.q_rad_s(xp))
-        snap = plant.snapshot(xp, de)
-        out = autopilot.step(snap, xc, gcmd(t), pcmd(t))
-        return tuple(plant.derivatives(xp, out)) + out.state_dot, out
-
-    x = tuple(plant.initial_state()) + autopilot.initial_state()
+    f = closed_loop_rhs(plant, autopilot, gcmd, pcmd)
+    x = tuple(plant.initial_state()) + autopilot.initial_state() if initial_state is None else tuple(initial_state)
+    if len(x) != len(names):
+        raise UserInputError(f"initial state has {len(x)} entries; expected {len(names)}: {', '.join(names)}")
     steps = int(round(profile.duration_s / dt_s))
     rows: list[tuple] = []
     reason = "completed"

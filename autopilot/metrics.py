@@ -1,0 +1,120 @@
+"""Summary metrics of a flight log (5-DOF study or JSBSim host alike).
+
+A log is a :class:`pandas.DataFrame` with ``time_s`` and unit-suffixed columns (``gamma_rad``, ``psi_rad``,
+``phi_rad``, ``beta_rad``, ``gamma_cmd_rad``, ...). Reference responses are the Eq. 31 linear responses of each
+channel to its own command alone (:func:`reference_response`); the decoupling figures are deviations from them.
+
+Summary keys (:func:`summarize`): ``max_abs_bank_deg``, ``gamma_dev_deg`` (max |gamma - gamma_ref|), ``psi_dev_deg``,
+``gamma_per_bank`` (gamma_dev_deg / max_abs_bank_deg, the paper's gamma/phi), ``max_abs_beta_deg``,
+``max_abs_alpha_deg``, ``guard_active_s``, ``duration_s``, ``completed``, ``stop_reason``; and
+:func:`superposition_dev_deg` for Fig. 3c.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import signal
+
+from autopilot.conventions import DEG_PER_RAD
+from autopilot.errors import UserInputError
+
+
+def reference_response(time_s: Sequence[float], command: Sequence[float], coefficients: Sequence[float],
+                       y0: float = 0.0) -> np.ndarray:
+    """Response of ``y^(n) + k_{n-1} y^(n-1) + ... + k_0 y = k_0 y_c`` (Eq. 31 for n = 3, Eq. 15 with unit DC gain)
+    to ``command`` sampled at ``time_s``, from rest at ``y0``.
+
+    Parameters
+    ----------
+    time_s : sequence of float
+        Evenly or unevenly spaced sample times, s (the command is taken as piecewise linear between them, which is
+        exact for the ramp profiles when their corners are samples).
+    command : sequence of float
+        y_c at the sample times (rad).
+    coefficients : sequence of float
+        ``(k_{n-1}, ..., k_0)``, e.g. ``(c1, b1, a1)``.
+    y0 : float
+        Initial output (rad); the derivatives start at zero.
+    """
+    t = np.asarray(time_s, dtype=float)
+    u = np.asarray(command, dtype=float) - y0
+    k = [float(v) for v in coefficients]
+    if not k or k[-1] == 0.0:
+        raise UserInputError(f"reference coefficients {coefficients!r} need a nonzero last entry (DC gain)")
+    if len(t) < 2:
+        return np.full(len(t), y0)
+    sys = signal.lti([k[-1]], [1.0] + k)
+    _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
+    return np.asarray(y) + y0
+
+
+def max_abs_deg(values) -> float:
+    v = np.asarray(values, dtype=float)
+    return float(np.max(np.abs(v)) * DEG_PER_RAD) if v.size else float("nan")
+
+
+def summarize(log: pd.DataFrame, gamma_ref_rad: Sequence[float] | None = None,
+              psi_ref_rad: Sequence[float] | None = None, completed: bool = True,
+              stop_reason: str = "completed") -> dict:
+    """The summary metrics of one run (keys in the module docstring).
+
+    ``gamma_ref_rad``/``psi_ref_rad`` default to the commanded values when omitted (a regulator with no command of
+    its own has reference 0 either way).
+    """
+    for col in ("time_s", "gamma_rad", "psi_rad", "phi_rad"):
+        if col not in log.columns:
+            raise UserInputError(f"log has no column {col!r}")
+    g_ref = np.asarray(gamma_ref_rad if gamma_ref_rad is not None else log.get("gamma_cmd_rad", 0.0 * log.gamma_rad))
+    p_ref = np.asarray(psi_ref_rad if psi_ref_rad is not None else log.get("psi_cmd_rad", 0.0 * log.psi_rad))
+    bank = max_abs_deg(log.phi_rad)
+    gamma_dev = max_abs_deg(log.gamma_rad.to_numpy() - g_ref)
+    out = {
+        "max_abs_bank_deg": bank,
+        "gamma_dev_deg": gamma_dev,
+        "psi_dev_deg": max_abs_deg(log.psi_rad.to_numpy() - p_ref),
+        "gamma_per_bank": gamma_dev / bank if bank > 0 else float("nan"),
+        "max_abs_beta_deg": max_abs_deg(log.beta_rad) if "beta_rad" in log.columns else 0.0,
+        "max_abs_alpha_deg": max_abs_deg(log.alpha_rad) if "alpha_rad" in log.columns else float("nan"),
+        "duration_s": float(log.time_s.iloc[-1] - log.time_s.iloc[0]) if len(log) else 0.0,
+        "completed": bool(completed),
+        "stop_reason": str(stop_reason),
+    }
+    if "guard_active" in log.columns and len(log) > 1:
+        dt = float(np.median(np.diff(log.time_s)))
+        out["guard_active_s"] = float(log.guard_active.astype(bool).sum() * dt)
+    if "vt_fps" in log.columns:
+        out["max_abs_airspeed_dev_fps"] = float(np.max(np.abs(log.vt_fps - log.vt_fps.iloc[0])))
+    return out
+
+
+def superposition_dev_deg(combined: pd.DataFrame, parts: Sequence[pd.DataFrame],
+                          channels: Sequence[str] = ("gamma", "psi")) -> dict[str, float]:
+    """Max difference, per channel, between a combined run and the sum of its part runs (same time grid), deg."""
+    out = {}
+    n = min([len(combined)] + [len(p) for p in parts])
+    for ch in channels:
+        col = f"{ch}_rad"
+        total = sum(p[col].to_numpy()[:n] for p in parts)
+        out[ch] = max_abs_deg(combined[col].to_numpy()[:n] - total)
+    return out
+
+
+def damping_from_peaks(time_s: Sequence[float], y: Sequence[float], min_peaks: int = 3) -> tuple[float, float]:
+    """Damping ratio and damped frequency (rad/s) of a free oscillation, from the decay of its successive maxima.
+
+    The final value is subtracted first; raises :class:`UserInputError` when fewer than ``min_peaks`` peaks stand out.
+    """
+    t = np.asarray(time_s, dtype=float)
+    v = np.asarray(y, dtype=float) - float(np.asarray(y)[-1])
+    idx, _ = signal.find_peaks(v, height=1e-3 * float(np.max(np.abs(v)) or 1.0))
+    if len(idx) < min_peaks:
+        raise UserInputError(f"only {len(idx)} peaks in the signal; need {min_peaks} to estimate damping")
+    peaks = v[idx]
+    delta = float(np.mean(np.log(peaks[:-1] / peaks[1:])))
+    zeta = delta / math.sqrt(4.0 * math.pi ** 2 + delta ** 2)
+    wd = 2.0 * math.pi / float(np.mean(np.diff(t[idx])))
+    return zeta, wd

@@ -1,0 +1,1 @@
+"""Run folders: logs and summaries (:mod:`~autopilot.output.logs`) and plots (:mod:`~autopilot.output.plots`)."""

@@ -1,0 +1,68 @@
+"""PNG plots laid out like the paper's Figs. 2 and 3 (gamma, psi, phi, alpha, beta, q, r, controls).
+
+Plotting computes nothing: every curve is a column of the log (degree columns from
+:func:`autopilot.output.logs.with_degrees`; reference responses as ``gamma_ref_deg``/``psi_ref_deg`` if present).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
+    ("gamma", ("gamma_deg", "gamma_cmd_deg", "gamma_ref_deg"), "deg"),
+    ("psi", ("psi_deg", "psi_cmd_deg", "psi_ref_deg"), "deg"),
+    ("phi", ("phi_deg",), "deg"),
+    ("alpha", ("alpha_deg",), "deg"),
+    ("beta", ("beta_deg",), "deg"),
+    ("q", ("q_deg_s",), "deg/s"),
+    ("r", ("r_deg_s",), "deg/s"),
+    ("controls", ("elevator_deg", "aileron_deg", "rudder_deg"), "deg"),
+)
+"""Panel title, columns drawn (those present), unit."""
+
+STYLES = {"_cmd_deg": dict(ls="--", lw=1.0), "_ref_deg": dict(ls=":", lw=1.2)}
+
+
+def plot_figure(log: pd.DataFrame, path: str | Path, title: str) -> Path:
+    """Draw the eight panels of :data:`PANELS` from ``log`` (with degree columns) into ``path`` (PNG)."""
+    fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
+    for ax, (name, cols, unit) in zip(axes.T.flat, PANELS):
+        for col in cols:
+            if col in log.columns:
+                style = next((v for k, v in STYLES.items() if col.endswith(k)), dict(lw=1.4))
+                ax.plot(log["time_s"], log[col], label=col, **style)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(True, alpha=0.3)
+        if len(cols) > 1:
+            ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_deviation(log: pd.DataFrame, path: str | Path, title: str) -> Path:
+    """gamma - gamma_ref and psi - psi_ref (columns ``gamma_dev_deg``, ``psi_dev_deg``): the decoupling error."""
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for a, col in zip(ax, ("gamma_dev_deg", "psi_dev_deg")):
+        if col in log.columns:
+            a.plot(log["time_s"], log[col])
+        a.set_ylabel(f"{col} [deg]")
+        a.grid(True, alpha=0.3)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
