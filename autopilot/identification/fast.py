@@ -1,0 +1,143 @@
+"""Fast linearization by central differences over the states the paper needs (about 30 FDM evaluations).
+
+Each evaluation places the aircraft at a perturbed state through JSBSim's initial condition (``ic/*`` and
+``run_ic()``, about 20-40 us), then runs the models a few times with integration suspended (dt = 0, the state does
+not move) so that ``aero/alphadot-rad_sec`` -- which JSBSim computes from the previous frame's accelerations --
+settles at the alpha_dot of the perturbed state (the ``Cm_alphadot`` terms of the c172p, 737, T38 are then folded
+in consistently). On f16, c172p, 737 and T38 at their reference conditions the result agrees with
+``FGLinearization`` to better than 1 % in every derivative the paper uses; the c172p phugoid differs by a few
+percent because its propeller RPM is frozen here and a state there.
+
+The perturbations are made in initial-condition coordinates (body velocities, Euler angles, body rates,
+altitude); the state actually reached is read back and ``A = dF dX^-1`` is solved from the central differences,
+so couplings inside JSBSim's initial-condition setters do not bias A. Control columns perturb each
+``fcs/*-cmd-norm`` with the trim flag set (rate limiters pass the input through), as ``FGLinearization`` does.
+
+States ``Vt Alpha Theta Q Beta Phi P R Alt`` (ft/s, rad, rad, rad/s, rad, rad, rad/s, rad/s, ft); engine states
+(the c172p propeller RPM) are frozen, heading and position are left out (neutral).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.host.jsbsim_adapter import FDM, Linearization
+
+X_NAMES: tuple[str, ...] = ("Vt", "Alpha", "Theta", "Q", "Beta", "Phi", "P", "R", "Alt")
+X_UNITS: tuple[str, ...] = ("ft/s", "rad", "rad", "rad/s", "rad", "rad", "rad/s", "rad/s", "ft")
+U_NAMES: tuple[str, ...] = ("ThtlCmd", "DaCmd", "DeCmd", "DrCmd")
+
+_IC = ("ic/u-fps", "ic/v-fps", "ic/w-fps", "ic/theta-rad", "ic/phi-rad", "ic/p-rad_sec", "ic/q-rad_sec",
+       "ic/r-rad_sec", "ic/h-sl-ft")
+_READ = ("velocities/u-aero-fps", "velocities/v-aero-fps", "velocities/w-aero-fps", "attitude/theta-rad",
+         "attitude/phi-rad", "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+         "position/h-sl-ft", "accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2",
+         "accelerations/wdot-ft_sec2", "accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2",
+         "accelerations/rdot-rad_sec2", "velocities/h-dot-fps", "attitude/psi-rad")
+
+
+class _Evaluator:
+    def __init__(self, fdm: FDM, n_iter: int):
+        self.fdm = fdm
+        self.raw = fdm.raw
+        self.n_iter = n_iter
+        self.ic = [fdm.node(p) for p in _IC]
+        self.rd = [fdm.node(p) for p in _READ]
+        self.psi_ic = fdm.node("ic/psi-true-rad")
+
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        u, v, w, th, ph, p, q, r, h, ud, vd, wd, pd, qd, rd, hd, _ = (n.get_double_value() for n in self.rd)
+        vt = math.sqrt(u * u + v * v + w * w)
+        uw2 = u * u + w * w
+        vtd = (u * ud + v * vd + w * wd) / vt
+        x = np.array([vt, math.atan2(w, u), th, q, math.asin(v / vt), ph, p, r, h])
+        f = np.array([vtd, (u * wd - w * ud) / uw2, q * math.cos(ph) - r * math.sin(ph), qd,
+                      (vt * vd - v * vtd) / (vt * math.sqrt(uw2)),
+                      p + math.tan(th) * (q * math.sin(ph) + r * math.cos(ph)), pd, rd, hd])
+        return x, f
+
+    def settle(self) -> None:
+        run = self.raw.run
+        for _ in range(self.n_iter):
+            run()
+
+    def at_ic(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # Euler angles first, then body velocities (JSBSim's setters of one hold the other).
+        order = (3, 4, 0, 1, 2, 5, 6, 7, 8)
+        for i in order:
+            self.ic[i].set_double_value(float(c[i]))
+        self.raw.run_ic()
+        self.raw.suspend_integration()
+        self.settle()
+        return self.read()
+
+
+def linearize_central(fdm: FDM, dv_fps: float = 0.5, dangle_rad: float = 1e-3, drate_rad_s: float = 1e-3,
+                      dh_ft: float = 20.0, du_norm: float = 0.01, n_iter: int = 3) -> Linearization:
+    """A and B by central differences at the current trimmed state of ``fdm`` (see the module docstring).
+
+    Parameters
+    ----------
+    dv_fps, dangle_rad, drate_rad_s, dh_ft, du_norm : float
+        Half-steps of the central differences: body velocity (ft/s), attitude (rad), body rate (rad/s),
+        altitude (ft), commands (normalized).
+    n_iter : int
+        Model runs per evaluation (dt = 0) for the alpha_dot fixed point (3 converges to ~1e-7 on the c172p).
+
+    Returns
+    -------
+    Linearization
+        ``x_names`` :data:`X_NAMES`, ``u_names`` :data:`U_NAMES` (inputs per unit command). The FDM is put back
+        at the trim state, with its commands, dt and integration restored.
+    """
+    raw = fdm.raw
+    ev = _Evaluator(fdm, n_iter)
+    s = fdm.state()
+    psi = fdm.get("attitude/psi-rad")
+    u0, v0, w0 = (fdm.get(p) for p in ("velocities/u-aero-fps", "velocities/v-aero-fps", "velocities/w-aero-fps"))
+    c0 = np.array([u0, v0, w0, s.theta_rad, s.phi_rad, s.p_rad_s, s.q_rad_s, s.r_rad_s, s.h_ft])
+    ev.psi_ic.set_double_value(psi)
+    steps = np.array([dv_fps] * 3 + [dangle_rad] * 2 + [drate_rad_s] * 3 + [dh_ft])
+    n = len(X_NAMES)
+    dX = np.zeros((n, n))
+    dF = np.zeros((n, n))
+    try:
+        for j in range(n):
+            cp = c0.copy()
+            cp[j] += steps[j]
+            xp, fp = ev.at_ic(cp)
+            cp[j] -= 2 * steps[j]
+            xm, fm = ev.at_ic(cp)
+            dX[:, j] = xp - xm
+            dF[:, j] = fp - fm
+        A = np.linalg.solve(dX.T, dF.T).T  # dF = A dX
+        # inputs: back at trim, perturb each command with the trim flag set (actuators pass through)
+        ev.at_ic(c0)
+        cmds = [fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)]
+        groups = {"ThtlCmd": cmds, "DaCmd": [fdm.node(fdm.config.surfaces["aileron"].command)],
+                  "DeCmd": [fdm.node(fdm.config.surfaces["elevator"].command)],
+                  "DrCmd": [fdm.node(fdm.config.surfaces["rudder"].command)]}
+        B = np.zeros((n, len(U_NAMES)))
+        raw.set_trim_status(True)
+        try:
+            for j, name in enumerate(U_NAMES):
+                nodes = groups[name]
+                base = [nd.get_double_value() for nd in nodes]
+                fs = []
+                for sign in (1.0, -1.0):
+                    for nd, b in zip(nodes, base):
+                        nd.set_double_value(b + sign * du_norm)
+                    ev.settle()
+                    fs.append(ev.read()[1])
+                for nd, b in zip(nodes, base):
+                    nd.set_double_value(b)
+                B[:, j] = (fs[0] - fs[1]) / (2 * du_norm)
+        finally:
+            raw.set_trim_status(False)
+    finally:
+        ev.at_ic(c0)
+        fdm.set_dt(fdm.dt_s)
+    return Linearization(A=A, B=B, x_names=X_NAMES, u_names=U_NAMES, x_units=X_UNITS,
+                         u_units=("norm",) * len(U_NAMES))
