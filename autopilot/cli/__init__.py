@@ -15,6 +15,7 @@ from autopilot.errors import UserInputError
 
 COMMANDS: tuple[str, ...] = (
     "analyze",
+    "paper",
 )
 """Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
 

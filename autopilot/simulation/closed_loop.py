@@ -120,6 +120,7 @@ def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = D
     x = tuple(plant.initial_state()) + autopilot.initial_state() if initial_state is None else tuple(initial_state)
     if len(x) != len(names):
         raise UserInputError(f"initial state has {len(x)} entries; expected {len(names)}: {', '.join(names)}")
+    out_cols = tuple((c, f_) for c, f_ in OUTPUT_COLUMNS if c not in names)  # w1 is controller state for Eq. 29
     steps = int(round(profile.duration_s / dt_s))
     rows: list[tuple] = []
     reason = "completed"
@@ -135,7 +136,7 @@ def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = D
             reason, completed = exc.reason, False
             break
         q_w = plant.snapshot(x[:n_p], out.elevator_rad).q_w_rad_s
-        rows.append((t,) + x + (q_w, gcmd(t), pcmd(t)) + tuple(getattr(out, f_) for _c, f_ in OUTPUT_COLUMNS))
+        rows.append((t,) + x + (q_w, gcmd(t), pcmd(t)) + tuple(getattr(out, f_) for _c, f_ in out_cols))
         if k == steps:
             break
         bad = _check(names, x_next)
@@ -144,7 +145,7 @@ def simulate(plant, autopilot: PaperAutopilot, profile: Profile, dt_s: float = D
             break
         x = x_next
     cols = (("time_s",) + names + ("q_w_meas_rad_s", "gamma_cmd_rad", "psi_cmd_rad")
-            + tuple(c for c, _f in OUTPUT_COLUMNS))
+            + tuple(c for c, _f in out_cols))
     log = pd.DataFrame(rows, columns=list(cols))
     if "q_w_rad_s" not in log.columns:
         log = log.rename(columns={"q_w_meas_rad_s": "q_w_rad_s"})
