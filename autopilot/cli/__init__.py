@@ -16,6 +16,7 @@ from autopilot.errors import UserInputError
 COMMANDS: tuple[str, ...] = (
     "analyze",
     "paper",
+    "identify",
 )
 """Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
 

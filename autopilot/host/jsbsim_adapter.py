@@ -407,8 +407,13 @@ class FDM:
             if hint:
                 good = self.trimmable_speeds(altitude_ft, gamma_deg)
                 scan = ", ".join(f"{v:g}" for v in self.config.trim_scan_kcas)
-                msg += (f"; speeds that trim at {altitude_ft:g} ft: {', '.join(f'{v:g}' for v in good)} KCAS"
-                        if good else f"; none of {scan} KCAS trims at {altitude_ft:g} ft (try a lower altitude)")
+                if good:
+                    msg += f"; speeds that trim at {altitude_ft:g} ft: {', '.join(f'{v:g}' for v in good)} KCAS"
+                else:
+                    lower = self.trimmable_altitudes(speed_kcas, altitude_ft, gamma_deg)
+                    msg += (f"; none of {scan} KCAS trims at {altitude_ft:g} ft"
+                            + (f"; {speed_kcas:g} KCAS trims at {', '.join(f'{h:g}' for h in lower)} ft"
+                               if lower else ""))
             raise TrimError(msg)
         self.set_dt(self.dt_s)
         return self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
@@ -420,6 +425,17 @@ class FDM:
             self._set_ic(altitude_ft, v, gamma_deg, 0.0, 0.0)
             if self._try_trim(1):
                 good.append(v)
+        return tuple(good)
+
+    def trimmable_altitudes(self, speed_kcas: float, altitude_ft: float, gamma_deg: float = 0.0) -> tuple[float, ...]:
+        """Altitudes (ft) of a short scan below ``altitude_ft`` (3/4, 1/2, 1/4 of it, and 1000 ft) that trim."""
+        good = []
+        for h in sorted({round(altitude_ft * f, -2) for f in (0.75, 0.5, 0.25)} | {1000.0}, reverse=True):
+            if h >= altitude_ft:
+                continue
+            self._set_ic(h, speed_kcas, gamma_deg, 0.0, 0.0)
+            if self._try_trim(1):
+                good.append(h)
         return tuple(good)
 
     def trim_point(self, altitude_ft: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
