@@ -81,7 +81,10 @@ def run(args: argparse.Namespace) -> int:
           f"ideal constants: {p0.ideal.rudder_form if p0.ideal else 'undefined'} rudder form")
     print(format_table(result.points))
     if args.out:
-        path = write_points(args.out, result.points, result.failed)
+        cmd = (f"autopilot identify --aircraft {args.aircraft} --altitude-ft {args.altitude_ft} "
+               f"--speed-kcas {args.speed_kcas} --gamma-deg {args.gamma_deg:g} --method {args.method}"
+               + (f" --variant {args.variant}" if args.variant else "") + f" --out {args.out}")
+        path = write_points(args.out, result.points, result.failed, header={"generated_by": cmd})
         print(f"wrote {len(result.points)} point(s) to {path}" +
               (f" ({len(result.failed)} skipped)" if result.failed else ""))
     return 0
