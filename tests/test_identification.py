@@ -206,7 +206,8 @@ def test_statespace_export(points):
     control = pytest.importorskip("control")
     ss = points["f16"].to_statespace()
     assert ss.nstates == 6
-    assert ss.state_labels[0] == "alpha_rad" if hasattr(ss, "state_labels") else True
+    assert list(ss.state_labels) == ["alpha_rad", "q_rad_s", "beta_rad", "p_rad_s", "r_rad_s", "phi_rad"]
+    assert list(ss.input_labels) == ["de_rad", "da_rad", "dr_rad"]
     full = points["f16"].to_statespace(full=True)
     assert np.allclose(np.sort_complex(control.poles(full)), np.sort_complex(points["f16"].eigenvalues))
 
@@ -278,3 +279,11 @@ def test_grid_value_parser():
     assert parse_values("240:360:60", "--speed-kcas") == [240.0, 300.0, 360.0]
     assert parse_values("5000,15000", "--altitude-ft") == [5000.0, 15000.0]
     assert math.isclose(parse_values("1e4", "--altitude-ft")[0], 10000.0)
+
+
+def test_trust_warnings(points):
+    """A point says when it cannot be trusted as the paper's model (measured on jsbsim 1.3.3)."""
+    assert any("aileron surface gain kinks" in w for w in points["T38"].warnings)  # -1/+0.75 range at 0
+    assert any("q coefficient 0.932" in w for w in points["f16"].warnings)
+    assert any("spiral mode is unstable" in w for w in points["f16"].warnings)
+    assert points["737"].warnings == ()

@@ -480,8 +480,14 @@ class FDM:
         the FCS once with integration suspended and the trim flag set (so rate limiters pass the input through).
         The state is not advanced; commands are restored afterwards.
         """
+        plus, minus = self.surface_gains_one_sided(delta_norm)
+        return {a: 0.5 * (plus[a] + minus[a]) for a in plus}
+
+    def surface_gains_one_sided(self, delta_norm: float = 0.01) -> tuple[dict[str, float], dict[str, float]]:
+        """Forward and backward surface gains at trim (they differ at a kink, e.g. c172p or T38 near zero)."""
         f = self._fdm
-        out: dict[str, float] = {}
+        plus: dict[str, float] = {}
+        minus: dict[str, float] = {}
         f.suspend_integration()
         f.set_trim_status(True)
         try:
@@ -497,8 +503,10 @@ class FDM:
                     vals.append(pos.get_double_value())
                 cmd.set_double_value(c0)
                 f.run()
-                out[axis] = (vals[0] - vals[1]) / (2.0 * delta_norm)
+                p0 = pos.get_double_value()
+                plus[axis] = (vals[0] - p0) / delta_norm
+                minus[axis] = (p0 - vals[1]) / delta_norm
         finally:
             f.set_trim_status(False)
             self.set_dt(self.dt_s)
-        return out
+        return plus, minus

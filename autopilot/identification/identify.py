@@ -66,6 +66,10 @@ class IdentifiedPoint:
         All eigenvalues of A.
     bypassed : dict
         FCS elements removed by the variant (``feedback``, ``replaced``) and kept.
+    notes : tuple of str
+        The aircraft configuration's notes.
+    warnings : tuple of str
+        Where this point's numbers should not be trusted as the paper's model (see :func:`trust_warnings`).
     elapsed_s : float
         Wall time of trim + linearization + mapping.
     """
@@ -88,6 +92,7 @@ class IdentifiedPoint:
     eigenvalues: tuple[complex, ...]
     bypassed: dict[str, list[str]] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
     elapsed_s: float = 0.0
 
     def to_statespace(self, full: bool = False) -> Any:
@@ -112,6 +117,44 @@ class IdentifiedPoint:
         return control.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), states=list(x), inputs=list(u),
                           outputs=list(x), name=f"{self.aircraft}-{self.trim.altitude_ft:.0f}ft-"
                                                f"{self.trim.speed_kcas:.0f}kcas")
+
+
+def trust_warnings(mapped: Mapped, lin: Linearization, trim: TrimPoint, g_plus: dict[str, float],
+                   g_minus: dict[str, float], modes: dict[str, list[complex]]) -> tuple[str, ...]:
+    """Reasons not to trust a point as the paper's model: one line each.
+
+    * the surface gain differs by more than 2 % either side of the trim deflection (a kink: c172p, T38 near 0);
+    * a trim command within 0.05 of its +-1 limit;
+    * the alpha row's q coefficient differs from the paper's 1 by more than 3 %;
+    * the aileron or rudder moves alpha/q (or the elevator p/r) by more than 2 % of the primary effect, a coupling
+      the paper's model does not have (the f16 flaperons: aileron changes lift);
+    * an unstable mode.
+    """
+    out: list[str] = []
+    for a in g_plus:
+        gp, gm = g_plus[a], g_minus[a]
+        if abs(gp - gm) > 0.02 * max(abs(gp), abs(gm)):
+            out.append(f"{a} surface gain kinks at trim: {gp:.4g} above, {gm:.4g} below per unit command")
+    for path, v in trim.commands_norm.items():
+        if "throttle" not in path and abs(v) > 0.95:
+            out.append(f"{path} = {v:.3f} at trim, near its limit")
+    if abs(mapped.alpha_q_coefficient - 1.0) > 0.03:
+        out.append(f"alpha row q coefficient {mapped.alpha_q_coefficient:.3f} (the paper's A1b assumes 1)")
+    B, xn, un = lin.B, lin.x_names, lin.u_names
+
+    def b(r: str, c: str) -> float:
+        return float(B[xn.index(r), un.index(c)])
+    for c, prim, others in (("DaCmd", ("P", "P"), ("Q",)), ("DrCmd", ("R", "R"), ("Q",)),
+                            ("DeCmd", ("Q", "Q"), ("P", "R"))):
+        ref = abs(b(prim[0], c))
+        for r in others:
+            if ref > 0 and abs(b(r, c)) > 0.02 * ref:
+                out.append(f"{c} moves {r} by {abs(b(r, c)) / ref:.1%} of its effect on {prim[0]} "
+                           "(a coupling the paper's model leaves out)")
+    for k, zs in modes.items():
+        if any(z.real > 1e-6 for z in zs):
+            out.append(f"{k} mode is unstable (eigenvalue {zs[0].real:.4g}{zs[0].imag:+.4g}j 1/s)")
+    return tuple(out)
 
 
 def ideal_constants(d: Derivatives) -> tuple[IdealConstants | None, str]:
@@ -158,7 +201,8 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
     fdm = aircraft if isinstance(aircraft, FDM) else FDM(aircraft, variant=variant)
     t0 = time.perf_counter()
     trim = fdm.trim(altitude_ft, speed_kcas, gamma_deg)
-    gains = fdm.surface_gains()
+    g_plus, g_minus = fdm.surface_gains_one_sided()
+    gains = {a: 0.5 * (g_plus[a] + g_minus[a]) for a in g_plus}
     control_unit = "rad"
     if any(fdm.config.surfaces[a].position_rad is None for a in ("elevator", "aileron", "rudder")):
         control_unit = "cmd-norm"
@@ -178,12 +222,13 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
                 "replaced": list(meta.get("bypassed_replaced", [])), "kept": list(meta.get("kept", []))}
     modes = name_modes(lin.A, lin.x_names)
     eig = tuple(complex(z) for z in np.linalg.eigvals(lin.A))
+    warnings = trust_warnings(mapped, lin, trim, g_plus, g_minus, modes)
     return IdentifiedPoint(aircraft=fdm.name, variant=fdm.variant, jsbsim_version=JSBSIM_VERSION, method=method,
                            trim=trim, derivatives=mapped.derivatives, per_cmd_norm=mapped.per_cmd_norm,
                            surface_gains=dict(gains), control_unit=control_unit, ideal=ideal, ideal_note=note,
                            alpha_q_coefficient=mapped.alpha_q_coefficient,
                            beta_phi_coefficient=mapped.beta_phi_coefficient, linearization=lin, modes=modes,
-                           eigenvalues=eig, bypassed=bypassed, notes=fdm.config.notes,
+                           eigenvalues=eig, bypassed=bypassed, notes=fdm.config.notes, warnings=warnings,
                            elapsed_s=time.perf_counter() - t0)
 
 

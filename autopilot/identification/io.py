@@ -79,6 +79,7 @@ def point_record(p: IdentifiedPoint) -> dict[str, Any]:
         "fcs": {"bypassed_feedback": p.bypassed.get("feedback", []),
                 "bypassed_replaced": p.bypassed.get("replaced", []), "kept": p.bypassed.get("kept", [])},
         "notes": list(p.notes),
+        "warnings": list(p.warnings),
     }
 
 
