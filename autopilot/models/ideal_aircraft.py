@@ -71,3 +71,36 @@ def outer_loop_system(extended: bool = True) -> NonlinearSystem:
     if not extended:
         return base
     return base.dynamic_extension({w1: w3}, position="append", after={w1: q_w}, name="outer loop (Eq. 24)")
+
+
+def direct_system() -> NonlinearSystem:
+    """The ideal aircraft without Z_de in the inversion: gamma and psi from delta_e and delta_a in one step.
+
+    States [q_w, q, p, phi, gamma, psi] (rad/s, rad/s, rad/s, rad, rad, rad), inputs [delta_e, delta_a] (rad of
+    surface, perturbations from trim), outputs y = [gamma, psi].
+
+    Eq. 16 with the elevator's direct lift ``-Z_de de_dot`` dropped from the q_w row (Z_de is then a model error the
+    outer integral action absorbs), so the elevator reaches q_w only through the pitching moment::
+
+        q_w_dot   = Z_alpha (q - q_w) + (g/V0) p sin(phi)
+        q_dot     = Mbar_q q + Mbar_qw q_w + Mbar_phi (cos(phi) - 1) + Mbar_de delta_e
+        p_dot     = Lbar_p p + Lbar_phi sin(phi) + Lbar_da delta_a
+        phi_dot   = p
+        gamma_dot = q_w cos(phi) - (g/V0) sin^2(phi)                      (Eq. 17 / A9)
+        psi_dot   = q_w sin(phi) + (g/V0) sin(phi) cos(phi)
+
+    Theorem 1 (derived by the engine, pinned in ``tests/test_direct_law.py``): d = (2, 2), so
+    ``sum(1 + d_i) = 6 = n`` and no zero dynamics are left (the paper's Conclusions criterion), and
+    ``det D = Lbar_da Mbar_de Z_alpha (q_w + (g/V0) cos(phi))``: singular only at zero g, like Eq. 27.
+    The right-half-plane zero of the exact elevator -> q_w map (tail-aft aircraft, Z_de < 0) is never inverted.
+    """
+    f = sp.Matrix([Z_alpha * (q - q_w) + g_over_V * p * sp.sin(phi),
+                   Mbar_q * q + Mbar_qw * q_w + Mbar_phi * (sp.cos(phi) - 1),
+                   Lbar_p * p + Lbar_phi * sp.sin(phi),
+                   p,
+                   gamma_dot_expr(),
+                   psi_dot_expr()])
+    B = sp.Matrix([[0, 0], [Mbar_de, 0], [0, Lbar_da], [0, 0], [0, 0], [0, 0]])
+    params = tuple(s for s in INNER_PARAMS if s is not Z_de)
+    return NonlinearSystem([q_w, q, p, phi, gamma, psi], [delta_e, delta_a], f, B, [gamma, psi],
+                           params=params, name="ideal aircraft, Z_de out of the inversion")
