@@ -104,17 +104,22 @@ def superposition_dev_deg(combined: pd.DataFrame, parts: Sequence[pd.DataFrame],
 
 
 def damping_from_peaks(time_s: Sequence[float], y: Sequence[float], min_peaks: int = 3) -> tuple[float, float]:
-    """Damping ratio and damped frequency (rad/s) of a free oscillation, from the decay of its successive maxima.
+    """Damping ratio and damped frequency (rad/s) of a free oscillation about an unknown (constant) level.
 
-    The final value is subtracted first; raises :class:`UserInputError` when fewer than ``min_peaks`` peaks stand out.
+    Uses the successive extrema: the swings between neighbouring maxima and minima, ``A_k = |e_{k+1} - e_k|``, decay
+    by ``exp(-zeta wn T/2)`` per half period whatever the level, so ``delta = 2 mean(ln(A_k / A_{k+1}))`` and
+    ``zeta = delta / sqrt(4 pi^2 + delta^2)``. Raises :class:`UserInputError` with fewer than ``min_peaks`` maxima.
     """
     t = np.asarray(time_s, dtype=float)
-    v = np.asarray(y, dtype=float) - float(np.asarray(y)[-1])
-    idx, _ = signal.find_peaks(v, height=1e-3 * float(np.max(np.abs(v)) or 1.0))
-    if len(idx) < min_peaks:
-        raise UserInputError(f"only {len(idx)} peaks in the signal; need {min_peaks} to estimate damping")
-    peaks = v[idx]
-    delta = float(np.mean(np.log(peaks[:-1] / peaks[1:])))
+    v = np.asarray(y, dtype=float)
+    scale = float(np.ptp(v)) or 1.0
+    hi, _ = signal.find_peaks(v, prominence=1e-4 * scale)
+    lo, _ = signal.find_peaks(-v, prominence=1e-4 * scale)
+    if len(hi) < min_peaks:
+        raise UserInputError(f"only {len(hi)} peaks in the signal; need {min_peaks} to estimate damping")
+    ext = np.sort(np.concatenate([hi, lo]))
+    swings = np.abs(np.diff(v[ext]))
+    delta = 2.0 * float(np.mean(np.log(swings[:-1] / swings[1:])))
     zeta = delta / math.sqrt(4.0 * math.pi ** 2 + delta ** 2)
-    wd = 2.0 * math.pi / float(np.mean(np.diff(t[idx])))
+    wd = 2.0 * math.pi / float(np.mean(np.diff(t[hi])))
     return zeta, wd
