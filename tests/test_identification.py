@@ -233,18 +233,22 @@ def cli(monkeypatch):
     return frame.main
 
 
-def test_cli_single_point_writes_a_loadable_file(cli, tmp_path, capsys):
+@pytest.mark.parametrize("method", ["fglinearization", "central"])
+def test_cli_single_point_writes_a_loadable_file(cli, tmp_path, capfd, method):
     out = tmp_path / "f16.toml"
-    rc = cli(["identify", "--aircraft", "f16", "--altitude-ft", "10000", "--speed-kcas", "400", "--out", str(out)])
+    rc = cli(["identify", "--aircraft", "f16", "--altitude-ft", "10000", "--speed-kcas", "400", "--out", str(out),
+              "--method", method])
     assert rc == 0
-    text = capsys.readouterr().out
-    assert "Z_alpha" in text and "JSBSim" not in text  # clean table, no banner
+    cap = capfd.readouterr()  # file-descriptor level: JSBSim's C++ banners would show here
+    assert "Z_alpha" in cap.out and "JSBSim" not in cap.out and cap.err == ""
     assert Derivatives.load(out).Z_alpha == pytest.approx(1.151, abs=1e-3)
 
 
-def test_cli_untrimmable_point_is_exit_2_one_line(cli, capsys):
+def test_cli_untrimmable_point_is_exit_2_one_line(cli, capfd):
     rc = cli(["identify", "--aircraft", "c172p", "--altitude-ft", "13000", "--speed-kcas", "100"])
-    err = capsys.readouterr().err
+    cap = capfd.readouterr()
+    err = cap.err
+    assert cap.out == ""
     assert rc == 2 and err.count("\n") == 1 and "13000 ft" in err and "trims at" in err and "Traceback" not in err
 
 

@@ -6,8 +6,9 @@ when the aircraft loads, and read through cached ``FGPropertyNode`` handles.
 
 Facts this module relies on (``../shared/JSBSIM-NOTES.md``, measured on jsbsim 1.3.3):
 
-* JSBSim's C++ side prints banners straight to file descriptor 1: :func:`quiet_stdout` redirects it around model
-  loading and trim, on top of ``set_debug_level(0)``.
+* JSBSim prints banners and trim messages (through its Python logger, i.e. ``sys.stdout``, on 1.3.3; straight to
+  file descriptor 1 on older builds): :func:`quiet_stdout` silences both around model loading, trim and
+  linearization, on top of ``set_debug_level(0)``.
 * Trim recipe: set ``ic/*``, start the engines, raise the gear, ``run_ic()``, ``do_trim(1)`` (full) or
   ``do_trim(5)`` (steady turn, with ``ic/phi-deg``). Failure raises ``jsbsim.TrimFailureError``.
 * ``FGLinearization`` leaves dt = 0 and integration suspended: :meth:`FDM.linearize` restores both.
@@ -16,6 +17,8 @@ Facts this module relies on (``../shared/JSBSIM-NOTES.md``, measured on jsbsim 1
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import io
 import math
 import os
 import sys
@@ -49,26 +52,49 @@ def package_aircraft_names() -> tuple[str, ...]:
     return _variants.package_aircraft_names(jsbsim_root_dir())
 
 
+try:
+    _LIBC = ctypes.CDLL(None)
+except OSError:  # pragma: no cover - no C library to flush
+    _LIBC = None
+
+
+def _flush_c_stdio() -> None:
+    """``fflush(NULL)``: JSBSim's ``std::cout`` goes through C stdio, fully buffered when fd 1 is a file or pipe."""
+    if _LIBC is not None:
+        _LIBC.fflush(None)
+
+
 @contextlib.contextmanager
 def quiet_stdout() -> Iterator[None]:
-    """Redirect file descriptor 1 to /dev/null (JSBSim's C++ banners bypass ``sys.stdout``)."""
+    """Silence JSBSim's banners and messages: both Python's ``sys.stdout`` and file descriptor 1.
+
+    Measured on jsbsim 1.3.3: its messages (banner, "Sorry, udot doesn't appear to be trimmable") go through the
+    Python module's default logger, i.e. ``sys.stdout``, which is swapped for a discarding buffer here; any text
+    written by C/C++ straight to fd 1 goes to /dev/null (C stdio buffers are flushed before fd 1 is restored).
+    """
+    saved_py = sys.stdout
     try:
-        sys.stdout.flush()
+        saved_py.flush()
     except (AttributeError, ValueError):
         pass
+    sys.stdout = io.StringIO()
     try:
         saved = os.dup(1)
     except OSError:  # no fd 1 (embedded interpreter)
-        yield
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
+        saved = None
+    devnull = os.open(os.devnull, os.O_WRONLY) if saved is not None else None
+    _flush_c_stdio()
     try:
-        os.dup2(devnull, 1)
+        if devnull is not None:
+            os.dup2(devnull, 1)
         yield
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
+        _flush_c_stdio()
+        sys.stdout = saved_py
+        if saved is not None and devnull is not None:
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.close(devnull)
 
 
 def resolve_config(aircraft: str) -> AircraftConfig:

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from autopilot.host.jsbsim_adapter import FDM, Linearization
+from autopilot.host.jsbsim_adapter import FDM, Linearization, quiet_stdout
 
 X_NAMES: tuple[str, ...] = ("Vt", "Alpha", "Theta", "Q", "Beta", "Phi", "P", "R", "Alt")
 X_UNITS: tuple[str, ...] = ("ft/s", "rad", "rad", "rad/s", "rad", "rad", "rad/s", "rad/s", "ft")
@@ -92,6 +92,12 @@ def linearize_central(fdm: FDM, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
         ``x_names`` :data:`X_NAMES`, ``u_names`` :data:`U_NAMES` (inputs per unit command). The FDM is put back
         at the trim state, with its commands, dt and integration restored.
     """
+    with quiet_stdout():
+        return _linearize_central(fdm, dv_fps, dangle_rad, drate_rad_s, dh_ft, du_norm, n_iter)
+
+
+def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: float, dh_ft: float,
+                       du_norm: float, n_iter: int) -> Linearization:
     raw = fdm.raw
     ev = _Evaluator(fdm, n_iter)
     s = fdm.state()
