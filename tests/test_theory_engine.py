@@ -60,9 +60,9 @@ def test_output_never_reached_is_reported_not_looped():
 @st.composite
 def nonlinear_systems(draw):
     """Relative degrees (1, 0) with one stable internal state; D(x) nonsingular for every x by construction."""
-    c = st.integers(-5, 5).map(lambda k: k / 10)  # tenths keep sympy's simplification fast
+    c = st.floats(-0.5, 0.5)
     a1, a2, a3, a4, a5, c1, c2, b2 = (draw(c) for _ in range(8))
-    b1 = draw(st.integers(0, 5).map(lambda k: k / 10))
+    b1 = draw(st.floats(0.0, 0.5))
     x1, x2, x3, x4 = sp.symbols("x1 x2 x3 x4")
     u1, u2 = sp.symbols("u1 u2")
     f = [x2 + a1 * sp.sin(x4), a2 * sp.sin(x1) + a3 * x2 * x4, a4 * x1 * x2, -x4 + a5 * x1 * x3]
@@ -179,3 +179,12 @@ def test_bad_input_errors_name_the_item():
         sysm.decoupling().control_law(poles=[[-1, -2, -3]])
     ok = law.bind({"k": 1.0})
     assert len(ok((0.1, 0.2), (0.0,))) == 1
+
+
+def test_is_zero_probe_then_simplify():
+    from autopilot.theory.decoupling import is_zero
+    x, y = sp.symbols("x y")
+    assert is_zero(sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1)          # identically zero: decided by simplify
+    assert is_zero(sp.sin(2 * x) - 2 * sp.sin(x) * sp.cos(x))
+    assert not is_zero(x * y - 0.3)                                # nonzero at a probe
+    assert not is_zero(1e-300 * sp.cos(x))                         # tiny but not identically zero

@@ -28,10 +28,29 @@ from autopilot.theory.system import NonlinearSystem
 __all__ = ["DecouplingAnalysis", "SingularSet", "is_zero", "relative_degrees"]
 
 
+_PROBES = (0.3141, -0.2718, 0.5772, 0.1414, -0.6931, 0.4142, 0.2236, -0.1732)
+
+
 def is_zero(expr: sp.Expr) -> bool:
-    """True when ``expr`` is identically zero (after simplification)."""
+    """True when ``expr`` is identically zero.
+
+    A cheap numeric probe first (the expression evaluated at three fixed, irrational-looking points: a clearly
+    nonzero value proves it is not identically zero); only an expression that vanishes at every probe is handed to
+    ``sympy.simplify`` to decide.
+    """
     if expr == 0:
         return True
+    symbols = sorted(expr.free_symbols, key=lambda s: s.name)
+    if symbols:
+        for shift in range(3):
+            point = {s: sp.Float(_PROBES[(k + shift) % len(_PROBES)] + 0.01 * shift)
+                     for k, s in enumerate(symbols)}
+            try:
+                value = complex(expr.xreplace(point).evalf())
+            except (TypeError, ValueError, ZeroDivisionError):
+                continue
+            if abs(value) > 1e-9:
+                return False
     return sp.simplify(expr) == 0
 
 
@@ -105,8 +124,8 @@ class DecouplingAnalysis:
             d: int | None = None
             for j in range(system.n):
                 grad = _gradient_row(chain[-1], st)
-                row = (grad * B).applyfunc(sp.simplify)
-                chain.append(sp.simplify((grad * f)[0]))
+                row = grad * B
+                chain.append(sp.expand((grad * f)[0]))
                 if any(not is_zero(e) for e in row):
                     d = j
                     D_rows.append(row)
@@ -230,8 +249,8 @@ class DecouplingAnalysis:
         lines = [f"{s.name}: states {[x.name for x in s.states]}, inputs {[u.name for u in s.inputs]}, "
                  f"outputs {list(s.output_names)}",
                  f"  relative degrees d = {self.relative_degrees} (sum(1 + d_i) = {self.order}, n = {s.n})",
-                 f"  D(x) = {sp.sstr(self.D.tolist())}",
-                 f"  f*(x) = {sp.sstr(list(self.f_star))}",
+                 f"  D(x) = {sp.sstr(self.D.applyfunc(sp.simplify).tolist())}",
+                 f"  f*(x) = {sp.sstr([sp.simplify(e) for e in self.f_star])}",
                  f"  {self.singular_set.describe()}"]
         lines.append("  zero dynamics: " + (f"{s.n - self.order} internal state(s) left after decoupling"
                                             if self.has_zero_dynamics else "none (sum(1 + d_i) = n)"))
