@@ -134,6 +134,14 @@ _FIXED_PATHS: dict[str, str] = {
 }
 
 
+_IC_PATHS: tuple[str, ...] = (
+    "ic/h-sl-ft", "ic/vc-kts", "ic/gamma-deg", "ic/psi-true-deg", "ic/phi-deg", "ic/beta-deg", "ic/p-rad_sec",
+    "ic/q-rad_sec", "ic/r-rad_sec", "ic/u-fps", "ic/v-fps", "ic/w-fps", "ic/theta-rad", "ic/phi-rad",
+    "ic/psi-true-rad", "propulsion/set-running", "gear/gear-cmd-norm",
+)
+"""Initial-condition and setup properties the adapter writes (checked at load)."""
+
+
 @dataclass(frozen=True)
 class State:
     """One snapshot of the aircraft (field order = :data:`STATE_NAMES`). Angles rad, rates rad/s."""
@@ -278,7 +286,7 @@ class FDM:
         self._state_nodes = tuple(self.node(paths[n]) if paths[n] else None for n in STATE_NAMES)
         self._cmd_nodes = {axis: self.node(p) for axis, p in self._cmd_paths.items()}
         self._throttle_nodes = tuple(self.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(self.n_engines))
-        for p in self._trim_paths.values():
+        for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
         fdm.set_dt(self.dt_s)

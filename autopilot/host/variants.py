@@ -29,6 +29,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import os
 import shutil
 import tomllib
 import xml.etree.ElementTree as ET
@@ -339,13 +340,15 @@ def build_variant(config: AircraftConfig, root_dir: Path, variant: str | None = 
     meta = transform(tree.getroot(), kind, config.channels if kind == "bare" else {})
     meta.update(source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
                 base=config.base)
-    tmp = out_root.with_name(out_root.name + ".tmp")
+    tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(src_dir, tmp / config.base)  # side files (Systems/, reset*.xml) unchanged
     ET.indent(tree)
     tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
     (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
-    shutil.rmtree(out_root, ignore_errors=True)
-    tmp.rename(out_root)
+    try:
+        tmp.rename(out_root)
+    except OSError:  # another process built the same variant meanwhile: use theirs
+        shutil.rmtree(tmp, ignore_errors=True)
     return VariantInfo(config.base, out_root, meta)
 
