@@ -224,8 +224,10 @@ def write_run(run: FigureRun, out_dir: str | Path, derivatives_source: str,
     logs.write_json(config_record(run.config, derivatives_source), out, logs.CONFIG_FILE)
     deg = logs.with_degrees(run.log)
     cfg = run.config
-    tag = (f"offsets {cfg.offsets.sign} {cfg.offsets.fraction:g}, q feedback "
-           f"{'on' if cfg.autopilot.q_feedback else 'off'}, rudder {cfg.autopilot.rudder}")
+    tag = f"offsets {cfg.offsets.sign} {cfg.offsets.fraction:g}, " + (
+        "open loop (elevator and rudder at trim)" if cfg.figure == "2" else
+        f"q feedback {'on' if cfg.autopilot.q_feedback else 'off'}, rudder {cfg.autopilot.rudder}, "
+        f"outer loop {cfg.autopilot.outer}")
     plots.plot_figure(deg, out / f"fig{cfg.figure}.png", f"{FIGURE_TITLES[cfg.figure]}\n{tag}")
     if cfg.figure != "2":
         plots.plot_deviation(deg, out / f"fig{cfg.figure}-deviation.png", f"{FIGURE_TITLES[cfg.figure]}: "

@@ -70,3 +70,48 @@ def test_ideal_plant_refuses_nothing_silently():
         d = Derivatives.load(F16)
         c = d.ideal(rudder="A4")
         simulate(IdealPlant(c), PaperAutopilot(d, CFG), figure_profile("2", c.g_over_V, -3.0, 19.0))
+
+
+def test_ideal_plant_matches_the_symbolic_ideal_aircraft():
+    """The float IdealPlant (typed by hand for speed) against Eq. 18 of autopilot.models.ideal_aircraft plus Eq. 17."""
+    import sympy
+
+    from autopilot.laws.autopilot import ControlOutput
+    from autopilot.models import ideal_aircraft as ia
+
+    d = Derivatives.load(F16)
+    c = d.ideal(rudder="A4")
+    sys = ia.inner_loop_system()
+    vals = ia.param_values(c, tuple(sys.params))
+    rhs = (sys.f + sys.B * sympy.Matrix(sys.inputs)).subs(vals)
+    rng = np.random.default_rng(2)
+    plant = IdealPlant(c)
+    for _ in range(5):
+        q_w, q, p, phi, de, de_dot, da = rng.uniform(-0.5, 0.5, 7)
+        out = ControlOutput(de, da, 0.0, de_dot, 0, 0, 0, 0, False, 0, 0, ())
+        got = plant.derivatives((q_w, q, p, phi, 0.0, 0.0), out)
+        subs = dict(zip(sys.states, (q_w, q, p, phi, de))) | dict(zip(sys.inputs, (de_dot, da)))
+        want = [float(v) for v in rhs.subs(subs)]
+        names = [s.name for s in sys.states]
+        for name, value in zip(names, want):
+            if name in ("q_w", "q", "p", "phi"):
+                assert got[("q_w", "q", "p", "phi").index(name)] == pytest.approx(value, abs=1e-12)
+        g = {ia.q_w: q_w, ia.phi: phi} | {k: v for k, v in vals.items()}
+        assert got[4] == pytest.approx(float(ia.gamma_dot_expr().subs(g)), abs=1e-12)
+        assert got[5] == pytest.approx(float(ia.psi_dot_expr().subs(g)), abs=1e-12)
+
+
+def test_engine_zero_dynamics_of_the_inner_loop_is_the_q_mode():
+    """The theory engine's zero dynamics of Eq. 18 at trim: stable, s^2 - Mbar_q s - Mbar_de Z_alpha / Z_de
+    (17.87 rad/s, zeta 0.037 on the f16), the mode the q feedback damps."""
+    from autopilot.laws.inner_loop import internal_mode_damping, internal_mode_frequency
+    from autopilot.models import ideal_aircraft as ia
+
+    c = Derivatives.load(F16).ideal(rudder="A4")
+    sys = ia.inner_loop_system()
+    zd = sys.decoupling().zero_dynamics({s: 0.0 for s in sys.states}, {u: 0.0 for u in sys.inputs},
+                                        ia.param_values(c, tuple(sys.params)))
+    assert zd.verdict == "stable"
+    z = max(zd.eigenvalues, key=lambda e: complex(e).imag)
+    assert abs(z) == pytest.approx(internal_mode_frequency(c), rel=1e-9)
+    assert -z.real / abs(z) == pytest.approx(internal_mode_damping(c), rel=1e-9)
