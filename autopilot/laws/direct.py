@@ -1,0 +1,252 @@
+"""Direct flight-path law for tail-aft aircraft: gamma and psi decoupled in one step from delta_e and delta_a.
+
+Why. The paper's inner loop (Eq. 21) inverts elevator -> q_w exactly; on tail-aft aircraft (Z_de < 0) that map has
+a right-half-plane zero (zero dynamics of Eq. 18 at trim: c172p +15.1, 737 +6.8, T38 +9.8 1/s from the identified
+derivatives), so the inversion is internally unstable. Leaving the elevator's direct lift Z_de out of the model
+(:func:`autopilot.models.ideal_aircraft.direct_system`) makes q_w reach the elevator through the pitching moment:
+Theorem 1 then gives d = (2, 2) for y = [gamma, psi] with u = [delta_e, delta_a], ``sum(1 + d_i) = 6 = n`` (no zero
+dynamics: the paper's Conclusions criterion for a stable result) and
+
+    D(x) = [[Mbar_de Z_alpha cos(phi), -Lbar_da n sin(phi)],
+            [Mbar_de Z_alpha sin(phi),  Lbar_da n cos(phi)]],   det D = Lbar_da Mbar_de Z_alpha n,
+    n = q_w + (g/V0) cos(phi)                                      (zero only at zero g, as in Eq. 27).
+
+The law is Eq. 14 derived by the engine, ``u = D^-1(x) [K Q(x) - f*(x) + Lambda v]`` with the channel rows
+``K_i = -[a_i, b_i, c_i]`` and ``Lambda = diag(a_i)`` (Eq. 28 form), extended outside the engine by
+
+* a **reference model** (the smooth command prefilter) per channel, the Eq. 31 response
+  ``y_m''' + c_m y_m'' + b_m y_m' + a_m (y_m - y_c) = 0`` with its own poles (:attr:`DirectGains.reference_poles`);
+* **integral action** on ``z_i = integral of (y_m - y)``, fed through v:
+  ``v_i = y_m + (b_i y_m' + c_i y_m'' + y_m''') / a_i + (k_i / a_i) z_i``. On the model the tracking error
+  ``e = y - y_m`` then obeys ``e'''' + c_i e''' + b_i e'' + a_i e' + k_i e = 0`` (poles
+  :attr:`DirectGains.error_poles`), and a command is followed exactly along the reference response; the integrator
+  takes up what the model gets wrong (Z_de, the real rudder, inertia coupling, speed).
+
+Rates are measured (q_w = q - alpha_dot, p, q from the aircraft), not modelled. The rudder is
+:mod:`autopilot.laws.sideslip_rudder` (beta loop through N_dr with integral action) unless Eq. A4 is defined and
+well conditioned.
+
+Pole choice (:meth:`DirectGains.for_aircraft`). The error poles set how hard the law fights the model error; their
+radius is limited by what the model leaves out, chiefly the right-half-plane zero z of the exact elevator -> q_w
+map (a loop much faster than z/3 would feel it). Default: gamma error poles on a radius
+``omega_gamma = clip(z / 3, 1.5, 4)`` rad/s (no RHP zero, e.g. f16: 4), psi error poles at ``0.75 omega_gamma``;
+both in a Bessel-like pattern (real parts -0.8 ... -1, damping >= 0.6). Reference poles: gamma -3, -3 +- 3j (the
+teammates' Eq. 31 default), psi -1, -1 +- 1j (a gentle roll into a turn).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from autopilot.conventions import wrap_pi
+from autopilot.errors import UserInputError
+from autopilot.laws.autopilot import SingularityReached, Snapshot
+from autopilot.laws.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
+from autopilot.laws.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
+from autopilot.models.derivatives import Derivatives, IdealConstants
+from autopilot.theory.control_law import gains_from_poles
+
+STATE_NAMES: tuple[str, ...] = (
+    "gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2", "gamma_int_rad_s",
+    "psi_ref_rad", "psi_ref_rate_rad_s", "psi_ref_acc_rad_s2", "psi_int_rad_s",
+    "beta_int_rad_s",
+)
+"""Controller state of :class:`DirectAutopilot` (reference models, integrators)."""
+
+_PATTERN4 = (complex(-0.95, 0.35), complex(-0.95, -0.35), complex(-0.75, 0.95), complex(-0.75, -0.95))
+"""Unit-radius-ish 4-pole pattern (damping about 0.62 and 0.94) scaled by omega."""
+
+
+def _scaled(pattern: Sequence[complex], omega: float) -> tuple[complex, ...]:
+    return tuple(complex(z) * omega for z in pattern)
+
+
+@dataclass(frozen=True)
+class DirectGains:
+    """Poles of the direct law, 1/s: per channel four error poles (Eq. 15 with the integrator) and three reference
+    poles (Eq. 31)."""
+
+    gamma_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 3.0))
+    psi_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 2.25))
+    gamma_reference_poles: tuple[complex, ...] = (-3.0, complex(-3.0, 3.0), complex(-3.0, -3.0))
+    psi_reference_poles: tuple[complex, ...] = (-1.0, complex(-1.0, 1.0), complex(-1.0, -1.0))
+
+    def __post_init__(self):
+        for name in ("gamma_error_poles", "psi_error_poles"):
+            if len(getattr(self, name)) != 4:
+                raise UserInputError(f"{name}: 4 poles needed (d = 2 plus the integrator), got "
+                                     f"{len(getattr(self, name))}")
+        for name in ("gamma_reference_poles", "psi_reference_poles"):
+            if len(getattr(self, name)) != 3:
+                raise UserInputError(f"{name}: 3 poles needed (Eq. 31), got {len(getattr(self, name))}")
+        for name in ("gamma_error_poles", "psi_error_poles", "gamma_reference_poles", "psi_reference_poles"):
+            if any(complex(z).real >= 0.0 for z in getattr(self, name)):
+                raise UserInputError(f"{name} must all have negative real parts, got {getattr(self, name)}")
+
+    @classmethod
+    def for_aircraft(cls, rhp_zero_1_s: float | None) -> DirectGains:
+        """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
+        that map is minimum phase)."""
+        omega = 4.0 if rhp_zero_1_s is None else min(4.0, max(1.5, rhp_zero_1_s / 3.0))
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, 0.75 * omega))
+
+    @property
+    def reference_coefficients(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(c, b, a) of each reference model, for :func:`autopilot.metrics.reference_response`."""
+        out = []
+        for poles in (self.gamma_reference_poles, self.psi_reference_poles):
+            a, b, c = gains_from_poles(poles).coefficients
+            out.append((c, b, a))
+        return tuple(out)  # type: ignore[return-value]
+
+
+@functools.lru_cache(maxsize=1)
+def _analysis():
+    from autopilot.models import ideal_aircraft
+
+    return ideal_aircraft.direct_system().decoupling()
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    from autopilot.models import ideal_aircraft
+
+    an = _analysis()
+    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+    return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params)))
+
+
+@dataclass(frozen=True)
+class DirectOutput:
+    """One evaluation of :class:`DirectAutopilot` (surfaces as perturbations from trim)."""
+
+    elevator_rad: float
+    aileron_rad: float
+    rudder_rad: float
+    n_rad_s: float
+    """``q_w + (g/V0) cos(phi)``: det D / (Lbar_da Mbar_de Z_alpha)."""
+    gamma_ref_rad: float
+    psi_ref_rad: float
+    state_dot: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class _Channel:
+    a: float
+    b: float
+    c: float
+    k_int: float
+    ref_a: float
+    ref_b: float
+    ref_c: float
+
+    @classmethod
+    def make(cls, error_poles, reference_poles) -> _Channel:
+        k_int, a, b, c = gains_from_poles(error_poles).coefficients
+        ra, rb, rc = gains_from_poles(reference_poles).coefficients
+        return cls(a, b, c, k_int, ra, rb, rc)
+
+
+class DirectAutopilot:
+    """The direct law with its rudder, designed on nominal (identified) derivatives.
+
+    Parameters
+    ----------
+    nominal : Derivatives
+        Derivatives the law believes (one trim point).
+    gains : DirectGains, optional
+        Default :meth:`DirectGains.for_aircraft` from the nominal derivatives' RHP zero.
+    rudder : {"auto", "yaw-moment", "beta-hold", "none"}
+        See :func:`autopilot.laws.sideslip_rudder.choose_rudder`.
+    singular_tol_g : float
+        The law stops (:class:`~autopilot.laws.autopilot.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
+
+    :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
+    derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
+    """
+
+    state_names = STATE_NAMES
+
+    def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
+                 rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1):
+        self.nominal = nominal
+        self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
+        form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment", "none") else "A4"
+        self.constants: IdealConstants = nominal.ideal(rudder=form)
+        self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants))
+        self.gV = self.constants.g_over_V
+        self.singular_tol_g = singular_tol_g
+        self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)
+        self._p = _Channel.make(self.gains.psi_error_poles, self.gains.psi_reference_poles)
+        self._law = _compiled(self.constants, (self._g.a, self._g.b, self._g.c), (self._p.a, self._p.b, self._p.c))
+        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment" \
+            else None
+        if self.rudder_choice.form == "beta-hold":
+            from autopilot.laws import rudder as paper_rudder
+
+            self._beta_hold = paper_rudder.RudderCoefficients.from_derivatives(nominal)
+
+    def initial_state(self, gamma_rad: float = 0.0, psi_rad: float = 0.0) -> tuple[float, ...]:
+        """Controller state at rest on the current flight path (reference models at the measured angles)."""
+        return (gamma_rad, 0.0, 0.0, 0.0, psi_rad, 0.0, 0.0, 0.0, 0.0)
+
+    def describe(self) -> str:
+        """What flies, in one line per part (for the user)."""
+        g = self.gains
+        fmt = lambda ps: ", ".join(f"{complex(z).real:.3g}{complex(z).imag:+.3g}j" for z in ps)  # noqa: E731
+        return (f"direct law (Z_de out of the inversion, d = (2, 2), no zero dynamics); gamma error poles "
+                f"[{fmt(g.gamma_error_poles)}], psi error poles [{fmt(g.psi_error_poles)}]; rudder: "
+                f"{self.rudder_choice.form} ({self.rudder_choice.reason})")
+
+    @staticmethod
+    def _reference(ch: _Channel, y_m: float, y_m1: float, y_m2: float, y_c: float) -> float:
+        return -ch.ref_c * y_m2 - ch.ref_b * y_m1 - ch.ref_a * (y_m - y_c)
+
+    def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
+        """Evaluate the law (pure). Raises :class:`SingularityReached` near zero g."""
+        gV = self.gV
+        n = s.q_w_rad_s + gV * math.cos(s.phi_rad)
+        if abs(n) < self.singular_tol_g * gV:
+            raise SingularityReached(f"zero-g singularity: |q_w + (g/V0) cos(phi)| = {abs(n):.3g} rad/s "
+                                     f"< {self.singular_tol_g:g} g/V0 (det D -> 0)")
+        gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz = state
+        G, P = self._g, self._p
+        # psi is an angle: work relative to the reference model (JSBSim's ground track is 0..2 pi).
+        psi = pm + wrap_pi(s.psi_rad - pm)
+        psi_c = pm + wrap_pi(psi_cmd_rad - pm)
+        gm3 = self._reference(G, gm, gm1, gm2, gamma_cmd_rad)
+        pm3 = self._reference(P, pm, pm1, pm2, psi_c)
+        v1 = gm + (G.b * gm1 + G.c * gm2 + gm3) / G.a + G.k_int / G.a * gz
+        v2 = pm + (P.b * pm1 + P.c * pm2 + pm3) / P.a + P.k_int / P.a * pz
+        de, da = self._law((s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi), (v1, v2))
+        de, da = float(de), float(da)
+        if self._rudder is not None:
+            dr, bz_dot = self._rudder.rudder(s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad, da, bz)
+        elif self.rudder_choice.form == "beta-hold":
+            from autopilot.laws import rudder as paper_rudder
+
+            dr = paper_rudder.rudder_beta_hold(self._beta_hold, 5.0, s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad)
+            bz_dot = 0.0
+        else:
+            dr, bz_dot = 0.0, 0.0
+        state_dot = (gm1, gm2, gm3, gm - s.gamma_rad, pm1, pm2, pm3, pm - psi, bz_dot)
+        return DirectOutput(elevator_rad=de, aileron_rad=da, rudder_rad=dr, n_rad_s=n, gamma_ref_rad=gm,
+                            psi_ref_rad=pm, state_dot=state_dot)
+
+
+def rhp_zero(c: IdealConstants) -> float | None:
+    """Largest positive real zero of the exact elevator -> q_w map at trim, 1/s (None if there is none).
+
+    The zero dynamics of Eq. 18 at trim: ``s^2 - Mbar_q s - Mbar_de Z_alpha / Z_de`` (no q feedback).
+    """
+    if c.Z_de == 0.0:
+        return None
+    roots = np.roots([1.0, -c.Mbar_q, -c.Mbar_de * c.Z_alpha / c.Z_de])
+    pos = [float(z.real) for z in roots if z.real > 1e-9 and abs(z.imag) < 1e-9]
+    return max(pos) if pos else None
