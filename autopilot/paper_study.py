@@ -25,7 +25,7 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
-from autopilot.laws.autopilot import AutopilotConfig, PaperAutopilot
+from autopilot.laws.autopilot import NO_SIDE_FORCE, AutopilotConfig, PaperAutopilot
 from autopilot.laws.inner_loop import internal_mode_damping, internal_mode_frequency
 from autopilot.laws.rudder import effective_weathercock_a4
 from autopilot.models.derivatives import Derivatives
@@ -114,16 +114,7 @@ def design_figures(nominal: Derivatives, cfg: AutopilotConfig, real: Derivatives
         "internal_mode_damping_no_q_feedback": internal_mode_damping(c),
         "internal_mode_damping_with_q_feedback": internal_mode_damping(c, ap.q_feedback),
         "k_q_s": ap.q_feedback.k_q_s,
-        "a4_effective_N_beta_1_s2": effective_weathercock_a4(nominal),
     }
-    A4_air = RealAircraft(nominal)
-    A, B = A4_air.linearization()
-    # Eq. A4 closed around the real aircraft (rudder column of B times the A4 gains on beta, p, r).
-    d = nominal
-    gain = np.zeros((3, A.shape[0]))
-    gain[2, 0], gain[2, 2], gain[2, 4] = d.Y_beta / d.Y_dr, d.Y_p / d.Y_dr, d.Y_r / d.Y_dr
-    eig = np.linalg.eigvals(A + B @ gain)
-    out["a4_max_real_eigenvalue_1_s"] = float(np.max(eig.real))
     plant = RealPlant(RealAircraft(real if real is not None else nominal))
     ev = closed_loop_linearization(plant, ap)
     osc = [z for z in ev if z.imag > 1.0]
@@ -132,6 +123,17 @@ def design_figures(nominal: Derivatives, cfg: AutopilotConfig, real: Derivatives
         out["closed_loop_q_mode_rad_s"] = [z.real, z.imag]
         out["closed_loop_q_mode_damping"] = -z.real / abs(z)
     out["closed_loop_max_real_eigenvalue_1_s"] = float(np.max(ev.real))
+    if nominal.Y_dr == 0.0:
+        return out
+    out["a4_effective_N_beta_1_s2"] = effective_weathercock_a4(nominal)
+    A4_air = RealAircraft(nominal)
+    A, B = A4_air.linearization()
+    # Eq. A4 closed around the real aircraft (rudder column of B times the A4 gains on beta, p, r).
+    d = nominal
+    gain = np.zeros((3, A.shape[0]))
+    gain[2, 0], gain[2, 2], gain[2, 4] = d.Y_beta / d.Y_dr, d.Y_p / d.Y_dr, d.Y_r / d.Y_dr
+    eig = np.linalg.eigvals(A + B @ gain)
+    out["a4_max_real_eigenvalue_1_s"] = float(np.max(eig.real))
     return out
 
 
@@ -163,6 +165,8 @@ def finish(result: SimulationResult, cfg: AutopilotConfig | None) -> tuple[pd.Da
 
 def run_figure(nominal: Derivatives, cfg: StudyConfig) -> FigureRun:
     """Fly ``cfg.figure``; for 3c also 3a and 3b and the superposition deviation."""
+    if nominal.Y_dr == 0.0:
+        raise UserInputError(NO_SIDE_FORCE)
     res, _profile = _fly(nominal, cfg, cfg.figure)
     log, summary = finish(res, None if cfg.figure == "2" else cfg.autopilot)
     summary = {"figure": cfg.figure, **summary}

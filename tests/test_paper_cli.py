@@ -46,6 +46,7 @@ def test_fig2_and_a4_exit_codes(tmp_path):
     (["--offset", "1.5"], "offset 1.5 out of range"),
     (["--derivatives", "/nonexistent.toml"], "does not exist"),
     (["--duration", "0"], "--duration"),
+    (["--derivatives", str(F16.parents[1] / "737" / "derivatives.toml")], "Y_dr = 0"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, msg):
     rc = main(["paper", "--figure", "3a", "--out", str(tmp_path / "x")] + argv)

@@ -24,6 +24,8 @@ from autopilot.laws.outer_loop import OuterGains, ZeroGGuard
 from autopilot.models.derivatives import Derivatives, IdealConstants
 
 OUTER_LOOPS: tuple[str, ...] = ("eq29", "alternative")
+NO_SIDE_FORCE = ("the paper's design needs rudder side force (Eq. A4/A6 divide by Y_dr), but this derivative set "
+                 "has Y_dr = 0; allowed: a set with Y_dr != 0, e.g. jsbsim_models/f16/derivatives.toml")
 
 
 class SingularityReached(FlightStopped):
@@ -125,6 +127,8 @@ class PaperAutopilot:
     def __init__(self, nominal: Derivatives, config: AutopilotConfig | None = None):
         self.config = config = config or AutopilotConfig()
         self.nominal = nominal
+        if nominal.Y_dr == 0.0:
+            raise UserInputError(NO_SIDE_FORCE)
         self.constants: IdealConstants = nominal.ideal(rudder="A4")
         self.gV = self.constants.g_over_V
         self.q_feedback = (QFeedback.for_damping(self.constants, config.q_feedback_zeta) if config.q_feedback
