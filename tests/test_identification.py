@@ -192,13 +192,14 @@ def test_file_round_trip(points, tmp_path, suffix):
 
 @pytest.mark.parametrize("name", list(REFERENCE))
 def test_committed_reference_derivatives_are_current(points, name):
-    """jsbsim_models/<name>/derivatives.toml equals a fresh identification (regenerate with the command in its
-    header if jsbsim or the variant changes)."""
+    """jsbsim_models/<name>/derivatives.toml equals a fresh identification to 1e-3 (JSBSim's trim converges to about
+    1e-4 depending on the state it starts from; regenerate with the command in the file's header if jsbsim or the
+    variant changes)."""
     path = ROOT / "jsbsim_models" / name / "derivatives.toml"
     d = Derivatives.load(path)
     fresh = points[name].derivatives.as_dict()
     for k, v in d.as_dict().items():
-        assert v == pytest.approx(fresh[k], rel=1e-6, abs=1e-9), k
+        assert v == pytest.approx(fresh[k], rel=1e-3, abs=1e-6), k
     assert d.meta["variant"] == points[name].variant
 
 
@@ -291,3 +292,44 @@ def test_trust_warnings(points):
     assert any("q coefficient 0.932" in w for w in points["f16"].warnings)
     assert any("spiral mode is unstable" in w for w in points["f16"].warnings)
     assert points["737"].warnings == ()
+
+
+@pytest.mark.parametrize("name", ["c172p", "737", "T38", "f16"])
+def test_alphadot_separated_vs_folded(fdms, points, name):
+    """M_alphadot separated (default) from the model's Cm_alphadot term vs folded: same linear dynamics, same
+    Mbar_qw/Mbar_de, Mbar_phi differing by (g/V0) M_alphadot. Measured M_alphadot: c172p 2.07, 737 0.39,
+    T38 0.55 1/s, f16 0 (no such term)."""
+    from autopilot.identification import identify
+    from autopilot.identification.mapping import paper_linear_model
+    sep = points[name]
+    ds = sep.derivatives
+    assert ds.meta["alphadot_form"] == "separated"
+    assert (ds.M_alphadot > 0.1) == (name != "f16")  # positive = stabilizing in the A1d form
+    # the separated record rebuilds JSBSim's own (folded) alpha and q rows of the same linearization
+    lin = sep.linearization
+    A, B, _, _ = paper_linear_model(ds, sep.alpha_q_coefficient)
+    ia, iq = lin.index("Alpha"), lin.index("Q")
+    assert A[1, 0] == pytest.approx(lin.A[iq, ia], rel=1e-9) and A[1, 1] == pytest.approx(lin.A[iq, iq], rel=1e-9)
+    assert B[1, 0] * sep.surface_gains["elevator"] == pytest.approx(lin.B[iq, lin.u_names.index("DeCmd")], rel=1e-9)
+    # both forms identified back to back (JSBSim's trim lands ~1e-4 apart after the FDM has flown in between)
+    sep = identify(fdms[name], *REFERENCE[name], alphadot="separated")
+    ds = sep.derivatives
+    fold = identify(fdms[name], *REFERENCE[name], alphadot="folded")
+    df = fold.derivatives
+    assert df.M_alphadot == 0.0
+    c = sep.alpha_q_coefficient
+    assert np.allclose(paper_linear_model(ds, c)[0], paper_linear_model(df, c)[0], rtol=1e-3, atol=1e-5)
+    assert sep.ideal.Mbar_qw == pytest.approx(fold.ideal.Mbar_qw, rel=1e-3)
+    assert sep.ideal.Mbar_de == pytest.approx(fold.ideal.Mbar_de, rel=1e-3)
+    assert sep.ideal.Mbar_phi - fold.ideal.Mbar_phi == pytest.approx(-ds.g_over_V * ds.M_alphadot,
+                                                                     rel=1e-2, abs=1e-4)
+
+
+def test_c172p_alphadot_matches_its_xml_coefficient(fdms, points):
+    """Independent check of the separated M_alphadot: the c172p's Cmadot is qbar S cbar (cbar/2V) alpha_dot
+    (-7.27), so M_alphadot = 7.27 qbar S cbar^2 / (2 V Iyy)."""
+    f = fdms["c172p"]
+    f.trim(*REFERENCE["c172p"])
+    qbar, S, cbar = f.get("aero/qbar-psf"), f.get("metrics/Sw-sqft"), f.get("metrics/cbarw-ft")
+    expected = 7.27 * qbar * S * cbar * cbar / (2.0 * f.get("velocities/vt-fps")) / f.get("inertia/iyy-slugs_ft2")
+    assert points["c172p"].derivatives.M_alphadot == pytest.approx(expected, rel=0.01)

@@ -50,6 +50,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", help="output file; .toml or .json picks the format")
     p.add_argument("--method", choices=("fglinearization", "central"), default="fglinearization",
                    help="JSBSim's FGLinearization (default) or the fast central differences (~5 ms/point)")
+    p.add_argument("--alphadot", choices=("separated", "folded"), default="separated",
+                   help="M_alphadot taken out of M_q, M_alpha, M_de from the model's Cm_alphadot term (default) "
+                        "or left folded in them (JSBSim's rows as they come)")
     p.add_argument("--variant", choices=("bare", "original"), default=None,
                    help="aircraft variant (default: the project configuration's, bare for the jets)")
     return p
@@ -68,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     n = len(altitudes) * len(speeds)
     progress = stderr_progress if n > 1 and sys.stderr.isatty() else None
     result = identify_grid(args.aircraft, altitudes, speeds, args.gamma_deg, method=args.method,
-                           variant=args.variant, progress=progress)
+                           variant=args.variant, progress=progress, alphadot=args.alphadot)
     if n == 1 and result.failed:
         raise TrimError(result.failed[0][2])
     for h, v, msg in result.failed:
@@ -76,13 +79,14 @@ def run(args: argparse.Namespace) -> int:
     if not result.points:
         raise TrimError(f"no grid point trimmed ({len(result.failed)} tried); first: {result.failed[0][2]}")
     p0 = result.points[0]
-    print(f"{p0.aircraft} ({p0.variant}, jsbsim {p0.jsbsim_version}, {p0.method}); derivatives in the paper's signs "
+    print(f"{p0.aircraft} ({p0.variant}, jsbsim {p0.jsbsim_version}, {p0.method}, M_alphadot {args.alphadot}); derivatives in the paper's signs "
           f"(Eqs. A1), control per {'rad' if p0.control_unit == 'rad' else 'unit command'}; "
           f"ideal constants: {p0.ideal.rudder_form if p0.ideal else 'undefined'} rudder form")
     print(format_table(result.points))
     if args.out:
         cmd = (f"autopilot identify --aircraft {args.aircraft} --altitude-ft {args.altitude_ft} "
-               f"--speed-kcas {args.speed_kcas} --gamma-deg {args.gamma_deg:g} --method {args.method}"
+               f"--speed-kcas {args.speed_kcas} --gamma-deg {args.gamma_deg:g} --method {args.method} "
+               f"--alphadot {args.alphadot}"
                + (f" --variant {args.variant}" if args.variant else "") + f" --out {args.out}")
         path = write_points(args.out, result.points, result.failed, header={"generated_by": cmd})
         print(f"wrote {len(result.points)} point(s) to {path}" +

@@ -48,7 +48,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 1  # bump when the generated XML changes for the same spec
+_TRANSFORM_VERSION = 2  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -240,22 +240,40 @@ def _bare_chain(channel: ET.Element, cname: str, spec: dict[str, Any]) -> list[E
     return out
 
 
+def alphadot_pitch_functions(root: ET.Element) -> list[str]:
+    """Names of the pitching-moment functions (``<axis name="PITCH">``) that read ``aero/alphadot-rad_sec``.
+
+    Their sum per unit alpha_dot is the model's Cm_alphadot term, which identification uses to separate
+    M_alphadot from M_q, M_alpha and M_de.
+    """
+    out = []
+    for axis in root.iter("axis"):
+        if axis.get("name", "").upper() != "PITCH":
+            continue
+        for fn in axis.findall("function"):
+            if any((p.text or "").strip() == "aero/alphadot-rad_sec" for p in fn.iter("property")):
+                out.append(fn.get("name", ""))
+    return out
+
+
 def transform(root: ET.Element, kind: str, channels: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Apply a variant transformation in place to a parsed ``<fdm_config>``; return its metadata.
 
     Returns
     -------
     dict
-        ``{"variant", "bypassed_feedback", "bypassed_replaced", "kept", "removed_directives"}``: names of the FCS
-        components removed (feedback loops and plain command-path elements), kept, and of the top-level
-        ``<input>``/``<output>`` directives dropped.
+        ``{"variant", "bypassed_feedback", "bypassed_replaced", "kept", "removed_directives",
+        "alphadot_pitch_functions"}``: names of the FCS components removed (feedback loops and plain command-path
+        elements), kept, of the top-level ``<input>``/``<output>`` directives dropped, and of the pitching-moment
+        functions of alpha_dot (:func:`alphadot_pitch_functions`).
     """
     meta: dict[str, Any] = {"variant": kind, "bypassed_feedback": [], "bypassed_replaced": [], "kept": [],
-                            "removed_directives": []}
+                            "removed_directives": [], "alphadot_pitch_functions": []}
     for tag in ("input", "output"):
         for e in root.findall(tag):
             meta["removed_directives"].append(f"<{tag} {' '.join(f'{k}={v}' for k, v in e.attrib.items())}>")
             root.remove(e)
+    meta["alphadot_pitch_functions"] = alphadot_pitch_functions(root)
     if kind == "original":
         return meta
     fcs = root.find("flight_control")

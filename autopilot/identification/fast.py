@@ -147,3 +147,38 @@ def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: 
         fdm.set_dt(fdm.dt_s)
     return Linearization(A=A, B=B, x_names=X_NAMES, u_names=U_NAMES, x_units=X_UNITS,
                          u_units=("norm",) * len(U_NAMES))
+
+
+def pitch_moment_per_alphadot(fdm: FDM, dw_fps: float = 1.0, n_iter: int = 3) -> tuple[float, float]:
+    """The model's Cm_alphadot term at the current trim: ``(dM/d alpha_dot in ft lbf s, Iyy in slug ft^2)``.
+
+    Sums the pitching-moment functions that read ``aero/alphadot-rad_sec`` (found in the aircraft XML, see
+    :func:`autopilot.host.variants.alphadot_pitch_functions`) at two states of opposite alpha perturbation (body
+    w +- ``dw_fps``), where alpha_dot settles at opposite non-zero values, and divides the differences. Returns
+    ``(0, Iyy)`` when the model has no such term (f16). The FDM is put back at the trim state.
+    """
+    iyy = fdm.get("inertia/iyy-slugs_ft2")
+    names = [n for n in fdm.variant_info.meta.get("alphadot_pitch_functions", []) if n]
+    if not names:
+        return 0.0, iyy
+    nodes = [fdm.node(n) for n in names]
+    adot = fdm.node("aero/alphadot-rad_sec")
+    with quiet_stdout():
+        ev = _Evaluator(fdm, n_iter)
+        s = fdm.state()
+        ev.psi_ic.set_double_value(fdm.get("attitude/psi-rad"))
+        u0, v0, w0 = (fdm.get(p) for p in ("velocities/u-aero-fps", "velocities/v-aero-fps",
+                                            "velocities/w-aero-fps"))
+        c0 = np.array([u0, v0, w0, s.theta_rad, s.phi_rad, s.p_rad_s, s.q_rad_s, s.r_rad_s, s.h_ft])
+        vals = []
+        try:
+            for sign in (1.0, -1.0):
+                c = c0.copy()
+                c[2] += sign * dw_fps
+                ev.at_ic(c)
+                vals.append((sum(n.get_double_value() for n in nodes), adot.get_double_value()))
+        finally:
+            ev.at_ic(c0)
+            fdm.set_dt(fdm.dt_s)
+    (m1, a1), (m2, a2) = vals
+    return (m1 - m2) / (a1 - a2), iyy

@@ -9,6 +9,7 @@ constants (Eqs. A6, A7). The bare-airframe variant of the aircraft is used by de
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -20,15 +21,21 @@ import numpy as np
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import TrimError, UserInputError
 from autopilot.host.jsbsim_adapter import FDM, JSBSIM_VERSION, Linearization, TrimPoint
-from autopilot.identification.mapping import Mapped, derivatives_from_linearization, name_modes
+from autopilot.identification.fast import linearize_central, pitch_moment_per_alphadot
+from autopilot.identification.mapping import (AXIS_OF_INPUT, CONTROL_FIELDS, Mapped, derivatives_from_linearization,
+                                               name_modes, separate_alphadot)
 from autopilot.models.derivatives import Derivatives, IdealConstants
 
 METHODS: tuple[str, ...] = ("fglinearization", "central")
+ALPHADOT_FORMS: tuple[str, ...] = ("separated", "folded")
 
-FOLDING_NOTE = ("folded form: M_alphadot, Y_betadot, L_betadot, L_rdot, N_betadot, N_pdot are 0 with their effect "
-                "inside M_q, M_alpha, M_de and the L/N rows (JSBSim's rows are solved for alpha_dot, beta_dot and "
-                "the inertia cross-coupling). A7: Mbar_q, Mbar_qw and Mbar_de are the same in either form; "
-                "Mbar_phi lacks the term (g/V0) M_alphadot of the separated form.")
+FOLDING_NOTE = ("Y_betadot, L_betadot, L_rdot, N_betadot, N_pdot are 0 with their effect inside the Y/L/N rows "
+                "(JSBSim's rows are solved for beta_dot and the inertia cross-coupling; none of the four models has a "
+                "beta_dot term). M_alphadot: 'separated' takes the model's Cm_alphadot term (its pitching-moment "
+                "functions of aero/alphadot-rad_sec, divided by Iyy) out of the folded M_q, M_alpha, M_de; "
+                "'folded' leaves M_alphadot = 0 with its effect inside them. Both give the same linear dynamics; of "
+                "the A7 constants Mbar_qw and Mbar_de are the same in either form, Mbar_phi of the folded form lacks "
+                "(g/V0) M_alphadot, Mbar_q differs by (1 - c) M_alphadot with c the alpha row's q coefficient.")
 
 
 @dataclass(frozen=True)
@@ -44,10 +51,12 @@ class IdentifiedPoint:
         ``fglinearization`` or ``central``.
     trim : TrimPoint
     derivatives : Derivatives
-        Paper form (Eqs. A1, folded), control derivatives per rad of surface deflection (per unit command when
+        Paper form (Eqs. A1; M_alphadot separated or folded as ``meta["alphadot_form"]`` says, the other
+        rate-of-change terms folded), control derivatives per rad of surface deflection (per unit command when
         ``control_unit == "cmd-norm"``).
     per_cmd_norm : dict
-        Control derivatives per unit of ``fcs/*-cmd-norm`` (``Z_de_per_norm`` ...).
+        Control derivatives per unit of ``fcs/*-cmd-norm`` (``Z_de_per_norm`` ...), in the same form as
+        ``derivatives`` (the raw B is in ``linearization``).
     surface_gains : dict
         Surface deflection per unit command at trim, rad (``elevator``, ``aileron``, ``rudder``).
     control_unit : str
@@ -170,7 +179,8 @@ def ideal_constants(d: Derivatives) -> tuple[IdealConstants | None, str]:
 
 
 def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
-             method: str = "fglinearization", variant: str | None = None) -> IdentifiedPoint:
+             method: str = "fglinearization", variant: str | None = None,
+             alphadot: str = "separated") -> IdentifiedPoint:
     """Identify the paper's derivatives at one trim point.
 
     Parameters
@@ -188,6 +198,10 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
         over the states the paper needs (:func:`autopilot.identification.fast.linearize_central`).
     variant : str or None
         Aircraft variant (None: the project configuration's, ``bare`` for the jets).
+    alphadot : {"separated", "folded"}
+        ``separated``: M_alphadot from the model's Cm_alphadot term, taken out of M_q, M_alpha, M_de (Eq. A1d as
+        printed; A7's Mbar_phi then includes it). ``folded``: M_alphadot = 0, its effect inside M_q, M_alpha,
+        M_de (JSBSim's rows as they come). Identical on a model without such a term (f16).
 
     Raises
     ------
@@ -198,6 +212,8 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
     """
     if method not in METHODS:
         raise UserInputError(f"method {method!r} unknown; allowed: {', '.join(METHODS)}")
+    if alphadot not in ALPHADOT_FORMS:
+        raise UserInputError(f"alphadot form {alphadot!r} unknown; allowed: {', '.join(ALPHADOT_FORMS)}")
     fdm = aircraft if isinstance(aircraft, FDM) else FDM(aircraft, variant=variant)
     t0 = time.perf_counter()
     trim = fdm.trim(altitude_ft, speed_kcas, gamma_deg)
@@ -210,12 +226,17 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
     if method == "fglinearization":
         lin = fdm.linearize()
     else:
-        from autopilot.identification.fast import linearize_central  # noqa: PLC0415
         lin = linearize_central(fdm)
     meta = {"aircraft": fdm.name, "variant": fdm.variant, "jsbsim_version": JSBSIM_VERSION, "method": method,
             "altitude_ft": trim.altitude_ft, "speed_kcas": trim.speed_kcas, "control_unit": control_unit}
+    meta["alphadot_form"] = alphadot
     mapped: Mapped = derivatives_from_linearization(lin.A, lin.B, lin.x_names, lin.u_names, gains,
                                                     trim.alpha_rad, trim.vt_fps, meta=meta)
+    dM_dadot, iyy = pitch_moment_per_alphadot(fdm)
+    if alphadot == "separated" and dM_dadot != 0.0:
+        d_sep = separate_alphadot(mapped.derivatives, -dM_dadot / iyy, mapped.alpha_q_coefficient)
+        per_norm = {f"{k}_per_norm": getattr(d_sep, k) * gains[AXIS_OF_INPUT[c]] for k, (_, c) in CONTROL_FIELDS.items()}
+        mapped = dataclasses.replace(mapped, derivatives=d_sep, per_cmd_norm=per_norm)
     ideal, note = ideal_constants(mapped.derivatives)
     meta = fdm.variant_info.meta
     bypassed = {"feedback": list(meta.get("bypassed_feedback", [])),
@@ -242,7 +263,8 @@ class GridResult:
 
 def identify_grid(aircraft: str, altitudes_ft: Sequence[float], speeds_kcas: Sequence[float],
                   gamma_deg: float = 0.0, method: str = "fglinearization", variant: str | None = None,
-                  progress: Callable[[int, int, str], None] | None = None) -> GridResult:
+                  progress: Callable[[int, int, str], None] | None = None,
+                  alphadot: str = "separated") -> GridResult:
     """Identify every (altitude, speed) of a grid with one loaded aircraft; failed trims are skipped and reported.
 
     ``progress(done, total, label)`` is called after each point (the CLI draws a bar on stderr with it).
@@ -253,7 +275,7 @@ def identify_grid(aircraft: str, altitudes_ft: Sequence[float], speeds_kcas: Seq
     grid = [(h, v) for h in altitudes_ft for v in speeds_kcas]
     for k, (h, v) in enumerate(grid):
         try:
-            pts.append(identify(fdm, h, v, gamma_deg, method=method))
+            pts.append(identify(fdm, h, v, gamma_deg, method=method, alphadot=alphadot))
         except TrimError as exc:
             failed.append((float(h), float(v), str(exc)))
         if progress is not None:

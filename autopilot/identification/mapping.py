@@ -27,6 +27,8 @@ A1e ``N_*``             ``A[R, Beta|P|R]``, ``B[R, Da|Dr]``     ``N_beta, N_p, N
 ======================  =====================================  ==============================================
 
 ``alpha0`` is the trim angle of attack (body axes, as JSBSim's p and r), ``V0`` the trim true airspeed.
+:func:`separate_alphadot` then takes a known M_alphadot (from the model's Cm_alphadot term) out of the folded
+M_q, M_alpha, M_de; :func:`autopilot.identification.identify` does so by default.
 """
 
 from __future__ import annotations
@@ -121,6 +123,24 @@ def derivatives_from_linearization(A: np.ndarray, B: np.ndarray, x_names: Sequen
         alpha0_rad=float(alpha0_rad), V0_fps=float(V0_fps), g_ftps2=g_ftps2, meta=dict(meta or {}), **ctrl)
     return Mapped(derivatives=d, per_cmd_norm=per_norm, alpha_q_coefficient=a("Alpha", "Q"),
                   beta_phi_coefficient=a("Beta", "Phi"))
+
+
+def separate_alphadot(d: Derivatives, M_alphadot: float, alpha_q_coefficient: float = 1.0) -> Derivatives:
+    """Move a known M_alphadot out of the folded M_q, M_alpha, M_de (Eqs. A1b, A1d).
+
+    The folded row ``q_dot = -M_q' q - M_alpha' alpha + M_de' de`` is A1d with A1b substituted for alpha_dot
+    (``alpha_dot = c q - Z_alpha alpha + Z_de de``, c = ``alpha_q_coefficient``), so
+    ``M_q = M_q' - c M_alphadot``, ``M_alpha = M_alpha' + Z_alpha M_alphadot``,
+    ``M_de = M_de' + Z_de M_alphadot``. Both forms give the same linear dynamics; of the A7 constants only
+    Mbar_phi differs (by ``(g/V0) M_alphadot``) and, when c != 1, Mbar_q (by ``(1 - c) M_alphadot``).
+    """
+    import dataclasses  # noqa: PLC0415
+
+    if d.M_alphadot != 0.0:
+        raise UserInputError("derivatives already carry a separated M_alphadot")
+    return dataclasses.replace(d, M_alphadot=float(M_alphadot), M_q=d.M_q - alpha_q_coefficient * M_alphadot,
+                               M_alpha=d.M_alpha + d.Z_alpha * M_alphadot, M_de=d.M_de + d.Z_de * M_alphadot,
+                               meta=dict(d.meta))
 
 
 def subsystem(A: np.ndarray, x_names: Sequence[str], states: Sequence[str]) -> np.ndarray:
