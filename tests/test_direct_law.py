@@ -28,3 +28,118 @@ def test_direct_system_D_and_det_exact():
     # Z_de is gone from the model entirely.
     assert ia.Z_de not in an.system.params
     assert all(ia.Z_de not in e.free_symbols for e in list(an.f_star) + list(an.D))
+
+
+# ---------------------------------------------------------------------------- the law on the ideal aircraft
+import math  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from autopilot.laws.autopilot import Snapshot  # noqa: E402
+from autopilot.laws.direct import DirectAutopilot, DirectGains, rhp_zero  # noqa: E402
+from autopilot.laws import sideslip_rudder  # noqa: E402
+from autopilot.errors import UserInputError  # noqa: E402
+from autopilot.models.derivatives import Derivatives  # noqa: E402
+from autopilot.scenarios.paper_profiles import figure_profile  # noqa: E402
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _derivs(ac: str) -> Derivatives:
+    return Derivatives.load(ROOT / "jsbsim_models" / ac / "derivatives.toml")
+
+
+def _ideal_rhs(law: DirectAutopilot, gcmd, pcmd):
+    """Ideal aircraft of direct_system (Z_de = 0) plus the controller state, as one continuous system."""
+    c = law.constants
+
+    def f(t, x):
+        q_w, q, p, phi, gamma, psi = x[:6]
+        xc = x[6:]
+        snap = Snapshot(q_w_rad_s=q_w, q_rad_s=q, p_rad_s=p, r_rad_s=0.0, phi_rad=phi, beta_rad=0.0,
+                        gamma_rad=gamma, psi_rad=psi)
+        out = law.step(snap, xc, gcmd(t), pcmd(t))
+        s, co = math.sin(phi), math.cos(phi)
+        plant = (c.Z_alpha * (q - q_w) + c.g_over_V * p * s,
+                 c.Mbar_q * q + c.Mbar_qw * q_w + c.Mbar_phi * (co - 1.0) + c.Mbar_de * out.elevator_rad,
+                 c.Lbar_p * p + c.Lbar_phi * s + c.Lbar_da * out.aileron_rad,
+                 p, q_w * co - c.g_over_V * s * s, q_w * s + c.g_over_V * s * co)
+        return np.array(plant + out.state_dot)
+
+    return f
+
+
+def test_closed_loop_poles_on_the_ideal_model_are_the_chosen_ones():
+    law = DirectAutopilot(_derivs("c172p"))
+    zero = lambda t: 0.0  # noqa: E731
+    f = _ideal_rhs(law, zero, zero)
+    x0 = np.zeros(6 + len(law.state_names))
+    keep = [i for i in range(len(x0)) if i != 6 + law.state_names.index("beta_int_rad_s")]
+    J = np.zeros((len(x0), len(x0)))
+    for j in range(len(x0)):
+        e = np.zeros(len(x0))
+        e[j] = 1e-6
+        J[:, j] = (f(0.0, x0 + e) - f(0.0, x0 - e)) / 2e-6
+    ev = list(np.linalg.eigvals(J[np.ix_(keep, keep)]))
+    g = law.gains
+    want = g.gamma_error_poles + g.psi_error_poles + g.gamma_reference_poles + g.psi_reference_poles
+    assert len(ev) == len(want) == 14
+    for z in want:  # match each chosen pole to its nearest closed-loop eigenvalue
+        k = int(np.argmin([abs(e - z) for e in ev]))
+        assert abs(ev.pop(k) - z) < 1e-4, (z, ev)
+
+
+def test_ideal_model_follows_eq31_reference_and_decouples():
+    """On the model it was derived from, the law follows its reference models exactly (Fig. 3c, 40-deg bank)."""
+    law = DirectAutopilot(_derivs("737"))
+    prof = figure_profile("3c", law.gV)
+    f = _ideal_rhs(law, prof.gamma_cmd_rad, prof.psi_cmd_rad)
+    x = np.zeros(6 + len(law.state_names))
+    dt, worst = 0.01, [0.0, 0.0]
+    for k in range(int(40.0 / dt)):
+        t = k * dt
+        k1 = f(t, x); k2 = f(t + dt / 2, x + dt / 2 * k1); k3 = f(t + dt / 2, x + dt / 2 * k2)  # noqa: E702
+        k4 = f(t + dt, x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        worst[0] = max(worst[0], abs(x[4] - x[6]))    # gamma - gamma_ref
+        worst[1] = max(worst[1], abs(x[5] - x[10]))   # psi - psi_ref
+    assert max(abs(x[3]), 0.0) < math.radians(60)
+    assert worst[0] < 1e-7 and worst[1] < 1e-7
+
+
+def test_pole_choice_from_rhp_zero():
+    from autopilot.laws.selection import paper_zero_dynamics
+
+    for ac, approx in (("c172p", 15.1), ("737", 6.8), ("T38", 9.8)):
+        d = _derivs(ac)
+        z = rhp_zero(d.ideal())
+        assert z == pytest.approx(approx, abs=0.1)
+        # the same number as the engine's zero dynamics of Eq. 18 at trim
+        assert z == pytest.approx(max(e.real for e in paper_zero_dynamics(d).eigenvalues), rel=1e-9)
+    assert rhp_zero(_derivs("f16").ideal()) is None
+    g737 = DirectGains.for_aircraft(6.783)
+    assert max(abs(z) for z in g737.gamma_error_poles) == pytest.approx(1.21 * 6.783 / 3, rel=1e-2)
+    with pytest.raises(UserInputError, match="4 poles"):
+        DirectGains(gamma_error_poles=(-1.0, -1.0, -1.0))
+
+
+# ---------------------------------------------------------------------------- the Y_dr = 0 rudder
+def test_sideslip_rudder_relative_degree_and_D():
+    an = sideslip_rudder.lateral_system().decoupling()
+    assert an.relative_degrees == (1,)
+    Yb, Yp, Yr, Lb, Lp, Lr, Lda, Ldr, Nb, Np, Nr, Nda, Ndr, a0 = sideslip_rudder._PARAMS
+    assert sp.simplify(an.D[0, 0] - ((a0 - Yp) * Ldr - (1 + Yr) * Ndr)) == 0
+
+
+def test_rudder_choice_per_aircraft():
+    for ac in ("737", "T38"):
+        ch = sideslip_rudder.choose_rudder(_derivs(ac))
+        assert ch.form == "yaw-moment" and "Y_dr = 0" in ch.reason
+        with pytest.raises(UserInputError, match="Y_dr"):
+            sideslip_rudder.choose_rudder(_derivs(ac), "beta-hold")
+    # A4 is defined on the c172p and f16 but leaves negative yaw stiffness: not used.
+    for ac in ("c172p", "f16"):
+        ch = sideslip_rudder.choose_rudder(_derivs(ac))
+        assert ch.form == "yaw-moment" and "yaw stiffness under A4" in ch.reason
+    assert sideslip_rudder.choose_rudder(_derivs("c172p"), "beta-hold").form == "beta-hold"

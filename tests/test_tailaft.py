@@ -1,0 +1,97 @@
+"""Tail-aft aircraft (issue 6) on the 5-DOF real aircraft with each aircraft's identified derivatives: the
+zero-dynamics selection, the paper's inner loop diverging where the check says so, and the direct law reaching the
+issue's figures (turn90, climb, Fig. 3c) with exact and with +-10 % offset derivatives."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import pytest
+
+from autopilot.laws import direct_validation as dv
+from autopilot.laws.direct import DirectAutopilot
+from autopilot.laws.selection import UnstableInnerLoopWarning, build_autopilot, select_inner_loop
+from autopilot.models.derivatives import Derivatives
+from autopilot.models.real_aircraft import RealAircraft
+from autopilot.paper_study import Offsets
+
+ROOT = Path(__file__).resolve().parents[1]
+AIRCRAFT = ("c172p", "737", "T38", "f16")
+
+
+def _derivs(ac: str) -> Derivatives:
+    return Derivatives.load(ROOT / "jsbsim_models" / ac / "derivatives.toml")
+
+
+@pytest.mark.parametrize("ac, rep", [("c172p", "direct"), ("737", "direct"), ("T38", "direct"), ("f16", "paper")])
+def test_selection_from_zero_dynamics(ac, rep):
+    sel = select_inner_loop(_derivs(ac))
+    assert sel.representation == rep
+    assert sel.paper_zero_dynamics.verdict == ("unstable" if rep == "direct" else "stable")
+    assert "zero-dynamics check of Eq. 21" in sel.report and "(auto)" in sel.report
+    assert select_inner_loop(_derivs(ac), "direct").representation == "direct"
+
+
+def test_paper_inner_loop_on_c172p_warns_and_diverges():
+    d = _derivs("c172p")
+    with pytest.warns(UnstableInnerLoopWarning, match="zero dynamics at trim are unstable"):
+        sel = select_inner_loop(d, "paper")
+    assert sel.representation == "paper" and "diverge" in sel.warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        select_inner_loop(_derivs("f16"), "paper")  # stable there: no warning
+    # The warning is right: the paper's law on the c172p's own derivatives leaves the 5-DOF aircraft unstable.
+    from autopilot.simulation.closed_loop import closed_loop_linearization
+    from autopilot.simulation.plants import RealPlant
+
+    from autopilot.laws.autopilot import AutopilotConfig
+
+    # (the paper's q feedback cannot even be designed there: its internal mode has no frequency)
+    ap = build_autopilot(d, sel, config=AutopilotConfig(q_feedback=False))
+    ev = closed_loop_linearization(RealPlant(RealAircraft(d)), ap)
+    from autopilot.laws.direct import rhp_zero
+
+    # the closed loop's worst eigenvalue is the zero the inversion cancels (+15.1 1/s)
+    assert max(e.real for e in ev) == pytest.approx(rhp_zero(d.ideal()), rel=1e-4)
+
+
+LIMITS = {"gamma_per_bank": 0.002, "altitude_dev_ft": 3.0, "max_abs_beta_deg": 0.3, "psi_dev_deg_climb": 0.02,
+          "superposition_deg": 0.05}
+
+
+def _fly_all(law, air):
+    t90 = dv.run(air, law, "turn90")
+    clb = dv.run(air, law, "climb")
+    f3c = dv.run(air, law, "3c")
+    return t90, clb, f3c
+
+
+@pytest.mark.parametrize("ac", AIRCRAFT)
+def test_direct_law_reaches_issue_figures_on_5dof(ac):
+    d = _derivs(ac)
+    law = DirectAutopilot(d)
+    t90, clb, f3c = _fly_all(law, RealAircraft(d))
+    for r in (t90, clb, f3c):
+        assert r["completed"], r["stop_reason"]
+    msg = f"{ac}: turn90 {t90['gamma_per_bank']:.2e} {t90['altitude_dev_ft']:.3f} ft {t90['max_abs_beta_deg']:.3f} " \
+          f"deg; climb psi {clb['psi_dev_deg']:.3g}; 3c {f3c['superposition_dev_deg']}"
+    assert t90["max_abs_bank_deg"] == pytest.approx(30.0, abs=1.0), msg
+    assert t90["gamma_per_bank"] <= LIMITS["gamma_per_bank"] / 4, msg      # measured 2e-5 .. 4e-4
+    assert t90["altitude_dev_ft"] <= LIMITS["altitude_dev_ft"] / 10, msg   # measured 0.004 .. 0.03 ft
+    assert t90["max_abs_beta_deg"] <= LIMITS["max_abs_beta_deg"] / 5, msg  # measured 3e-5 .. 0.04 deg
+    assert clb["psi_dev_deg"] <= LIMITS["psi_dev_deg_climb"], msg
+    assert clb["gamma_dev_deg"] <= 0.05, msg                                # gamma follows its Eq. 31 reference
+    assert max(f3c["superposition_dev_deg"].values()) <= LIMITS["superposition_deg"], msg
+
+
+@pytest.mark.parametrize("ac", ("c172p", "737"))
+@pytest.mark.parametrize("sign", ("plus", "minus"))
+def test_direct_law_with_ten_percent_offsets(ac, sign):
+    """The paper's robustness check (every derivative +-10 %), on the law designed on the nominal set."""
+    d = _derivs(ac)
+    t90, _clb, f3c = _fly_all(DirectAutopilot(d), RealAircraft(Offsets(0.1, sign).apply(d)))
+    assert t90["gamma_per_bank"] <= LIMITS["gamma_per_bank"]
+    assert t90["altitude_dev_ft"] <= LIMITS["altitude_dev_ft"]
+    assert t90["max_abs_beta_deg"] <= LIMITS["max_abs_beta_deg"]
+    assert max(f3c["superposition_dev_deg"].values()) <= LIMITS["superposition_deg"]
