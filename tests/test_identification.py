@@ -117,7 +117,8 @@ def test_linear_model_predicts_jsbsim(comparisons, name):
     """Aileron pulse (0.01 cmd, 0.5 s) and elevator doublet (+-0.01 cmd, 0.5 s each) from trim: the paper's linear
     model from the identified derivatives predicts JSBSim's p, phi, alpha, q over 2 s within 5 % of their peaks.
 
-    Measured (jsbsim discretization): f16 1.5/0.1/1.4/0.4 %, c172p 0.0/0.2/1.2/1.3 %, 737 and T38 below 3.7 %.
+    Measured (jsbsim discretization, p/phi/alpha/q): f16 0.1/0.1/1.4/0.3 %, c172p 0.0/0.2/1.2/1.3 %,
+    737 0.0/0.3/0.1/0.4 %, T38 2.9/3.7/0.6/0.3 % (its aileron range kinks at zero: 0.75 vs 1.0 per unit command).
     """
     ail = comparisons[name, "aileron_pulse"].errors
     elev = comparisons[name, "elevator_doublet"].errors
