@@ -83,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
           f"(Eqs. A1), control per {'rad' if p0.control_unit == 'rad' else 'unit command'}; "
           f"ideal constants: {p0.ideal.rudder_form if p0.ideal else 'undefined'} rudder form")
     print(format_table(result.points))
+    for p in result.points:
+        for w in p.warnings:
+            print(f"warning {p.trim.altitude_ft:g} ft {p.trim.speed_kcas:.0f} KCAS: {w}")
     if args.out:
         cmd = (f"autopilot identify --aircraft {args.aircraft} --altitude-ft {args.altitude_ft} "
                f"--speed-kcas {args.speed_kcas} --gamma-deg {args.gamma_deg:g} --method {args.method} "
