@@ -30,7 +30,8 @@ Surface signs (JSBSim convention, used unchanged)
   tested (M_de < 0 in the paper's A1d form ``q_dot = ... + M_de de``).
 * Aileron and rudder: the sign of L_da, N_dr (roll and yaw per unit command) is measured from each model's
   linearization, recorded with its identified derivatives and pinned per aircraft by the identification tests;
-  no control law assumes it.
+  no control law assumes it. On all four reference models (f16, c172p, 737, T38) a positive aileron command rolls
+  right (L_da > 0) and a positive rudder command yaws the nose left (N_dr < 0).
 * Signs of the lift control derivative differ between models (Z_de > 0 on the f16 model, < 0 on c172p, 737,
   T38); every sign used by a control law comes from identification.
 
