@@ -28,10 +28,13 @@ well conditioned.
 
 Pole choice (:meth:`DirectGains.for_aircraft`). The error poles set how hard the law fights the model error; their
 radius is limited by what the model leaves out, chiefly the right-half-plane zero z of the exact elevator -> q_w
-map (a loop much faster than z/3 would feel it). Default: gamma error poles on a radius
-``omega_gamma = clip(z / 3, 1.5, 4)`` rad/s (no RHP zero, e.g. f16: 4), psi error poles at ``0.75 omega_gamma``;
-both in a Bessel-like pattern (real parts -0.8 ... -1, damping >= 0.6). Reference poles: gamma -3, -3 +- 3j (the
-teammates' Eq. 31 default), psi -1, -1 +- 1j (a gentle roll into a turn).
+map (a loop much faster than z/3 feels it). Default: both channels' error poles on a radius
+``omega = clip(z / 3, 1.5, 6)`` rad/s (4 where there is no RHP zero, e.g. f16), in a fixed 4-pole pattern (damping
+about 0.62 and 0.94). Measured on JSBSim (Fig. 3c superposition, c172p): omega 4 gives 0.04/0.04 deg, 5-6 gives
+0.02/0.03, 8 (beyond z/2) breaks the pull-up (1.6 deg). Reference poles: gamma -3, -3 +- 3j (the teammates' Eq. 31
+default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
+peak roll acceleration that grows with the square of this radius; at 1 rad/s the 737's ailerons saturate for 3.5 s
+(superposition 0.57 deg), at 0.6 they do not (0.03 deg).
 """
 
 from __future__ import annotations
@@ -71,10 +74,10 @@ class DirectGains:
     """Poles of the direct law, 1/s: per channel four error poles (Eq. 15 with the integrator) and three reference
     poles (Eq. 31)."""
 
-    gamma_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 3.0))
-    psi_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 2.25))
+    gamma_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 4.0))
+    psi_error_poles: tuple[complex, ...] = field(default_factory=lambda: _scaled(_PATTERN4, 4.0))
     gamma_reference_poles: tuple[complex, ...] = (-3.0, complex(-3.0, 3.0), complex(-3.0, -3.0))
-    psi_reference_poles: tuple[complex, ...] = (-1.0, complex(-1.0, 1.0), complex(-1.0, -1.0))
+    psi_reference_poles: tuple[complex, ...] = (-0.6, complex(-0.6, 0.6), complex(-0.6, -0.6))
 
     def __post_init__(self):
         for name in ("gamma_error_poles", "psi_error_poles"):
@@ -92,8 +95,8 @@ class DirectGains:
     def for_aircraft(cls, rhp_zero_1_s: float | None) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase)."""
-        omega = 4.0 if rhp_zero_1_s is None else min(4.0, max(1.5, rhp_zero_1_s / 3.0))
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, 0.75 * omega))
+        omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega))
 
     @property
     def reference_coefficients(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
