@@ -95,8 +95,8 @@ def test_guided_flight_c172x_altitude_select_and_heading_select():
     alt, hdg = gd.AltitudeHold(4200.0), gd.HeadingSelect(30.0 * RAD_PER_DEG)
     base = host_direct.factory()
 
-    def factory(d, tc, limits, cfg):
-        return gd.GuidedLaw(base(d, tc, limits, cfg), alt, hdg, h0_ft=4000.0, psi0_rad=tc.psi_rad)
+    def factory(d, tc, limits, *rest):
+        return gd.GuidedLaw(base(d, tc, limits, *rest), alt, hdg, h0_ft=4000.0, psi0_rad=tc.psi_rad)
 
     host = flight.prepare(replace(plan, derivatives="auto"), law_factory=factory)
     res = flight.fly(host)
