@@ -95,3 +95,29 @@ def test_direct_law_with_ten_percent_offsets(ac, sign):
     assert t90["altitude_dev_ft"] <= LIMITS["altitude_dev_ft"]
     assert t90["max_abs_beta_deg"] <= LIMITS["max_abs_beta_deg"]
     assert max(f3c["superposition_dev_deg"].values()) <= LIMITS["superposition_deg"]
+
+
+def test_speed_protection_bound_moves_to_the_sustainable_gamma():
+    import math
+
+    from autopilot.conventions import G_FTPS2, KT_TO_FPS
+    from autopilot.laws.speed_protection import SpeedProtection
+
+    sp = SpeedProtection()
+    vt_ref, gamma = 675.0, math.radians(5.0)
+    state = sp.initial_state(vt_ref, gamma)
+    # away from the throttle stops: no effect, bounds parked 5 deg beyond gamma
+    out, active, _ = sp.limit(gamma, gamma, vt_ref, vt_ref, 0.8, state)
+    assert out == gamma and not active
+    # full throttle, 5 kt slow and losing 1 ft/s^2: the climb bound heads for the sustainable angle ...
+    vt = vt_ref - 5.0 * KT_TO_FPS
+    state = (vt + 1.0 * sp.tau_s, state[1], state[2])          # filter state such that vt_dot = -1 ft/s^2
+    want = math.asin(math.sin(gamma) + (-1.0 + sp.k_v_1_s * (vt - (vt_ref - 3.0 * KT_TO_FPS))) / G_FTPS2)
+    assert math.degrees(want) == pytest.approx(3.26, abs=0.01)
+    t, dt, lim = 0.0, 0.05, None
+    while t < 30.0:
+        lim, active, d = sp.limit(gamma, gamma, vt, vt_ref, 1.0, state)
+        state = (state[0], state[1] + dt * d[1], state[2] + dt * d[2])
+        assert abs(d[1]) <= math.radians(sp.rate_deg_s) + 1e-12  # ... at no more than 0.5 deg/s
+        t += dt
+    assert active and lim == pytest.approx(want, abs=1e-4)

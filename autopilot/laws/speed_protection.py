@@ -1,0 +1,81 @@
+"""Speed protection: a flight-path command the engine cannot sustain is limited to what the excess thrust allows.
+
+Along the path, ``m vt_dot = T - D - m g sin(gamma)``. With the throttle at its stop the excess thrust is what it
+is, and ``sin(gamma) + vt_dot / g`` is the flight-path angle the aircraft could hold at constant speed right now.
+While the autothrottle sits at full throttle (:attr:`SpeedProtection.throttle_max_norm`), the gamma command is
+limited to::
+
+    sin(gamma_max) = sin(gamma) + [vt_dot + k_v (vt - (vt_ref - margin))] / g
+
+so that, once the limit acts, the airspeed settles ``margin`` below the reference (time constant 1/k_v) instead of
+decaying for as long as the command lasts; at idle (:attr:`throttle_min_norm`) a descent is limited the same way
+above ``vt_ref + margin``. ``vt_dot`` comes from a first-order filter of the measured airspeed.
+
+The bounds are not applied as steps: each is a state that moves towards its target at no more than
+:attr:`rate_deg_s` (a stepped gamma command through the law's reference model would push over hard enough to reach
+zero g on a jet, where g/V0 is 0.05 rad/s). Away from the throttle stops the targets sit
+:attr:`clearance_deg` beyond the measured gamma, out of the way. The limited command goes into the law's reference
+model, and the host logs it with the flag. Pure: state ``(vt_filt_fps, gamma_hi_rad, gamma_lo_rad)`` in, its
+derivative out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.conventions import G_FTPS2, KT_TO_FPS
+from autopilot.errors import UserInputError
+
+
+@dataclass(frozen=True)
+class SpeedProtection:
+    """Parameters of the gamma limit (module docstring).
+
+    Parameters
+    ----------
+    margin_kt : float
+        Airspeed (true) below/above the reference at which the limited climb/descent settles, kt.
+    k_v_1_s : float
+        Rate at which the speed error is brought back to the margin, 1/s.
+    tau_s : float
+        Time constant of the airspeed-rate filter, s.
+    throttle_max_norm, throttle_min_norm : float
+        Throttle at or beyond which the climb / descent limit acts.
+    """
+
+    margin_kt: float = 3.0
+    k_v_1_s: float = 0.2
+    tau_s: float = 1.0
+    throttle_max_norm: float = 0.999
+    throttle_min_norm: float = 0.001
+    rate_deg_s: float = 0.5
+    clearance_deg: float = 5.0
+
+    def __post_init__(self):
+        if self.margin_kt < 0 or self.k_v_1_s <= 0 or self.tau_s <= 0 or self.rate_deg_s <= 0:
+            raise UserInputError(f"speed protection {self}: need margin_kt >= 0 and k_v_1_s, tau_s, rate_deg_s > 0")
+
+    def initial_state(self, vt_fps: float, gamma_rad: float) -> tuple[float, float, float]:
+        c = math.radians(self.clearance_deg)
+        return (vt_fps, gamma_rad + c, gamma_rad - c)
+
+    def limit(self, gamma_cmd_rad: float, gamma_rad: float, vt_fps: float, vt_ref_fps: float, throttle_norm: float,
+              state: tuple[float, float, float]) -> tuple[float, bool, tuple[float, float, float]]:
+        """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``."""
+        vt_filt, g_hi, g_lo = state
+        vt_dot = (vt_fps - vt_filt) / self.tau_s
+        margin = self.margin_kt * KT_TO_FPS
+        clear = math.radians(self.clearance_deg)
+        target_hi, target_lo = gamma_rad + clear, gamma_rad - clear
+        if throttle_norm >= self.throttle_max_norm:
+            s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps - margin))) / G_FTPS2
+            target_hi = math.asin(max(-1.0, min(1.0, s)))
+        elif throttle_norm <= self.throttle_min_norm:
+            s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps + margin))) / G_FTPS2
+            target_lo = math.asin(max(-1.0, min(1.0, s)))
+        rate = math.radians(self.rate_deg_s)
+        hi_dot = max(-rate, min(rate, (target_hi - g_hi) / self.tau_s))
+        lo_dot = max(-rate, min(rate, (target_lo - g_lo) / self.tau_s))
+        out = min(max(gamma_cmd_rad, g_lo), g_hi)
+        return out, out != gamma_cmd_rad, (vt_dot, hi_dot, lo_dot)
