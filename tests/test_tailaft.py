@@ -113,7 +113,7 @@ def test_speed_protection_bound_moves_to_the_sustainable_gamma():
     vt = vt_ref - 5.0 * KT_TO_FPS
     state = (vt + 1.0 * sp.tau_s, state[1], state[2])          # filter state such that vt_dot = -1 ft/s^2
     want = math.asin(math.sin(gamma) + (-1.0 + sp.k_v_1_s * (vt - (vt_ref - 3.0 * KT_TO_FPS))) / G_FTPS2)
-    assert math.degrees(want) == pytest.approx(3.26, abs=0.01)
+    assert math.degrees(want) == pytest.approx(2.01, abs=0.01)
     t, dt, lim = 0.0, 0.05, None
     while t < 30.0:
         lim, active, d = sp.limit(gamma, gamma, vt, vt_ref, 1.0, state)
