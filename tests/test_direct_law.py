@@ -143,3 +143,24 @@ def test_rudder_choice_per_aircraft():
         ch = sideslip_rudder.choose_rudder(_derivs(ac))
         assert ch.form == "yaw-moment" and "yaw stiffness under A4" in ch.reason
     assert sideslip_rudder.choose_rudder(_derivs("c172p"), "beta-hold").form == "beta-hold"
+
+
+# ---------------------------------------------------------------------------- gain scheduling
+def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolates_between():
+    from autopilot.laws.direct import ScheduledDirectAutopilot
+
+    d = _derivs("737")
+    d2 = d.scaled({"M_de": 1.2, "L_da": 0.8, "N_dr": 1.1, "Z_alpha": 0.9})
+    sched = ScheduledDirectAutopilot(d, [(20000.0, d), (25000.0, d2)])
+    s = Snapshot(0.01, 0.02, 0.03, 0.01, 0.3, 0.002, 0.01, 0.2)
+    x = (0.01, 0.0, 0.0, 0.001, 0.1, 0.01, 0.0, 0.002, 0.001)
+    for h, dd in ((20000.0, d), (25000.0, d2), (40000.0, d2)):     # beyond the grid: clamped
+        fixed = DirectAutopilot(dd, gains=sched.gains).step(s, x, 0.02, 0.3)
+        got = sched.step_at(s, x, 0.02, 0.3, h)
+        for name in ("elevator_rad", "aileron_rad", "rudder_rad"):
+            assert getattr(got, name) == pytest.approx(getattr(fixed, name), rel=1e-12, abs=1e-14)
+    mid = sched.schedule.at(22500.0)[0]
+    lo, hi = sched.schedule.at(20000.0)[0], sched.schedule.at(25000.0)[0]
+    assert mid == pytest.approx(tuple(0.5 * (a + b) for a, b in zip(lo, hi)), rel=1e-12)
+    with pytest.raises(UserInputError, match="two points"):
+        ScheduledDirectAutopilot(d, [(20000.0, d)])

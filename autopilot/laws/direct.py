@@ -253,3 +253,114 @@ def rhp_zero(c: IdealConstants) -> float | None:
     roots = np.roots([1.0, -c.Mbar_q, -c.Mbar_de * c.Z_alpha / c.Z_de])
     pos = [float(z.real) for z in roots if z.real > 1e-9 and abs(z.imag) < 1e-9]
     return max(pos) if pos else None
+
+
+# ---------------------------------------------------------------------------------------------- gain scheduling
+@functools.lru_cache(maxsize=16)
+def _parametric(gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants as run-time
+    arguments: ``fn(*x, *v, *params)`` (params in the order of the system's parameters)."""
+    import sympy as sp
+
+    an = _analysis()
+    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+    args = list(an.system.states) + list(law.commands) + list(an.system.params)
+    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
+
+
+class Schedule:
+    """Identified derivatives at several altitudes (one speed), linearly interpolated in altitude.
+
+    Parameters
+    ----------
+    points : sequence of (altitude_ft, Derivatives)
+        At least two, distinct altitudes; all with the same rudder form (:func:`choose_rudder`).
+
+    :meth:`at` returns the law's and the rudder's parameter tuples at an altitude (clamped to the grid's range),
+    so a scheduled law evaluates with the derivatives of where the aircraft is.
+    """
+
+    def __init__(self, points: Sequence[tuple[float, Derivatives]], rudder_form: str, law_param_names: Sequence[str]):
+        from autopilot.laws import sideslip_rudder
+
+        pts = sorted((float(h), d) for h, d in points)
+        if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
+            raise UserInputError("a schedule needs at least two points at distinct altitudes")
+        self.altitudes_ft = tuple(h for h, _ in pts)
+        form = "yaw-moment" if rudder_form in ("yaw-moment", "none") else "A4"
+        law_rows, rud_rows = [], []
+        for _h, d in pts:
+            c = d.ideal(rudder=form).as_dict()
+            law_rows.append(tuple(float(c[n]) for n in law_param_names))
+            rv = sideslip_rudder.param_values(d)
+            rud_rows.append(tuple(rv[n] for n in sideslip_rudder._PARAM_NAMES) + (rv["g_over_V"],))
+        self._law = np.array(law_rows)
+        self._rud = np.array(rud_rows)
+
+    @classmethod
+    def from_file(cls, path, rudder_form: str, law_param_names: Sequence[str]) -> Schedule:
+        """From an identification file with several ``points`` (``autopilot identify`` on a grid)."""
+        import tomllib
+        from pathlib import Path
+
+        data = tomllib.loads(Path(path).read_text())
+        pts = [(float(p["altitude_ft"]), Derivatives.load(path, point=i)) for i, p in enumerate(data["points"])]
+        return cls(pts, rudder_form, law_param_names)
+
+    def at(self, altitude_ft: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        hs = self.altitudes_ft
+        h = min(max(altitude_ft, hs[0]), hs[-1])
+        i = min(int(np.searchsorted(hs, h, side="right")) - 1, len(hs) - 2)
+        w = (h - hs[i]) / (hs[i + 1] - hs[i])
+        law = (1.0 - w) * self._law[i] + w * self._law[i + 1]
+        rud = (1.0 - w) * self._rud[i] + w * self._rud[i + 1]
+        return tuple(law.tolist()), tuple(rud.tolist())
+
+
+class ScheduledDirectAutopilot(DirectAutopilot):
+    """:class:`DirectAutopilot` whose ideal constants and rudder derivatives follow the altitude (gain scheduling).
+
+    The poles stay those designed at ``nominal`` (the first flight condition); the model the law inverts is
+    interpolated from ``points`` (see :class:`Schedule`). :meth:`step_at` is pure like :meth:`step`.
+    """
+
+    def __init__(self, nominal: Derivatives, points: Sequence[tuple[float, Derivatives]], **kwargs):
+        super().__init__(nominal, **kwargs)
+        g, p = self._g, self._p
+        self._pfn, names = _parametric((g.a, g.b, g.c), (p.a, p.b, p.c))
+        self.schedule = Schedule(points, self.rudder_choice.form, names)
+        self._gV_index = names.index("g_over_V")
+        if self.rudder_choice.form == "yaw-moment":
+            from autopilot.laws import sideslip_rudder
+
+            self._rfn, self._rk_int, self._rk0 = sideslip_rudder.parametric_fn(tuple(kwargs.get(
+                "rudder_poles", RUDDER_POLES)))
+
+    def step_at(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float,
+                altitude_ft: float) -> DirectOutput:
+        """:meth:`DirectAutopilot.step` with the derivatives interpolated at ``altitude_ft``."""
+        law_p, rud_p = self.schedule.at(altitude_ft)
+        gV = law_p[self._gV_index]
+        n = s.q_w_rad_s + gV * math.cos(s.phi_rad)
+        if abs(n) < self.singular_tol_g * gV:
+            raise SingularityReached(f"zero-g singularity: |q_w + (g/V0) cos(phi)| = {abs(n):.3g} rad/s")
+        gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz = state
+        G, P = self._g, self._p
+        psi = pm + wrap_pi(s.psi_rad - pm)
+        psi_c = pm + wrap_pi(psi_cmd_rad - pm)
+        gm3 = self._reference(G, gm, gm1, gm2, gamma_cmd_rad)
+        pm3 = self._reference(P, pm, pm1, pm2, psi_c)
+        v1 = gm + (G.b * gm1 + G.c * gm2 + gm3) / G.a + G.k_int / G.a * gz
+        v2 = pm + (P.b * pm1 + P.c * pm2 + pm3) / P.a + P.k_int / P.a * pz
+        de, da = self._pfn(s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi, v1, v2, *law_p)
+        de, da = float(de), float(da)
+        if self.rudder_choice.form == "yaw-moment":
+            dr = float(self._rfn(s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad, da, self._rk_int / self._rk0 * bz,
+                                 *rud_p))
+            bz_dot = -s.beta_rad
+        else:
+            dr, bz_dot = 0.0, 0.0
+        state_dot = (gm1, gm2, gm3, gm - s.gamma_rad, pm1, pm2, pm3, pm - psi, bz_dot)
+        return DirectOutput(elevator_rad=de, aileron_rad=da, rudder_rad=dr, n_rad_s=n, gamma_ref_rad=gm,
+                            psi_ref_rad=pm, state_dot=state_dot)

@@ -165,3 +165,16 @@ class SideslipRudder:
         v = self.k_int / self.k0 * beta_int_rad_s
         (dr,) = self.fn((beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad), (v,))
         return float(dr), -beta_rad
+
+
+@functools.lru_cache(maxsize=16)
+def parametric_fn(poles: tuple[complex, ...] = DEFAULT_POLES):
+    """The sideslip law with the derivatives as run-time arguments (gain scheduling):
+    ``fn(beta, p, r, phi, delta_a, v, *params)`` with params in the order of :func:`param_values`; also returns
+    ``(k_int, k0)``."""
+    g = gains_from_poles(poles)
+    k_int, k0, k1 = g.coefficients
+    an = _analysis()
+    law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+    args = list(an.system.states) + list(law.commands) + list(an.system.params)
+    return sp.lambdify(args, law.expr[0], modules="math", cse=True), k_int, k0
