@@ -16,7 +16,8 @@ Transformations
     ``clip_norm``, an optional rate limit (``travel_time_s`` per unit of normalized travel, a JSBSim
     ``<kinematic>``) writing ``position_norm``, and an ``<aerosurface_scale>`` to ``position_rad`` over
     ``range_rad`` (the original throws). Components of that channel named in ``keep`` (e.g. the f16 flaperon
-    mixing, driven by the aileron position) are kept after the chain; every other component of the channel is
+    mixing, driven by the aileron position) are kept after the chain (a kept ``<pure_gain>`` listed in
+    ``zero_gain`` gets gain 0: the f16's symmetric flaperon term); every other component of the channel is
     removed and recorded as *bypassed*. A removed component whose inputs read aircraft motion (``velocities/``,
     ``accelerations/``, ``aero/``, ``attitude/``) is recorded as *feedback* (SAS, damper, PID loop); the others
     as *replaced* (summers, limiters and scales that the generated chain stands in for).
@@ -298,6 +299,14 @@ def transform(root: ET.Element, kind: str, channels: dict[str, dict[str, Any]]) 
         missing = keep - set(meta["kept"])
         if missing:
             raise UserInputError(f"variant 'bare': channel {cname!r} has no component {sorted(missing)[0]!r} to keep")
+        for prop in spec.get("zero_gain", ()):
+            comp = next((c for c in kept_elems if _component_property(c) == prop), None)
+            gain = comp.find("gain") if comp is not None and comp.tag == "pure_gain" else None
+            if gain is None:
+                raise UserInputError(f"variant 'bare': channel {cname!r}: zero_gain {prop!r} must name a kept "
+                                     "<pure_gain> component")
+            gain.text = "0.0"
+            meta.setdefault("zeroed", []).append(prop)
         for comp in _bare_chain(ch, cname, spec) + kept_elems:
             ch.append(comp)
     return meta
