@@ -123,3 +123,34 @@ def damping_from_peaks(time_s: Sequence[float], y: Sequence[float], min_peaks: i
     zeta = delta / math.sqrt(4.0 * math.pi ** 2 + delta ** 2)
     wd = 2.0 * math.pi / float(np.mean(np.diff(t[hi])))
     return zeta, wd
+
+
+# ------------------------------------------------------------------------------------------------ JSBSim flights
+def altitude_reference_ft(time_s: Sequence[float], gamma_ref_rad: Sequence[float], vt_fps: Sequence[float],
+                          h0_ft: float) -> np.ndarray:
+    """``h_ref = h0 + integral(V sin(gamma_ref) dt)`` (trapezoid), ft: the altitude the reference flight path gives at
+    the airspeed actually flown (so an airspeed error does not count as an altitude error)."""
+    t = np.asarray(time_s, dtype=float)
+    rate = np.asarray(vt_fps, dtype=float) * np.sin(np.asarray(gamma_ref_rad, dtype=float))
+    if len(t) < 2:
+        return np.full(len(t), float(h0_ft))
+    inc = 0.5 * (rate[1:] + rate[:-1]) * np.diff(t)
+    return float(h0_ft) + np.concatenate(([0.0], np.cumsum(inc)))
+
+
+def flight_extras(log: pd.DataFrame, vt_ref_kt: float) -> dict:
+    """Summary keys of a 6-DOF flight beyond :func:`summarize`: ``altitude_dev_ft`` (max |h - h_ref|, column
+    ``h_ref_ft``), ``airspeed_dev_kt`` (max |V - V_trim|, true airspeed), ``min_abs_det_d_rad_s``,
+    ``saturated_s``."""
+    from autopilot.conventions import KT_TO_FPS
+
+    out = {}
+    if "h_ref_ft" in log.columns:
+        out["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft - log.h_ref_ft)))
+    if "vt_fps" in log.columns:
+        out["airspeed_dev_kt"] = float(np.max(np.abs(log.vt_fps / KT_TO_FPS - vt_ref_kt)))
+    if "det_d_rad_s" in log.columns and log.det_d_rad_s.notna().any():
+        out["min_abs_det_d_rad_s"] = float(np.min(np.abs(log.det_d_rad_s)))
+    if "saturated" in log.columns and len(log) > 1:
+        out["saturated_s"] = float(log.saturated.astype(bool).sum() * float(np.median(np.diff(log.time_s))))
+    return out

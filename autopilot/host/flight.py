@@ -1,0 +1,367 @@
+"""Closed-loop flights on JSBSim: the per-step loop between the adapter and a control law.
+
+:func:`prepare` loads the aircraft (through :class:`~autopilot.host.jsbsim_adapter.FDM`, the only jsbsim user),
+gets the bare-airframe derivatives (from ``jsbsim_models/<aircraft>/derivatives.toml`` when it is for the initial
+condition, else identified there), trims, measures the surface gains and builds the law with the trim folded into
+its state. :func:`fly` runs the loop, per frame of ``dt_s``:
+
+1. read the snapshot through cached property nodes (ground track unwrapped to a continuous angle);
+2. evaluate the law (pure: snapshot, controller state and commands in; commands, signals, state derivative out);
+3. write ``fcs/*-cmd-norm`` (surface rad / the surface gain at trim; trim commands are zeroed, the law's
+   outputs are total positions) and the throttle;
+4. append the log row; integrate the controller state (forward Euler); check for divergence; ``fdm.run()``.
+
+A law is any object with ``state_names``, ``output_names`` (starting with ``elevator_cmd_rad, aileron_cmd_rad,
+rudder_cmd_rad, throttle_cmd_norm``; ``n_rad_s`` if it has the zero-g singularity), ``initial_state()`` and
+``step(snapshot, state, gamma_cmd_rad, psi_cmd_rad) -> (outputs, state_dot)`` with the snapshot in the order of
+:data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES` (e.g. :class:`~autopilot.laws.host_autopilot.HostAutopilot`).
+
+A flight stops early (``completed = False``, the reason in ``stop_reason``) on a non-finite signal, alpha above
+the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance, or
+Ctrl-C; the log up to that moment is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from autopilot import metrics
+from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
+from autopilot.errors import UserInputError
+from autopilot.host.jsbsim_adapter import FDM, TrimPoint
+from autopilot.host.variants import MODELS_DIR
+from autopilot.laws.host_autopilot import HostAutopilot, HostConfig, SurfaceLimits, TrimCommands
+from autopilot.laws.outer_loop import ZeroGGuard
+from autopilot.models.derivatives import Derivatives
+from autopilot.scenarios.flight_file import FlightPlan
+
+_AXES = ("elevator", "aileron", "rudder")
+_CHANNELS = {"elevator": "Pitch", "aileron": "Roll", "rudder": "Yaw"}
+
+SIGNAL_PATHS: dict[str, str] = {
+    "phi_rad": "attitude/phi-rad", "p_rad_s": "velocities/p-rad_sec", "q_rad_s": "velocities/q-rad_sec",
+    "r_rad_s": "velocities/r-rad_sec", "alpha_rad": "aero/alpha-rad", "alpha_dot_rad_s": "aero/alphadot-rad_sec",
+    "beta_rad": "aero/beta-rad", "beta_dot_rad_s": "aero/betadot-rad_sec", "gamma_rad": "flight-path/gamma-rad",
+    "psi_rad": "flight-path/psi-gt-rad", "vt_fps": "velocities/vt-fps", "h_ft": "position/h-sl-ft",
+    "vc_kts": "velocities/vc-kts", "theta_rad": "attitude/theta-rad", "throttle_pos_norm": "fcs/throttle-pos-norm",
+}
+"""Every property the host reads (checked against the catalog at load through :meth:`FDM.node`)."""
+
+
+@dataclass
+class Host:
+    """A loaded, trimmed aircraft with its law, ready to fly."""
+
+    plan: FlightPlan
+    fdm: FDM
+    law: Any
+    trim: TrimPoint
+    derivatives: Derivatives
+    derivatives_source: str
+    surface_gains: dict[str, float]
+    limits: tuple[SurfaceLimits, SurfaceLimits, SurfaceLimits]
+    terrain_ft: float = 0.0
+
+
+@dataclass
+class FlightResult:
+    """A flown flight: the log (with references), summary, and whether it ran to the end."""
+
+    plan: FlightPlan
+    log: pd.DataFrame
+    summary: dict[str, Any]
+    completed: bool
+    stop_reason: str
+    interrupted: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+# ------------------------------------------------------------------------------------------------ setup
+def host_config(plan: FlightPlan, **overrides) -> HostConfig:
+    """The law's :class:`HostConfig` from the flight file's ``[autopilot]`` table (plus keyword overrides)."""
+    ap = {**dict(plan.autopilot), **overrides}
+    kw: dict[str, Any] = {}
+    for k in ("rudder", "integral", "rates", "alpha_dot", "q_feedback", "limits", "autothrottle", "rate_blend_tau_s",
+              "k_beta_1_s", "gamma_integral_pole_rad_s", "psi_integral_pole_rad_s"):
+        if k in ap:
+            kw[k] = ap[k]
+    for k in ("gamma_poles", "psi_poles"):
+        if k in ap:
+            kw[k] = tuple(complex(float(p[0]), float(p[1])) if isinstance(p, list) else complex(p) for p in ap[k])
+    if ap.get("zero_g_guard", True) is False:
+        kw["guard"] = None
+    kw.update({k: v for k, v in overrides.items() if k not in kw and k != "zero_g_guard"})
+    return HostConfig(**kw)
+
+
+def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
+    spec = plan.derivatives
+    if spec not in ("auto", "identify"):
+        p = Path(spec)
+        if not p.is_absolute() and plan.source:
+            cand = Path(plan.source).parent / p
+            p = cand if cand.is_file() else p
+        return Derivatives.load(p), str(p)
+    stored = MODELS_DIR / fdm.name / "derivatives.toml"
+    if spec == "auto" and stored.is_file():
+        d = Derivatives.load(stored)
+        m = d.meta
+        if (abs(float(m.get("altitude_ft", -1e9)) - plan.altitude_ft) < 1.0
+                and abs(float(m.get("speed_kcas", -1e9)) - plan.speed_kcas) < 0.5
+                and abs(float(m.get("gamma_deg", 0.0)) - plan.gamma_deg) < 0.01
+                and m.get("variant", fdm.variant) == fdm.variant):
+            return d, str(stored)
+    from autopilot.identification.identify import identify
+
+    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg)
+    return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
+                               f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
+
+
+def _limits(fdm: FDM, gains: dict[str, float]) -> tuple[SurfaceLimits, ...]:
+    out = []
+    for axis in _AXES:
+        g = gains[axis]
+        ch = fdm.config.channels.get(_CHANNELS[axis], {})
+        if "range_rad" in ch:
+            lo, hi = (float(v) for v in ch["range_rad"])
+        else:
+            lo, hi = sorted((-abs(g), abs(g)))
+        travel = ch.get("travel_time_s")
+        rate = abs(g) / float(travel) if travel else math.inf
+        out.append(SurfaceLimits(lo, hi, rate))
+    return tuple(out)
+
+
+def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None,
+            law_factory: Callable[..., Any] | None = None) -> Host:
+    """Load, get derivatives, trim and build the law for ``plan``.
+
+    Parameters
+    ----------
+    plan : FlightPlan
+    config : HostConfig, optional
+        Overrides the flight file's ``[autopilot]`` table.
+    fdm : FDM, optional
+        An already loaded aircraft to reuse (it is trimmed again).
+    law_factory : callable, optional
+        ``law_factory(derivatives, trim_commands, limits, config) -> law`` (default :class:`HostAutopilot`).
+    """
+    fdm = fdm or FDM(plan.aircraft, dt_s=plan.dt_s)
+    if abs(fdm.dt_s - plan.dt_s) > 1e-12:
+        fdm.set_dt(plan.dt_s)
+    for path in SIGNAL_PATHS.values():
+        fdm.node(path)
+    d, source = _derivatives(plan, fdm)
+    if d.meta.get("control_unit", "rad") != "rad":
+        raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives are per normalized command "
+                             f"(control_unit {d.meta.get('control_unit')!r}); the host law needs them per rad")
+    trim = fdm.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
+    gains = fdm.surface_gains()
+    for axis, g in gains.items():
+        if not (math.isfinite(g) and abs(g) > 1e-9):
+            raise UserInputError(f"aircraft {plan.aircraft!r}: {axis} gain d(position)/d(command) = {g!r} at trim")
+    # fold the trim commands into the law: total command norm = pilot + trim, then zero the trim inputs
+    surf = fdm.config.surfaces
+    total = {}
+    for axis in _AXES:
+        s = surf[axis]
+        v = fdm.get(s.command) + (fdm.get(s.trim) if s.trim else 0.0)
+        total[axis] = v
+    for axis in _AXES:
+        s = surf[axis]
+        if s.trim:
+            fdm.set(s.trim, 0.0)
+        fdm.set(s.command, total[axis])
+    tc = TrimCommands(elevator_rad=total["elevator"] * gains["elevator"],
+                      aileron_rad=total["aileron"] * gains["aileron"],
+                      rudder_rad=total["rudder"] * gains["rudder"], throttle_norm=trim.throttle_norm,
+                      vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
+                      psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
+    limits = _limits(fdm, gains)
+    cfg = config or host_config(plan)
+    law = (law_factory or HostAutopilot)(d, tc, limits, cfg)
+    terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
+        "position/terrain-elevation-asl-ft") else 0.0
+    return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)
+
+
+# ------------------------------------------------------------------------------------------------ the loop
+LOG_SIGNALS: tuple[str, ...] = (
+    "phi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad", "beta_dot_rad_s",
+    "gamma_rad", "psi_rad", "vt_fps", "h_ft",
+)
+
+
+def log_columns(law: Any) -> tuple[str, ...]:
+    """Column order of the flight log for ``law`` (after ``time_s``)."""
+    return (("time_s",) + LOG_SIGNALS + ("vc_kts", "theta_rad", "q_w_rad_s", "gamma_cmd_rad", "psi_cmd_rad")
+            + tuple(law.output_names)
+            + ("elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm",
+               "rudder_cmd_norm", "throttle_pos_norm")
+            + tuple(f"ctl_{n}" for n in law.state_names))
+
+
+def fly(host: Host, progress: Callable[[float, float], None] | None = None,
+        progress_every_s: float = 2.0) -> FlightResult:
+    """Fly ``host.plan`` from the trim of :func:`prepare`; returns the log, summary and stop reason.
+
+    ``progress(t_s, duration_s)`` is called at most every ``progress_every_s`` of wall time.
+    """
+    plan, fdm, law = host.plan, host.fdm, host.law
+    dt = fdm.dt_s
+    steps = int(round(plan.duration_s / dt))
+    t_grid = np.arange(steps + 1) * dt
+    gprof, pprof = plan.gamma_profile_rad(), plan.psi_profile_rad()
+    gcmd = np.interp(t_grid, gprof.times_s, gprof.values).tolist()
+    pcmd = np.interp(t_grid, pprof.times_s, pprof.values).tolist()
+    rd = {k: fdm.node(p).get_double_value for k, p in SIGNAL_PATHS.items()}
+    (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
+     r_thr) = (rd[k] for k in SIGNAL_PATHS)
+    surf = fdm.config.surfaces
+    r_pos = [fdm.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES]
+    r_pe, r_pa, r_pr = r_pos
+    w_e, w_a, w_r = (fdm.node(surf[a].command).set_double_value for a in _AXES)
+    w_thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(fdm.n_engines)]
+    w_thr0 = w_thr[0]
+    multi_engine = len(w_thr) > 1
+    ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
+    run = fdm.raw.run
+    step = law.step
+    outn = law.output_names
+    i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
+    tol = getattr(getattr(law, "config", None), "singular_tol_g", 0.0) * law.nominal.g_over_V \
+        if i_n >= 0 and hasattr(law, "nominal") else 0.0
+    alpha_max = plan.alpha_max_deg * RAD_PER_DEG
+    h_min = host.terrain_ft + plan.min_altitude_agl_ft
+    two_pi, pi = 2.0 * math.pi, math.pi
+    x = tuple(law.initial_state())
+    psi_raw_prev = r_psi()
+    psi = plan.heading_deg * RAD_PER_DEG
+    psi += (psi_raw_prev - psi + pi) % two_pi - pi
+    rows: list[tuple] = []
+    append = rows.append
+    reason, completed, interrupted = "completed", True, False
+    wall0 = time.perf_counter()
+    next_progress = wall0 + progress_every_s
+    k = 0
+    try:
+        for k in range(steps + 1):
+            phi = r_phi()
+            alpha = r_al()
+            h = r_h()
+            psi_raw = r_psi()
+            d = psi_raw - psi_raw_prev
+            if d > pi:
+                d -= two_pi
+            elif d < -pi:
+                d += two_pi
+            psi += d
+            psi_raw_prev = psi_raw
+            q = r_q()
+            ald = r_ald()
+            snap = (phi, r_p(), q, r_r(), alpha, ald, r_be(), r_bed(), r_ga(), psi, r_vt(), h)
+            gc = gcmd[k]
+            pc = pcmd[k]
+            out, xd = step(snap, x, gc, pc)
+            ce, ca, cr = out[0] * ge, out[1] * ga, out[2] * gr
+            w_e(ce)
+            w_a(ca)
+            w_r(cr)
+            thr = out[3]
+            w_thr0(thr)
+            if multi_engine:
+                for w in w_thr[1:]:
+                    w(thr)
+            append((k * dt,) + snap + (r_vc(), r_th(), q - ald, gc, pc) + out
+                   + (r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()) + x)
+            if not alpha < alpha_max:
+                reason = ("non-finite state" if alpha != alpha else
+                          f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
+                break
+            if not h > h_min:
+                reason = ("non-finite state" if h != h else
+                          f"ground contact: altitude {h - host.terrain_ft:.0f} ft above ground "
+                          f"< {plan.min_altitude_agl_ft:g} ft")
+                break
+            if i_n >= 0 and abs(out[i_n]) < tol:
+                reason = (f"zero-g singularity: |det D| = |q_w + (g/V0) cos(phi)| = {abs(out[i_n]):.3g} rad/s "
+                          f"< {tol:.3g} rad/s")
+                break
+            if k == steps:
+                break
+            x = tuple([a + dt * b for a, b in zip(x, xd)])
+            run()
+            if progress is not None and (k & 255) == 0:
+                now = time.perf_counter()
+                if now >= next_progress:
+                    progress(k * dt, plan.duration_s)
+                    next_progress = now + progress_every_s
+        else:
+            pass
+    except KeyboardInterrupt:
+        reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
+    wall = time.perf_counter() - wall0
+    if reason != "completed":
+        completed = False
+        if not interrupted:
+            reason = f"{reason} at t = {k * dt:.3f} s"
+    log = pd.DataFrame(rows, columns=list(log_columns(law)))
+    for col in ("guard_active", "saturated"):
+        if col in log.columns:
+            log[col] = log[col].astype(int)
+    summary = summarize_flight(log, host, completed, reason)
+    summary["steps"] = len(rows)
+    summary["wall_s"] = wall
+    summary["wall_us_per_step"] = 1e6 * wall / max(1, len(rows))
+    return FlightResult(plan, log, summary, completed, reason, interrupted)
+
+
+def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str) -> dict[str, Any]:
+    """Eq. 31 references and altitude reference into ``log`` (in place), then the summary metrics."""
+    cfg = getattr(host.law, "config", None)
+    kg, kp = cfg.reference_coefficients() if cfg is not None else HostConfig().reference_coefficients()
+    if len(log):
+        log["gamma_ref_rad"] = metrics.reference_response(log.time_s, log.gamma_cmd_rad, kg,
+                                                          y0=float(log.gamma_cmd_rad.iloc[0]))
+        log["psi_ref_rad"] = metrics.reference_response(log.time_s, log.psi_cmd_rad, kp,
+                                                        y0=float(log.psi_cmd_rad.iloc[0]))
+        log["h_ref_ft"] = metrics.altitude_reference_ft(log.time_s, log.gamma_ref_rad, log.vt_fps,
+                                                        float(log.h_ft.iloc[0]))
+    else:
+        for c in ("gamma_ref_rad", "psi_ref_rad", "h_ref_ft"):
+            log[c] = []
+    log["gamma_dev_rad"] = log.gamma_rad - log.gamma_ref_rad
+    log["psi_dev_rad"] = log.psi_rad - log.psi_ref_rad
+    log["det_d_rad_s"] = -log.n_rad_s if "n_rad_s" in log.columns else np.nan
+    s = metrics.summarize(log, log.gamma_ref_rad, log.psi_ref_rad, completed, reason) if len(log) else {
+        "completed": False, "stop_reason": reason}
+    s.update(metrics.flight_extras(log, host.trim.vt_fps / KT_TO_FPS) if len(log) else {})
+    s = {"flight": host.plan.name, "aircraft": host.plan.aircraft, "variant": host.fdm.variant, **s}
+    s["derivatives"] = host.derivatives_source
+    return s
+
+
+def fly_plan(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None,
+             progress: Callable[[float, float], None] | None = None) -> tuple[FlightResult, Host]:
+    """:func:`prepare` then :func:`fly`."""
+    host = prepare(plan, config, fdm)
+    return fly(host, progress), host
+
+
+def stderr_progress(t_s: float, duration_s: float) -> None:
+    """The progress line of long flights (stderr, overwritten in place)."""
+    print(f"\r  t = {t_s:6.1f} / {duration_s:g} s", end="", file=sys.stderr, flush=True)
+
+
+__all__ = ["Host", "FlightResult", "prepare", "fly", "fly_plan", "host_config", "log_columns", "SIGNAL_PATHS",
+           "ZeroGGuard"]

@@ -1,0 +1,415 @@
+"""The flight-path decoupling law for a 6-DOF host (JSBSim): the paper's two loops plus what a real model needs.
+
+The law is a pure function (:meth:`HostAutopilot.step`): a measured snapshot (a float tuple in the order of
+:data:`SNAPSHOT_NAMES`), the controller state (a float tuple in the order of :attr:`HostAutopilot.state_names`) and
+the commands ``(gamma_cmd_rad, psi_cmd_rad)`` go in; the surface and throttle commands, the internal signals
+(:data:`OUTPUT_NAMES`) and the controller-state derivative come out. The host integrates the state per frame.
+Tuples, not dataclasses, because it runs every 1/120 s inside the host loop (a frozen dataclass costs ~1 us).
+
+What it computes, per step (all surfaces in rad of deflection, *total* positions, trim included):
+
+* **Rudder**: ``yaw-moment`` (default): Eq. 14 on y = beta with the rudder acting through its *yawing moment*
+  (relative degree 1: ``beta_ddot`` from A1a and A1e with ``p_dot = w2``), placing ``beta_ddot + k1 beta_dot +
+  k0 beta = 0`` at ``omega_beta``, ``zeta_beta``; or, from :mod:`autopilot.laws.rudder`, ``beta-hold`` (Eq. 14 on
+  beta through the side force Y_dr, relative degree 0) and ``A4`` as printed. On the f16 Y_dr is small (0.027 1/s),
+  so the side-force forms need 37 rad of rudder per rad/s of yaw rate and run into the rudder's rate limit.
+* **Inner loop** Eq. 21: ``de_dot = [Z_alpha (q - q_w) + (g/V0) p sin(phi) - w1] / Z_de`` into the elevator
+  integrator, ``da = -(Lbar_p p + Lbar_phi sin(phi) - w2) / Lbar_da``; elevator = integrator + ``k_q q`` (the
+  paper's q feedback, :class:`~autopilot.laws.inner_loop.QFeedback`).
+* **Outer loop** Eq. 29 with the w1 integrator (Eq. 24), written as model following: the Eq. 31 reference
+  (``y_ref''' + c y_ref'' + b y_ref' + a (y_ref - y_c) = 0``) is integrated inside the controller and the error
+  terms act on ``y - y_ref``. With ``integral = False`` and error gains equal to (a, b, c) this is Eq. 29
+  *algebraically* (``c y'' + b y' + a (y - y_c) = c e'' + b e' + a e - y_ref'''``); the extension adds
+  ``k_i * integral(e)`` (error polynomial with one more pole), which removes the steady deviation that the 6-DOF
+  model's mismatch (thrust, alpha-row q coefficient 0.93, V changes) leaves, without changing the reference.
+* **Flight-path rates**: ``gamma_dot``, ``psi_dot`` of Eq. 17 (model) blended with the measured angles through a
+  first-order complementary filter (``rate = model + (y - z)/tau``, ``z_dot = rate``): the low-frequency part of
+  the rate follows the measured angle, the high-frequency part the model; no differencing of sampled angles.
+  ``gamma_ddot``, ``psi_ddot`` from Eq. 30.
+* **Zero-g guard** (:class:`~autopilot.laws.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
+* **Limits and anti-windup**: surfaces clipped to their throws; the elevator integrator stops when the elevator is
+  at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator and the deviation
+  integrators stop while any surface is saturated; the autothrottle integrator stops at 0 and 1.
+* **Autothrottle** (:mod:`autopilot.laws.autothrottle`): PI holding the trim true airspeed (the paper's constant V).
+* **Trim folding**: :meth:`initial_state` puts the trim elevator into the elevator integrator and the trim
+  throttle into the autothrottle integrator; aileron and rudder trim are constant offsets. At trim the law
+  returns the trim commands exactly, so the host starts with no transient.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from collections.abc import Sequence
+
+import numpy as np
+
+from autopilot.errors import UserInputError
+from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.inner_loop import QFeedback
+from autopilot.laws.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard
+from autopilot.laws.rudder import RudderCoefficients
+from autopilot.models.derivatives import Derivatives
+
+SNAPSHOT_NAMES: tuple[str, ...] = (
+    "phi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad", "beta_dot_rad_s",
+    "gamma_rad", "psi_rad", "vt_fps", "h_ft",
+)
+"""Order of the snapshot tuple. ``psi_rad`` is the ground track, *unwrapped* by the host (continuous)."""
+
+STATE_NAMES: tuple[str, ...] = (
+    "elevator_int_rad", "w1_rad_s2", "gamma_filt_rad", "psi_filt_rad",
+    "gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2",
+    "psi_ref_rad", "psi_ref_rate_rad_s", "psi_ref_acc_rad_s2",
+    "gamma_dev_int_rad_s", "psi_dev_int_rad_s", "throttle_int_norm", "alpha_filt_rad",
+    "q_w_ref_rad_s", "p_ref_rad_s",
+)
+"""Controller state of :class:`HostAutopilot`."""
+
+OUTPUT_NAMES: tuple[str, ...] = (
+    "elevator_cmd_rad", "aileron_cmd_rad", "rudder_cmd_rad", "throttle_cmd_norm",
+    "w1_rad_s2", "w2_rad_s2", "w3_rad_s3", "n_rad_s", "gamma_rate_est_rad_s", "psi_rate_est_rad_s",
+    "guard_active", "saturated",
+)
+"""Order of the output tuple of :meth:`HostAutopilot.step`."""
+
+HOST_PSI_POLES: tuple[complex, ...] = (-0.5, complex(-0.5, 0.5), complex(-0.5, -0.5))
+"""Default psi-channel poles on the 6-DOF host (rad/s): half the paper study's, for a gentler roll (smaller p,
+smaller aileron, less roll-induced coupling into gamma)."""
+
+RUDDER_FORMS: tuple[str, ...] = ("yaw-moment", "beta-hold", "A4")
+RATE_SOURCES: tuple[str, ...] = ("blend", "model", "kinematic", "kinematic-blend")
+ALPHA_DOT_SOURCES: tuple[str, ...] = ("blend", "measured")
+
+
+@dataclass(frozen=True)
+class SurfaceLimits:
+    """Throws (rad of deflection) and actuator rate (rad/s) of one surface."""
+
+    min_rad: float
+    max_rad: float
+    rate_rad_s: float = math.inf
+
+    def __post_init__(self):
+        if not self.min_rad < self.max_rad or self.rate_rad_s <= 0:
+            raise UserInputError(f"surface limits {self} need min_rad < max_rad and rate_rad_s > 0")
+
+
+@dataclass(frozen=True)
+class TrimCommands:
+    """What the law must output at t = 0 to start in trim: total surface positions (rad) and throttle (0..1)."""
+
+    elevator_rad: float = 0.0
+    aileron_rad: float = 0.0
+    rudder_rad: float = 0.0
+    throttle_norm: float = 0.0
+    vt_fps: float = 0.0
+    gamma_rad: float = 0.0
+    psi_rad: float = 0.0
+    alpha_rad: float = 0.0
+
+
+def _poly_gains(poles: Sequence[complex]) -> tuple[float, ...]:
+    """Coefficients ``(k_{n-1}, ..., k_0)`` of the monic polynomial with the given (stable, conjugate) roots."""
+    poles = list(poles)
+    if any(complex(p).real >= 0 for p in poles):
+        raise UserInputError(f"poles {poles} must all have negative real parts")
+    c = np.real_if_close(np.poly(poles))
+    if np.iscomplexobj(c):
+        raise UserInputError(f"poles {poles} are not closed under conjugation")
+    return tuple(float(v) for v in c[1:])
+
+
+@dataclass(frozen=True)
+class HostConfig:
+    """Design choices of :class:`HostAutopilot` (each one can be switched off for the ablation).
+
+    Parameters
+    ----------
+    gamma_poles, psi_poles : tuple of complex
+        Eq. 31 reference poles, rad/s (default :data:`~autopilot.laws.outer_loop.DEFAULT_POLES`).
+    integral : bool
+        Integral action on the deviation from the Eq. 31 reference (outer loop).
+    gamma_integral_pole_rad_s, psi_integral_pole_rad_s : float
+        The extra (real, negative) pole of the error dynamics with integral action, rad/s.
+    rates : {"blend", "model"}
+        Flight-path rates from the complementary filter (default) or from the Eq. 17 model alone.
+    rate_blend_tau_s : float
+        Time constant of the complementary filter, s.
+    inner_tracking_1_s : float
+        Model following of the inner loop (0: off): the controller integrates the Eq. 22 targets
+        ``q_w_ref_dot = w1``, ``p_ref_dot = w2`` and feeds ``w1 + k (q_w_ref - q_w)``, ``w2 + k (p_ref - p)`` to
+        Eq. 21, so that an inner-loop mismatch (on the f16, ``q_w_dot`` is only about 0.8 of w1 and lags it in a
+        roll-in) decays at ``k`` instead of disturbing the outer loop. On the ideal model the correction is zero.
+    alpha_q_correction : bool
+        Use the identified q coefficient ``k_aq`` of the alpha row (``alpha_dot = k_aq q - Z_alpha alpha + ...``,
+        0.93 on the f16, the paper assumes 1: lift due to pitch rate) in the inner loop: then
+        ``q_w_dot = (1 - k_aq) q_dot + Z_alpha alpha_dot - Z_de de_dot + (g/V0) p sin(phi)`` and Eq. 21 gains the
+        term ``(1 - k_aq) q_dot / Z_de`` with ``q_dot`` from A1d (``-M_q q - M_alpha (alpha - alpha_trim) +
+        M_de (de - de_trim)``). Without it the f16's q_w lags w1 (q_w_dot / w1 about 0.83 in a roll-in).
+    alpha_dot : {"blend", "measured"}
+        ``alpha_dot`` (hence ``q_w = q - alpha_dot``) from JSBSim's ``aero/alphadot-rad_sec`` (``measured``), or
+        from A1b (``q - Z_alpha (alpha - alpha_trim) + Z_de (de - de_trim) - (g/V0)(1 - cos(phi))``) corrected by
+        the measured alpha through a complementary filter of ``alpha_blend_tau_s`` (``blend``, default). JSBSim's
+        alphadot comes from the accelerations, so it feels the f16 flaperons' lift at once: fed back, that
+        closes a 20 Hz loop aileron -> alpha_dot -> q_w -> det D -> w2 -> aileron against the aileron rate limit.
+    q_feedback : bool
+        The paper's ``k_q q`` to the elevator (damping ratio ``q_feedback_zeta`` of the internal q/delta_e mode).
+    rudder : {"yaw-moment", "beta-hold", "A4"}
+    k_beta_1_s : float
+        Sideslip decay rate of the beta-hold rudder, 1/s.
+    beta_omega_rad_s, beta_zeta : float
+        Sideslip dynamics of the yaw-moment rudder.
+    limits : bool
+        Surface throws/rates with anti-windup (off: the law's commands go out unclipped; JSBSim clips anyway).
+    autothrottle : bool
+        PI on true airspeed (off: throttle held at trim).
+    guard : ZeroGGuard or None
+    singular_tol_g : float
+        ``|n| < singular_tol_g * g/V0`` is reported by the host as the zero-g stop.
+    """
+
+    gamma_poles: tuple[complex, ...] = DEFAULT_POLES[0]
+    psi_poles: tuple[complex, ...] = HOST_PSI_POLES
+    integral: bool = True
+    gamma_integral_pole_rad_s: float = -1.5
+    psi_integral_pole_rad_s: float = -0.25
+    rates: str = "kinematic"
+    rate_blend_tau_s: float = 0.5
+    alpha_q_correction: bool = False
+    inner_tracking_1_s: float = 20.0
+    alpha_dot: str = "blend"
+    alpha_blend_tau_s: float = 0.1
+    q_feedback: bool = True
+    q_feedback_zeta: float = 0.7
+    rudder: str = "yaw-moment"
+    k_beta_1_s: float = 5.0
+    beta_omega_rad_s: float = 5.0
+    beta_zeta: float = 0.8
+    limits: bool = True
+    autothrottle: bool = True
+    autothrottle_gains: AutothrottleGains = field(default_factory=AutothrottleGains)
+    guard: ZeroGGuard | None = field(default_factory=ZeroGGuard)
+    singular_tol_g: float = 0.02
+
+    def __post_init__(self):
+        if self.rudder not in RUDDER_FORMS:
+            raise UserInputError(f"rudder = {self.rudder!r} unknown; allowed: {', '.join(RUDDER_FORMS)}")
+        if self.alpha_dot not in ALPHA_DOT_SOURCES:
+            raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
+        if self.rates not in RATE_SOURCES:
+            raise UserInputError(f"rates = {self.rates!r} unknown; allowed: {', '.join(RATE_SOURCES)}")
+        for name in ("rate_blend_tau_s", "alpha_blend_tau_s", "k_beta_1_s", "q_feedback_zeta"):
+            if not getattr(self, name) > 0:
+                raise UserInputError(f"{name} = {getattr(self, name)!r} must be > 0")
+        for name in ("gamma_integral_pole_rad_s", "psi_integral_pole_rad_s"):
+            if not getattr(self, name) < 0:
+                raise UserInputError(f"{name} = {getattr(self, name)!r} must be < 0")
+        OuterGains.from_poles(self.gamma_poles, self.psi_poles)  # validates
+
+    def outer_gains(self) -> OuterGains:
+        return OuterGains.from_poles(self.gamma_poles, self.psi_poles)
+
+    def reference_coefficients(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """``(c, b, a)`` of Eq. 31 per channel (for :func:`autopilot.metrics.reference_response`)."""
+        g = self.outer_gains()
+        return (g.gamma.c, g.gamma.b, g.gamma.a), (g.psi.c, g.psi.b, g.psi.a)
+
+    def error_gains(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """``(k3, k2, k1, k0)`` of the error dynamics per channel: ``e''' + k3 e'' + k2 e' + k1 e + k0 int(e)``."""
+        out = []
+        for poles, extra in ((self.gamma_poles, self.gamma_integral_pole_rad_s),
+                             (self.psi_poles, self.psi_integral_pole_rad_s)):
+            if self.integral:
+                out.append(_poly_gains(tuple(poles) + (extra,)))
+            else:
+                out.append(_poly_gains(poles) + (0.0,))
+        return out[0], out[1]
+
+
+class HostAutopilot:
+    """The two-loop law of the paper with the 6-DOF extensions of the module docstring.
+
+    Parameters
+    ----------
+    nominal : Derivatives
+        Bare-airframe derivatives at the initial condition (identified, or ``jsbsim_models/<aircraft>/``).
+    trim : TrimCommands
+        Surface positions (rad), throttle, airspeed and flight-path angles at trim.
+    limits : tuple of SurfaceLimits
+        Elevator, aileron, rudder.
+    config : HostConfig
+    """
+
+    state_names = STATE_NAMES
+    output_names = OUTPUT_NAMES
+    snapshot_names = SNAPSHOT_NAMES
+
+    def __init__(self, nominal: Derivatives, trim: TrimCommands,
+                 limits: tuple[SurfaceLimits, SurfaceLimits, SurfaceLimits], config: HostConfig | None = None,
+                 *_host_args):
+        self.config = cfg = config or HostConfig()
+        self.nominal = nominal
+        self.trim = trim
+        self.limits = limits
+        self.constants = c = nominal.ideal(rudder="yaw-moment" if cfg.rudder == "yaw-moment" else "A4")
+        if c.Z_de == 0.0 or c.Lbar_da == 0.0:
+            raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; this derivative set has one of them = 0")
+        self.k_q_s = QFeedback.for_damping(c, cfg.q_feedback_zeta).k_q_s if cfg.q_feedback else 0.0
+        if cfg.rudder != "yaw-moment":
+            self.rudder_coefficients = RudderCoefficients.from_derivatives(nominal)
+        elif nominal.N_dr == 0.0:
+            raise UserInputError("the yaw-moment rudder divides by N_dr, which is 0 for this derivative set")
+        d = nominal
+        wb, zb = cfg.beta_omega_rad_s, cfg.beta_zeta
+        self._yaw = (d.alpha0_rad - d.Y_p, d.Y_beta, 2.0 * zb * wb, wb * wb, (1.0 + d.Y_r) * d.N_dr,
+                     d.N_r, d.N_p, d.N_beta, d.N_da, d.N_dr)
+        self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
+        self.outer_gains = cfg.outer_gains()
+        kaq = float(nominal.meta.get("alpha_q_coefficient", 1.0)) if cfg.alpha_q_correction else 1.0
+        self._kaq = kaq
+        self._qdot = (1.0 - kaq, nominal.M_q, nominal.M_alpha, nominal.M_de)
+        self._eg, self._ep = cfg.error_gains()
+
+    def initial_state(self) -> tuple[float, ...]:
+        """Controller state at trim: the trim elevator in its integrator, the trim throttle in the autothrottle's,
+        the filters and references at the trim gamma/psi, everything else 0."""
+        t = self.trim
+        return (t.elevator_rad, 0.0, t.gamma_rad, t.psi_rad, t.gamma_rad, 0.0, 0.0, t.psi_rad, 0.0, 0.0, 0.0, 0.0,
+                t.throttle_norm, t.alpha_rad, 0.0, 0.0)
+
+    def with_config(self, **changes) -> HostAutopilot:
+        """A copy with some :class:`HostConfig` fields changed (the ablation)."""
+        return HostAutopilot(self.nominal, self.trim, self.limits, replace(self.config, **changes))
+
+    # ------------------------------------------------------------------ the law
+    def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
+             psi_cmd_rad: float) -> tuple[tuple, tuple]:
+        """Evaluate the law (pure). Returns ``(outputs, state_dot)`` in the orders of :data:`OUTPUT_NAMES` and
+        :data:`STATE_NAMES`."""
+        phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
+        (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref) = x
+        c = self.constants
+        cfg = self.config
+        gV = c.g_over_V
+        sp, cp = math.sin(phi), math.cos(phi)
+        de = de_int + self.k_q_s * q
+        if cfg.alpha_dot == "blend":
+            t = self.trim
+            ad_m = self._kaq * q - c.Z_alpha * (alpha - t.alpha_rad) + c.Z_de * (de - t.elevator_rad) - gV * (1.0 - cp)
+            alpha_dot = ad_m + (alpha - za) / cfg.alpha_blend_tau_s
+        q_w = q - alpha_dot
+        s2, c2 = 2.0 * sp * cp, cp * cp - sp * sp
+        # Eq. 17 flight-path rates (model), blended with the measured angles
+        rates = cfg.rates
+        if rates[0] == "k":
+            # Eq. A2 with the measured wind-axis yaw rate r_w = r cos(alpha) - p sin(alpha) + beta_dot
+            r_w = r * math.cos(alpha) - p * math.sin(alpha) + beta_dot
+            gd_m = q_w * cp - r_w * sp
+            pd_m = (q_w * sp + r_w * cp) / math.cos(gamma)
+        else:
+            gd_m = q_w * cp - gV * sp * sp
+            pd_m = q_w * sp + gV * sp * cp
+        e_psi_f = psi - zp
+        if rates[-1] == "d":
+            tau = cfg.rate_blend_tau_s
+            gd = gd_m + (gamma - zg) / tau
+            pd = pd_m + e_psi_f / tau
+        else:
+            gd, pd = gd_m, pd_m
+        xi = q_w * sp + gV * s2
+        zeta = q_w * cp + gV * c2
+        mu = (q_w * cp + 2.0 * gV * c2) * p + w1 * sp
+        nu = -(q_w * sp + 2.0 * gV * s2) * p + w1 * cp
+        gdd = -xi * p + w1 * cp
+        pdd = zeta * p + w1 * sp
+        # Eq. 31 references inside the controller (psi error wrapped to +-pi)
+        G, P = self.outer_gains.gamma, self.outer_gains.psi
+        grddd = -G.c * grdd - G.b * grd - G.a * (gr - gamma_cmd_rad)
+        e_pc = (pr - psi_cmd_rad + math.pi) % (2.0 * math.pi) - math.pi
+        prddd = -P.c * prdd - P.b * prd - P.a * e_pc
+        eg = gamma - gr
+        ep = (psi - pr + math.pi) % (2.0 * math.pi) - math.pi
+        k3, k2, k1, k0 = self._eg
+        m3, m2, m1, m0 = self._ep
+        E1 = k3 * (gdd - grdd) + k2 * (gd - grd) + k1 * eg + k0 * ig - grddd
+        E2 = m3 * (pdd - prdd) + m2 * (pd - prd) + m1 * ep + m0 * ip - prddd
+        # Eq. 29
+        r1 = -E1 + mu * p + p * w1 * sp
+        r2 = -E2 - nu * p - p * w1 * cp
+        n = q_w + gV * cp
+        det = -n
+        if abs(det) < 1e-9:
+            det = -1e-9 if det <= 0 else 1e-9
+        w2 = (sp * r1 - cp * r2) / det
+        w3 = (-zeta * r1 - xi * r2) / det
+        active = False
+        if cfg.guard is not None:
+            w2, w3, active = cfg.guard.limit(gV, phi, p, q_w, w1, w2, w3)
+        # Eq. 21 inner loop (with model following of q_w and p)
+        kt = cfg.inner_tracking_1_s
+        w1i = w1 + kt * (qwr - q_w)
+        w2i = w2 + kt * (pref - p)
+        one_kaq, Mq, Ma, Mde = self._qdot
+        qdot_term = 0.0
+        if one_kaq != 0.0:
+            t = self.trim
+            qdot_term = one_kaq * (-Mq * q - Ma * (alpha - t.alpha_rad) + Mde * (de - t.elevator_rad))
+        da = self.trim.aileron_rad - (c.Lbar_p * p + c.Lbar_phi * sp - w2i) / c.Lbar_da
+        de_dot = (c.Z_alpha * (q - q_w) + qdot_term + gV * p * sp - w1i) / c.Z_de
+        # rudder
+        if cfg.rudder == "yaw-moment":
+            # beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot - (1 + Y_r) r_dot, r_dot from A1e
+            a0y, yb, k1b, k0b, den, Nr, Np, Nb, Nda, Ndr = self._yaw
+            dda = da - self.trim.aileron_rad
+            dr = self.trim.rudder_rad + (a0y * w2i + gV * cp * p + (k1b - yb) * beta_dot + k0b * beta) / den \
+                - (Nr * r + Np * p + Nb * beta + Nda * dda) / Ndr
+        else:
+            rc = self.rudder_coefficients
+            dr = (rc.Y_p * p + rc.Y_r * r + rc.Y_beta * beta) / rc.Y_dr
+            if cfg.rudder == "beta-hold":
+                dr += (r - rc.alpha0_rad * p - rc.g_over_V * sp - (1.0 + rc.Y_betadot) * cfg.k_beta_1_s * beta) / rc.Y_dr
+            dr += self.trim.rudder_rad
+        # limits and anti-windup
+        sat = sat_e = False
+        if cfg.limits:
+            le, la, lr = self.limits
+            if de_dot > le.rate_rad_s:
+                de_dot = le.rate_rad_s
+            elif de_dot < -le.rate_rad_s:
+                de_dot = -le.rate_rad_s
+            if de >= le.max_rad:
+                de, sat = le.max_rad, True
+                sat_e = True
+                if de_dot > 0.0:
+                    de_dot = 0.0
+            elif de <= le.min_rad:
+                de, sat = le.min_rad, True
+                sat_e = True
+                if de_dot < 0.0:
+                    de_dot = 0.0
+            if da > la.max_rad:
+                da, sat = la.max_rad, True
+            elif da < la.min_rad:
+                da, sat = la.min_rad, True
+            if dr > lr.max_rad:
+                dr, sat = lr.max_rad, True
+            elif dr < lr.min_rad:
+                dr, sat = lr.min_rad, True
+        # autothrottle
+        at = self.autothrottle
+        if at is not None:
+            thr, thr_dot = at.step(vt, thr_int)
+        else:
+            thr, thr_dot = thr_int, 0.0
+        w1_dot = 0.0 if sat_e else w3
+        ig_dot = 0.0 if sat else eg
+        ip_dot = 0.0 if sat else ep
+        out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
+        if sat_e:
+            qwr_dot = w1 + 10.0 * (q_w - qwr)
+        else:
+            qwr_dot = w1
+        x_dot = (de_dot, w1_dot, gd, pd, grd, grdd, grddd, prd, prdd, prddd, ig_dot, ip_dot, thr_dot, alpha_dot,
+                 qwr_dot, w2)
+        return out, x_dot

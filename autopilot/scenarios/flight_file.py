@@ -1,0 +1,333 @@
+"""Scripted flights: the TOML flight-file schema, its validation and the command profiles it defines.
+
+A flight file (``runs/*.toml``)::
+
+    aircraft = "f16"              # project configuration (jsbsim_models/<name>/) or JSBSim aircraft name
+    duration_s = 60               # > 0, <= 3600
+    # optional:
+    name = "turn90"               # default: the file name without .toml
+    description = "..."
+    dt_s = 0.008333333            # integration step (default 1/120 s)
+    derivatives = "auto"          # "auto" (jsbsim_models/<aircraft>/derivatives.toml if it is for this initial
+                                  # condition, else identified), "identify", or a path to a derivative file
+
+    [initial]                     # trim condition (wings level, steady)
+    altitude_ft = 10000
+    speed_kcas = 400
+    heading_deg = 0               # also the initial ground track
+    gamma_deg = 0
+
+    [[command]]                   # from t_s, ramp to the value at rate_deg_s (deg/s)
+    t_s = 5
+    psi_deg = 90                  # absolute ground track, deg (unwrapped: 450 means one more turn)
+    rate_deg_s = 3
+    [[command]]
+    t_s = 30
+    gamma_deg = 3
+    rate_deg_s = 0.5
+
+    [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.host_autopilot
+    rudder = "beta-hold"
+    integral = true
+    rates = "blend"
+    q_feedback = true
+    limits = true
+    autothrottle = true
+    zero_g_guard = true
+    gamma_poles = [[-3, 0], [-3, 3], [-3, -3]]   # [re, im] pairs, rad/s
+    psi_poles = [[-1, 0], [-1, 1], [-1, -1]]
+
+    [stop]                        # optional divergence limits
+    alpha_max_deg = 25
+    min_altitude_agl_ft = 50
+
+    [output]                      # optional
+    flightgear = false            # stream to FlightGear through JSBSim's own output directive
+    flightgear_port = 5550
+    flightgear_rate_hz = 30
+
+Each ``[[command]]`` sets one channel (``psi_deg`` or ``gamma_deg``; both in one entry ramp both at the same rate).
+A new command starts from the channel's commanded value at ``t_s``, so overlapping ramps chain. Every key is
+checked (unknown key: the error names it and lists the allowed ones), and so are types and ranges; a command that
+asks for more than the envelope (|gamma| > 20 deg, a psi rate that needs more than 60 deg of bank, a gamma rate
+above 5 deg/s) is refused before anything flies.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
+from autopilot.errors import UserInputError
+from autopilot.scenarios.paper_profiles import Ramp
+
+RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
+"""The shipped flight files."""
+
+DEFAULT_DT_S: float = 1.0 / 120.0
+GAMMA_MAX_DEG: float = 20.0
+GAMMA_RATE_MAX_DEG_S: float = 5.0
+BANK_MAX_DEG: float = 60.0
+PSI_RATE_MAX_DEG_S: float = 30.0
+
+_TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description": str, "dt_s": (int, float),
+        "derivatives": str, "initial": dict, "command": list, "autopilot": dict, "stop": dict, "output": dict}
+_INITIAL = {"altitude_ft": (int, float), "speed_kcas": (int, float), "heading_deg": (int, float),
+            "gamma_deg": (int, float)}
+_COMMAND = {"t_s": (int, float), "psi_deg": (int, float), "gamma_deg": (int, float), "rate_deg_s": (int, float)}
+_AUTOPILOT = {"rudder": str, "integral": bool, "rates": str, "q_feedback": bool, "limits": bool,
+              "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
+              "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
+              "psi_integral_pole_rad_s": (int, float)}
+_STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
+_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float)}
+_REQUIRED_TOP = ("aircraft", "duration_s", "initial")
+_REQUIRED_INITIAL = ("altitude_ft", "speed_kcas")
+
+
+@dataclass(frozen=True)
+class Command:
+    """One ``[[command]]``: from ``t_s``, ramp the channel(s) to the value(s) at ``rate_deg_s``."""
+
+    t_s: float
+    rate_deg_s: float
+    psi_deg: float | None = None
+    gamma_deg: float | None = None
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    """A validated flight file."""
+
+    name: str
+    aircraft: str
+    duration_s: float
+    altitude_ft: float
+    speed_kcas: float
+    heading_deg: float = 0.0
+    gamma_deg: float = 0.0
+    commands: tuple[Command, ...] = ()
+    description: str = ""
+    dt_s: float = DEFAULT_DT_S
+    derivatives: str = "auto"
+    autopilot: Mapping[str, Any] = field(default_factory=dict)
+    alpha_max_deg: float = 25.0
+    min_altitude_agl_ft: float = 50.0
+    flightgear: bool = False
+    flightgear_port: int = 5550
+    flightgear_rate_hz: float = 30.0
+    source: str = ""
+
+    # ------------------------------------------------------------ profiles
+    def gamma_profile_rad(self) -> Ramp:
+        """Commanded gamma (rad) as a piecewise-linear ramp."""
+        return _profile(self.gamma_deg, [(c.t_s, c.gamma_deg, c.rate_deg_s) for c in self.commands
+                                         if c.gamma_deg is not None])
+
+    def psi_profile_rad(self) -> Ramp:
+        """Commanded ground track (rad, unwrapped, starting at the initial heading)."""
+        return _profile(self.heading_deg, [(c.t_s, c.psi_deg, c.rate_deg_s) for c in self.commands
+                                           if c.psi_deg is not None])
+
+    def as_dict(self) -> dict[str, Any]:
+        """The resolved flight file (every default filled in), as written to the run folder."""
+        d: dict[str, Any] = {"name": self.name, "aircraft": self.aircraft, "duration_s": self.duration_s,
+                             "description": self.description, "dt_s": self.dt_s, "derivatives": self.derivatives,
+                             "initial": {"altitude_ft": self.altitude_ft, "speed_kcas": self.speed_kcas,
+                                         "heading_deg": self.heading_deg, "gamma_deg": self.gamma_deg}}
+        cmds = []
+        for c in self.commands:
+            e: dict[str, Any] = {"t_s": c.t_s}
+            if c.psi_deg is not None:
+                e["psi_deg"] = c.psi_deg
+            if c.gamma_deg is not None:
+                e["gamma_deg"] = c.gamma_deg
+            e["rate_deg_s"] = c.rate_deg_s
+            cmds.append(e)
+        if cmds:
+            d["command"] = cmds
+        if self.autopilot:
+            d["autopilot"] = dict(self.autopilot)
+        d["stop"] = {"alpha_max_deg": self.alpha_max_deg, "min_altitude_agl_ft": self.min_altitude_agl_ft}
+        d["output"] = {"flightgear": self.flightgear, "flightgear_port": self.flightgear_port,
+                       "flightgear_rate_hz": self.flightgear_rate_hz}
+        return d
+
+    def dumps(self) -> str:
+        return tomli_w.dumps(self.as_dict())
+
+    def with_duration(self, duration_s: float) -> FlightPlan:
+        return replace(self, duration_s=duration_s)
+
+
+def _profile(initial_deg: float, entries: list[tuple[float, float, float]]) -> Ramp:
+    ts = [0.0]
+    vs = [initial_deg * RAD_PER_DEG]
+    for t, value_deg, rate in sorted(entries, key=lambda e: e[0]):
+        ramp = Ramp(tuple(ts), tuple(vs))
+        v0 = ramp(t)
+        keep = [(a, b) for a, b in zip(ts, vs) if a < t]
+        ts, vs = [a for a, _ in keep], [b for _, b in keep]
+        target = value_deg * RAD_PER_DEG
+        if not ts or ts[-1] < t:
+            ts.append(t)
+            vs.append(v0)
+        dur = abs(target - v0) / (rate * RAD_PER_DEG)
+        if dur > 0:
+            ts.append(t + dur)
+            vs.append(target)
+    return Ramp(tuple(ts), tuple(vs))
+
+
+# ---------------------------------------------------------------- validation
+def _check_keys(table: Mapping[str, Any], schema: Mapping[str, Any], where: str) -> None:
+    for key, value in table.items():
+        if key not in schema:
+            raise UserInputError(f"{where}: unknown key {key!r}; allowed: {', '.join(schema)}")
+        typ = schema[key]
+        ok = isinstance(value, typ) and not (isinstance(value, bool) and typ in ((int, float), int))
+        if not ok:
+            names = typ.__name__ if isinstance(typ, type) else " or ".join(t.__name__ for t in typ)
+            raise UserInputError(f"{where}: key {key!r} = {value!r} has type {type(value).__name__}; "
+                                 f"allowed: {names}")
+
+
+def _range(where: str, key: str, v: float, lo: float, hi: float, lo_open: bool = False) -> float:
+    v = float(v)
+    if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+        left = "(" if lo_open else "["
+        raise UserInputError(f"{where}: {key} = {v:g} is out of range; allowed: {left}{lo:g}, {hi:g}]")
+    return v
+
+
+def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
+    try:
+        poles = tuple(complex(float(p[0]), float(p[1])) if isinstance(p, list) else complex(float(p), 0.0)
+                      for p in value)
+    except (TypeError, ValueError, IndexError):
+        raise UserInputError(f"{where}: {key} = {value!r}; allowed: a list of 3 [re, im] pairs (rad/s)") from None
+    if len(poles) != 3 or any(p.real >= 0 for p in poles):
+        raise UserInputError(f"{where}: {key} = {value!r}; allowed: 3 poles with negative real parts")
+    return poles
+
+
+def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = "") -> FlightPlan:
+    """Validate a flight-file mapping (parsed TOML) into a :class:`FlightPlan`.
+
+    Raises
+    ------
+    UserInputError
+        One line naming the bad key or value and what is allowed.
+    """
+    where = source or name
+    _check_keys(data, _TOP, where)
+    for k in _REQUIRED_TOP:
+        if k not in data:
+            raise UserInputError(f"{where}: missing key {k!r} (required: {', '.join(_REQUIRED_TOP)})")
+    aircraft = data["aircraft"].strip()
+    if not aircraft:
+        raise UserInputError(f"{where}: aircraft is empty")
+    duration = _range(where, "duration_s", data["duration_s"], 0.0, 3600.0, lo_open=True)
+    dt = _range(where, "dt_s", data.get("dt_s", DEFAULT_DT_S), 1e-4, 0.02)
+    ini = data["initial"]
+    _check_keys(ini, _INITIAL, f"{where} [initial]")
+    for k in _REQUIRED_INITIAL:
+        if k not in ini:
+            raise UserInputError(f"{where} [initial]: missing key {k!r} (required: {', '.join(_REQUIRED_INITIAL)})")
+    alt = _range(where, "initial.altitude_ft", ini["altitude_ft"], 100.0, 60000.0)
+    kcas = _range(where, "initial.speed_kcas", ini["speed_kcas"], 30.0, 900.0)
+    heading = _range(where, "initial.heading_deg", ini.get("heading_deg", 0.0), 0.0, 360.0)
+    gamma0 = _range(where, "initial.gamma_deg", ini.get("gamma_deg", 0.0), -GAMMA_MAX_DEG, GAMMA_MAX_DEG)
+    # a rough g/V for the bank the psi rates ask for (TAS >= CAS below the tropopause)
+    vt_fps = kcas * KT_TO_FPS * math.sqrt(1.0 / max(1e-3, (1.0 - 6.8756e-6 * min(alt, 36089.0)) ** 4.2559))
+    raw_cmds = data.get("command", [])
+    cmds = []
+    for i, c in enumerate(raw_cmds):
+        w = f"{where} [[command]] #{i + 1}"
+        if not isinstance(c, dict):
+            raise UserInputError(f"{w}: must be a table with keys {', '.join(_COMMAND)}")
+        _check_keys(c, _COMMAND, w)
+        if "t_s" not in c or "rate_deg_s" not in c:
+            raise UserInputError(f"{w}: needs t_s and rate_deg_s")
+        if "psi_deg" not in c and "gamma_deg" not in c:
+            raise UserInputError(f"{w}: needs psi_deg or gamma_deg")
+        t = _range(w, "t_s", c["t_s"], 0.0, duration)
+        rate = _range(w, "rate_deg_s", c["rate_deg_s"], 0.0, PSI_RATE_MAX_DEG_S, lo_open=True)
+        psi = _range(w, "psi_deg", c["psi_deg"], -720.0, 1080.0) if "psi_deg" in c else None
+        gam = _range(w, "gamma_deg", c["gamma_deg"], -GAMMA_MAX_DEG, GAMMA_MAX_DEG) if "gamma_deg" in c else None
+        if gam is not None and rate > GAMMA_RATE_MAX_DEG_S:
+            raise UserInputError(f"{w}: rate_deg_s = {rate:g} for gamma_deg is outside the envelope; allowed: "
+                                 f"(0, {GAMMA_RATE_MAX_DEG_S:g}] deg/s")
+        if psi is not None:
+            bank = math.degrees(math.atan(vt_fps * rate * RAD_PER_DEG / G_FTPS2))
+            if bank > BANK_MAX_DEG:
+                top = G_FTPS2 * math.tan(BANK_MAX_DEG * RAD_PER_DEG) / vt_fps / RAD_PER_DEG
+                raise UserInputError(f"{w}: rate_deg_s = {rate:g} for psi_deg needs about {bank:.0f} deg of bank "
+                                     f"at {kcas:g} KCAS; allowed: (0, {top:.2f}] deg/s ({BANK_MAX_DEG:g} deg bank)")
+        cmds.append(Command(t_s=t, rate_deg_s=rate, psi_deg=psi, gamma_deg=gam))
+    ap = dict(data.get("autopilot", {}))
+    _check_keys(ap, _AUTOPILOT, f"{where} [autopilot]")
+    for k in ("gamma_poles", "psi_poles"):
+        if k in ap:
+            _poles(f"{where} [autopilot]", k, ap[k])
+    if "rudder" in ap and ap["rudder"] not in ("beta-hold", "A4"):
+        raise UserInputError(f"{where} [autopilot]: rudder = {ap['rudder']!r}; allowed: beta-hold, A4")
+    if "rates" in ap and ap["rates"] not in ("blend", "model"):
+        raise UserInputError(f"{where} [autopilot]: rates = {ap['rates']!r}; allowed: blend, model")
+    stop = data.get("stop", {})
+    _check_keys(stop, _STOP, f"{where} [stop]")
+    out = data.get("output", {})
+    _check_keys(out, _OUTPUT, f"{where} [output]")
+    port = out.get("flightgear_port", 5550)
+    if not 1 <= port <= 65535:
+        raise UserInputError(f"{where} [output]: flightgear_port = {port}; allowed: 1..65535")
+    return FlightPlan(
+        name=data.get("name", name), aircraft=aircraft, duration_s=duration, altitude_ft=alt, speed_kcas=kcas,
+        heading_deg=heading, gamma_deg=gamma0, commands=tuple(cmds), description=data.get("description", ""),
+        dt_s=dt, derivatives=data.get("derivatives", "auto"), autopilot=ap,
+        alpha_max_deg=_range(where, "stop.alpha_max_deg", stop.get("alpha_max_deg", 25.0), 1.0, 90.0),
+        min_altitude_agl_ft=_range(where, "stop.min_altitude_agl_ft", stop.get("min_altitude_agl_ft", 50.0),
+                                   0.0, 50000.0),
+        flightgear=out.get("flightgear", False), flightgear_port=port,
+        flightgear_rate_hz=_range(where, "output.flightgear_rate_hz", out.get("flightgear_rate_hz", 30.0), 1.0, 120.0),
+        source=source)
+
+
+def load_flight(path: str | Path) -> FlightPlan:
+    """Read and validate a flight file."""
+    p = Path(path)
+    if not p.is_file():
+        raise UserInputError(f"flight file {str(p)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    return parse_flight(data, name=p.stem, source=str(p))
+
+
+def scenario_names() -> tuple[str, ...]:
+    """Names of the shipped flight files in ``runs/``."""
+    return tuple(sorted(p.stem for p in RUNS_DIR.glob("*.toml")))
+
+
+def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
+    """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft."""
+    import difflib
+
+    path = RUNS_DIR / f"{name}.toml"
+    if not path.is_file():
+        names = scenario_names()
+        close = difflib.get_close_matches(name, names, n=3)
+        raise UserInputError(f"scenario {name!r} unknown; allowed: {', '.join(names)}"
+                             + (f" (close: {', '.join(close)})" if close else ""))
+    plan = load_flight(path)
+    if aircraft is not None and aircraft != plan.aircraft:
+        plan = replace(plan, aircraft=aircraft)
+    return plan
