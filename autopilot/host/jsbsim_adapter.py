@@ -366,6 +366,24 @@ class FDM:
         if self._fdm.integration_suspended():
             self._fdm.resume_integration()
 
+    def stream_flightgear(self, port: int = 5550, rate_hz: float = 30.0, host: str = "localhost") -> Path:
+        """Stream the state to FlightGear through JSBSim's own ``FLIGHTGEAR`` output directive (UDP).
+
+        Writes the directive file under ``jsbsim_models/.cache/`` and enables output; returns the file's path.
+        FlightGear listens with ``--fdm=null --native-fdm=socket,in,<rate>,,<port>,udp``.
+        """
+        if not (isinstance(port, int) and 1 <= port <= 65535) or not 0.0 < rate_hz <= 1000.0:
+            raise UserInputError(f"FlightGear port {port!r} / rate {rate_hz!r}; allowed: port 1..65535, rate (0, 1000] Hz")
+        path = _variants.CACHE_DIR / f"flightgear-{host}-{port}.xml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(f'<?xml version="1.0"?>\n<output name="{host}" type="FLIGHTGEAR" port="{port}" '
+                        f'protocol="UDP" rate="{rate_hz:g}"/>\n')
+        with quiet_stdout():
+            if not self._fdm.set_output_directive(str(path)):
+                raise UserInputError(f"JSBSim refused the FlightGear output directive {path}")
+        self._fdm.enable_output()
+        return path
+
     @property
     def sim_time_s(self) -> float:
         return float(self._fdm.get_sim_time())
