@@ -1,0 +1,172 @@
+"""Where campaign flights run: local worker processes (default) or a Dask distributed cluster.
+
+Both backends take ``(spec, indices)`` and yield result rows as flights finish (any order). Each worker process
+builds its own FDM (:mod:`autopilot.campaign.flights`); nothing JSBSim crosses a process boundary, only the
+picklable :class:`~autopilot.campaign.spec.CampaignSpec` and an integer index go out and a dict comes back.
+
+Local backend (:func:`run_local`): ``workers`` processes, each fed one flight at a time through its own pipe, so
+the parent always knows which flight a worker is on. A worker that dies (JSBSim's C++ side can abort the process)
+costs exactly that flight: it is recorded with the exit signal as its reason and a fresh worker takes its place.
+Killed from outside (SIGKILL/SIGTERM) the flight is ``lost`` (flown again by ``--resume``); any other death is the
+flight's own ``failed`` result.
+
+Dask backend (:func:`run_dask`): ``client.map`` over the indices on a scheduler address, or on a
+``LocalCluster(n_workers=workers, threads_per_worker=1)`` (processes, so each has its own FDM). Needs the optional
+``distributed`` package.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from autopilot.campaign.spec import CampaignSpec
+from autopilot.errors import UserInputError
+
+EXTERNAL_SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
+
+
+def _worker_main(conn, spec: CampaignSpec) -> None:
+    from autopilot.campaign.flights import fly_job
+    from autopilot.host.jsbsim_adapter import quiet_stdout
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    while True:
+        try:
+            index = conn.recv()
+        except EOFError:
+            return
+        if index is None:
+            return
+        with quiet_stdout():
+            row = fly_job(spec, index)
+        conn.send(row)
+
+
+def _died_row(index: int, exitcode: int | None, pid: int | None) -> dict[str, Any]:
+    sig = -exitcode if exitcode is not None and exitcode < 0 else None
+    if sig is not None and sig in [int(s) for s in EXTERNAL_SIGNALS]:
+        return {"index": index, "status": "lost", "pid": pid,
+                "reason": f"worker process killed ({signal.Signals(sig).name}); flown again by --resume"}
+    what = f"signal {signal.Signals(sig).name}" if sig else f"exit code {exitcode}"
+    return {"index": index, "status": "failed", "pid": pid, "reason": f"crash: worker process died ({what})"}
+
+
+class _Worker:
+    def __init__(self, ctx, spec: CampaignSpec):
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_worker_main, args=(child, spec), daemon=True)
+        self.proc.start()
+        child.close()
+        self.index: int | None = None
+
+    def send(self, index: int) -> None:
+        self.index = index
+        self.conn.send(index)
+
+    def stop(self) -> None:
+        try:
+            self.conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+
+
+def run_local(spec: CampaignSpec, indices: Sequence[int], workers: int = 2,
+              on_start: Any = None) -> Iterator[dict[str, Any]]:
+    """Fly ``indices`` on ``workers`` local processes; yields each result row as it arrives.
+
+    ``on_start(pids)`` is called with the worker pids once they run (tests kill one).
+    """
+    from multiprocessing.connection import wait
+
+    if workers < 1:
+        raise UserInputError(f"workers = {workers!r}; allowed: an integer >= 1")
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    todo = list(indices)[::-1]
+    pool = [_Worker(ctx, spec) for _ in range(min(workers, max(1, len(todo))))]
+    if on_start is not None:
+        on_start([w.proc.pid for w in pool])
+    try:
+        for w in pool:
+            if todo:
+                w.send(todo.pop())
+        while any(w.index is not None for w in pool):
+            busy = [w for w in pool if w.index is not None]
+            ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy])
+            for w in busy:
+                if w.conn in ready or w.proc.sentinel in ready:
+                    row = None
+                    if w.conn.poll():
+                        try:
+                            row = w.conn.recv()
+                        except (EOFError, OSError):
+                            row = None
+                    if row is None:
+                        w.proc.join(timeout=5)
+                        row = _died_row(w.index, w.proc.exitcode, w.proc.pid)
+                        w.index = None
+                        pool[pool.index(w)] = nw = _Worker(ctx, spec)
+                        w = nw
+                    else:
+                        w.index = None
+                    yield row
+                    if todo:
+                        w.send(todo.pop())
+    finally:
+        for w in pool:
+            w.stop()
+        for w in pool:
+            w.proc.join(timeout=2)
+            if w.proc.is_alive():
+                os.kill(w.proc.pid, signal.SIGKILL)
+                w.proc.join(timeout=2)
+
+
+def _dask_fly(spec: CampaignSpec, index: int) -> dict[str, Any]:
+    from autopilot.campaign.flights import fly_job
+    from autopilot.host.jsbsim_adapter import quiet_stdout
+
+    with quiet_stdout():
+        return fly_job(spec, index)
+
+
+def import_distributed():
+    """``distributed`` or a one-line :class:`UserInputError` saying how to install it."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise UserInputError("the Dask backend needs the 'distributed' package: pip install \"dask[distributed]\"") \
+            from None
+    return distributed
+
+
+def run_dask(spec: CampaignSpec, indices: Sequence[int], scheduler: str | None = None,
+             workers: int = 2) -> Iterator[dict[str, Any]]:
+    """Fly ``indices`` on a Dask cluster (``scheduler`` address, or a LocalCluster of ``workers`` processes)."""
+    distributed = import_distributed()
+    cluster = None
+    if scheduler in (None, "", "local"):
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=40)
+        client = distributed.Client(cluster)
+    else:
+        try:
+            client = distributed.Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise UserInputError(f"--scheduler {scheduler!r}: cannot connect ({exc})") from None
+    try:
+        futures = client.map(_dask_fly, [spec] * len(indices), list(indices), pure=False)
+        by_key = {f.key: i for f, i in zip(futures, indices)}
+        for fut in distributed.as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the flight is lost, not failed
+                yield {"index": by_key[fut.key], "status": "lost",
+                       "reason": f"dask: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

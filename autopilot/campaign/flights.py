@@ -1,0 +1,171 @@
+"""One perturbed campaign flight through the host's flight runner (:mod:`autopilot.host.flight`).
+
+This is what a worker process runs (:func:`fly_job`). Each process builds its own
+:class:`~autopilot.host.jsbsim_adapter.FDM` per aircraft and keeps it for the flights that follow (``FGFDMExec`` is
+not picklable, and loading costs more than a flight); every perturbation property is written again for each
+flight so that nothing carries over. The order per flight:
+
+1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
+2. steady wind (``atmosphere/wind-north-fps``, ``-east-fps``) set *before* the trim, so the aircraft starts
+   trimmed in the moving air mass; turbulence off for the trim;
+3. :func:`autopilot.host.flight.prepare` with a law factory that gives the law the nominal derivatives scaled by
+   the drawn factors and puts the sensor chain (:class:`~autopilot.campaign.sensors.SensedLaw`) in front of it;
+4. turbulence on (``atmosphere/turb-type``, MIL-F-8785C severity and 20-ft wind, ``atmosphere/randomseed``);
+5. :func:`autopilot.host.flight.fly`; the summary metrics and the stop reason become the result row.
+
+A flight that diverges (the host's stop reasons: stall, ground contact, non-finite state, zero-g) is recorded as
+``failed`` with that reason; a Python exception (e.g. a trim failure) likewise, with its one-line message.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import replace
+from typing import Any
+
+from autopilot.campaign.perturbations import Draw, draw
+from autopilot.campaign.sensors import SensedLaw
+from autopilot.campaign.spec import TURBULENCE, TURBULENCE_MODELS, TURBULENCE_WIND_20FT_KT, CampaignSpec
+from autopilot.conventions import KT_TO_FPS, RAD_PER_DEG
+
+_FDMS: dict[str, Any] = {}
+_NOMINAL: dict[str, tuple[Any, str]] = {}
+
+METRIC_KEYS: tuple[str, ...] = (
+    "gamma_per_bank", "gamma_dev_deg", "psi_dev_deg", "altitude_dev_ft", "max_abs_bank_deg", "max_abs_beta_deg",
+    "max_abs_alpha_deg", "airspeed_dev_kt", "saturated_s", "duration_s",
+)
+"""Summary metrics copied into each result row (those the host's summary has)."""
+
+
+def base_factory(autopilot: str):
+    """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
+    two-loop law and the direct law (:func:`autopilot.laws.host_direct.selecting_factory`), ``classical`` =
+    :mod:`autopilot.laws.classical`."""
+    if autopilot == "classical":
+        from autopilot.laws import classical
+
+        return classical.factory()
+    from autopilot.laws import host_direct
+
+    return host_direct.selecting_factory()
+
+
+def _fdm(aircraft: str, dt_s: float):
+    from autopilot.host.jsbsim_adapter import FDM
+
+    f = _FDMS.get(aircraft)
+    if f is None:
+        f = _FDMS[aircraft] = FDM(aircraft, dt_s=dt_s)
+    return f
+
+
+def _set_atmosphere(fdm, d: Draw | None, turbulence: bool) -> None:
+    if d is None:
+        fdm.set("atmosphere/wind-north-fps", 0.0)
+        fdm.set("atmosphere/wind-east-fps", 0.0)
+        fdm.set("atmosphere/turb-type", 0.0)
+        return
+    # meteorological direction: the wind blows FROM wind_from_deg
+    w = d.wind_speed_kt * KT_TO_FPS
+    a = d.wind_from_deg * RAD_PER_DEG
+    fdm.set("atmosphere/wind-north-fps", -w * math.cos(a))
+    fdm.set("atmosphere/wind-east-fps", -w * math.sin(a))
+    if turbulence and d.turbulence != "none":
+        fdm.set("atmosphere/randomseed", float(d.turbulence_seed % 2147483647))
+        fdm.set("atmosphere/turb-type", float(TURBULENCE_MODELS[d.turbulence_model]))
+        fdm.set("atmosphere/turbulence/milspec/severity", float(TURBULENCE[d.turbulence]))
+        fdm.set("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+                TURBULENCE_WIND_20FT_KT[d.turbulence] * KT_TO_FPS)
+    else:
+        fdm.set("atmosphere/turb-type", 0.0)
+
+
+def perturbed_factory(base, d: Draw, dt_s: float):
+    """Law factory: ``base`` on the nominal derivatives scaled by ``d.derivative_factors``, behind the sensors."""
+
+    def make(nominal, trim, limits, *rest):
+        derivs = nominal.scaled(d.derivative_factors) if d.derivative_factors else nominal
+        law = base(derivs, trim, limits, *rest)
+        if d.sensor_delay_s > 0 or any(v > 0 for v in d.noise.values()):
+            law = SensedLaw(law, d.noise, d.noise_seed, d.sensor_delay_s, dt_s)
+        return law
+
+    return make
+
+
+def plan_for(spec: CampaignSpec, d: Draw):
+    """The flight plan of draw ``d`` (duration and initial-condition offsets applied)."""
+    from autopilot.scenarios.flight_file import load_flight
+
+    plan = load_flight(spec.flights[d.flight_index])
+    if spec.duration_s is not None:
+        plan = replace(plan, duration_s=min(plan.duration_s, spec.duration_s))
+    return plan
+
+
+def _nominal_derivatives(plan, fdm) -> str:
+    """Where the host takes the nominal derivatives from (a file path when it has one, else 'identify')."""
+    from autopilot.host import flight
+
+    key = f"{plan.source}:{plan.aircraft}"
+    if key not in _NOMINAL:
+        d, source = flight._derivatives(plan, fdm)  # noqa: SLF001 - the host's own resolution of [derivatives]
+        _NOMINAL[key] = (d, source)
+    source = _NOMINAL[key][1]
+    return source if os.path.isfile(source) else "identify"
+
+
+def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
+    """Fly campaign flight ``index``; never raises for a flight's own failure (the row says why)."""
+    from autopilot.host import flight
+
+    t0 = time.perf_counter()
+    d = draw(spec, index)
+    row: dict[str, Any] = {"index": index, "status": "failed", "reason": "", "pid": os.getpid()}
+    row.update(d.columns())
+    plan = None
+    try:
+        plan = plan_for(spec, d)
+        row["flight"] = plan.name
+        row["aircraft"] = plan.aircraft
+        fdm = _fdm(plan.aircraft, plan.dt_s)
+        _set_atmosphere(fdm, None, False)
+        # the nominal derivatives are those of the flight file's own initial condition
+        deriv_source = _nominal_derivatives(plan, fdm)
+        plan = replace(plan, derivatives=deriv_source,
+                       altitude_ft=plan.altitude_ft + d.d_altitude_ft, speed_kcas=plan.speed_kcas + d.d_speed_kcas,
+                       heading_deg=(plan.heading_deg + d.d_heading_deg) % 360.0,
+                       commands=tuple(replace(c, psi_deg=c.psi_deg + d.d_heading_deg) if c.psi_deg is not None
+                                      else c for c in plan.commands))
+        _set_atmosphere(fdm, d, turbulence=False)
+        host = flight.prepare(plan, fdm=fdm, law_factory=perturbed_factory(base_factory(spec.autopilot), d,
+                                                                           plan.dt_s))
+        _set_atmosphere(fdm, d, turbulence=True)
+        res = flight.fly(host)
+        s = res.summary
+        for k in METRIC_KEYS:
+            if k in s:
+                row[k] = float(s[k])
+        row["status"] = "completed" if res.completed else "failed"
+        row["reason"] = "completed" if res.completed else f"diverged: {res.stop_reason}"
+        if hasattr(host.law, "selection"):
+            row["law"] = host.law.selection.representation
+        elif hasattr(getattr(host.law, "inner", None), "selection"):
+            row["law"] = host.law.inner.selection.representation
+        else:
+            row["law"] = spec.autopilot
+    except Exception as exc:  # noqa: BLE001 - a campaign records every flight's failure and goes on
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        row["reason"] = f"error: {type(exc).__name__}: {msg}"
+    finally:
+        try:
+            if plan is not None and plan.aircraft in _FDMS:
+                _set_atmosphere(_FDMS[plan.aircraft], None, False)
+        except Exception:  # noqa: BLE001
+            pass
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+

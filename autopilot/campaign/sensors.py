@@ -1,0 +1,82 @@
+"""The measurement chain of a campaign flight: white Gaussian noise and a transport delay on the signals a law
+measures, between the host's snapshot and the law.
+
+:class:`SensedLaw` wraps any host law (the interface of :mod:`autopilot.host.flight`). It is the *sensor*, not a
+control law: it holds a seeded generator and a delay line (a ring buffer of past snapshots), so it is stateful by
+nature; the law behind it stays pure. The host logs the true aircraft state, so the metrics measure the aircraft,
+not the sensors. The unwrapped ground track gets the angle noise like the other angles; the altitude gets
+``h_ft`` noise.
+
+Signal classes (snapshot order :data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES`): angles phi, alpha, beta,
+gamma, psi (``angles_deg``); rates p, q, r, alpha_dot, beta_dot (``rates_deg_s``); ``vt_fps``; ``h_ft``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from autopilot.conventions import RAD_PER_DEG
+
+_CLASS_OF: tuple[str, ...] = ("angles_deg", "rates_deg_s", "rates_deg_s", "rates_deg_s", "angles_deg",
+                              "rates_deg_s", "angles_deg", "rates_deg_s", "angles_deg", "angles_deg", "vt_fps",
+                              "h_ft")
+"""Noise class of each snapshot entry."""
+_TO_INTERNAL: dict[str, float] = {"angles_deg": RAD_PER_DEG, "rates_deg_s": RAD_PER_DEG, "vt_fps": 1.0,
+                                  "h_ft": 1.0}
+
+
+class SensedLaw:
+    """``inner`` behind noise (1-sigma per class, ``noise``) and a delay of ``delay_s`` (whole frames of ``dt_s``).
+
+    The first ``delay`` frames see the first snapshot (the sensor starts settled at trim).
+    """
+
+    def __init__(self, inner: Any, noise: dict[str, float], noise_seed: int, delay_s: float, dt_s: float,
+                 block: int = 4096):
+        self.inner = inner
+        self.state_names = inner.state_names
+        self.output_names = inner.output_names
+        for attr in ("config", "nominal", "trim", "limits", "selection"):
+            if hasattr(inner, attr):
+                setattr(self, attr, getattr(inner, attr))
+        self.sigma = np.array([noise.get(c, 0.0) * _TO_INTERNAL[c] for c in _CLASS_OF])
+        self._noisy = bool(np.any(self.sigma > 0))
+        self._rng = np.random.default_rng(noise_seed)
+        self._block = block
+        self._buf = np.empty((0, len(_CLASS_OF)))
+        self._i = 0
+        self.delay_frames = int(round(delay_s / dt_s)) if delay_s > 0 else 0
+        self._line: deque | None = deque(maxlen=self.delay_frames + 1) if self.delay_frames else None
+
+    def initial_state(self):
+        return self.inner.initial_state()
+
+    def _noise(self) -> np.ndarray:
+        if self._i >= len(self._buf):
+            self._buf = self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma
+            self._i = 0
+        n = self._buf[self._i]
+        self._i += 1
+        return n
+
+    def measure(self, s: tuple[float, ...]) -> tuple[float, ...]:
+        """The measured snapshot for the true snapshot ``s`` (advances the noise and the delay line)."""
+        if self._noisy:
+            s = tuple((np.asarray(s) + self._noise()).tolist())
+        if self._line is not None:
+            if not self._line:
+                for _ in range(self.delay_frames):
+                    self._line.append(s)
+            self._line.append(s)
+            s = self._line[0]
+        return s
+
+    def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
+        m = self.measure(s)
+        if not all(math.isfinite(v) for v in m):
+            m = s
+        return self.inner.step(m, x, gamma_cmd_rad, psi_cmd_rad)

@@ -1,0 +1,170 @@
+"""The campaign file (``runs/campaigns/*.toml``) and its validation.
+
+::
+
+    name = "robust_turn90"                      # default: the file name
+    flights = ["../compare/c172p_turn90.toml", "../turn90.toml"]   # flight files (relative to this file)
+    n_per_flight = 100                          # flights drawn per flight file
+    seed = 7                                    # the whole campaign is a function of it
+    autopilot = "decoupling"                    # decoupling | classical
+    duration_s = 40                             # optional: shorten every flight
+
+    [perturbations]
+    derivative_error = 0.10          # every derivative the law uses scaled by U(1 - e, 1 + e), independently
+    turbulence = "moderate"          # none | light | moderate | severe (MIL-F-8785C severity 3, 4, 6)
+    turbulence_model = "milspec"     # milspec | tustin (JSBSim atmosphere/turb-type 3 | 4)
+    wind_kt = 10                     # steady wind: speed U(0, wind_kt), from a direction U(0, 360) deg
+    sensor_delay_s = 0.02            # transport delay of every measured signal (rounded to frames)
+
+    [perturbations.sensor_noise]     # 1-sigma white Gaussian noise on the measured signals
+    angles_deg = 0.05                # phi, alpha, beta, gamma, psi
+    rates_deg_s = 0.1                # p, q, r, alpha_dot, beta_dot
+    vt_fps = 0.3
+    h_ft = 1.0
+
+    [perturbations.initial]          # uniform spread around the flight file's [initial]
+    altitude_ft = 100
+    speed_kcas = 2
+    heading_deg = 5
+
+Every key is checked: an unknown key or a bad value raises :class:`~autopilot.errors.UserInputError` naming it
+and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from autopilot.errors import UserInputError
+
+AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical")
+TURBULENCE: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
+"""Severity name -> MIL-F-8785C probability-of-exceedance index of JSBSim's milspec/tustin models."""
+TURBULENCE_WIND_20FT_KT: dict[str, float] = {"none": 0.0, "light": 15.0, "moderate": 30.0, "severe": 45.0}
+"""Low-altitude (< 1000 ft AGL) wind at 20 ft of MIL-F-8785C for each severity, kt."""
+TURBULENCE_MODELS: dict[str, int] = {"milspec": 3, "tustin": 4}
+
+_TOP = ("name", "description", "flights", "n_per_flight", "seed", "autopilot", "duration_s", "perturbations")
+_PERT = ("derivative_error", "turbulence", "turbulence_model", "wind_kt", "sensor_delay_s", "sensor_noise",
+         "initial")
+_NOISE = ("angles_deg", "rates_deg_s", "vt_fps", "h_ft")
+_INITIAL = ("altitude_ft", "speed_kcas", "heading_deg")
+
+
+@dataclass(frozen=True)
+class Perturbations:
+    """The ``[perturbations]`` table (defaults: none)."""
+
+    derivative_error: float = 0.0
+    turbulence: str = "none"
+    turbulence_model: str = "milspec"
+    wind_kt: float = 0.0
+    sensor_delay_s: float = 0.0
+    sensor_noise: dict[str, float] = field(default_factory=dict)
+    initial: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign file."""
+
+    name: str
+    flights: tuple[str, ...]
+    n_per_flight: int
+    seed: int = 0
+    autopilot: str = "decoupling"
+    duration_s: float | None = None
+    description: str = ""
+    perturbations: Perturbations = field(default_factory=Perturbations)
+    source: str = ""
+
+    @property
+    def n_flights(self) -> int:
+        return self.n_per_flight * len(self.flights)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["flights"] = list(self.flights)
+        return d
+
+
+def _num(where: str, key: str, v: Any, lo: float, hi: float) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise UserInputError(f"{where}: {key} = {v!r}; allowed: a number in [{lo:g}, {hi:g}]")
+    return float(v)
+
+
+def _keys(where: str, table: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise UserInputError(f"{where}: must be a table with keys {', '.join(allowed)}")
+    for k in table:
+        if k not in allowed:
+            raise UserInputError(f"{where}: unknown key {k!r}; allowed: {', '.join(allowed)}")
+    return table
+
+
+def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "") -> CampaignSpec:
+    """Validate a parsed campaign mapping (flight paths are resolved relative to ``source``'s folder)."""
+    where = source or name
+    _keys(where, data, _TOP)
+    flights = data.get("flights")
+    if isinstance(flights, str):
+        flights = [flights]
+    if not flights or not isinstance(flights, list) or not all(isinstance(f, str) for f in flights):
+        raise UserInputError(f"{where}: flights = {flights!r}; allowed: a list of flight-file paths")
+    base = Path(source).parent if source else Path.cwd()
+    resolved = []
+    for f in flights:
+        p = Path(f)
+        p = p if p.is_absolute() else (base / p)
+        if not p.is_file():
+            raise UserInputError(f"{where}: flight file {f!r} does not exist (looked at {p})")
+        resolved.append(str(p.resolve()))
+    n = data.get("n_per_flight", 10)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100000:
+        raise UserInputError(f"{where}: n_per_flight = {n!r}; allowed: an integer in [1, 100000]")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise UserInputError(f"{where}: seed = {seed!r}; allowed: an integer >= 0")
+    ap = data.get("autopilot", "decoupling")
+    if ap not in AUTOPILOTS:
+        raise UserInputError(f"{where}: autopilot = {ap!r}; allowed: {', '.join(AUTOPILOTS)}")
+    dur = data.get("duration_s")
+    if dur is not None:
+        dur = _num(where, "duration_s", dur, 1.0, 3600.0)
+    pt = _keys(f"{where} [perturbations]", data.get("perturbations", {}), _PERT)
+    w = f"{where} [perturbations]"
+    turb = pt.get("turbulence", "none")
+    if turb not in TURBULENCE:
+        raise UserInputError(f"{w}: turbulence = {turb!r}; allowed: {', '.join(TURBULENCE)}")
+    model = pt.get("turbulence_model", "milspec")
+    if model not in TURBULENCE_MODELS:
+        raise UserInputError(f"{w}: turbulence_model = {model!r}; allowed: {', '.join(TURBULENCE_MODELS)}")
+    noise = {k: _num(f"{w}.sensor_noise", k, v, 0.0, 1e4)
+             for k, v in _keys(f"{w}.sensor_noise", pt.get("sensor_noise", {}), _NOISE).items()}
+    ini = {k: _num(f"{w}.initial", k, v, 0.0, 1e4)
+           for k, v in _keys(f"{w}.initial", pt.get("initial", {}), _INITIAL).items()}
+    pert = Perturbations(derivative_error=_num(w, "derivative_error", pt.get("derivative_error", 0.0), 0.0, 0.9),
+                         turbulence=turb, turbulence_model=model,
+                         wind_kt=_num(w, "wind_kt", pt.get("wind_kt", 0.0), 0.0, 100.0),
+                         sensor_delay_s=_num(w, "sensor_delay_s", pt.get("sensor_delay_s", 0.0), 0.0, 1.0),
+                         sensor_noise=noise, initial=ini)
+    return CampaignSpec(name=str(data.get("name", name)), flights=tuple(resolved), n_per_flight=n, seed=seed,
+                        autopilot=ap, duration_s=dur, description=str(data.get("description", "")),
+                        perturbations=pert, source=source)
+
+
+def load_campaign(path: str | Path) -> CampaignSpec:
+    """Read and validate a campaign file."""
+    p = Path(path)
+    if not p.is_file():
+        raise UserInputError(f"campaign file {str(p)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    return parse_campaign(data, name=p.stem, source=str(p))
