@@ -15,6 +15,8 @@ A law is any object with ``state_names``, ``output_names`` (starting with ``elev
 rudder_cmd_rad, throttle_cmd_norm``; ``n_rad_s`` if it has the zero-g singularity), ``initial_state()`` and
 ``step(snapshot, state, gamma_cmd_rad, psi_cmd_rad) -> (outputs, state_dot)`` with the snapshot in the order of
 :data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES` (e.g. :class:`~autopilot.laws.host_autopilot.HostAutopilot`).
+A law may also have ``property_outputs`` (output name -> property path): those outputs are written to those
+properties every frame, after the surface commands (the stock-autopilot driver sets ``ap/`` setpoints this way).
 
 A flight stops early (``completed = False``, the reason in ``stop_reason``) on a non-finite signal, alpha above
 the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance, or
@@ -239,6 +241,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     step = law.step
     outn = law.output_names
     i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
+    # a law may route some of its outputs to properties of its own (e.g. a stock autopilot's ap/ setpoints)
+    prop_w = [(outn.index(name), fdm.node(path).set_double_value)
+              for name, path in (getattr(law, "property_outputs", None) or {}).items()]
     tol = getattr(getattr(law, "config", None), "singular_tol_g", 0.0) * law.nominal.g_over_V \
         if i_n >= 0 and hasattr(law, "nominal") else 0.0
     alpha_max = plan.alpha_max_deg * RAD_PER_DEG
@@ -282,6 +287,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             if multi_engine:
                 for w in w_thr[1:]:
                     w(thr)
+            for i_o, w in prop_w:
+                w(out[i_o])
             append((k * dt,) + snap + (r_vc(), r_th(), q - ald, gc, pc) + out
                    + (r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()) + x)
             if not alpha < alpha_max:
