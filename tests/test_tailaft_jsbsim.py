@@ -132,3 +132,11 @@ def test_gain_scheduling_737_climb_through_5000_ft_then_turn():
     assert gpb <= 0.002                                                                    # measured 7e-5
     assert np.max(np.abs(turn.h_ft - turn.h_ft.iloc[0])) <= 3.0                            # measured 0.11 ft
     assert np.degrees(np.max(np.abs(turn.beta_rad))) <= 0.3                                # measured 0.010 deg
+
+
+def test_direct_law_also_flies_the_f16_when_asked():
+    """The f16's Eq. 21 is internally stable (auto keeps the paper's loops there), but the direct law needs no such
+    luck: asked for explicitly it reaches the same figures (measured 4e-5, 0.02 ft, 0.004 deg at 30 deg of bank)."""
+    plan = _plan("f16", 10000, 400, [{"t_s": 5, "psi_deg": 90, "rate_deg_s": 1.36}], 90, "turn90")
+    s = _fly(plan).summary
+    assert s["gamma_per_bank"] <= 0.002 / 4 and s["altitude_dev_ft"] <= 0.3 and s["max_abs_beta_deg"] <= 0.03, s

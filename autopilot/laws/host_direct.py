@@ -16,6 +16,8 @@ loop is stable (f16) unless the direct law is asked for.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -30,7 +32,9 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "elevator_cmd_rad", "aileron_cmd_rad", "rudder_cmd_rad", "throttle_cmd_norm", "n_rad_s", "saturated",
     "gamma_law_ref_rad", "psi_law_ref_rad", "gamma_cmd_limited_rad", "speed_limit_active",
 )
-STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad")
+STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad",
+                                                  "alpha_filt_rad")
+ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,19 @@ class DirectHostConfig:
     speed_protection: SpeedProtection | None = SpeedProtection()
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
+    alpha_dot: str = "measured"
+    """``q_w = q - alpha_dot`` with JSBSim's ``aero/alphadot-rad_sec`` (``measured``), or with A1b's alpha_dot
+    (including the aileron's direct lift Z_da) corrected by the measured alpha through a complementary filter of
+    ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
+    alpha_blend_tau_s: float = 0.1
+
+    def __post_init__(self):
+        from autopilot.errors import UserInputError
+
+        if self.alpha_dot not in ALPHA_DOT_SOURCES:
+            raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
+        if not self.alpha_blend_tau_s > 0:
+            raise UserInputError(f"alpha_blend_tau_s = {self.alpha_blend_tau_s!r} must be > 0")
 
     def reference_coefficients(self):
         return (self.gains or DirectGains()).reference_coefficients
@@ -66,7 +83,8 @@ class HostDirectAutopilot:
     state_names = STATE_NAMES
     output_names = OUTPUT_NAMES
 
-    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None):
+    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None,
+                 Z_da: float = 0.0):
         self.nominal = nominal
         self.trim = trim
         self.limits = limits
@@ -80,7 +98,9 @@ class HostDirectAutopilot:
         self.config = DirectHostConfig(gains=self.law.gains, rudder=cfg.rudder, autothrottle=cfg.autothrottle,
                                        autothrottle_gains=cfg.autothrottle_gains, limits=cfg.limits,
                                        singular_tol_g=cfg.singular_tol_g, speed_protection=cfg.speed_protection,
-                                       schedule=cfg.schedule)
+                                       schedule=cfg.schedule, alpha_dot=cfg.alpha_dot,
+                                       alpha_blend_tau_s=cfg.alpha_blend_tau_s)
+        self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
 
     def describe(self) -> str:
@@ -90,22 +110,31 @@ class HostDirectAutopilot:
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
         return self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
-            t.vt_fps, t.gamma_rad)
+            t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
 
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
         """Evaluate (pure): host snapshot tuple, controller state, commands -> (outputs, state_dot)."""
-        phi, p, q, r, _alpha, alpha_dot, beta, _beta_dot, gamma, psi, vt, h_ft = s
+        phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi, vt, h_ft = s
+        n_law = len(DIRECT_STATES)
+        t = self.trim
+        cfg = self.config
+        alpha_f = x[-1]
+        if cfg.alpha_dot == "blend":
+            c = self.law.constants
+            # the surfaces the aircraft flies with now are the previous frame's: use the filter's model at the
+            # current state with the elevator/aileron perturbations left out (their lift is what the filter
+            # corrects over alpha_blend_tau_s)
+            ad_m = q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - math.cos(phi))
+            alpha_dot = ad_m + (alpha - alpha_f) / cfg.alpha_blend_tau_s
         snap = Snapshot(q_w_rad_s=q - alpha_dot, q_rad_s=q, p_rad_s=p, r_rad_s=r, phi_rad=phi, beta_rad=beta,
                         gamma_rad=gamma, psi_rad=psi)
-        n_law = len(DIRECT_STATES)
-        thr_int, sp_state = x[n_law], tuple(x[n_law + 1:])
+        thr_int, sp_state = x[n_law], tuple(x[n_law + 1:n_law + 4])
         if self.autothrottle is not None:
             thr, thr_dot = self.autothrottle.step(vt, thr_int)
         else:
             thr, thr_dot = thr_int, 0.0
-        t = self.trim
-        sp = self.config.speed_protection
+        sp = cfg.speed_protection
         gc, limited = gamma_cmd_rad, False
         sp_dot = (0.0, 0.0, 0.0)
         if sp is not None and self.autothrottle is not None:
@@ -129,14 +158,14 @@ class HostDirectAutopilot:
         if sat:  # anti-windup: hold the integrators (reference models keep running)
             xd = tuple(0.0 if n.endswith("_int_rad_s") else v for n, v in zip(DIRECT_STATES, xd))
         outputs = (de, da, dr, thr, out.n_rad_s, sat, out.gamma_ref_rad, out.psi_ref_rad, gc, limited)
-        return outputs, tuple(xd) + (thr_dot,) + tuple(sp_dot)
+        return outputs, tuple(xd) + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
 
 
 def factory(config: DirectHostConfig | None = None):
     """A ``law_factory`` for :func:`autopilot.host.flight.prepare` (its ``config`` argument is ignored)."""
 
-    def make(nominal, trim, limits, _host_config=None, *_extra):
-        return HostDirectAutopilot(nominal, trim, limits, config)
+    def make(nominal, trim, limits, _host_config=None, *extra):
+        return HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
 
     return make
 
@@ -213,7 +242,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
     def make(nominal, trim, limits, host_config=None, *extra):
         sel = select_inner_loop(nominal, inner_loop)
         if sel.representation == "direct":
-            law = HostDirectAutopilot(nominal, trim, limits, config)
+            law = HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
         else:
             from dataclasses import replace as _replace
 
