@@ -17,6 +17,7 @@ COMMANDS: tuple[str, ...] = (
     "analyze",
     "paper",
     "identify",
+    "fly",
 )
 """Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
 

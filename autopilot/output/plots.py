@@ -66,3 +66,37 @@ def plot_deviation(log: pd.DataFrame, path: str | Path, title: str) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+FLIGHT_PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
+    ("altitude", ("h_ft", "h_ref_ft"), "ft"),
+    ("airspeed", ("vt_kt",), "kt"),
+    ("beta", ("beta_deg",), "deg"),
+    ("surfaces", ("elevator_deg", "aileron_deg", "rudder_deg"), "deg"),
+    ("throttle", ("throttle_cmd_norm", "throttle_pos_norm"), "-"),
+    ("|det D|", ("abs_det_d_rad_s",), "rad/s"),
+)
+"""Panels of :func:`plot_flight_extras` (JSBSim flights): title, columns drawn (those present), unit."""
+
+
+def plot_flight_extras(log: pd.DataFrame, path: str | Path, title: str) -> Path:
+    """Altitude (with its reference), airspeed, beta, surfaces, throttle and |det D| of a JSBSim flight (columns of
+    the log with degree columns added; ``vt_kt`` and ``abs_det_d_rad_s`` are columns the caller provides)."""
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    for ax, (name, cols, unit) in zip(axes.T.flat, FLIGHT_PANELS):
+        for col in cols:
+            if col in log.columns:
+                style = dict(ls=":", lw=1.2) if col.endswith("_ref_ft") else dict(lw=1.3)
+                ax.plot(log["time_s"], log[col], label=col, **style)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(True, alpha=0.3)
+        if len(cols) > 1:
+            ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
