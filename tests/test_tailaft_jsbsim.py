@@ -38,6 +38,8 @@ def test_turn90(ac):
     assert s["max_abs_beta_deg"] <= 0.3 / 10, msg
     assert abs(math.degrees(res.log.psi_rad.iloc[-1]) - 90.0) < 0.05, msg
     assert s["saturated_s"] == 0.0
+    if ac in ("737", "T38"):  # their stock yaw damper / yaw SAS is out of the loop (project 'bare' variant)
+        assert s["variant"] == "bare"
 
 
 @pytest.mark.parametrize("ac", TAIL_AFT)
@@ -139,4 +141,19 @@ def test_direct_law_also_flies_the_f16_when_asked():
     luck: asked for explicitly it reaches the same figures (measured 4e-5, 0.02 ft, 0.004 deg at 30 deg of bank)."""
     plan = _plan("f16", 10000, 400, [{"t_s": 5, "psi_deg": 90, "rate_deg_s": 1.36}], 90, "turn90")
     s = _fly(plan).summary
+    assert s["gamma_per_bank"] <= 0.002 / 4 and s["altitude_dev_ft"] <= 0.3 and s["max_abs_beta_deg"] <= 0.03, s
+
+
+def test_aircraft_outside_the_list_identified_at_its_initial_condition_then_flown():
+    """c172x at 3000 ft / 90 KCAS: no stored derivatives there, so the host identifies them at the initial condition;
+    the selection picks the direct law (Eq. 21 zero +21 1/s); turn90 at 30 deg of bank, no tuning."""
+    reports = []
+    plan = _plan("c172x", 3000, 90, [{"t_s": 5, "psi_deg": 90, "rate_deg_s": 6.704}], 39, "turn90")
+    host = prepare(plan, inner_loop="auto", report=reports.append)
+    assert host.derivatives_source.startswith("identified at 3000 ft, 90 KCAS")
+    assert host.law.selection.representation == "direct" and "unstable" in reports[0]
+    res = flight.fly(host)
+    assert res.completed, res.stop_reason
+    s = res.summary
+    # measured 8e-5, 0.015 ft, 0.013 deg
     assert s["gamma_per_bank"] <= 0.002 / 4 and s["altitude_dev_ft"] <= 0.3 and s["max_abs_beta_deg"] <= 0.03, s
