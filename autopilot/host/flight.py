@@ -98,7 +98,8 @@ def host_config(plan: FlightPlan, **overrides) -> HostConfig:
             kw[k] = ap[k]
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
-            kw[k] = tuple(complex(float(p[0]), float(p[1])) if isinstance(p, list) else complex(p) for p in ap[k])
+            kw[k] = tuple(complex(float(p[0]), float(p[1])) if isinstance(p, (list, tuple)) else complex(p)
+                          for p in ap[k])
     if ap.get("zero_g_guard", True) is False:
         kw["guard"] = None
     kw.update({k: v for k, v in overrides.items() if k not in kw and k != "zero_g_guard"})

@@ -1,0 +1,64 @@
+"""Closed-loop wall time per step of `autopilot fly` over a bare ``fdm.run()`` on the same aircraft, same process.
+
+For each aircraft: trim at its reference condition, time ``n`` bare ``run()`` calls (the FDM alone), then a level
+flight of the same number of steps through :func:`autopilot.host.flight.fly` (law, commands, logging into the row
+list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737.
+
+    python benchmarks/bench_fly.py [--steps N] [--aircraft f16 c172p 737]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from autopilot.errors import UserInputError
+from autopilot.host import flight
+from autopilot.host.jsbsim_adapter import FDM
+from autopilot.host.variants import load_config
+from autopilot.scenarios.flight_file import parse_flight
+
+TARGET = 1.5
+
+
+def bench(aircraft: str, steps: int, repeats: int = 3) -> tuple[float, float, str]:
+    ref = load_config(aircraft).reference
+    plan = parse_flight({"aircraft": aircraft, "duration_s": steps / 120.0,
+                         "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
+                        name=f"bench-{aircraft}")
+    fdm = FDM(aircraft)
+    try:
+        config = flight.host_config(plan)
+        flight.prepare(plan, config, fdm=fdm)
+        note = ""
+    except UserInputError as exc:  # tail-aft aircraft: Eq. 21's internal dynamics are unstable (q feedback undefined)
+        config = flight.host_config(plan, q_feedback=False)
+        note = f"q feedback off: {str(exc)[:60]}...; "
+    bare, loop, reason = [], [], ""
+    for _ in range(repeats):  # interleaved, so that a loaded machine biases both alike
+        fdm.trim(plan.altitude_ft, plan.speed_kcas)
+        run = fdm.raw.run
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            run()
+        bare.append((time.perf_counter() - t0) / steps)
+        res = flight.fly(flight.prepare(plan, config, fdm=fdm))
+        loop.append(res.summary["wall_s"] / res.summary["steps"])
+        reason = note + res.stop_reason
+    return min(bare), min(loop), reason
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--steps", type=int, default=6000)
+    ap.add_argument("--aircraft", nargs="+", default=["f16", "c172p", "737"])
+    args = ap.parse_args()
+    print(f"{'aircraft':10s} {'bare us/step':>13s} {'fly us/step':>12s} {'ratio':>6s}  target <= {TARGET}")
+    for a in args.aircraft:
+        b, f, reason = bench(a, args.steps)
+        flag = "ok" if f / b <= TARGET else "OVER"
+        print(f"{a:10s} {b * 1e6:13.2f} {f * 1e6:12.2f} {f / b:6.2f}  {flag}  ({reason})")
+
+
+if __name__ == "__main__":
+    main()
