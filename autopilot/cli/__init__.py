@@ -18,6 +18,8 @@ COMMANDS: tuple[str, ...] = (
     "paper",
     "identify",
     "fly",
+    "compare",
+    "campaign",
 )
 """Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
 

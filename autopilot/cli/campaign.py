@@ -1,0 +1,80 @@
+"""``autopilot campaign``: N perturbed flights of one or more flight files (robustness as a distribution).
+
+Examples::
+
+    autopilot campaign runs/campaigns/robust_turn90.toml --out runs/out/robust --workers 2
+    autopilot campaign runs/campaigns/robust_turn90.toml --out runs/out/robust --resume
+    autopilot campaign runs/campaigns/robust_turn90.toml --out runs/out/robust --backend dask --scheduler tcp://h:8786
+
+The campaign file format is in :mod:`autopilot.campaign.spec`; the run folder in :mod:`autopilot.campaign.runner`.
+Exit code 0 when every flight has a result, 1 when some are missing or lost (run again with --resume), 2 on bad
+input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from autopilot.errors import UserInputError
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "campaign", help="fly a campaign of seeded, perturbed flights in parallel; table, percentiles, histograms",
+        description="N flights per flight file with seeded random perturbations (derivative errors, JSBSim "
+                    "turbulence, steady wind, sensor noise and delay, initial-condition spread). Results are "
+                    "written as they arrive; --resume flies only the missing ones.")
+    p.add_argument("campaign", help="campaign file (TOML), e.g. runs/campaigns/robust_turn90.toml")
+    p.add_argument("--out", required=True, help="run folder (results.jsonl, flights.csv, campaign.json, plots)")
+    p.add_argument("--workers", type=int, default=2, help="local worker processes, or LocalCluster workers (2)")
+    p.add_argument("--backend", choices=("local", "dask"), default="local",
+                   help="local processes (default) or Dask distributed")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786); implies --backend dask; "
+                                       "without it --backend dask starts a LocalCluster")
+    p.add_argument("--resume", action="store_true", help="keep the results in --out and fly only the missing")
+    p.add_argument("--limit", type=int, help="fly at most this many flights now (the rest stay missing)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    return p
+
+
+def format_report(report: dict) -> str:
+    lines = [f"campaign {report['campaign']} ({report['autopilot']}): {report['flights']} flights, "
+             f"{report['completed']} completed, {report['failed']} failed, {report['lost']} lost, "
+             f"{report['missing']} missing"]
+    for reason, n in report.get("failure_reasons", {}).items():
+        lines.append(f"  {n:4d} x {reason}")
+    t = report["gamma_per_bank_target"]
+    lines.append(f"{'group':8s} {'flights':>7s} {'done':>5s} {'gpb<=' + format(t, 'g'):>10s} {'gpb p50':>9s} "
+                 f"{'gpb p99':>9s} {'alt p50 ft':>10s} {'alt p99 ft':>10s} {'psi p99 deg':>11s}")
+    for name, g in report["groups"].items():
+        pc = g.get("percentiles", {})
+
+        def q(metric, key):
+            v = pc.get(metric, {}).get(key)
+            return "-" if v is None else f"{v:.4g}"
+
+        frac = g.get("fraction_gamma_per_bank_ok")
+        lines.append(f"{name:8s} {g['flights']:7d} {g['completed']:5d} "
+                     f"{'-' if frac is None else format(100 * frac, '.1f') + ' %':>10s} "
+                     f"{q('gamma_per_bank', 'p50'):>9s} {q('gamma_per_bank', 'p99'):>9s} "
+                     f"{q('altitude_dev_ft', 'p50'):>10s} {q('altitude_dev_ft', 'p99'):>10s} "
+                     f"{q('psi_dev_deg', 'p99'):>11s}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from autopilot.campaign.runner import run_campaign
+    from autopilot.campaign.spec import load_campaign
+
+    if args.workers < 1:
+        raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
+    spec = load_campaign(args.campaign)
+    backend = "dask" if args.scheduler else args.backend
+    res = run_campaign(spec, args.out, workers=args.workers, backend=backend, scheduler=args.scheduler,
+                       resume=args.resume, progress=not args.no_progress, limit=args.limit)
+    print(format_report(res.report))
+    print(f"wrote {res.out_dir}/campaign.json, {res.report.get('table', 'flights.csv')} "
+          f"({res.flown_now} flown now)")
+    sys.stdout.flush()
+    return 0 if res.report["missing"] == 0 and res.report["lost"] == 0 else 1

@@ -1,0 +1,62 @@
+"""``autopilot compare``: one flight file flown by this autopilot, the classical baseline and (where the aircraft
+ships one) JSBSim's own autopilot; one table and one overlay plot.
+
+Example::
+
+    autopilot compare runs/compare/c172x_turn90.toml --out runs/out/compare-c172x
+
+Writes ``compare.json`` (a list of rows, each with ``autopilot`` and the summary metrics), ``compare.csv``,
+``compare.png``, one ``log_<autopilot>.csv`` per row and the resolved ``flight.toml``. Exit 0 when every row
+completed its flight, 1 otherwise, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from autopilot.errors import UserInputError
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "compare", help="the same flight with this autopilot, a classical baseline and the stock JSBSim autopilot",
+        description="Fly one flight file with (a) the decoupling autopilot, (b) the classical baseline "
+                    "(bank-to-heading, gamma PI with roll-to-pitch compensation, yaw damper) and (c) the "
+                    "aircraft's own JSBSim autopilot where it ships one (c172x). Prints the table, writes "
+                    "compare.json and an overlay plot in --out.")
+    p.add_argument("flight", type=Path, help="flight file (TOML), e.g. runs/compare/c172x_turn90.toml")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--autopilots", default="decoupling,classical,stock",
+                   help="comma list of decoupling, classical, stock (default: all three)")
+    p.add_argument("--variant", choices=("original", "bare"),
+                   help="airframe of every row (default: the aircraft's configured variant; original = the "
+                        "stock FCS with its actuator lag, bias and hysteresis)")
+    p.add_argument("--duration", type=float, help="override duration_s of the flight")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from autopilot.compare import AUTOPILOTS, compare, format_table, write
+    from autopilot.scenarios.flight_file import load_flight
+
+    kinds = tuple(a.strip() for a in args.autopilots.split(",") if a.strip())
+    for a in kinds:
+        if a not in AUTOPILOTS:
+            raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
+    plan = load_flight(args.flight)
+    if args.duration is not None:
+        if not 0.0 < args.duration <= 3600.0:
+            raise UserInputError(f"--duration {args.duration!r} out of range; allowed: (0, 3600] s")
+        plan = plan.with_duration(args.duration)
+    from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
+
+    resolve_config(plan.aircraft)
+    with quiet_stdout():
+        result = compare(plan, kinds, args.variant)
+    print(format_table(result.rows))
+    for kind, why in result.skipped.items():
+        print(f"skipped {kind}: {why}")
+    paths = write(result, plan, args.out)
+    print(f"wrote {paths['json']}, {paths['plot']}")
+    return 0 if all(r.get("completed") for r in result.rows) else 1

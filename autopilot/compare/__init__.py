@@ -1,0 +1,141 @@
+"""The same flight with several autopilots, side by side: this autopilot, the classical baseline, and the
+aircraft's own JSBSim autopilot where it ships one.
+
+Rows (:data:`AUTOPILOTS`):
+
+* ``decoupling``: this package's law with the host's inner-loop selection
+  (:func:`autopilot.laws.host_direct.selecting_factory`: the paper's two loops where Eq. 21's zero dynamics are
+  stable, the direct law where they are not, e.g. the tail-aft c172 family);
+* ``classical``: :mod:`autopilot.laws.classical` (bank-to-heading, gamma PI with roll-to-pitch compensation, yaw
+  damper, the same autothrottle);
+* ``stock``: :mod:`autopilot.host.stock_autopilot` (JSBSim's own autopilot through ``ap/``; c172x only).
+
+All rows fly the same flight file on the same airframe: the aircraft's configured variant (c172x: ``bare``, whose
+generated FCS chains keep the stock autopilot's summing points), or ``variant`` (``original``: the stock FCS with
+its actuator lag, bias and hysteresis, for every row). Every row is measured against the same Eq. 31 reference (the decoupling law's), so
+``psi_dev_deg`` and ``gamma_dev_deg`` mean the same thing in each; ``altitude_dev_ft`` is |h - h_ref| with h_ref
+the altitude of the commanded flight path.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from autopilot.errors import UserInputError
+
+AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
+TABLE_KEYS: tuple[str, ...] = (
+    "altitude_dev_ft", "gamma_dev_deg", "gamma_per_bank", "psi_dev_deg", "max_abs_bank_deg", "max_abs_beta_deg",
+    "airspeed_dev_kt", "saturated_s", "completed", "stop_reason",
+)
+"""Columns of the printed table (``compare.json`` rows carry the whole summary)."""
+
+
+@dataclass
+class CompareResult:
+    rows: list[dict[str, Any]]
+    logs: dict[str, pd.DataFrame]
+    skipped: dict[str, str]
+
+
+def _fly(plan, kind: str, variant: str | None, reference):
+    from autopilot.host import flight, stock_autopilot
+    from autopilot.host.jsbsim_adapter import FDM
+
+    if kind == "stock":
+        host = stock_autopilot.prepare(plan, config=stock_autopilot.StockConfig(reference=reference)
+                                       if reference else None, variant=variant)
+    else:
+        fdm = FDM(plan.aircraft, variant=variant, dt_s=plan.dt_s)
+        if kind == "classical":
+            from autopilot.laws import classical
+
+            cfg = classical.ClassicalConfig(reference=reference) if reference else classical.ClassicalConfig()
+            factory = classical.factory(cfg)
+        else:
+            from autopilot.laws import host_direct
+
+            factory = host_direct.selecting_factory()
+        host = flight.prepare(plan, fdm=fdm, law_factory=factory)
+    return flight.fly(host), host
+
+
+def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None = None) -> CompareResult:
+    """Fly ``plan`` with each of ``autopilots`` (``stock`` is skipped, with the reason, where none ships).
+
+    Parameters
+    ----------
+    plan : autopilot.scenarios.flight_file.FlightPlan
+    autopilots : tuple of str
+        From :data:`AUTOPILOTS`; ``decoupling`` is always flown first (its reference is everyone's).
+    variant : {"original", "bare"} or None
+        Airframe of every row; None: the aircraft's configured variant.
+    """
+    from autopilot.host import stock_autopilot
+    from autopilot.host.jsbsim_adapter import resolve_config
+
+    for a in autopilots:
+        if a not in AUTOPILOTS:
+            raise UserInputError(f"autopilot {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
+    cfg = resolve_config(plan.aircraft)
+    skipped: dict[str, str] = {}
+    kinds = [a for a in AUTOPILOTS if a in autopilots or a == "decoupling"]
+    if "stock" in kinds and stock_autopilot.stock_autopilot_for(cfg.base) is None:
+        kinds.remove("stock")
+        skipped["stock"] = (f"JSBSim {cfg.base!r} ships no autopilot driven here (stock autopilots: "
+                            f"{', '.join(sorted(stock_autopilot.STOCK_AUTOPILOTS))})")
+    rows, logs = [], {}
+    reference = None
+    for kind in kinds:
+        res, host = _fly(plan, kind, variant, reference)
+        if kind == "decoupling":
+            reference = host.law.config.reference_coefficients()
+        row = {"autopilot": kind, **res.summary}
+        sel = getattr(host.law, "selection", None)
+        row["law"] = sel.representation if sel is not None else kind
+        rows.append(row)
+        logs[kind] = res.log
+    if "decoupling" not in autopilots:
+        rows = [r for r in rows if r["autopilot"] != "decoupling"]
+        logs.pop("decoupling", None)
+    return CompareResult(rows, logs, skipped)
+
+
+def format_table(rows: list[dict[str, Any]]) -> str:
+    """The comparison as a fixed-width text table (one row per autopilot)."""
+    head = ["autopilot", "law", "variant"] + list(TABLE_KEYS)
+    cells = [head]
+    for r in rows:
+        line = []
+        for k in head:
+            v = r.get(k, "")
+            line.append(f"{v:.4g}" if isinstance(v, float) else str(v))
+        cells.append(line)
+    widths = [max(len(c[i]) for c in cells) for i in range(len(head))]
+    return "\n".join("  ".join(c[i].ljust(widths[i]) for i in range(len(head))) for c in cells)
+
+
+def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
+    """``compare.json`` (list of rows), ``compare.csv``, one log per autopilot and the overlay plot in ``out_dir``."""
+    from autopilot.compare.plots import plot_overlay
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"json": out / "compare.json", "csv": out / "compare.csv", "plot": out / "compare.png"}
+    paths["json"].write_text(json.dumps(result.rows, indent=1, default=float))
+    pd.DataFrame(result.rows).to_csv(paths["csv"], index=False)
+    for kind, log in result.logs.items():
+        log.to_csv(out / f"log_{kind}.csv", index=False)
+    (out / "flight.toml").write_text(plan.dumps())
+    if result.skipped:
+        (out / "skipped.json").write_text(json.dumps(result.skipped, indent=1))
+    plot_overlay(result.logs, paths["plot"], f"{plan.name}: {plan.aircraft}")
+    return paths
+
+
+__all__ = ["compare", "format_table", "write", "AUTOPILOTS", "CompareResult"]
