@@ -92,11 +92,18 @@ class DirectGains:
                 raise UserInputError(f"{name} must all have negative real parts, got {getattr(self, name)}")
 
     @classmethod
-    def for_aircraft(cls, rhp_zero_1_s: float | None) -> DirectGains:
+    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
-        that map is minimum phase)."""
+        that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
+        ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
+        ``min(0.6, 0.4 * roll_accel_max)`` rad/s (737 at 20000 ft: 1.47 rad/s^2 -> 0.59; at 30000 ft / 280 KCAS:
+        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg)."""
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega))
+        ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
+        if ref <= 0.0:
+            raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega),
+                   psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
     @property
     def reference_coefficients(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -169,6 +176,8 @@ class DirectAutopilot:
         See :func:`autopilot.laws.sideslip_rudder.choose_rudder`.
     singular_tol_g : float
         The law stops (:class:`~autopilot.laws.autopilot.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
+    roll_accel_max_rad_s2 : float, optional
+        Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -177,12 +186,13 @@ class DirectAutopilot:
     state_names = STATE_NAMES
 
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
-                 rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1):
+                 rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
+                 roll_accel_max_rad_s2: float | None = None):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants))
+        self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
         self.gV = self.constants.g_over_V
         self.singular_tol_g = singular_tol_g
         self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)

@@ -25,6 +25,7 @@ from autopilot.laws.autopilot import Snapshot
 from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
+from autopilot.laws.sideslip_rudder import choose_rudder
 from autopilot.laws.speed_protection import SpeedProtection
 from autopilot.models.derivatives import Derivatives
 
@@ -90,11 +91,17 @@ class HostDirectAutopilot:
         self.limits = limits
         cfg = config or DirectHostConfig()
         # the host stops the flight itself on |n| < singular_tol_g g/V0 (output n_rad_s); the law only guards 0
+        # roll acceleration the ailerons have left from trim (it sets the default psi reference's radius)
+        la = limits[1]
+        travel = min(la.max_rad - trim.aileron_rad, trim.aileron_rad - la.min_rad)
+        form = choose_rudder(nominal, cfg.rudder).form
+        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment", "none") else "A4").Lbar_da) \
+            * travel if travel > 0 else None
+        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel)
         if cfg.schedule:
-            self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, gains=cfg.gains, rudder=cfg.rudder,
-                                                singular_tol_g=1e-3)
+            self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
-            self.law = DirectAutopilot(nominal, gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3)
+            self.law = DirectAutopilot(nominal, **kw)
         self.config = DirectHostConfig(gains=self.law.gains, rudder=cfg.rudder, autothrottle=cfg.autothrottle,
                                        autothrottle_gains=cfg.autothrottle_gains, limits=cfg.limits,
                                        singular_tol_g=cfg.singular_tol_g, speed_protection=cfg.speed_protection,
