@@ -3,7 +3,8 @@
 This is what a worker process runs (:func:`fly_job`). Each process builds its own
 :class:`~autopilot.host.jsbsim_adapter.FDM` per aircraft and keeps it for the flights that follow (``FGFDMExec`` is
 not picklable, and loading costs more than a flight); every perturbation property is written again for each
-flight so that nothing carries over. The order per flight:
+flight so that nothing carries over. The order per flight (a reused FDM gets its fuel tanks refilled first: measured, 0.14 lb of fuel per 12-s c172p flight
+otherwise changed the next flight's altitude deviation by 1e-4 relative):
 
 1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
 2. steady wind (``atmosphere/wind-north-fps``, ``-east-fps``) set *before* the trim, so the aircraft starts
@@ -31,6 +32,7 @@ from autopilot.campaign.spec import TURBULENCE, TURBULENCE_MODELS, TURBULENCE_WI
 from autopilot.conventions import KT_TO_FPS, RAD_PER_DEG
 
 _FDMS: dict[str, Any] = {}
+_TANKS: dict[str, list[tuple[str, float]]] = {}
 _NOMINAL: dict[str, tuple[Any, str]] = {}
 
 METRIC_KEYS: tuple[str, ...] = (
@@ -59,6 +61,16 @@ def _fdm(aircraft: str, dt_s: float):
     f = _FDMS.get(aircraft)
     if f is None:
         f = _FDMS[aircraft] = FDM(aircraft, dt_s=dt_s)
+        tanks, i = [], 0
+        while f.has_property(f"propulsion/tank[{i}]/contents-lbs"):
+            path = f"propulsion/tank[{i}]/contents-lbs"
+            tanks.append((path, f.get(path)))
+            i += 1
+        _TANKS[aircraft] = tanks
+    else:
+        # a reused FDM has burnt the fuel of its earlier flights: refill, so a flight does not depend on its history
+        for path, lbs in _TANKS[aircraft]:
+            f.set(path, lbs)
     return f
 
 
