@@ -11,10 +11,12 @@ so that, once the limit acts, the airspeed settles ``margin`` below the referenc
 decaying for as long as the command lasts; at idle (:attr:`throttle_min_norm`) a descent is limited the same way
 above ``vt_ref + margin``. ``vt_dot`` comes from a first-order filter of the measured airspeed.
 
-The bounds are not applied as steps: each is a state that moves towards its target at no more than
+The climb bound only acts once the aircraft is also more than half the margin slow (the descent bound: fast), so a
+throttle that touches its stop for a moment in a manoeuvre (Fig. 3b's 5-deg pull-up) changes nothing. The bounds are
+not applied as steps: each is a state that moves towards its target at no more than
 :attr:`rate_deg_s` (a stepped gamma command through the law's reference model would push over hard enough to reach
-zero g on a jet, where g/V0 is 0.05 rad/s). Away from the throttle stops the targets sit
-:attr:`clearance_deg` beyond the measured gamma, out of the way. The limited command goes into the law's reference
+zero g on a jet, where g/V0 is 0.05 rad/s); away from the limit they sit :attr:`clearance_deg` beyond the measured
+and commanded gamma (and apply only while the limit condition holds), and they relax without a rate limit. The limited command goes into the law's reference
 model, and the host logs it with the flag. Pure: state ``(vt_filt_fps, gamma_hi_rad, gamma_lo_rad)`` in, its
 derivative out.
 """
@@ -67,15 +69,27 @@ class SpeedProtection:
         vt_dot = (vt_fps - vt_filt) / self.tau_s
         margin = self.margin_kt * KT_TO_FPS
         clear = math.radians(self.clearance_deg)
-        target_hi, target_lo = gamma_rad + clear, gamma_rad - clear
-        if throttle_norm >= self.throttle_max_norm:
+        climb_lim = throttle_norm >= self.throttle_max_norm and vt_fps < vt_ref_fps - 0.5 * margin
+        descent_lim = throttle_norm <= self.throttle_min_norm and vt_fps > vt_ref_fps + 0.5 * margin
+        target_hi = max(gamma_rad, gamma_cmd_rad) + clear
+        target_lo = min(gamma_rad, gamma_cmd_rad) - clear
+        if climb_lim:
             s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps - margin))) / G_FTPS2
             target_hi = math.asin(max(-1.0, min(1.0, s)))
-        elif throttle_norm <= self.throttle_min_norm:
+        if descent_lim:
             s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps + margin))) / G_FTPS2
             target_lo = math.asin(max(-1.0, min(1.0, s)))
         rate = math.radians(self.rate_deg_s)
-        hi_dot = max(-rate, min(rate, (target_hi - g_hi) / self.tau_s))
-        lo_dot = max(-rate, min(rate, (target_lo - g_lo) / self.tau_s))
-        out = min(max(gamma_cmd_rad, g_lo), g_hi)
+        # tightening is rate limited, relaxing is not
+        hi_dot = (target_hi - g_hi) / self.tau_s
+        if hi_dot < -rate:
+            hi_dot = -rate
+        lo_dot = (target_lo - g_lo) / self.tau_s
+        if lo_dot > rate:
+            lo_dot = rate
+        out = gamma_cmd_rad
+        if climb_lim and out > g_hi:
+            out = g_hi
+        if descent_lim and out < g_lo:
+            out = g_lo
         return out, out != gamma_cmd_rad, (vt_dot, hi_dot, lo_dot)
