@@ -1,0 +1,75 @@
+"""``autopilot compare`` on the c172x 90-deg turn: this autopilot against the classical baseline and JSBSim's own
+c172x autopilot, on the same airframe and reference; the stock driver; CLI files and exit codes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from autopilot.cli import main
+from autopilot.errors import UserInputError
+
+ROOT = Path(__file__).resolve().parents[1]
+TURN = ROOT / "runs" / "compare" / "c172x_turn90.toml"
+
+pytestmark = pytest.mark.jsbsim
+
+
+@pytest.fixture(scope="module")
+def bare_rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cmp")
+    assert main(["compare", str(TURN), "--out", str(out)]) == 0
+    rows = json.loads((out / "compare.json").read_text())
+    return out, {r["autopilot"]: r for r in rows}
+
+
+def test_compare_c172x_turn90_bare(bare_rows):
+    """Measured (bare c172x, 100 KCAS, 4000 ft, 5.9 deg/s): altitude deviation 0.015 ft (decoupling, direct law),
+    4.66 ft (classical), 25.7 ft (stock c172ap); bank 29.7 / 38.5 / 30.0 deg."""
+    out, rows = bare_rows
+    assert list(rows) == ["decoupling", "classical", "stock"]
+    a, b, c = rows["decoupling"], rows["classical"], rows["stock"]
+    assert all(r["completed"] and r["variant"] == "bare" for r in rows.values())
+    assert a["law"] == "direct"  # tail-aft: the host's selection takes the direct law
+    assert a["altitude_dev_ft"] == pytest.approx(0.015, abs=0.02)
+    assert b["altitude_dev_ft"] == pytest.approx(4.66, abs=1.0)
+    assert c["altitude_dev_ft"] == pytest.approx(25.7, abs=3.0)
+    assert a["altitude_dev_ft"] * 20 <= c["altitude_dev_ft"] and a["altitude_dev_ft"] < b["altitude_dev_ft"]
+    assert c["max_abs_bank_deg"] == pytest.approx(30.0, abs=1.0)  # the stock heading error clip: 30 deg of bank
+    for f in ("compare.png", "compare.csv", "log_stock.csv", "flight.toml"):
+        assert (out / f).stat().st_size > 100
+
+
+def test_compare_c172x_turn90_original_variant(tmp_path):
+    """The stock FCS for every row (actuator lag, bias, hysteresis). Measured: 0.196 ft, 8.84 ft, 55.0 ft; the
+    stock autopilot's 55 ft is in the 57-67 ft range of the issue for a 30-deg-bank 90-deg turn."""
+    from autopilot.compare import compare
+    from autopilot.scenarios.flight_file import load_flight
+
+    res = compare(load_flight(TURN), variant="original")
+    rows = {r["autopilot"]: r for r in res.rows}
+    assert rows["decoupling"]["altitude_dev_ft"] == pytest.approx(0.196, abs=0.1)
+    assert rows["classical"]["altitude_dev_ft"] == pytest.approx(8.84, abs=2.0)
+    assert rows["stock"]["altitude_dev_ft"] == pytest.approx(55.0, abs=5.0)
+    assert rows["decoupling"]["altitude_dev_ft"] * 20 <= rows["stock"]["altitude_dev_ft"]
+
+
+def test_stock_autopilot_refused_where_none_ships(tmp_path):
+    from autopilot.host import stock_autopilot
+    from autopilot.scenarios.flight_file import load_flight
+
+    plan = load_flight(ROOT / "runs" / "compare" / "c172p_turn90.toml")
+    with pytest.raises(UserInputError, match="ships no stock autopilot driven here; allowed: c172x"):
+        stock_autopilot.prepare(plan)
+    from autopilot.compare import compare
+
+    res = compare(plan.with_duration(8.0), ("decoupling", "stock"))
+    assert [r["autopilot"] for r in res.rows] == ["decoupling"] and "stock" in res.skipped
+
+
+def test_compare_cli_bad_input(tmp_path, capsys):
+    assert main(["compare", str(TURN), "--out", str(tmp_path), "--autopilots", "decoupling,pid"]) == 2
+    assert "'pid' unknown; allowed: decoupling, classical, stock" in capsys.readouterr().err
+    assert main(["compare", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2
