@@ -1,5 +1,6 @@
 """Closed-loop wall time per step of `autopilot fly` over a bare ``fdm.run()`` on the same aircraft, same process.
 
+CPU time of this process (``time.process_time``), so that other work on the machine biases the ratio less.
 For each aircraft: trim at its reference condition, time ``n`` bare ``run()`` calls (the FDM alone), then a level
 flight of the same number of steps through :func:`autopilot.host.flight.fly` (law, commands, logging into the row
 list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737.
@@ -21,7 +22,7 @@ from autopilot.scenarios.flight_file import parse_flight
 TARGET = 1.5
 
 
-def bench(aircraft: str, steps: int, repeats: int = 3) -> tuple[float, float, str]:
+def bench(aircraft: str, steps: int, repeats: int = 5) -> tuple[float, float, str]:
     ref = load_config(aircraft).reference
     plan = parse_flight({"aircraft": aircraft, "duration_s": steps / 120.0,
                          "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
@@ -38,12 +39,12 @@ def bench(aircraft: str, steps: int, repeats: int = 3) -> tuple[float, float, st
     for _ in range(repeats):  # interleaved, so that a loaded machine biases both alike
         fdm.trim(plan.altitude_ft, plan.speed_kcas)
         run = fdm.raw.run
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(steps):
             run()
-        bare.append((time.perf_counter() - t0) / steps)
+        bare.append((time.process_time() - t0) / steps)
         res = flight.fly(flight.prepare(plan, config, fdm=fdm))
-        loop.append(res.summary["wall_s"] / res.summary["steps"])
+        loop.append(res.summary["cpu_us_per_step"] * 1e-6)
         reason = note + res.stop_reason
     return min(bare), min(loop), reason
 

@@ -214,6 +214,21 @@ def log_columns(law: Any) -> tuple[str, ...]:
             + tuple(f"ctl_{n}" for n in law.state_names))
 
 
+_MISC = ("time_s", "vc_kts", "theta_rad", "q_w_rad_s", "gamma_cmd_rad", "psi_cmd_rad", "elevator_rad", "aileron_rad",
+         "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm", "rudder_cmd_norm", "throttle_pos_norm")
+
+
+def _assemble_log(law: Any, rows_s, rows_o, rows_x, rows_m) -> pd.DataFrame:
+    n = len(rows_m)
+    parts = {}
+    for names, rows in ((_MISC, rows_m), (LOG_SIGNALS, rows_s), (tuple(law.output_names), rows_o),
+                        (tuple(f"ctl_{c}" for c in law.state_names), rows_x)):
+        arr = np.array(rows, dtype=float).reshape(n, len(names))
+        for i, c in enumerate(names):
+            parts[c] = arr[:, i]
+    return pd.DataFrame({c: parts[c] for c in log_columns(law)})
+
+
 def fly(host: Host, progress: Callable[[float, float], None] | None = None,
         progress_every_s: float = 2.0) -> FlightResult:
     """Fly ``host.plan`` from the trim of :func:`prepare`; returns the log, summary and stop reason.
@@ -254,10 +269,14 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     psi_raw_prev = r_psi()
     psi = plan.heading_deg * RAD_PER_DEG
     psi += (psi_raw_prev - psi + pi) % two_pi - pi
-    rows: list[tuple] = []
-    append = rows.append
+    rows_s: list[tuple] = []      # snapshot, outputs, controller state, the rest: four appends per step are
+    rows_o: list[tuple] = []      # cheaper than one concatenated row (0.33 us against 0.87 us)
+    rows_x: list[tuple] = []
+    rows_m: list[tuple] = []
+    app_s, app_o, app_x, app_m = rows_s.append, rows_o.append, rows_x.append, rows_m.append
     reason, completed, interrupted = "completed", True, False
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     next_progress = wall0 + progress_every_s
     k = 0
     try:
@@ -290,8 +309,10 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                     w(thr)
             for i_o, w in prop_w:
                 w(out[i_o])
-            append((k * dt,) + snap + (r_vc(), r_th(), q - ald, gc, pc) + out
-                   + (r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()) + x)
+            app_s(snap)
+            app_o(out)
+            app_x(x)
+            app_m((k * dt, r_vc(), r_th(), q - ald, gc, pc, r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()))
             if not alpha < alpha_max:
                 reason = ("non-finite state" if alpha != alpha else
                           f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
@@ -319,18 +340,20 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
     if reason != "completed":
         completed = False
         if not interrupted:
             reason = f"{reason} at t = {k * dt:.3f} s"
-    log = pd.DataFrame(rows, columns=list(log_columns(law)))
+    log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m)
     for col in ("guard_active", "saturated"):
         if col in log.columns:
             log[col] = log[col].astype(int)
     summary = summarize_flight(log, host, completed, reason)
-    summary["steps"] = len(rows)
+    summary["steps"] = len(log)
     summary["wall_s"] = wall
-    summary["wall_us_per_step"] = 1e6 * wall / max(1, len(rows))
+    summary["wall_us_per_step"] = 1e6 * wall / max(1, len(log))
+    summary["cpu_us_per_step"] = 1e6 * cpu / max(1, len(log))
     return FlightResult(plan, log, summary, completed, reason, interrupted)
 
 

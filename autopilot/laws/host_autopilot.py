@@ -51,6 +51,8 @@ from autopilot.laws.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard
 from autopilot.laws.rudder import RudderCoefficients
 from autopilot.models.derivatives import Derivatives
 
+_sin, _cos, _PI, _TWO_PI = math.sin, math.cos, math.pi, 2.0 * math.pi
+
 SNAPSHOT_NAMES: tuple[str, ...] = (
     "phi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad", "beta_dot_rad_s",
     "gamma_rad", "psi_rad", "vt_fps", "h_ft",
@@ -270,6 +272,7 @@ class HostAutopilot:
         self._kaq = kaq
         self._qdot = (1.0 - kaq, nominal.M_q, nominal.M_alpha, nominal.M_de)
         self._eg, self._ep = cfg.error_gains()
+        self._pack()
 
     def initial_state(self) -> tuple[float, ...]:
         """Controller state at trim: the trim elevator in its integrator, the trim throttle in the autothrottle's,
@@ -283,133 +286,144 @@ class HostAutopilot:
         return HostAutopilot(self.nominal, self.trim, self.limits, replace(self.config, **changes))
 
     # ------------------------------------------------------------------ the law
+    def _pack(self) -> None:
+        """Constants and switches of :meth:`step` in one tuple (one unpack per step instead of ~60 lookups)."""
+        c, cfg, t = self.constants, self.config, self.trim
+        G, P = self.outer_gains.gamma, self.outer_gains.psi
+        le, la, lr = self.limits
+        g = cfg.guard
+        at = self.autothrottle
+        rud = {"yaw-moment": 0, "A4": 1, "beta-hold": 2}[cfg.rudder]
+        rc = getattr(self, "rudder_coefficients", None)
+        rcv = ((rc.Y_p, rc.Y_r, rc.Y_beta, 1.0 / rc.Y_dr, rc.alpha0_rad, rc.g_over_V,
+                (1.0 + rc.Y_betadot) * cfg.k_beta_1_s) if rc is not None else (0.0,) * 7)
+        self._packed = (
+            c.Z_alpha, c.Z_de, c.Lbar_p, c.Lbar_phi, 1.0 / c.Lbar_da, c.g_over_V, self.k_q_s, self._kaq,
+            cfg.alpha_dot == "blend", 1.0 / cfg.alpha_blend_tau_s, cfg.rates.startswith("k"),
+            cfg.rates.endswith("d"), 1.0 / cfg.rate_blend_tau_s, G.a, G.b, G.c, P.a, P.b, P.c, self._eg, self._ep,
+            g, (g.n_min_g * c.g_over_V, g.omega_rad_s) if g is not None else (0.0, 0.0), cfg.inner_tracking_1_s,
+            self._qdot, t.alpha_rad, t.elevator_rad, t.aileron_rad, t.rudder_rad, rud, self._yaw, rcv,
+            cfg.limits, (le.min_rad, le.max_rad, le.rate_rad_s, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad),
+            (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
+            if at is not None else None)
+
     def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
         """Evaluate the law (pure). Returns ``(outputs, state_dot)`` in the orders of :data:`OUTPUT_NAMES` and
         :data:`STATE_NAMES`."""
         phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
         (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref) = x
-        c = self.constants
-        cfg = self.config
-        gV = c.g_over_V
-        sp, cp = math.sin(phi), math.cos(phi)
-        de = de_int + self.k_q_s * q
-        if cfg.alpha_dot == "blend":
-            t = self.trim
-            ad_m = self._kaq * q - c.Z_alpha * (alpha - t.alpha_rad) + c.Z_de * (de - t.elevator_rad) - gV * (1.0 - cp)
-            alpha_dot = ad_m + (alpha - za) / cfg.alpha_blend_tau_s
+        (Za, Zde, Lp, Lphi, iLda, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, Ga, Gb, Gc, Pa, Pb, Pc, eg_k,
+         ep_k, guard, guard_k, kt, qdot_k, alpha_t, de_t, da_t, dr_t, rud, yaw, rcv, lim, lims, atv) = self._packed
+        sp, cp = _sin(phi), _cos(phi)
+        de = de_int + kq * q
+        if blend_a:
+            alpha_dot = (kaq * q - Za * (alpha - alpha_t) + Zde * (de - de_t) - gV * (1.0 - cp)
+                         + (alpha - za) * itau_a)
         q_w = q - alpha_dot
         s2, c2 = 2.0 * sp * cp, cp * cp - sp * sp
-        # Eq. 17 flight-path rates (model), blended with the measured angles
-        rates = cfg.rates
-        if rates[0] == "k":
-            # Eq. A2 with the measured wind-axis yaw rate r_w = r cos(alpha) - p sin(alpha) + beta_dot
-            r_w = r * math.cos(alpha) - p * math.sin(alpha) + beta_dot
-            gd_m = q_w * cp - r_w * sp
-            pd_m = (q_w * sp + r_w * cp) / math.cos(gamma)
+        # flight-path rates: Eq. A2 with the measured wind-axis yaw rate (kinematic) or Eq. 17 (model), optionally
+        # corrected by the measured angles through the complementary filter
+        if kin:
+            r_w = r * _cos(alpha) - p * _sin(alpha) + beta_dot
+            gd = q_w * cp - r_w * sp
+            pd = (q_w * sp + r_w * cp) / _cos(gamma)
         else:
-            gd_m = q_w * cp - gV * sp * sp
-            pd_m = q_w * sp + gV * sp * cp
-        e_psi_f = psi - zp
-        if rates[-1] == "d":
-            tau = cfg.rate_blend_tau_s
-            gd = gd_m + (gamma - zg) / tau
-            pd = pd_m + e_psi_f / tau
-        else:
-            gd, pd = gd_m, pd_m
+            gd = q_w * cp - gV * sp * sp
+            pd = q_w * sp + gV * sp * cp
+        if blend_r:
+            gd += (gamma - zg) * itau_r
+            pd += (psi - zp) * itau_r
         xi = q_w * sp + gV * s2
         zeta = q_w * cp + gV * c2
         mu = (q_w * cp + 2.0 * gV * c2) * p + w1 * sp
         nu = -(q_w * sp + 2.0 * gV * s2) * p + w1 * cp
         gdd = -xi * p + w1 * cp
         pdd = zeta * p + w1 * sp
-        # Eq. 31 references inside the controller (psi error wrapped to +-pi)
-        G, P = self.outer_gains.gamma, self.outer_gains.psi
-        grddd = -G.c * grdd - G.b * grd - G.a * (gr - gamma_cmd_rad)
-        e_pc = (pr - psi_cmd_rad + math.pi) % (2.0 * math.pi) - math.pi
-        prddd = -P.c * prdd - P.b * prd - P.a * e_pc
+        # Eq. 31 references inside the controller (psi errors wrapped to +-pi)
+        grddd = -Gc * grdd - Gb * grd - Ga * (gr - gamma_cmd_rad)
+        prddd = -Pc * prdd - Pb * prd - Pa * ((pr - psi_cmd_rad + _PI) % _TWO_PI - _PI)
         eg = gamma - gr
-        ep = (psi - pr + math.pi) % (2.0 * math.pi) - math.pi
-        k3, k2, k1, k0 = self._eg
-        m3, m2, m1, m0 = self._ep
-        E1 = k3 * (gdd - grdd) + k2 * (gd - grd) + k1 * eg + k0 * ig - grddd
-        E2 = m3 * (pdd - prdd) + m2 * (pd - prd) + m1 * ep + m0 * ip - prddd
-        # Eq. 29
-        r1 = -E1 + mu * p + p * w1 * sp
-        r2 = -E2 - nu * p - p * w1 * cp
+        ep = (psi - pr + _PI) % _TWO_PI - _PI
+        k3, k2, k1, k0 = eg_k
+        m3, m2, m1, m0 = ep_k
+        # Eq. 29 in error form: c e'' + b e' + a e + k0 int(e) - y_ref''' replaces c y'' + b y' + a (y - y_c)
+        r1 = -(k3 * (gdd - grdd) + k2 * (gd - grd) + k1 * eg + k0 * ig - grddd) + mu * p + p * w1 * sp
+        r2 = -(m3 * (pdd - prdd) + m2 * (pd - prd) + m1 * ep + m0 * ip - prddd) - nu * p - p * w1 * cp
         n = q_w + gV * cp
-        det = -n
-        if abs(det) < 1e-9:
-            det = -1e-9 if det <= 0 else 1e-9
+        det = -n if abs(n) >= 1e-9 else (-1e-9 if n >= 0.0 else 1e-9)
         w2 = (sp * r1 - cp * r2) / det
         w3 = (-zeta * r1 - xi * r2) / det
         active = False
-        if cfg.guard is not None:
-            w2, w3, active = cfg.guard.limit(gV, phi, p, q_w, w1, w2, w3)
-        # Eq. 21 inner loop (with model following of q_w and p)
-        kt = cfg.inner_tracking_1_s
+        if guard is not None:
+            # the guard's barrier (ZeroGGuard.limit) checked inline; the correction itself is the guard's
+            n_min, om = guard_k
+            if -gV * sp * w2 + w3 < gV * p * p * cp - om * om * (n - n_min) - 2.0 * om * (w1 - gV * p * sp):
+                w2, w3, active = guard.limit(gV, phi, p, q_w, w1, w2, w3)
+        # Eq. 21 inner loop, with model following of q_w and p
         w1i = w1 + kt * (qwr - q_w)
         w2i = w2 + kt * (pref - p)
-        one_kaq, Mq, Ma, Mde = self._qdot
-        qdot_term = 0.0
-        if one_kaq != 0.0:
-            t = self.trim
-            qdot_term = one_kaq * (-Mq * q - Ma * (alpha - t.alpha_rad) + Mde * (de - t.elevator_rad))
-        da = self.trim.aileron_rad - (c.Lbar_p * p + c.Lbar_phi * sp - w2i) / c.Lbar_da
-        de_dot = (c.Z_alpha * (q - q_w) + qdot_term + gV * p * sp - w1i) / c.Z_de
+        one_kaq, Mq, Ma, Mde = qdot_k
+        qdot_term = one_kaq * (-Mq * q - Ma * (alpha - alpha_t) + Mde * (de - de_t)) if one_kaq != 0.0 else 0.0
+        dda = (w2i - Lp * p - Lphi * sp) * iLda
+        da = da_t + dda
+        de_dot = (Za * (q - q_w) + qdot_term + gV * p * sp - w1i) / Zde
         # rudder
-        if cfg.rudder == "yaw-moment":
-            # beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot - (1 + Y_r) r_dot, r_dot from A1e
-            a0y, yb, k1b, k0b, den, Nr, Np, Nb, Nda, Ndr = self._yaw
-            dda = da - self.trim.aileron_rad
-            dr = self.trim.rudder_rad + (a0y * w2i + gV * cp * p + (k1b - yb) * beta_dot + k0b * beta) / den \
-                - (Nr * r + Np * p + Nb * beta + Nda * dda) / Ndr
+        if rud == 0:
+            # yaw-moment sideslip hold: beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot
+            # - (1 + Y_r) r_dot with r_dot from A1e, set to -k1 beta_dot - k0 beta
+            a0y, yb, k1b, k0b, den, Nr, Np, Nb, Nda, Ndr = yaw
+            dr = (dr_t + (a0y * w2i + gV * cp * p + (k1b - yb) * beta_dot + k0b * beta) / den
+                  - (Nr * r + Np * p + Nb * beta + Nda * dda) / Ndr)
         else:
-            rc = self.rudder_coefficients
-            dr = (rc.Y_p * p + rc.Y_r * r + rc.Y_beta * beta) / rc.Y_dr
-            if cfg.rudder == "beta-hold":
-                dr += (r - rc.alpha0_rad * p - rc.g_over_V * sp - (1.0 + rc.Y_betadot) * cfg.k_beta_1_s * beta) / rc.Y_dr
-            dr += self.trim.rudder_rad
+            Yp, Yr, Yb, iYdr, a0, gVr, kb = rcv
+            dr = (Yp * p + Yr * r + Yb * beta) * iYdr
+            if rud == 2:
+                dr += (r - a0 * p - gVr * sp - kb * beta) * iYdr
+            dr += dr_t
         # limits and anti-windup
         sat = sat_e = False
-        if cfg.limits:
-            le, la, lr = self.limits
-            if de_dot > le.rate_rad_s:
-                de_dot = le.rate_rad_s
-            elif de_dot < -le.rate_rad_s:
-                de_dot = -le.rate_rad_s
-            if de >= le.max_rad:
-                de, sat = le.max_rad, True
-                sat_e = True
+        if lim:
+            de_min, de_max, de_rate, da_min, da_max, dr_min, dr_max = lims
+            if de_dot > de_rate:
+                de_dot = de_rate
+            elif de_dot < -de_rate:
+                de_dot = -de_rate
+            if de >= de_max:
+                de = de_max
+                sat = sat_e = True
                 if de_dot > 0.0:
                     de_dot = 0.0
-            elif de <= le.min_rad:
-                de, sat = le.min_rad, True
-                sat_e = True
+            elif de <= de_min:
+                de = de_min
+                sat = sat_e = True
                 if de_dot < 0.0:
                     de_dot = 0.0
-            if da > la.max_rad:
-                da, sat = la.max_rad, True
-            elif da < la.min_rad:
-                da, sat = la.min_rad, True
-            if dr > lr.max_rad:
-                dr, sat = lr.max_rad, True
-            elif dr < lr.min_rad:
-                dr, sat = lr.min_rad, True
-        # autothrottle
-        at = self.autothrottle
-        if at is not None:
-            thr, thr_dot = at.step(vt, thr_int)
+            if da > da_max:
+                da, sat = da_max, True
+            elif da < da_min:
+                da, sat = da_min, True
+            if dr > dr_max:
+                dr, sat = dr_max, True
+            elif dr < dr_min:
+                dr, sat = dr_min, True
+        # autothrottle (Autothrottle.step inlined)
+        if atv is not None:
+            v_ref, kp_at, ki_at, u_min, u_max = atv
+            e_v = v_ref - vt
+            thr = thr_int + kp_at * e_v
+            thr_dot = ki_at * e_v
+            if thr >= u_max:
+                thr = u_max
+                if thr_dot > 0.0:
+                    thr_dot = 0.0
+            elif thr <= u_min:
+                thr = u_min
+                if thr_dot < 0.0:
+                    thr_dot = 0.0
         else:
             thr, thr_dot = thr_int, 0.0
-        w1_dot = 0.0 if sat_e else w3
-        ig_dot = 0.0 if sat else eg
-        ip_dot = 0.0 if sat else ep
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
-        if sat_e:
-            qwr_dot = w1 + 10.0 * (q_w - qwr)
-        else:
-            qwr_dot = w1
-        x_dot = (de_dot, w1_dot, gd, pd, grd, grdd, grddd, prd, prdd, prddd, ig_dot, ip_dot, thr_dot, alpha_dot,
-                 qwr_dot, w2)
+        x_dot = (de_dot, 0.0 if sat_e else w3, gd, pd, grd, grdd, grddd, prd, prdd, prddd, 0.0 if sat else eg,
+                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w - qwr) if sat_e else w1, w2)
         return out, x_dot
