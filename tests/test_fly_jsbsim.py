@@ -167,3 +167,23 @@ def test_reference_log():
 if __name__ == "__main__" and "--regenerate" in sys.argv:
     _reference_log().to_csv(REF_LOG, index=False, float_format="%.12g")
     print(f"wrote {REF_LOG}")
+
+
+def test_identified_at_the_initial_condition():
+    """Off the stored point (10000 ft / 400 KCAS) the derivatives are identified at the flight's own trim.
+    Measured: 20000 ft / 450 KCAS turn90 at 58 deg of bank, gamma_dev 0.0012 deg, 0.04 ft."""
+    plan = replace(load_scenario("turn90"), altitude_ft=20000.0, speed_kcas=450.0)
+    res, host = flight.fly_plan(plan)
+    assert host.derivatives_source.startswith("identified at 20000 ft, 450 KCAS")
+    s = res.summary
+    assert s["completed"] and s["max_abs_bank_deg"] > 50.0
+    assert s["gamma_dev_deg"] <= 0.01 and s["altitude_dev_ft"] <= 0.5 and s["max_abs_beta_deg"] <= 0.05
+
+
+def test_flightgear_output_directive(tmp_path):
+    """--flightgear writes JSBSim's FLIGHTGEAR output directive and the flight runs with output on (UDP to a
+    port nobody listens on is harmless)."""
+    host = flight.prepare(load_scenario("climb").with_duration(1.0))
+    path = host.fdm.stream_flightgear(port=55991, rate_hz=30.0)
+    assert 'type="FLIGHTGEAR"' in path.read_text() and 'port="55991"' in path.read_text()
+    assert flight.fly(host).completed
