@@ -5,7 +5,10 @@ For each aircraft: trim at its reference condition, time ``n`` bare ``run()`` ca
 flight of the same number of steps through :func:`autopilot.host.flight.fly` (law, commands, logging into the row
 list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737.
 
-    python benchmarks/bench_fly.py [--steps N] [--aircraft f16 c172p 737]
+    python benchmarks/bench_fly.py [--steps N] [--aircraft f16 c172p 737] [--controller-every 1 2]
+
+``--controller-every 2`` runs JSBSim at 240 Hz under the same 120 Hz law (``controller_every`` of the flight
+file): the Python cost per FDM step halves, the FDM is integrated twice as finely.
 """
 
 from __future__ import annotations
@@ -22,12 +25,15 @@ from autopilot.scenarios.flight_file import parse_flight
 TARGET = 1.5
 
 
-def bench(aircraft: str, steps: int, repeats: int = 5) -> tuple[float, float, str]:
+def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[float, float, str]:
+    """Min over ``repeats`` of (bare us per FDM step, closed loop us per FDM step, stop reason); the FDM runs at
+    120 * ``every`` Hz, the law at 120 Hz."""
     ref = load_config(aircraft).reference
-    plan = parse_flight({"aircraft": aircraft, "duration_s": steps / 120.0,
+    dt = 1.0 / (120.0 * every)
+    plan = parse_flight({"aircraft": aircraft, "duration_s": steps * dt, "dt_s": dt, "controller_every": every,
                          "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
                         name=f"bench-{aircraft}")
-    fdm = FDM(aircraft)
+    fdm = FDM(aircraft, dt_s=dt)
     try:
         config = flight.host_config(plan)
         flight.prepare(plan, config, fdm=fdm)
@@ -44,7 +50,7 @@ def bench(aircraft: str, steps: int, repeats: int = 5) -> tuple[float, float, st
             run()
         bare.append((time.process_time() - t0) / steps)
         res = flight.fly(flight.prepare(plan, config, fdm=fdm))
-        loop.append(res.summary["cpu_us_per_step"] * 1e-6)
+        loop.append(res.summary["cpu_us_per_fdm_step"] * 1e-6)
         reason = note + res.stop_reason
     return min(bare), min(loop), reason
 
@@ -53,12 +59,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--aircraft", nargs="+", default=["f16", "c172p", "737"])
+    ap.add_argument("--controller-every", type=int, nargs="+", default=[1, 2],
+                    help="FDM steps per law step (the law stays at 120 Hz, the FDM runs at 120 N Hz)")
     args = ap.parse_args()
-    print(f"{'aircraft':10s} {'bare us/step':>13s} {'fly us/step':>12s} {'ratio':>6s}  target <= {TARGET}")
+    print(f"{'aircraft':10s} {'FDM Hz':>6s} {'bare us/step':>13s} {'fly us/step':>12s} {'ratio':>6s}  "
+          f"target <= {TARGET}")
     for a in args.aircraft:
-        b, f, reason = bench(a, args.steps)
-        flag = "ok" if f / b <= TARGET else "OVER"
-        print(f"{a:10s} {b * 1e6:13.2f} {f * 1e6:12.2f} {f / b:6.2f}  {flag}  ({reason})")
+        for every in args.controller_every:
+            b, f, reason = bench(a, args.steps, every=every)
+            flag = "ok" if f / b <= TARGET else "OVER"
+            print(f"{a:10s} {120 * every:6d} {b * 1e6:13.2f} {f * 1e6:12.2f} {f / b:6.2f}  {flag}  ({reason})",
+                  flush=True)
 
 
 if __name__ == "__main__":

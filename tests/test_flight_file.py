@@ -109,3 +109,11 @@ def test_cli_unknown_scenario(capsys):
     rc = main(["fly", "--scenario", "turn91"])
     err = capsys.readouterr().err
     assert rc == 2 and "turn90" in err
+
+
+def test_controller_every_validated():
+    assert plan(controller_every=2, dt_s=1.0 / 240.0).controller_every == 2
+    with pytest.raises(UserInputError, match="controller_every"):
+        plan(controller_every=0)
+    with pytest.raises(UserInputError, match="controller_every"):
+        plan(controller_every=4, dt_s=0.01)

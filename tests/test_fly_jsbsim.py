@@ -187,3 +187,15 @@ def test_flightgear_output_directive(tmp_path):
     path = host.fdm.stream_flightgear(port=55991, rate_hz=30.0)
     assert 'type="FLIGHTGEAR"' in path.read_text() and 'port="55991"' in path.read_text()
     assert flight.fly(host).completed
+
+
+def test_controller_every_two_fdm_steps():
+    """The law at 120 Hz over JSBSim at 240 Hz (controller_every = 2) flies turn90 to the same figures
+    (measured: gamma_dev 0.0010 deg, 0.04 ft); at 60 Hz over 120 Hz the law diverges (zero-g stop)."""
+    base = load_scenario("turn90")
+    fine = flight.fly_plan(replace(base, dt_s=1.0 / 240.0, controller_every=2))[0].summary
+    assert fine["completed"] and fine["controller_dt_s"] == pytest.approx(1.0 / 120.0)
+    assert fine["fdm_steps"] == 12001 and fine["steps"] == 6001
+    assert fine["gamma_dev_deg"] <= 0.005 and fine["altitude_dev_ft"] <= 0.3
+    coarse = flight.fly_plan(replace(base, controller_every=2))[0]
+    assert not coarse.completed

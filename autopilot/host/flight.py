@@ -9,7 +9,8 @@ its state. :func:`fly` runs the loop, per frame of ``dt_s``:
 2. evaluate the law (pure: snapshot, controller state and commands in; commands, signals, state derivative out);
 3. write ``fcs/*-cmd-norm`` (surface rad / the surface gain at trim; trim commands are zeroed, the law's
    outputs are total positions) and the throttle;
-4. append the log row; integrate the controller state (forward Euler); check for divergence; ``fdm.run()``.
+4. append the log row; integrate the controller state (forward Euler); check for divergence; ``fdm.run()``
+   (``controller_every`` times: the controller and the log may run at a fraction of the FDM rate).
 
 A law is any object with ``state_names``, ``output_names`` (starting with ``elevator_cmd_rad, aileron_cmd_rad,
 rudder_cmd_rad, throttle_cmd_norm``; ``n_rad_s`` if it has the zero-g singularity), ``initial_state()`` and
@@ -236,7 +237,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     ``progress(t_s, duration_s)`` is called at most every ``progress_every_s`` of wall time.
     """
     plan, fdm, law = host.plan, host.fdm, host.law
-    dt = fdm.dt_s
+    every = plan.controller_every
+    dt = fdm.dt_s * every            # controller frame; the FDM runs `every` steps of fdm.dt_s per frame
     steps = int(round(plan.duration_s / dt))
     t_grid = np.arange(steps + 1) * dt
     gprof, pprof = plan.gamma_profile_rad(), plan.psi_profile_rad()
@@ -329,7 +331,11 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             if k == steps:
                 break
             x = tuple([a + dt * b for a, b in zip(x, xd)])
-            run()
+            if every == 1:
+                run()
+            else:
+                for _ in range(every):
+                    run()
             if progress is not None and (k & 255) == 0:
                 now = time.perf_counter()
                 if now >= next_progress:
@@ -354,6 +360,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     summary["wall_s"] = wall
     summary["wall_us_per_step"] = 1e6 * wall / max(1, len(log))
     summary["cpu_us_per_step"] = 1e6 * cpu / max(1, len(log))
+    summary["fdm_steps"] = max(0, len(log) - 1) * every + 1 if len(log) else 0
+    summary["cpu_us_per_fdm_step"] = 1e6 * cpu / max(1, summary["fdm_steps"])
+    summary["controller_dt_s"] = dt
     return FlightResult(plan, log, summary, completed, reason, interrupted)
 
 

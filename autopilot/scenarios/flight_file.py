@@ -7,7 +7,8 @@ A flight file (``runs/*.toml``)::
     # optional:
     name = "turn90"               # default: the file name without .toml
     description = "..."
-    dt_s = 0.008333333            # integration step (default 1/120 s)
+    dt_s = 0.008333333            # JSBSim integration step (default 1/120 s)
+    controller_every = 1          # the law (and the log) run every Nth FDM step (1..8)
     derivatives = "auto"          # "auto" (jsbsim_models/<aircraft>/derivatives.toml if it is for this initial
                                   # condition, else identified), "identify", or a path to a derivative file
 
@@ -78,6 +79,7 @@ BANK_MAX_DEG: float = 60.0
 PSI_RATE_MAX_DEG_S: float = 30.0
 
 _TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description": str, "dt_s": (int, float),
+        "controller_every": int,
         "derivatives": str, "initial": dict, "command": list, "autopilot": dict, "stop": dict, "output": dict}
 _INITIAL = {"altitude_ft": (int, float), "speed_kcas": (int, float), "heading_deg": (int, float),
             "gamma_deg": (int, float)}
@@ -116,6 +118,7 @@ class FlightPlan:
     commands: tuple[Command, ...] = ()
     description: str = ""
     dt_s: float = DEFAULT_DT_S
+    controller_every: int = 1
     derivatives: str = "auto"
     autopilot: Mapping[str, Any] = field(default_factory=dict)
     alpha_max_deg: float = 25.0
@@ -139,7 +142,8 @@ class FlightPlan:
     def as_dict(self) -> dict[str, Any]:
         """The resolved flight file (every default filled in), as written to the run folder."""
         d: dict[str, Any] = {"name": self.name, "aircraft": self.aircraft, "duration_s": self.duration_s,
-                             "description": self.description, "dt_s": self.dt_s, "derivatives": self.derivatives,
+                             "description": self.description, "dt_s": self.dt_s,
+                             "controller_every": self.controller_every, "derivatives": self.derivatives,
                              "initial": {"altitude_ft": self.altitude_ft, "speed_kcas": self.speed_kcas,
                                          "heading_deg": self.heading_deg, "gamma_deg": self.gamma_deg}}
         cmds = []
@@ -236,6 +240,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
         raise UserInputError(f"{where}: aircraft is empty")
     duration = _range(where, "duration_s", data["duration_s"], 0.0, 3600.0, lo_open=True)
     dt = _range(where, "dt_s", data.get("dt_s", DEFAULT_DT_S), 1e-4, 0.02)
+    every = data.get("controller_every", 1)
+    if not 1 <= every <= 8:
+        raise UserInputError(f"{where}: controller_every = {every}; allowed: 1..8")
+    if dt * every > 0.02 + 1e-12:
+        raise UserInputError(f"{where}: dt_s * controller_every = {dt * every:g} s; allowed: <= 0.02 s (50 Hz)")
     ini = data["initial"]
     _check_keys(ini, _INITIAL, f"{where} [initial]")
     for k in _REQUIRED_INITIAL:
@@ -291,7 +300,7 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     return FlightPlan(
         name=data.get("name", name), aircraft=aircraft, duration_s=duration, altitude_ft=alt, speed_kcas=kcas,
         heading_deg=heading, gamma_deg=gamma0, commands=tuple(cmds), description=data.get("description", ""),
-        dt_s=dt, derivatives=data.get("derivatives", "auto"), autopilot=ap,
+        dt_s=dt, controller_every=every, derivatives=data.get("derivatives", "auto"), autopilot=ap,
         alpha_max_deg=_range(where, "stop.alpha_max_deg", stop.get("alpha_max_deg", 25.0), 1.0, 90.0),
         min_altitude_agl_ft=_range(where, "stop.min_altitude_agl_ft", stop.get("min_altitude_agl_ft", 50.0),
                                    0.0, 50000.0),
