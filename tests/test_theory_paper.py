@@ -12,8 +12,20 @@ from autopilot.models.ideal_aircraft import (
 )
 
 
+_S, _C = sp.symbols("S_phi C_phi")
+
+
 def _zero(expr) -> bool:
-    return sp.simplify(sp.expand_trig(sp.simplify(expr))) == 0
+    """Exact: expand the trig functions of phi, write sin/cos as S, C and reduce the numerator modulo S^2 + C^2 - 1.
+
+    A polynomial identity check (no heuristic simplification, so it is fast and cannot be fooled by sympy's
+    simplify giving up).
+    """
+    e = sp.expand_trig(sp.sympify(expr)).xreplace({sp.sin(phi): _S, sp.cos(phi): _C})
+    assert not e.has(sp.sin, sp.cos), e
+    num = sp.numer(sp.together(e))
+    _, rem = sp.reduced(sp.expand(num), [_S ** 2 + _C ** 2 - 1], _S, _C)
+    return sp.expand(rem) == 0
 
 
 def _matrix_equal(a, b) -> bool:
@@ -177,3 +189,12 @@ def test_zero_dynamics_rejects_non_equilibrium(inner):
                   Lbar_p=-3.0, Lbar_phi=0.05, Lbar_da=20.0, g_over_V=0.05)
     with pytest.raises(ValueError, match="not an equilibrium"):
         inner.zero_dynamics([0.0, 0.0, 0.0, 0.0, 0.1], params=params)  # delta_e = 0.1 pitches the aircraft
+
+
+def test_the_exact_checker_can_fail():
+    assert _zero(sp.sin(2 * phi) - 2 * sp.sin(phi) * sp.cos(phi))
+    assert not _zero(sp.sin(2 * phi) - sp.sin(phi))
+    assert not _matrix_equal([[sp.cos(phi), 0]], [[sp.sin(phi), 0]])
+    # the errata's lost leading minus of nu (Eq. 26b) would be caught
+    _, _, _, nu = _aux()
+    assert not _zero(nu - ((q_w * sp.sin(phi) + 2 * gV * sp.sin(2 * phi)) * p + w1 * sp.cos(phi)))
