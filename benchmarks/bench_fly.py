@@ -3,7 +3,9 @@
 CPU time of this process (``time.process_time``), so that other work on the machine biases the ratio less.
 For each aircraft: trim at its reference condition, time ``n`` bare ``run()`` calls (the FDM alone), then a level
 flight of the same number of steps through :func:`autopilot.host.flight.fly` (law, commands, logging into the row
-list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737.
+list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737. The law is the one
+``autopilot fly`` picks (``--inner-loop auto``: the paper's two loops on the f16, the direct law of
+:mod:`autopilot.laws.host_direct` where Eq. 21's zero dynamics are unstable, c172p and 737).
 
     python benchmarks/bench_fly.py [--steps N] [--aircraft f16 c172p 737] [--controller-every 1 2]
 
@@ -16,7 +18,6 @@ from __future__ import annotations
 import argparse
 import time
 
-from autopilot.errors import UserInputError
 from autopilot.host import flight
 from autopilot.host.jsbsim_adapter import FDM
 from autopilot.host.variants import load_config
@@ -34,13 +35,11 @@ def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[
                          "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
                         name=f"bench-{aircraft}")
     fdm = FDM(aircraft, dt_s=dt)
-    try:
-        config = flight.host_config(plan)
-        flight.prepare(plan, config, fdm=fdm)
-        note = ""
-    except UserInputError as exc:  # tail-aft aircraft: Eq. 21's internal dynamics are unstable (q feedback undefined)
-        config = flight.host_config(plan, q_feedback=False)
-        note = f"q feedback off: {str(exc)[:60]}...; "
+    from autopilot.laws import host_direct
+
+    chosen = []
+    host_direct.prepare(plan, fdm=fdm, inner_loop="auto", report=chosen.append)  # what `autopilot fly` flies
+    note = "direct law; " if any("direct" in c.split("using")[-1] for c in chosen) else "paper law; "
     bare, loop, reason = [], [], ""
     for _ in range(repeats):  # interleaved, so that a loaded machine biases both alike
         fdm.trim(plan.altitude_ft, plan.speed_kcas)
@@ -49,7 +48,7 @@ def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[
         for _ in range(steps):
             run()
         bare.append((time.process_time() - t0) / steps)
-        res = flight.fly(flight.prepare(plan, config, fdm=fdm))
+        res = flight.fly(host_direct.prepare(plan, fdm=fdm, inner_loop="auto"))
         loop.append(res.summary["cpu_us_per_fdm_step"] * 1e-6)
         reason = note + res.stop_reason
     return min(bare), min(loop), reason

@@ -28,8 +28,10 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
   ``gamma_ddot``, ``psi_ddot`` from Eq. 30.
 * **Zero-g guard** (:class:`~autopilot.laws.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
 * **Limits and anti-windup**: surfaces clipped to their throws; the elevator integrator stops when the elevator is
-  at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator and the deviation
-  integrators stop while any surface is saturated; the autothrottle integrator stops at 0 and 1.
+  at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator stops and the
+  q_w target is pulled back to the measured q_w while the elevator is at a throw, the p target to the measured p
+  while the aileron is; the deviation integrators stop while any surface is saturated; the autothrottle integrator
+  stops at 0 and 1.
 * **Autothrottle** (:mod:`autopilot.laws.autothrottle`): PI holding the trim true airspeed (the paper's constant V).
 * **Trim folding**: :meth:`initial_state` puts the trim elevator into the elevator integrator and the trim
   throttle into the autothrottle integrator; aileron and rudder trim are constant offsets. At trim the law
@@ -382,7 +384,7 @@ class HostAutopilot:
                 dr += (r - a0 * p - gVr * sp - kb * beta) * iYdr
             dr += dr_t
         # limits and anti-windup
-        sat = sat_e = False
+        sat = sat_e = sat_a = False
         if lim:
             de_min, de_max, de_rate, da_min, da_max, dr_min, dr_max = lims
             if de_dot > de_rate:
@@ -400,9 +402,9 @@ class HostAutopilot:
                 if de_dot < 0.0:
                     de_dot = 0.0
             if da > da_max:
-                da, sat = da_max, True
+                da, sat, sat_a = da_max, True, True
             elif da < da_min:
-                da, sat = da_min, True
+                da, sat, sat_a = da_min, True, True
             if dr > dr_max:
                 dr, sat = dr_max, True
             elif dr < dr_min:
@@ -425,5 +427,6 @@ class HostAutopilot:
             thr, thr_dot = thr_int, 0.0
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
         x_dot = (de_dot, 0.0 if sat_e else w3, gd, pd, grd, grdd, grddd, prd, prdd, prddd, 0.0 if sat else eg,
-                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w - qwr) if sat_e else w1, w2)
+                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w - qwr) if sat_e else w1,
+                 w2 + 10.0 * (p - pref) if sat_a else w2)
         return out, x_dot
