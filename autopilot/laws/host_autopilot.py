@@ -13,19 +13,25 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
   k0 beta = 0`` at ``omega_beta``, ``zeta_beta``; or, from :mod:`autopilot.laws.rudder`, ``beta-hold`` (Eq. 14 on
   beta through the side force Y_dr, relative degree 0) and ``A4`` as printed. On the f16 Y_dr is small (0.027 1/s),
   so the side-force forms need 37 rad of rudder per rad/s of yaw rate and run into the rudder's rate limit.
-* **Inner loop** Eq. 21: ``de_dot = [Z_alpha (q - q_w) + (g/V0) p sin(phi) - w1] / Z_de`` into the elevator
-  integrator, ``da = -(Lbar_p p + Lbar_phi sin(phi) - w2) / Lbar_da``; elevator = integrator + ``k_q q`` (the
-  paper's q feedback, :class:`~autopilot.laws.inner_loop.QFeedback`).
+* **Inner loop** Eq. 21: ``de_dot = [Z_alpha (q - q_w) + (g/V0) p sin(phi) - w1i] / Z_de`` into the elevator
+  integrator, ``da = -(Lbar_p p + Lbar_phi sin(phi) - w2i) / Lbar_da``; elevator = integrator + ``k_q q`` (the
+  paper's q feedback, :class:`~autopilot.laws.inner_loop.QFeedback`). Model following (``inner_tracking_1_s``):
+  the controller integrates the Eq. 22 targets ``q_w_ref`` (from w1) and ``p_ref`` (from w2) and feeds
+  ``w1i = w1 + k (q_w_ref - q_w)``, ``w2i = w2 + k (p_ref - p)``; zero on the ideal model.
+* **alpha_dot** (hence ``q_w = q - alpha_dot``): from A1b (``q - Z_alpha (alpha - alpha_trim) + Z_de (de - de_trim)
+  - (g/V0)(1 - cos(phi))``) corrected by the measured alpha through a complementary filter (``alpha_dot = "blend"``),
+  not JSBSim's accelerometer-based ``aero/alphadot``, which feels every surface at once.
 * **Outer loop** Eq. 29 with the w1 integrator (Eq. 24), written as model following: the Eq. 31 reference
   (``y_ref''' + c y_ref'' + b y_ref' + a (y_ref - y_c) = 0``) is integrated inside the controller and the error
   terms act on ``y - y_ref``. With ``integral = False`` and error gains equal to (a, b, c) this is Eq. 29
   *algebraically* (``c y'' + b y' + a (y - y_c) = c e'' + b e' + a e - y_ref'''``); the extension adds
   ``k_i * integral(e)`` (error polynomial with one more pole), which removes the steady deviation that the 6-DOF
   model's mismatch (thrust, alpha-row q coefficient 0.93, V changes) leaves, without changing the reference.
-* **Flight-path rates**: ``gamma_dot``, ``psi_dot`` of Eq. 17 (model) blended with the measured angles through a
-  first-order complementary filter (``rate = model + (y - z)/tau``, ``z_dot = rate``): the low-frequency part of
-  the rate follows the measured angle, the high-frequency part the model; no differencing of sampled angles.
-  ``gamma_ddot``, ``psi_ddot`` from Eq. 30.
+* **Flight-path rates** (``rates``): ``kinematic`` (default) is Eq. A2 with the measured wind-axis yaw rate
+  ``r_w = r cos(alpha) - p sin(alpha) + beta_dot`` instead of the ideal manifold's ``(g/V0) sin(phi)``; ``model``
+  is Eq. 17; the ``blend`` variants add a first-order complementary filter against the measured angles
+  (``rate = model + (y - z)/tau``, ``z_dot = rate``; no differencing of sampled angles). ``gamma_ddot``,
+  ``psi_ddot`` from Eq. 30.
 * **Zero-g guard** (:class:`~autopilot.laws.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
 * **Limits and anti-windup**: surfaces clipped to their throws; the elevator integrator stops when the elevator is
   at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator stops and the
