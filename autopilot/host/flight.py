@@ -194,6 +194,11 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
     limits = _limits(fdm, gains)
     cfg = config or host_config(plan)
     law = (law_factory or HostAutopilot)(d, tc, limits, cfg)
+    if plan.guidance:  # altitude hold/select, heading select in front of the law (the flight file's [guidance])
+        from autopilot.laws.guidance import GuidedLaw, from_table
+
+        alt, hdg = from_table(plan.guidance)
+        law = GuidedLaw(law, alt, hdg, h0_ft=float(fdm.get("position/h-sl-ft")), psi0_rad=tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
         "position/terrain-elevation-asl-ft") else 0.0
     return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)

@@ -42,6 +42,12 @@ A flight file (``runs/*.toml``)::
     alpha_max_deg = 25
     min_altitude_agl_ft = 50
 
+    [guidance]                    # optional modes on top of gamma/psi (autopilot.laws.guidance)
+    altitude_hold = true          # gamma command from the altitude error (or altitude_ft = 4500: select)
+    gamma_max_deg = 5
+    heading_select = true         # the psi commands become the selected track, ramped at the bank limit
+    bank_max_deg = 30
+
     [output]                      # optional
     flightgear = false            # stream to FlightGear through JSBSim's own output directive
     flightgear_port = 5550
@@ -80,7 +86,8 @@ PSI_RATE_MAX_DEG_S: float = 30.0
 
 _TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description": str, "dt_s": (int, float),
         "controller_every": int,
-        "derivatives": str, "initial": dict, "command": list, "autopilot": dict, "stop": dict, "output": dict}
+        "derivatives": str, "initial": dict, "command": list, "autopilot": dict, "stop": dict, "output": dict,
+        "guidance": dict}
 _INITIAL = {"altitude_ft": (int, float), "speed_kcas": (int, float), "heading_deg": (int, float),
             "gamma_deg": (int, float)}
 _COMMAND = {"t_s": (int, float), "psi_deg": (int, float), "gamma_deg": (int, float), "rate_deg_s": (int, float)}
@@ -126,6 +133,7 @@ class FlightPlan:
     flightgear: bool = False
     flightgear_port: int = 5550
     flightgear_rate_hz: float = 30.0
+    guidance: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
 
     # ------------------------------------------------------------ profiles
@@ -159,6 +167,8 @@ class FlightPlan:
             d["command"] = cmds
         if self.autopilot:
             d["autopilot"] = dict(self.autopilot)
+        if self.guidance:
+            d["guidance"] = dict(self.guidance)
         d["stop"] = {"alpha_max_deg": self.alpha_max_deg, "min_altitude_agl_ft": self.min_altitude_agl_ft}
         d["output"] = {"flightgear": self.flightgear, "flightgear_port": self.flightgear_port,
                        "flightgear_rate_hz": self.flightgear_rate_hz}
@@ -281,6 +291,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
                 raise UserInputError(f"{w}: rate_deg_s = {rate:g} for psi_deg needs about {bank:.0f} deg of bank "
                                      f"at {kcas:g} KCAS; allowed: (0, {top:.2f}] deg/s ({BANK_MAX_DEG:g} deg bank)")
         cmds.append(Command(t_s=t, rate_deg_s=rate, psi_deg=psi, gamma_deg=gam))
+    guid = dict(data.get("guidance", {}))
+    if guid:
+        from autopilot.laws.guidance import from_table
+
+        from_table(guid, f"{where} [guidance]")  # validates
     ap = dict(data.get("autopilot", {}))
     _check_keys(ap, _AUTOPILOT, f"{where} [autopilot]")
     for k in ("gamma_poles", "psi_poles"):
@@ -306,7 +321,7 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
                                    0.0, 50000.0),
         flightgear=out.get("flightgear", False), flightgear_port=port,
         flightgear_rate_hz=_range(where, "output.flightgear_rate_hz", out.get("flightgear_rate_hz", 30.0), 1.0, 120.0),
-        source=source)
+        guidance=guid, source=source)
 
 
 def load_flight(path: str | Path) -> FlightPlan:
