@@ -106,3 +106,29 @@ def test_guided_flight_c172x_altitude_select_and_heading_select():
     assert np.degrees(log.phi_rad.abs().max()) < 31.5
     assert np.degrees(log.psi_rad.iloc[-1]) == pytest.approx(90.0, abs=0.5)
     assert np.degrees(log.gamma_guidance_cmd_rad.max()) <= 5.0 + 1e-9
+
+
+@pytest.mark.jsbsim
+def test_guidance_from_flight_file(tmp_path):
+    """``[guidance]`` in a flight file: heading select makes a 90-deg step at 25 deg of bank at most; altitude hold
+    keeps 4000 ft. Measured on c172p (direct law): bank peak 25.3 deg, altitude within 0.024 ft, track 90.000 deg."""
+    from autopilot.host import flight
+    from autopilot.laws import host_direct
+    from autopilot.scenarios.flight_file import load_flight, parse_flight
+
+    p = tmp_path / "g.toml"
+    p.write_text('aircraft = "c172p"\nduration_s = 45\n[initial]\naltitude_ft = 4000\nspeed_kcas = 100\n'
+                 '[[command]]\nt_s = 2\npsi_deg = 90\nrate_deg_s = 9\n'
+                 '[guidance]\naltitude_hold = true\nheading_select = true\nbank_max_deg = 25\n')
+    plan = load_flight(p)
+    assert dict(plan.guidance) == {"altitude_hold": True, "heading_select": True, "bank_max_deg": 25}
+    assert "guidance" in plan.as_dict()
+    res = flight.fly(host_direct.prepare(plan, inner_loop="auto"))
+    assert res.completed, res.stop_reason
+    log = res.log
+    assert np.degrees(log.phi_rad.abs().max()) == pytest.approx(25.0, abs=1.0)
+    assert (log.h_ft - 4000.0).abs().max() < 1.0
+    assert np.degrees(log.psi_rad.iloc[-1]) == pytest.approx(90.0, abs=0.5)
+    with pytest.raises(UserInputError, match=r"\[guidance\]: unknown key 'bank'"):
+        parse_flight({"aircraft": "c172p", "duration_s": 5, "initial": {"altitude_ft": 4000, "speed_kcas": 100},
+                      "guidance": {"bank": 3}})
