@@ -198,3 +198,18 @@ def test_dask_missing_says_how_to_install(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", fake)
     with pytest.raises(UserInputError, match=r'pip install "dask\[distributed\]"'):
         backends.import_distributed()
+
+
+@pytest.mark.jsbsim
+def test_campaign_cli_exit_codes_and_table(tmp_path, capsys):
+    from autopilot.cli import main
+
+    spec = _spec(tmp_path, n=2, derivative_error=0.1)
+    out = tmp_path / "run"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1", "--limit", "1", "--no-progress"]) == 1
+    assert "1 missing" in capsys.readouterr().out
+    assert main(["campaign", str(spec), "--out", str(out), "--resume", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "2 completed, 0 failed, 0 lost, 0 missing" in text and "(1 flown now)" in text
+    assert main(["campaign", str(tmp_path / "nope.toml"), "--out", str(out)]) == 2
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "0"]) == 2
