@@ -213,3 +213,18 @@ def test_campaign_cli_exit_codes_and_table(tmp_path, capsys):
     assert "2 completed, 0 failed, 0 lost, 0 missing" in text and "(1 flown now)" in text
     assert main(["campaign", str(tmp_path / "nope.toml"), "--out", str(out)]) == 2
     assert main(["campaign", str(spec), "--out", str(out), "--workers", "0"]) == 2
+
+
+def test_heading_spread_keeps_the_turn_a_90_deg_right_turn():
+    """Regression (review finding): a negative heading draw was wrapped to 359.x deg while the psi command was not,
+    so the flight turned 270 deg the wrong way."""
+    from autopilot.campaign.flights import offset_initial_condition
+    from autopilot.campaign.perturbations import Draw
+    from autopilot.scenarios.flight_file import load_flight
+
+    plan = load_flight(Path(__file__).resolve().parents[1] / "runs" / "turn90.toml")
+    for dh in (-3.7, 2.2):
+        p = offset_initial_condition(plan, Draw(index=0, flight_index=0, d_heading_deg=dh))
+        final = [c.psi_deg for c in p.commands if c.psi_deg is not None][-1]
+        assert final - p.heading_deg == pytest.approx(90.0)
+        assert p.heading_deg == pytest.approx(plan.heading_deg + dh)

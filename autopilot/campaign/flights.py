@@ -108,6 +108,18 @@ def perturbed_factory(base, d: Draw, dt_s: float):
     return make
 
 
+def offset_initial_condition(plan, d: Draw):
+    """``plan`` with the draw's initial-condition spread; psi commands move with the start heading.
+
+    The heading is not wrapped: psi commands are absolute and unwrapped from the start heading, so a start of
+    359.5 deg with a 90-deg command would otherwise fly a 270-deg left turn.
+    """
+    return replace(plan, altitude_ft=plan.altitude_ft + d.d_altitude_ft, speed_kcas=plan.speed_kcas + d.d_speed_kcas,
+                   heading_deg=plan.heading_deg + d.d_heading_deg,
+                   commands=tuple(replace(c, psi_deg=c.psi_deg + d.d_heading_deg) if c.psi_deg is not None
+                                  else c for c in plan.commands))
+
+
 def plan_for(spec: CampaignSpec, d: Draw):
     """The flight plan of draw ``d`` (duration and initial-condition offsets applied)."""
     from autopilot.scenarios.flight_file import load_flight
@@ -147,14 +159,12 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         _set_atmosphere(fdm, None, False)
         # the nominal derivatives are those of the flight file's own initial condition
         deriv_source = _nominal_derivatives(plan, fdm)
-        plan = replace(plan, derivatives=deriv_source,
-                       altitude_ft=plan.altitude_ft + d.d_altitude_ft, speed_kcas=plan.speed_kcas + d.d_speed_kcas,
-                       heading_deg=(plan.heading_deg + d.d_heading_deg) % 360.0,
-                       commands=tuple(replace(c, psi_deg=c.psi_deg + d.d_heading_deg) if c.psi_deg is not None
-                                      else c for c in plan.commands))
+        plan = offset_initial_condition(replace(plan, derivatives=deriv_source), d)
         _set_atmosphere(fdm, d, turbulence=False)
+        # the law (and so its sensor delay line) steps every controller_every JSBSim frames
+        law_dt_s = plan.dt_s * plan.controller_every
         host = flight.prepare(plan, fdm=fdm, law_factory=perturbed_factory(base_factory(spec.autopilot), d,
-                                                                           plan.dt_s))
+                                                                           law_dt_s))
         _set_atmosphere(fdm, d, turbulence=True)
         res = flight.fly(host)
         s = res.summary
