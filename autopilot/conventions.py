@@ -1,7 +1,7 @@
 """Units, frames, angle order, surface signs and the paper's sign conventions, in one place.
 
 Everything in this package follows the rules below. Each rule that can be wrong in code is pinned by a test
-(``tests/test_conventions.py`` for the pure rules, the identification tests for the JSBSim surface signs).
+(``tests/test_derivatives.py`` for the pure rules, the identification tests for the JSBSim surface signs).
 
 Units
 -----

@@ -28,3 +28,11 @@ def test_bad_flag_is_one_line_exit_2():
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "'B7'" in lines[0] and "A4" in lines[0]
+
+
+def test_unwritable_output_folder_is_one_line_exit_2():
+    proc = subprocess.run([sys.executable, "-m", "autopilot", "paper", "--figure", "3a", "--out", "/proc/no/such"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "/proc/no" in lines[0], proc.stderr

@@ -51,6 +51,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UserInputError as exc:
         print(f"autopilot {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output folder that cannot be written, a file that vanished: the user's to fix
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"autopilot {args.command}: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"autopilot {args.command}: interrupted", file=sys.stderr)
         return 130
