@@ -132,3 +132,25 @@ def test_guidance_from_flight_file(tmp_path):
     with pytest.raises(UserInputError, match=r"\[guidance\]: unknown key 'bank'"):
         parse_flight({"aircraft": "c172p", "duration_s": 5, "initial": {"altitude_ft": 4000, "speed_kcas": 100},
                       "guidance": {"bank": 3}})
+
+
+@pytest.mark.jsbsim
+def test_guided_flight_scored_against_guidance_commands():
+    """A ``[guidance]`` flight is scored against the commands the law flies (``*_guidance_cmd_rad``), not the flight
+    file's: heading select on a step to 90 deg at 30 deg of bank (c172p, direct law). Scored against the flight
+    file's ramp this flight read psi_dev 11.8 deg (c172p-turn90 with heading select: 20.8); against the guidance
+    command it is 0.015 deg (gamma_dev 0.003 deg)."""
+    from autopilot.laws import host_direct
+    from autopilot.host import flight
+    from autopilot.scenarios.flight_file import parse_flight
+
+    plan = parse_flight({"aircraft": "c172p", "duration_s": 30.0,
+                         "initial": {"altitude_ft": 4000.0, "speed_kcas": 100.0},
+                         "command": [{"t_s": 2.0, "psi_deg": 90.0, "rate_deg_s": 5.945}],
+                         "guidance": {"heading_select": True, "bank_max_deg": 30}}, name="guided-score")
+    res = flight.fly(host_direct.prepare(plan, inner_loop="auto"))
+    assert res.completed, res.stop_reason
+    log = res.log
+    assert np.allclose(log.psi_ref_rad.iloc[0], log.psi_guidance_cmd_rad.iloc[0])
+    assert res.summary["psi_dev_deg"] < 0.1
+    assert res.summary["gamma_dev_deg"] < 0.02

@@ -376,10 +376,11 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     cfg = getattr(host.law, "config", None)
     kg, kp = cfg.reference_coefficients() if cfg is not None else HostConfig().reference_coefficients()
     if len(log):
-        log["gamma_ref_rad"] = metrics.reference_response(log.time_s, log.gamma_cmd_rad, kg,
-                                                          y0=float(log.gamma_cmd_rad.iloc[0]))
-        log["psi_ref_rad"] = metrics.reference_response(log.time_s, log.psi_cmd_rad, kp,
-                                                        y0=float(log.psi_cmd_rad.iloc[0]))
+        # the commands the law flies: a [guidance] law replaces the flight file's (its *_guidance_cmd_rad outputs)
+        g_cmd = log.gamma_guidance_cmd_rad if "gamma_guidance_cmd_rad" in log.columns else log.gamma_cmd_rad
+        p_cmd = log.psi_guidance_cmd_rad if "psi_guidance_cmd_rad" in log.columns else log.psi_cmd_rad
+        log["gamma_ref_rad"] = metrics.reference_response(log.time_s, g_cmd, kg, y0=float(g_cmd.iloc[0]))
+        log["psi_ref_rad"] = metrics.reference_response(log.time_s, p_cmd, kp, y0=float(p_cmd.iloc[0]))
         log["h_ref_ft"] = metrics.altitude_reference_ft(log.time_s, log.gamma_ref_rad, log.vt_fps,
                                                         float(log.h_ft.iloc[0]))
     else:
