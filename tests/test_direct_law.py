@@ -164,3 +164,53 @@ def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolat
     assert mid == pytest.approx(tuple(0.5 * (a + b) for a, b in zip(lo, hi)), rel=1e-12)
     with pytest.raises(UserInputError, match="two points"):
         ScheduledDirectAutopilot(d, [(20000.0, d)])
+
+
+# ---------------------------------------------------------------------------- host wrapper: fused step
+@pytest.mark.parametrize("ac, overrides", [
+    ("c172p", {}), ("737", {}), ("T38", {}), ("c172p", {"alpha_dot": "blend"}), ("c172p", {"rudder": "beta-hold"}),
+    ("737", {"rudder": "none", "limits": False}), ("737", {"autothrottle": False}),
+    ("c172p", {"speed_protection": None}),
+])
+def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides):
+    """HostDirectAutopilot.step (fused, on plain floats) against _step_layered (the law objects) on random inputs
+    that reach the throws, the throttle stops and the speed protection's limits."""
+    from autopilot.laws.autopilot import SingularityReached
+    from autopilot.laws.host_autopilot import SurfaceLimits, TrimCommands
+    from autopilot.laws.host_direct import DirectHostConfig, HostDirectAutopilot
+
+    d = _derivs(ac)
+    tc = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, throttle_norm=0.6, vt_fps=400.0,
+                      gamma_rad=0.0, psi_rad=0.3, alpha_rad=0.05)
+    limits = (SurfaceLimits(-0.3, 0.2), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
+    law = HostDirectAutopilot(d, tc, limits, DirectHostConfig(**overrides))
+    assert law._packed is not None
+    rng = np.random.default_rng(5)
+    x0 = law.initial_state()
+    seen = set()
+    for _ in range(3000):
+        k = 10.0 ** rng.uniform(-5.0, 0.0)  # from near trim to far beyond the throws
+        s = (k * rng.normal(0.0, 0.5), k * rng.normal(0.0, 0.3), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.1),
+             0.05 + k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.02),
+             k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), rng.uniform(-7.0, 7.0),
+             400.0 + rng.normal(0.0, 20.0), 10000.0)
+        x = tuple(v + k * rng.normal(0.0, 0.05) for v in x0)
+        x = x[:4] + (s[9] + k * rng.normal(0.0, 0.05),) + x[5:9] + (rng.uniform(-0.2, 1.3),
+                                                                     400.0 + rng.normal(0.0, 20.0)) + x[11:]
+        gc, pc = k * rng.normal(0.0, 0.1), s[9] + k * rng.normal(0.0, 0.1) + 2.0 * math.pi * rng.integers(-1, 2)
+        s, x, gc, pc = tuple(map(float, s)), tuple(map(float, x)), float(gc), float(pc)  # as the host passes them
+        try:
+            ref = law._step_layered(s, x, gc, pc)
+        except SingularityReached as exc:
+            with pytest.raises(SingularityReached, match=str(exc).split(" = ")[0].replace("|", r"\|")):
+                law.step(s, x, gc, pc)
+            continue
+        got = law.step(s, x, gc, pc)
+        assert repr(got) == repr(ref)
+        seen.update({("sat", ref[0][5]), ("limited", ref[0][9]), ("thr", ref[0][3] in (0.0, 1.0))})
+    if overrides.get("limits", True):
+        assert ("sat", True) in seen and ("sat", False) in seen
+    if overrides.get("autothrottle", True):
+        assert ("thr", True) in seen
+    if overrides.get("autothrottle", True) and "speed_protection" not in overrides:
+        assert ("limited", True) in seen

@@ -21,6 +21,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from autopilot.conventions import G_FTPS2, KT_TO_FPS
 from autopilot.laws.autopilot import Snapshot
 from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct import STATE_NAMES as DIRECT_STATES
@@ -36,6 +37,8 @@ OUTPUT_NAMES: tuple[str, ...] = (
 STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad",
                                                   "alpha_filt_rad")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
+
+_sin, _cos, _PI, _TWO_PI = math.sin, math.cos, math.pi, 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,46 @@ class HostDirectAutopilot:
                                        alpha_blend_tau_s=cfg.alpha_blend_tau_s)
         self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
+        self._packed = self._pack()
+
+    def _pack(self) -> tuple | None:
+        """Constants of the fused :meth:`step` in one tuple (None: no fused form, e.g. gain scheduling).
+
+        The fused step is :meth:`_step_layered` (this wrapper, :meth:`DirectAutopilot.step`,
+        :meth:`SideslipRudder.rudder`, :meth:`Autothrottle.step`, :meth:`SpeedProtection.limit`) written out on
+        plain floats, operation for operation (same results to the bit; ``tests/test_direct_law.py`` checks):
+        the layered form builds two dataclasses and makes ~10 calls per step (~7 us against ~2.5 us).
+        """
+        cfg, law, t = self.config, self.law, self.trim
+        if cfg.schedule or type(law) is not DirectAutopilot:
+            return None
+        form = law.rudder_choice.form
+        if form == "yaw-moment":
+            rud = (1, law._rudder.fn.raw, law._rudder.k_int / law._rudder.k0)
+        elif form == "beta-hold":
+            rud = (2, law._beta_hold, 0.0)
+        else:
+            rud = (0, None, 0.0)
+        G, P = law._g, law._p
+        at, sp = self.autothrottle, cfg.speed_protection
+        if at is not None:
+            atv = (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
+        else:
+            atv = None
+        if sp is not None and at is not None:
+            margin = sp.margin_kt * KT_TO_FPS
+            spv = (sp.tau_s, t.vt_fps - 0.5 * margin, t.vt_fps + 0.5 * margin, t.vt_fps - margin, t.vt_fps + margin,
+                   math.radians(sp.clearance_deg), sp.throttle_max_norm, sp.throttle_min_norm, sp.k_v_1_s,
+                   math.radians(sp.rate_deg_s))
+        else:
+            spv = None
+        c = law.constants
+        le, la, lr = self.limits
+        return (cfg.alpha_dot == "blend", c.Z_alpha, t.alpha_rad, c.g_over_V, cfg.alpha_blend_tau_s, law.gV,
+                law.singular_tol_g * law.gV, -G.ref_c, G.ref_b, G.ref_a, G.a, G.b, G.c, G.k_int / G.a,
+                -P.ref_c, P.ref_b, P.ref_a, P.a, P.b, P.c, P.k_int / P.a, law._law.raw, rud,
+                t.elevator_rad, t.aileron_rad, t.rudder_rad, cfg.limits,
+                (le.min_rad, le.max_rad, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad), atv, spv)
 
     def describe(self) -> str:
         return self.law.describe()
@@ -122,6 +165,107 @@ class HostDirectAutopilot:
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
         """Evaluate (pure): host snapshot tuple, controller state, commands -> (outputs, state_dot)."""
+        k = self._packed
+        if k is None:
+            return self._step_layered(s, x, gamma_cmd_rad, psi_cmd_rad)
+        # the fused form of _step_layered (see _pack): keep the two in step, operation for operation
+        phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi_m, vt, _h = s
+        gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz, thr_int, vt_filt, g_hi, g_lo, alpha_f = x
+        (blend, Za, alpha_t, gVc, tau_a, gV, n_tol, Grc, Grb, Gra, Ga, Gb, Gc, Gki, Prc, Prb, Pra, Pa, Pb, Pc, Pki,
+         law_fn, rud, de_t, da_t, dr_t, lim, lims, atv, spv) = k
+        cos_phi = _cos(phi)
+        if blend:
+            alpha_dot = q - Za * (alpha - alpha_t) - gVc * (1.0 - cos_phi) + (alpha - alpha_f) / tau_a
+        q_w = q - alpha_dot
+        # autothrottle (Autothrottle.step)
+        if atv is not None:
+            vt_ref, kp_at, ki_at, u_min, u_max = atv
+            e_v = vt_ref - vt
+            thr = thr_int + kp_at * e_v
+            thr_dot = ki_at * e_v
+            if thr >= u_max:
+                thr = u_max
+                if thr_dot > 0.0:
+                    thr_dot = 0.0
+            elif thr <= u_min:
+                thr = u_min
+                if thr_dot < 0.0:
+                    thr_dot = 0.0
+        else:
+            thr, thr_dot = thr_int, 0.0
+        # speed protection (SpeedProtection.limit)
+        gc = gamma_cmd_rad
+        if spv is not None:
+            tau_v, v_climb, v_descent, v_lo, v_hi, clear, thr_max, thr_min, k_v, rate = spv
+            vt_dot = (vt - vt_filt) / tau_v
+            climb_lim = thr >= thr_max and vt < v_climb
+            descent_lim = thr <= thr_min and vt > v_descent
+            target_hi = (gc if gc > gamma else gamma) + clear  # max(gamma, gc), min(gamma, gc)
+            target_lo = (gc if gc < gamma else gamma) - clear
+            if climb_lim:
+                target_hi = math.asin(max(-1.0, min(1.0, _sin(gamma) + (vt_dot + k_v * (vt - v_lo)) / G_FTPS2)))
+            if descent_lim:
+                target_lo = math.asin(max(-1.0, min(1.0, _sin(gamma) + (vt_dot + k_v * (vt - v_hi)) / G_FTPS2)))
+            hi_dot = (target_hi - g_hi) / tau_v
+            if hi_dot < -rate:
+                hi_dot = -rate
+            lo_dot = (target_lo - g_lo) / tau_v
+            if lo_dot > rate:
+                lo_dot = rate
+            if climb_lim and gc > g_hi:
+                gc = g_hi
+            if descent_lim and gc < g_lo:
+                gc = g_lo
+            limited = gc != gamma_cmd_rad
+            sp_dot = (vt_dot, hi_dot, lo_dot)
+        else:
+            limited, sp_dot = False, (0.0, 0.0, 0.0)
+        # DirectAutopilot.step
+        n = q_w + gV * cos_phi
+        if abs(n) < n_tol:
+            return self._step_layered(s, x, gamma_cmd_rad, psi_cmd_rad)  # raises SingularityReached
+        psi = pm + ((psi_m - pm + _PI) % _TWO_PI - _PI)  # wrap_pi
+        psi_c = pm + ((psi_cmd_rad - pm + _PI) % _TWO_PI - _PI)
+        gm3 = Grc * gm2 - Grb * gm1 - Gra * (gm - gc)
+        pm3 = Prc * pm2 - Prb * pm1 - Pra * (pm - psi_c)
+        de, da = law_fn(q_w, q, p, phi, gamma, psi, gm + (Gb * gm1 + Gc * gm2 + gm3) / Ga + Gki * gz,
+                        pm + (Pb * pm1 + Pc * pm2 + pm3) / Pa + Pki * pz)
+        form, rud_fn, rud_k = rud
+        if form == 1:  # SideslipRudder.rudder
+            (dr,) = rud_fn(beta, p, r, phi, da, rud_k * bz)
+            bz_dot = -beta
+        elif form == 2:
+            from autopilot.laws import rudder as paper_rudder
+
+            dr, bz_dot = paper_rudder.rudder_beta_hold(rud_fn, 5.0, beta, p, r, phi), 0.0
+        else:
+            dr, bz_dot = 0.0, 0.0
+        # trim, throws and anti-windup
+        de, da, dr = de_t + de, da_t + da, dr_t + dr
+        sat = False
+        if lim:
+            de_min, de_max, da_min, da_max, dr_min, dr_max = lims
+            if de > de_max:
+                de, sat = de_max, True
+            elif de < de_min:
+                de, sat = de_min, True
+            if da > da_max:
+                da, sat = da_max, True
+            elif da < da_min:
+                da, sat = da_min, True
+            if dr > dr_max:
+                dr, sat = dr_max, True
+            elif dr < dr_min:
+                dr, sat = dr_min, True
+        if sat:  # hold the integrators (gamma_int, psi_int, beta_int)
+            x_dot = (gm1, gm2, gm3, 0.0, pm1, pm2, pm3, 0.0, 0.0, thr_dot) + sp_dot + (alpha_dot,)
+        else:
+            x_dot = (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot, thr_dot) + sp_dot + (alpha_dot,)
+        return (de, da, dr, thr, n, sat, gm, pm, gc, limited), x_dot
+
+    def _step_layered(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
+                      psi_cmd_rad: float) -> tuple[tuple, tuple]:
+        """:meth:`step` through the layers (law objects, dataclasses): the reference form of the fused step."""
         phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi, vt, h_ft = s
         n_law = len(DIRECT_STATES)
         t = self.trim
