@@ -93,13 +93,17 @@ def summarize(log: pd.DataFrame, gamma_ref_rad: Sequence[float] | None = None,
 
 def superposition_dev_deg(combined: pd.DataFrame, parts: Sequence[pd.DataFrame],
                           channels: Sequence[str] = ("gamma", "psi")) -> dict[str, float]:
-    """Max difference, per channel, between a combined run and the sum of its part runs (same time grid), deg."""
+    """Max difference, per channel, between a combined run and the sum of its part runs (same time grid), deg.
+
+    Each run is taken about its own initial value y0 (first row), so runs that start at a heading or a gamma other
+    than 0 superpose: ``max |(combined - y0) - sum(part - y0_part)|``.
+    """
     out = {}
     n = min([len(combined)] + [len(p) for p in parts])
     for ch in channels:
         col = f"{ch}_rad"
-        total = sum(p[col].to_numpy()[:n] for p in parts)
-        out[ch] = max_abs_deg(combined[col].to_numpy()[:n] - total)
+        total = sum(p[col].to_numpy()[:n] - p[col].iloc[0] for p in parts)
+        out[ch] = max_abs_deg(combined[col].to_numpy()[:n] - combined[col].iloc[0] - total)
     return out
 
 

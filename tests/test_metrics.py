@@ -57,6 +57,18 @@ def test_superposition_deviation_per_channel():
     assert dev["gamma"] == pytest.approx(0.01) and dev["psi"] == pytest.approx(0.03)
 
 
+def test_superposition_deviation_about_the_initial_values():
+    """Runs that start at a heading / gamma y0 != 0 superpose about y0: the same logs as above offset by a constant
+    (start heading 90 deg, gamma 2 deg) give the same deviations, not y0."""
+    deg = math.radians(1.0)
+    g0, p0 = 2.0 * deg, 90.0 * deg
+    a = _log(g0 + np.zeros(3), p0 + np.array([0, 1, 2]) * deg, np.zeros(3))
+    b = _log(g0 + np.array([0, 1, 2]) * deg, p0 + np.zeros(3), np.zeros(3))
+    c = _log(g0 + np.array([0, 1.01, 2]) * deg, p0 + np.array([0, 1, 1.97]) * deg, np.zeros(3))
+    dev = metrics.superposition_dev_deg(c, [a, b])
+    assert dev["gamma"] == pytest.approx(0.01) and dev["psi"] == pytest.approx(0.03)
+
+
 def test_damping_from_peaks_recovers_a_known_mode():
     zeta, wn = 0.05, 18.0
     wd = wn * math.sqrt(1 - zeta ** 2)
