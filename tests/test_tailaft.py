@@ -85,6 +85,28 @@ def test_direct_law_reaches_issue_figures_on_5dof(ac):
     assert max(f3c["superposition_dev_deg"].values()) <= LIMITS["superposition_deg"], msg
 
 
+def test_5dof_scored_like_the_host():
+    """The 5-DOF validation measures what the host measures: altitude against metrics.altitude_reference_ft of the
+    gamma reference (Fig. 3b on the c172p read 155.9 ft = max|h| against h_ref = 0; now 0.0125 ft), gamma and psi
+    against the exact Eq. 31 response of the commands (metrics.reference_response), not the law's Euler states."""
+    import numpy as np
+
+    from autopilot import metrics
+
+    d = _derivs("c172p")
+    law = DirectAutopilot(d)
+    r = dv.run(RealAircraft(d), law, "3b")
+    assert r["completed"], r["stop_reason"]
+    assert r["altitude_dev_ft"] < 0.1  # measured 0.0125 ft
+    log = r["log"]
+    kg, kp = law.gains.reference_coefficients
+    g_ref = metrics.reference_response(log.time_s, log.gamma_cmd_rad, kg, y0=float(log.gamma_cmd_rad.iloc[0]))
+    h_ref = metrics.altitude_reference_ft(log.time_s, g_ref, log.vt_fps, float(log.h_ft.iloc[0]))
+    assert np.allclose(log.gamma_ref_rad, g_ref, rtol=0, atol=1e-12)
+    assert np.allclose(log.h_ref_ft, h_ref, rtol=0, atol=1e-9)
+    assert r["gamma_dev_deg"] == pytest.approx(metrics.max_abs_deg(log.gamma_rad - g_ref))
+
+
 @pytest.mark.parametrize("ac", ("c172p", "737"))
 @pytest.mark.parametrize("sign", ("plus", "minus"))
 def test_direct_law_with_ten_percent_offsets(ac, sign):

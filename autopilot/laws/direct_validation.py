@@ -7,6 +7,12 @@ q_w is measured as ``q - alpha_dot`` with alpha_dot from A1b at the surfaces cur
 ``aero/alphadot-rad_sec`` is likewise computed from the last frame), which breaks the algebraic loop that Z_de would
 otherwise close through the elevator. Altitude is ``h_dot = V0 sin(gamma)``.
 
+Scored like a JSBSim flight (:func:`autopilot.host.flight.summarize_flight`): gamma and psi against the exact Eq. 31
+response of the commands (:func:`autopilot.metrics.reference_response` with the law's reference coefficients,
+columns ``gamma_ref_rad``/``psi_ref_rad``), altitude against :func:`autopilot.metrics.altitude_reference_ft` of that
+gamma reference at the airspeed flown (``h_ref_ft``). The law's own forward-Euler reference states are logged as
+``gamma_model_rad``/``psi_model_rad``.
+
 Profiles (all breakpoints on whole seconds): :func:`turn90` (a 90-deg turn at the steady rate of ``bank_deg``),
 :func:`climb` (gamma ramp to 3 deg at 1 deg/s), and the paper's Fig. 3a/3b/3c
 (:func:`autopilot.scenarios.paper_profiles.figure_profile`).
@@ -95,19 +101,35 @@ def fly(aircraft: RealAircraft, law: DirectAutopilot, prof: Profile, dt_s: float
             reason = f"diverged at t = {t + dt_s:.2f} s"
             break
     cols = ("time_s", "beta_rad", "alpha_rad", "p_rad_s", "q_rad_s", "r_rad_s", "phi_rad", "gamma_rad", "psi_rad",
-            "h_ft", "gamma_cmd_rad", "psi_cmd_rad", "gamma_ref_rad", "psi_ref_rad", "elevator_rad", "aileron_rad",
+            "h_ft", "gamma_cmd_rad", "psi_cmd_rad", "gamma_model_rad", "psi_model_rad", "elevator_rad", "aileron_rad",
             "rudder_rad")
-    return pd.DataFrame(rows, columns=list(cols)), reason
+    log = pd.DataFrame(rows, columns=list(cols))
+    log["vt_fps"] = d.V0_fps
+    return log, reason
 
 
-def summary(log: pd.DataFrame, reason: str, h_ref_ft: np.ndarray | None = None) -> dict:
+def add_references(log: pd.DataFrame, law: DirectAutopilot) -> pd.DataFrame:
+    """``gamma_ref_rad``, ``psi_ref_rad`` (exact Eq. 31 responses of the commands with the law's reference
+    coefficients, from rest at the first command) and ``h_ref_ft`` into ``log`` (in place); returns it."""
+    kg, kp = law.gains.reference_coefficients
+    if len(log):
+        g0, p0 = float(log.gamma_cmd_rad.iloc[0]), float(log.psi_cmd_rad.iloc[0])
+        log["gamma_ref_rad"] = metrics.reference_response(log.time_s, log.gamma_cmd_rad, kg, y0=g0)
+        log["psi_ref_rad"] = metrics.reference_response(log.time_s, log.psi_cmd_rad, kp, y0=p0)
+        log["h_ref_ft"] = metrics.altitude_reference_ft(log.time_s, log.gamma_ref_rad, log.vt_fps,
+                                                        float(log.h_ft.iloc[0]))
+    else:
+        for c in ("gamma_ref_rad", "psi_ref_rad", "h_ref_ft"):
+            log[c] = []
+    return log
+
+
+def summary(log: pd.DataFrame, reason: str) -> dict:
     """The issue's figures: ``gamma_per_bank``, ``altitude_dev_ft``, ``max_abs_beta_deg``, ``gamma_dev_deg``,
-    ``psi_dev_deg`` (against the law's own reference models, the Eq. 31 responses)."""
+    ``psi_dev_deg``, against the references of :func:`add_references` (the host's metrics)."""
     out = metrics.summarize(log, log.gamma_ref_rad.to_numpy(), log.psi_ref_rad.to_numpy(),
                             completed=reason == "completed", stop_reason=reason)
-    if h_ref_ft is None:
-        h_ref_ft = np.zeros(len(log))
-    out["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft.to_numpy() - h_ref_ft[: len(log)]))) if len(log) else 0.0
+    out["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft - log.h_ref_ft))) if len(log) else 0.0
     out["max_abs_rudder"] = float(np.max(np.abs(log.rudder_rad))) if len(log) else 0.0
     return out
 
@@ -116,11 +138,7 @@ def run(aircraft: RealAircraft, law: DirectAutopilot, name: str, dt_s: float = D
     """Fly one named profile; for ``3c`` also 3a and 3b and the superposition deviation per channel (deg)."""
     prof = profile(name, law.gV)
     log, reason = fly(aircraft, law, prof, dt_s)
-    out = summary(log, reason)
-    if name == "climb":
-        # altitude reference: the reference flight path flown exactly
-        h_ref = np.concatenate([[0.0], np.cumsum(dt_s * aircraft.derivs.V0_fps * np.sin(log.gamma_ref_rad))[:-1]])
-        out["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft - h_ref)))
+    out = summary(add_references(log, law), reason)
     if name == "3c":
         parts = [fly(aircraft, law, profile(p, law.gV), dt_s)[0] for p in ("3a", "3b")]
         out["superposition_dev_deg"] = metrics.superposition_dev_deg(log, parts)
