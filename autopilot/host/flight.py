@@ -26,6 +26,7 @@ Ctrl-C; the log up to that moment is kept.
 
 from __future__ import annotations
 
+import gc as _gc  # `gc` is the gamma command in fly
 import math
 import sys
 import time
@@ -282,6 +283,10 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     rows_m: list[tuple] = []
     app_s, app_o, app_x, app_m = rows_s.append, rows_o.append, rows_x.append, rows_m.append
     reason, completed, interrupted = "completed", True, False
+    # the loop makes no reference cycles, but its ~4 new tuples per step set off the cyclic GC every ~175 steps
+    # (and its older generations walk every logged row): off for the loop (~0.6 us per step), restored after
+    gc_was_enabled = _gc.isenabled()
+    _gc.disable()
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
     next_progress = wall0 + progress_every_s
@@ -350,6 +355,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             pass
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
+    finally:
+        if gc_was_enabled:
+            _gc.enable()
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
     if reason != "completed":
