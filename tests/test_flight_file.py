@@ -117,3 +117,28 @@ def test_controller_every_validated():
         plan(controller_every=0)
     with pytest.raises(UserInputError, match="controller_every"):
         plan(controller_every=4, dt_s=0.01)
+
+
+@pytest.mark.parametrize("key, value", [("rudder", "yaw-moment"), ("rudder", "beta-hold"), ("rudder", "A4"),
+                                        ("rates", "kinematic"), ("rates", "kinematic-blend"), ("rates", "model"),
+                                        ("alpha_dot", "blend"), ("alpha_dot", "measured")])
+def test_autopilot_table_accepts_every_law_choice(key, value):
+    """The [autopilot] table accepts every choice HostConfig accepts (its own defaults yaw-moment / kinematic were
+    rejected, and alpha_dot was not in the schema), validated against the law's constants, and the value reaches
+    the law's config."""
+    from autopilot.host.flight import host_config
+
+    p = plan(autopilot={key: value})
+    assert getattr(host_config(p), key) == value
+
+
+@pytest.mark.parametrize("key", ["rudder", "rates", "alpha_dot"])
+def test_autopilot_table_names_the_law_choices(key):
+    from autopilot.laws import host_autopilot as ha
+
+    allowed = {"rudder": ha.RUDDER_FORMS, "rates": ha.RATE_SOURCES, "alpha_dot": ha.ALPHA_DOT_SOURCES}[key]
+    with pytest.raises(UserInputError) as exc:
+        plan(autopilot={key: "magic"})
+    msg = str(exc.value)
+    assert "\n" not in msg and key in msg and "magic" in msg
+    assert all(a in msg for a in allowed), msg

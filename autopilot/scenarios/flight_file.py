@@ -28,9 +28,9 @@ A flight file (``runs/*.toml``)::
     rate_deg_s = 0.5
 
     [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.host_autopilot
-    rudder = "beta-hold"
+    rudder = "yaw-moment"          # RUDDER_FORMS of autopilot.laws.host_autopilot
     integral = true
-    rates = "blend"
+    rates = "kinematic"            # RATE_SOURCES; alpha_dot = "blend" (ALPHA_DOT_SOURCES)
     q_feedback = true
     limits = true
     autothrottle = true
@@ -73,6 +73,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
+from autopilot.laws.host_autopilot import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
 RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
@@ -91,7 +92,7 @@ _TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description":
 _INITIAL = {"altitude_ft": (int, float), "speed_kcas": (int, float), "heading_deg": (int, float),
             "gamma_deg": (int, float)}
 _COMMAND = {"t_s": (int, float), "psi_deg": (int, float), "gamma_deg": (int, float), "rate_deg_s": (int, float)}
-_AUTOPILOT = {"rudder": str, "integral": bool, "rates": str, "q_feedback": bool, "limits": bool,
+_AUTOPILOT = {"rudder": str, "integral": bool, "rates": str, "alpha_dot": str, "q_feedback": bool, "limits": bool,
               "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
               "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
               "psi_integral_pole_rad_s": (int, float)}
@@ -301,10 +302,9 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
             _poles(f"{where} [autopilot]", k, ap[k])
-    if "rudder" in ap and ap["rudder"] not in ("beta-hold", "A4"):
-        raise UserInputError(f"{where} [autopilot]: rudder = {ap['rudder']!r}; allowed: beta-hold, A4")
-    if "rates" in ap and ap["rates"] not in ("blend", "model"):
-        raise UserInputError(f"{where} [autopilot]: rates = {ap['rates']!r}; allowed: blend, model")
+    for key, choices in (("rudder", RUDDER_FORMS), ("rates", RATE_SOURCES), ("alpha_dot", ALPHA_DOT_SOURCES)):
+        if key in ap and ap[key] not in choices:
+            raise UserInputError(f"{where} [autopilot]: {key} = {ap[key]!r}; allowed: {', '.join(choices)}")
     stop = data.get("stop", {})
     _check_keys(stop, _STOP, f"{where} [stop]")
     out = data.get("output", {})
