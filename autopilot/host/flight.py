@@ -26,6 +26,7 @@ Ctrl-C; the log up to that moment is kept.
 
 from __future__ import annotations
 
+import functools
 import gc as _gc  # `gc` is the gamma command in fly
 import math
 import sys
@@ -221,6 +222,20 @@ def log_columns(law: Any) -> tuple[str, ...]:
             + tuple(f"ctl_{n}" for n in law.state_names))
 
 
+@functools.lru_cache(maxsize=32)
+def _euler(n: int) -> Callable[[tuple, tuple, float], tuple]:
+    """``euler(x, x_dot, dt) -> tuple(x + dt * x_dot)`` for ``n`` states, unrolled (0.33 us against 0.75 us for the
+    comprehension over zip at 14 states; same operations, so the same floats)."""
+    if n == 0:
+        return lambda x, x_dot, dt: ()
+    a = "".join(f"a{i}, " for i in range(n))
+    b = "".join(f"b{i}, " for i in range(n))
+    body = "".join(f"a{i} + dt * b{i}, " for i in range(n))
+    ns: dict[str, Any] = {}
+    exec(f"def euler(x, x_dot, dt):\n    {a}= x\n    {b}= x_dot\n    return ({body})\n", ns)
+    return ns["euler"]
+
+
 _MISC = ("time_s", "vc_kts", "theta_rad", "q_w_rad_s", "gamma_cmd_rad", "psi_cmd_rad", "elevator_rad", "aileron_rad",
          "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm", "rudder_cmd_norm", "throttle_pos_norm")
 
@@ -274,6 +289,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     h_min = host.terrain_ft + plan.min_altitude_agl_ft
     two_pi, pi = 2.0 * math.pi, math.pi
     x = tuple(law.initial_state())
+    euler = _euler(len(x))
     psi_raw_prev = r_psi()
     psi = plan.heading_deg * RAD_PER_DEG
     psi += (psi_raw_prev - psi + pi) % two_pi - pi
@@ -340,7 +356,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                 break
             if k == steps:
                 break
-            x = tuple([a + dt * b for a, b in zip(x, xd)])
+            x = euler(x, xd, dt)
             if every == 1:
                 run()
             else:
