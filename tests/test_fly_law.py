@@ -79,16 +79,29 @@ def test_paper_form_equals_eq21_eq29_a4():
         assert out[2] == pytest.approx(rudder.rudder_a4(rc, beta, p, r) + TRIM.rudder_rad, rel=1e-9, abs=1e-12)
 
 
-def test_elevator_anti_windup_and_rate_limit():
+@pytest.mark.parametrize("x0, w1, side", [(0.5, -1.0, +1), (-0.5, 1.0, -1)], ids=["upper", "lower"])
+def test_elevator_anti_windup_and_rate_limit(x0, w1, side):
+    """At a throw the elevator integrator may not run further out. The state is chosen so that the unclamped
+    de_dot (limits off) points beyond the throw (+7.0 rad/s at the upper, -7.7 at the lower): the clamp must stop it.
+    (The earlier state had de_dot = -1.45 on either side of the command, so the clamp was never exercised.)"""
+    x = list(HostAutopilot(D, TRIM, LIMITS, HostConfig(autothrottle=False)).initial_state())
+    x[0] = x0                                            # integrator beyond the +-0.436 throw
+    x[STATE_NAMES.index("w1_rad_s2")] = w1               # w1 asks for more elevator on that side
+    s = trim_snapshot(HostAutopilot(D, TRIM, LIMITS, HostConfig(autothrottle=False)))
+    free = HostAutopilot(D, TRIM, LIMITS, HostConfig(autothrottle=False, limits=False))
+    _, xd_free = free.step(s, tuple(x), 0.0, TRIM.psi_rad)
+    assert side * xd_free[0] > 1.45                      # unclamped: outward, beyond the rate limit too
     law = HostAutopilot(D, TRIM, LIMITS, HostConfig(autothrottle=False))
-    x = list(law.initial_state())
-    x[0] = 0.5                                           # integrator beyond the +0.436 throw
-    s = list(trim_snapshot(law))
-    s[8] = -0.05                                         # gamma below the command: the law wants more elevator
-    out, xd = law.step(tuple(s), tuple(x), 0.0, TRIM.psi_rad)
-    assert out[0] == pytest.approx(0.436) and out[-1] is True
-    assert abs(xd[0]) <= 1.45 + 1e-12
+    out, xd = law.step(s, tuple(x), 0.0, TRIM.psi_rad)
+    assert out[0] == pytest.approx(side * 0.436) and out[-1] is True
+    assert side * xd[0] <= 0.0                           # anti-windup: no outward motion at the throw
     assert xd[STATE_NAMES.index("gamma_dev_int_rad_s")] == 0.0 and xd[STATE_NAMES.index("w1_rad_s2")] == 0.0
+    # inward it is rate-limited: w1 the other way asks for an inward rate beyond 1.45 rad/s
+    x[STATE_NAMES.index("w1_rad_s2")] = -w1
+    _, xd_free = free.step(s, tuple(x), 0.0, TRIM.psi_rad)
+    _, xd = law.step(s, tuple(x), 0.0, TRIM.psi_rad)
+    assert -side * xd_free[0] > 1.45
+    assert xd[0] == pytest.approx(-side * 1.45)
 
 
 def test_autothrottle_pi_and_clip():
