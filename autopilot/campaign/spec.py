@@ -107,6 +107,19 @@ def _keys(where: str, table: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
     return table
 
 
+def _check_flight_file(where: str, name: str, path: Path) -> None:
+    """The flight file validates and names an aircraft the adapter knows (a one-line error here, not one failed
+    flight per draw later)."""
+    from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.scenarios.flight_file import load_flight
+
+    plan = load_flight(path)
+    try:
+        resolve_config(plan.aircraft)
+    except UserInputError as exc:
+        raise UserInputError(f"{where}: flight file {name!r}: {exc}") from None
+
+
 def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "") -> CampaignSpec:
     """Validate a parsed campaign mapping (flight paths are resolved relative to ``source``'s folder)."""
     where = source or name
@@ -123,6 +136,7 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
         p = p if p.is_absolute() else (base / p)
         if not p.is_file():
             raise UserInputError(f"{where}: flight file {f!r} does not exist (looked at {p})")
+        _check_flight_file(where, f, p)
         resolved.append(str(p.resolve()))
     n = data.get("n_per_flight", 10)
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100000:

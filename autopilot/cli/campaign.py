@@ -38,6 +38,31 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
+SCHEDULER_SCHEMES: tuple[str, ...] = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+"""Address schemes of dask.distributed's comm backends (``tcp`` when an address has none)."""
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address (``[scheme://]host:port``, ``inproc://...``), else a one-line
+    :class:`UserInputError` (dask itself answers a bad address with a long traceback, after the campaign started)."""
+    import re
+
+    allowed = f"allowed: tcp://host:port (schemes {', '.join(SCHEDULER_SCHEMES)}; tcp when omitted)"
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in SCHEDULER_SCHEMES:
+        raise UserInputError(f"--scheduler {address!r}: unknown scheme {scheme!r}; {allowed}")
+    if scheme == "inproc":
+        if not rest:
+            raise UserInputError(f"--scheduler {address!r}: no address; {allowed}")
+        return address
+    m = re.fullmatch(r"(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})", rest)
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise UserInputError(f"--scheduler {address!r} is not host:port with a port in 1..65535; {allowed}")
+    return address
+
+
 def format_report(report: dict) -> str:
     lines = [f"campaign {report['campaign']} ({report['autopilot']}): {report['flights']} flights, "
              f"{report['completed']} completed, {report['failed']} failed, {report['lost']} lost, "
@@ -69,6 +94,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
+    if args.limit is not None and args.limit < 1:
+        raise UserInputError(f"--limit {args.limit}; allowed: an integer >= 1 (omit it to fly every flight)")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     spec = load_campaign(args.campaign)
     backend = "dask" if args.scheduler else args.backend
     res = run_campaign(spec, args.out, workers=args.workers, backend=backend, scheduler=args.scheduler,

@@ -41,6 +41,9 @@ def run(args: argparse.Namespace) -> int:
     from autopilot.scenarios.flight_file import load_flight
 
     kinds = tuple(a.strip() for a in args.autopilots.split(",") if a.strip())
+    if not kinds:
+        raise UserInputError(f"--autopilots {args.autopilots!r} names no autopilot; allowed: a comma list of "
+                             f"{', '.join(AUTOPILOTS)}")
     for a in kinds:
         if a not in AUTOPILOTS:
             raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
@@ -51,7 +54,12 @@ def run(args: argparse.Namespace) -> int:
         plan = plan.with_duration(args.duration)
     from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
 
-    resolve_config(plan.aircraft)
+    cfg = resolve_config(plan.aircraft)
+    from autopilot.host.stock_autopilot import STOCK_AUTOPILOTS, stock_autopilot_for
+
+    if set(kinds) == {"stock"} and stock_autopilot_for(cfg.base) is None:
+        raise UserInputError(f"--autopilots stock: nothing to fly: aircraft {plan.aircraft!r} (JSBSim {cfg.base!r}) "
+                             f"has no stock autopilot (stock autopilots: {', '.join(sorted(STOCK_AUTOPILOTS))})")
     with quiet_stdout():
         result = compare(plan, kinds, args.variant)
     print(format_table(result.rows))
