@@ -217,9 +217,8 @@ class HostDirectAutopilot:
             if descent_lim and gc < g_lo:
                 gc = g_lo
             limited = gc != gamma_cmd_rad
-            sp_dot = (vt_dot, hi_dot, lo_dot)
         else:
-            limited, sp_dot = False, (0.0, 0.0, 0.0)
+            limited, vt_dot, hi_dot, lo_dot = False, 0.0, 0.0, 0.0
         # DirectAutopilot.step
         n = q_w + gV * cos_phi
         if abs(n) < n_tol:
@@ -258,9 +257,10 @@ class HostDirectAutopilot:
             elif dr < dr_min:
                 dr, sat = dr_min, True
         if sat:  # hold the integrators (gamma_int, psi_int, beta_int)
-            x_dot = (gm1, gm2, gm3, 0.0, pm1, pm2, pm3, 0.0, 0.0, thr_dot) + sp_dot + (alpha_dot,)
+            x_dot = (gm1, gm2, gm3, 0.0, pm1, pm2, pm3, 0.0, 0.0, thr_dot, vt_dot, hi_dot, lo_dot, alpha_dot)
         else:
-            x_dot = (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot, thr_dot) + sp_dot + (alpha_dot,)
+            x_dot = (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot, thr_dot, vt_dot, hi_dot, lo_dot,
+                     alpha_dot)
         return (de, da, dr, thr, n, sat, gm, pm, gc, limited), x_dot
 
     def _step_layered(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
