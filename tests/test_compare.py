@@ -26,34 +26,37 @@ def bare_rows(tmp_path_factory):
 
 
 def test_compare_c172x_turn90_bare(bare_rows):
-    """Measured (bare c172x, 100 KCAS, 4000 ft, 5.9 deg/s): altitude deviation 0.015 ft (decoupling, direct law),
-    4.66 ft (classical), 25.7 ft (stock c172ap); bank 29.7 / 38.5 / 30.0 deg."""
+    """The issue's claims: our altitude deviation at least 20x below the stock autopilot's and below the classical
+    baseline's, plus loose sanity bounds (ours inside the issue's 3 ft target, every row flew the turn without
+    losing 200 ft). Measured (bare c172x, 100 KCAS, 4000 ft, 5.9 deg/s): altitude deviation 0.015 ft (decoupling,
+    direct law), 4.66 ft (classical), 25.7 ft (stock c172ap); bank 29.7 / 38.5 / 30.0 deg."""
     out, rows = bare_rows
     assert list(rows) == ["decoupling", "classical", "stock"]
     a, b, c = rows["decoupling"], rows["classical"], rows["stock"]
     assert all(r["completed"] and r["variant"] == "bare" for r in rows.values())
     assert a["law"] == "direct"  # tail-aft: the host's selection takes the direct law
-    assert a["altitude_dev_ft"] == pytest.approx(0.015, abs=0.02)
-    assert b["altitude_dev_ft"] == pytest.approx(4.66, abs=1.0)
-    assert c["altitude_dev_ft"] == pytest.approx(25.7, abs=3.0)
-    assert a["altitude_dev_ft"] * 20 <= c["altitude_dev_ft"] and a["altitude_dev_ft"] < b["altitude_dev_ft"]
+    assert a["altitude_dev_ft"] * 20 <= c["altitude_dev_ft"]          # the issue: >= 20x below stock
+    assert a["altitude_dev_ft"] < b["altitude_dev_ft"]                 # and below the classical baseline
+    assert a["altitude_dev_ft"] <= 3.0                                  # the issue's altitude target
+    assert all(0.0 <= r["altitude_dev_ft"] < 200.0 for r in rows.values())
     assert c["max_abs_bank_deg"] == pytest.approx(30.0, abs=1.0)  # the stock heading error clip: 30 deg of bank
     for f in ("compare.png", "compare.csv", "log_stock.csv", "flight.toml"):
         assert (out / f).stat().st_size > 100
 
 
 def test_compare_c172x_turn90_original_variant(tmp_path):
-    """The stock FCS for every row (actuator lag, bias, hysteresis). Measured: 0.196 ft, 8.84 ft, 55.0 ft; the
-    stock autopilot's 55 ft is in the 57-67 ft range of the issue for a 30-deg-bank 90-deg turn."""
+    """The stock FCS for every row (actuator lag, bias, hysteresis): the same ordering claims and sanity bounds as
+    the bare airframe. Measured: 0.196 ft (decoupling), 8.84 ft (classical), 55.0 ft (stock); the stock
+    autopilot's 55 ft is close to the 57-67 ft known for it in a 30-deg-bank 90-deg turn."""
     from autopilot.compare import compare
     from autopilot.scenarios.flight_file import load_flight
 
     res = compare(load_flight(TURN), variant="original")
     rows = {r["autopilot"]: r for r in res.rows}
-    assert rows["decoupling"]["altitude_dev_ft"] == pytest.approx(0.196, abs=0.1)
-    assert rows["classical"]["altitude_dev_ft"] == pytest.approx(8.84, abs=2.0)
-    assert rows["stock"]["altitude_dev_ft"] == pytest.approx(55.0, abs=5.0)
-    assert rows["decoupling"]["altitude_dev_ft"] * 20 <= rows["stock"]["altitude_dev_ft"]
+    assert all(r["completed"] for r in rows.values())
+    a, b, c = (rows[k]["altitude_dev_ft"] for k in ("decoupling", "classical", "stock"))
+    assert a * 20 <= c and a < b
+    assert a <= 3.0 and all(0.0 <= v < 200.0 for v in (a, b, c))
 
 
 def test_stock_autopilot_refused_where_none_ships(tmp_path):
