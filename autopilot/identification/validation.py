@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
 from autopilot.host.jsbsim_adapter import FDM
 from autopilot.identification.identify import IdentifiedPoint
@@ -70,7 +71,7 @@ def compare(point: IdentifiedPoint, fdm: FDM, maneuver: str, amplitude_norm: flo
     if maneuver not in MANEUVERS:
         raise UserInputError(f"maneuver {maneuver!r} unknown; allowed: {', '.join(MANEUVERS)}")
     t = point.trim
-    fdm.trim(t.altitude_ft, t.speed_kcas, t.gamma_rad * 180.0 / np.pi)
+    fdm.trim(t.altitude_ft, t.speed_kcas, t.gamma_rad * DEG_PER_RAD)
     dt = fdm.dt_s
     n = int(round(duration_s / dt))
     cq = point.alpha_q_coefficient if alpha_q_coefficient is None else alpha_q_coefficient

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.conventions import RAD_PER_DEG
+from autopilot.conventions import RAD_PER_DEG, wrap_pi
 from autopilot.errors import UserInputError
 from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.models.derivatives import Derivatives
@@ -140,7 +140,7 @@ class ClassicalAutopilot:
         v = vt if vt > 1.0 else 1.0
         # heading -> bank (with the command's rate as feed-forward)
         psi_c_dot = (psi_cmd_rad - zpsi) / g.psi_cmd_filter_s
-        e_psi = (psi_cmd_rad - psi + math.pi) % (2.0 * math.pi) - math.pi
+        e_psi = wrap_pi(psi_cmd_rad - psi)
         turn = e_psi / g.tau_psi_s + psi_c_dot
         phi_c = math.atan(v * turn / grav)
         if phi_c > g.bank_max_rad:

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from autopilot.conventions import G_FTPS2, RAD_PER_DEG
+from autopilot.conventions import G_FTPS2, RAD_PER_DEG, wrap_pi
 from autopilot.errors import UserInputError
 
 
@@ -110,7 +110,7 @@ def heading_select_rate_rad_s(psi_cmd_rad: float, psi_sel_rad: float, vt_fps: fl
 
     ``err = wrap(psi_sel - psi_cmd)``; ``rate = clip(err / capture_s, +-g tan(phi_max)/V)``.
     """
-    err = (psi_sel_rad - psi_cmd_rad + math.pi) % (2.0 * math.pi) - math.pi
+    err = wrap_pi(psi_sel_rad - psi_cmd_rad)
     top = bank_limited_rate_rad_s(vt_fps, bank_max_rad)
     return max(-top, min(top, err / capture_s))
 
