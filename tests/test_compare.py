@@ -76,3 +76,19 @@ def test_compare_cli_bad_input(tmp_path, capsys):
     assert main(["compare", str(TURN), "--out", str(tmp_path), "--autopilots", "decoupling,pid"]) == 2
     assert "'pid' unknown; allowed: decoupling, classical, stock" in capsys.readouterr().err
     assert main(["compare", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2
+
+
+def test_overlay_plots_log_columns_only(tmp_path, bare_rows):
+    """Plotting computes nothing: the altitude panel is the data side's ``h_dev_ft`` column (added by compare), so
+    the plot needs no ``h_ft``/``h_ref_ft``."""
+    import numpy as np
+    import pandas as pd
+
+    from autopilot.compare.plots import PANELS, plot_overlay
+
+    out, _rows = bare_rows
+    log = pd.read_csv(out / "log_decoupling.csv")
+    assert np.allclose(log.h_dev_ft, log.h_ft - log.h_ref_ft, rtol=0, atol=1e-9)
+    cols = ["time_s", "psi_cmd_rad"] + [c for c, _, _ in PANELS]
+    path = plot_overlay({"a": log[cols]}, tmp_path / "o.png", "t")
+    assert path.stat().st_size > 1000

@@ -65,6 +65,12 @@ def _fly(plan, kind: str, variant: str | None, reference):
     return flight.fly(host), host
 
 
+def with_altitude_deviation(log: pd.DataFrame) -> pd.DataFrame:
+    """``log`` with ``h_dev_ft = h_ft - h_ref_ft`` (the overlay plot's altitude panel), in place; returns it."""
+    log["h_dev_ft"] = log["h_ft"] - log["h_ref_ft"]
+    return log
+
+
 def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None = None) -> CompareResult:
     """Fly ``plan`` with each of ``autopilots`` (``stock`` is skipped, with the reason, where none ships).
 
@@ -99,7 +105,7 @@ def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None 
         sel = getattr(host.law, "selection", None)
         row["law"] = sel.representation if sel is not None else kind
         rows.append(row)
-        logs[kind] = res.log
+        logs[kind] = with_altitude_deviation(res.log)
     if "decoupling" not in autopilots:
         rows = [r for r in rows if r["autopilot"] != "decoupling"]
         logs.pop("decoupling", None)
@@ -138,4 +144,4 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
     return paths
 
 
-__all__ = ["compare", "format_table", "write", "AUTOPILOTS", "CompareResult"]
+__all__ = ["compare", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS", "CompareResult"]

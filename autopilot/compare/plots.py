@@ -8,18 +8,20 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from autopilot.conventions import DEG_PER_RAD  # noqa: E402
+
 PANELS: tuple[tuple[str, str, float], ...] = (
-    ("h_dev", "altitude - reference [ft]", 1.0),
-    ("gamma_rad", "gamma [deg]", 180.0 / np.pi),
-    ("psi_rad", "ground track [deg]", 180.0 / np.pi),
-    ("phi_rad", "bank [deg]", 180.0 / np.pi),
-    ("beta_rad", "sideslip [deg]", 180.0 / np.pi),
+    ("h_dev_ft", "altitude - reference [ft]", 1.0),
+    ("gamma_rad", "gamma [deg]", DEG_PER_RAD),
+    ("psi_rad", "ground track [deg]", DEG_PER_RAD),
+    ("phi_rad", "bank [deg]", DEG_PER_RAD),
+    ("beta_rad", "sideslip [deg]", DEG_PER_RAD),
     ("vt_fps", "true airspeed [ft/s]", 1.0),
 )
-"""Log column (``h_dev`` = ``h_ft - h_ref_ft``), axis label, scale."""
+"""Log column (``h_dev_ft`` = ``h_ft - h_ref_ft``, added by :func:`autopilot.compare.compare`), axis label,
+scale."""
 
 
 def plot_overlay(logs: dict[str, pd.DataFrame], path: str | Path, title: str) -> Path:
@@ -27,8 +29,7 @@ def plot_overlay(logs: dict[str, pd.DataFrame], path: str | Path, title: str) ->
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
     for ax, (col, label, scale) in zip(axes.flat, PANELS):
         for name, log in logs.items():
-            y = log["h_ft"] - log["h_ref_ft"] if col == "h_dev" else log[col]
-            ax.plot(log["time_s"], y * scale, label=name, lw=1.3)
+            ax.plot(log["time_s"], log[col] * scale, label=name, lw=1.3)
         if col == "psi_rad" and logs:
             first = next(iter(logs.values()))
             ax.plot(first["time_s"], first["psi_cmd_rad"] * scale, "k--", lw=0.9, label="command")
