@@ -68,7 +68,11 @@ def _fdm(aircraft: str, dt_s: float):
             i += 1
         _TANKS[aircraft] = tanks
     else:
-        # a reused FDM has burnt the fuel of its earlier flights: refill, so a flight does not depend on its history
+        # a reused FDM carries its earlier flights: JSBSim's Dryden turbulence filters keep the last gust (measured:
+        # the next flight then starts with a gust step of about sigma, 8 ft/s on the c172p in moderate turbulence,
+        # and 170 of 200 flights stopped within 0.1 s), and the fuel is burnt. Reset (clears the turbulence
+        # state, as in a fresh process) and refill, so a flight does not depend on its history
+        f.raw.reset_to_initial_conditions(0)
         for path, lbs in _TANKS[aircraft]:
             f.set(path, lbs)
     return f
