@@ -27,7 +27,7 @@ Ctrl-C; the log up to that moment is kept.
 from __future__ import annotations
 
 import functools
-import gc as _gc  # `gc` is the gamma command in fly
+import gc
 import math
 import sys
 import time
@@ -236,18 +236,24 @@ def _euler(n: int) -> Callable[[tuple, tuple, float], tuple]:
     return ns["euler"]
 
 
-_MISC = ("time_s", "vc_kts", "theta_rad", "q_w_rad_s", "gamma_cmd_rad", "psi_cmd_rad", "elevator_rad", "aileron_rad",
-         "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm", "rudder_cmd_norm", "throttle_pos_norm")
+_MISC = ("vc_kts", "theta_rad", "elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm",
+         "rudder_cmd_norm", "throttle_pos_norm")
+"""Columns of the loop's fourth row tuple (time, q_w and the commands are filled in by :func:`_assemble_log`)."""
 
 
-def _assemble_log(law: Any, rows_s, rows_o, rows_x, rows_m) -> pd.DataFrame:
-    n = len(rows_m)
+def _assemble_log(law: Any, rows_s, rows_o, rows_x, rows_m, dt: float, gcmd, pcmd) -> pd.DataFrame:
+    n = len(rows_m)  # appended last in a step: a Ctrl-C inside a step leaves the others one row longer
     parts = {}
     for names, rows in ((_MISC, rows_m), (LOG_SIGNALS, rows_s), (tuple(law.output_names), rows_o),
                         (tuple(f"ctl_{c}" for c in law.state_names), rows_x)):
-        arr = np.array(rows, dtype=float).reshape(n, len(names))
+        arr = np.array(rows[:n], dtype=float).reshape(n, len(names))
         for i, c in enumerate(names):
             parts[c] = arr[:, i]
+    # the same operations as `k * dt` and `q - alpha_dot` per step in the loop, so the same floats
+    parts["time_s"] = np.arange(n) * dt
+    parts["q_w_rad_s"] = parts["q_rad_s"] - parts["alpha_dot_rad_s"]
+    parts["gamma_cmd_rad"] = np.array(gcmd[:n], dtype=float)
+    parts["psi_cmd_rad"] = np.array(pcmd[:n], dtype=float)
     return pd.DataFrame({c: parts[c] for c in log_columns(law)})
 
 
@@ -273,7 +279,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     r_pe, r_pa, r_pr = r_pos
     w_e, w_a, w_r = (fdm.node(surf[a].command).set_double_value for a in _AXES)
     w_thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(fdm.n_engines)]
-    w_thr0 = w_thr[0]
+    w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
     run = fdm.raw.run
@@ -301,15 +307,14 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     reason, completed, interrupted = "completed", True, False
     # the loop makes no reference cycles, but its ~4 new tuples per step set off the cyclic GC every ~175 steps
     # (and its older generations walk every logged row): off for the loop (~0.6 us per step), restored after
-    gc_was_enabled = _gc.isenabled()
-    _gc.disable()
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
     next_progress = wall0 + progress_every_s
     k = 0
     try:
         for k in range(steps + 1):
-            phi = r_phi()
             alpha = r_al()
             h = r_h()
             psi_raw = r_psi()
@@ -320,12 +325,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                 d += two_pi
             psi += d
             psi_raw_prev = psi_raw
-            q = r_q()
-            ald = r_ald()
-            snap = (phi, r_p(), q, r_r(), alpha, ald, r_be(), r_bed(), r_ga(), psi, r_vt(), h)
-            gc = gcmd[k]
-            pc = pcmd[k]
-            out, xd = step(snap, x, gc, pc)
+            snap = (r_phi(), r_p(), r_q(), r_r(), alpha, r_ald(), r_be(), r_bed(), r_ga(), psi, r_vt(), h)
+            out, xd = step(snap, x, gcmd[k], pcmd[k])
             ce, ca, cr = out[0] * ge, out[1] * ga, out[2] * gr
             w_e(ce)
             w_a(ca)
@@ -333,14 +334,15 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             thr = out[3]
             w_thr0(thr)
             if multi_engine:
-                for w in w_thr[1:]:
+                for w in w_thr_rest:
                     w(thr)
-            for i_o, w in prop_w:
-                w(out[i_o])
+            if prop_w:
+                for i_o, w in prop_w:
+                    w(out[i_o])
             app_s(snap)
             app_o(out)
             app_x(x)
-            app_m((k * dt, r_vc(), r_th(), q - ald, gc, pc, r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()))
+            app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()))
             if not alpha < alpha_max:
                 reason = ("non-finite state" if alpha != alpha else
                           f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
@@ -373,14 +375,14 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
     finally:
         if gc_was_enabled:
-            _gc.enable()
+            gc.enable()
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
     if reason != "completed":
         completed = False
         if not interrupted:
             reason = f"{reason} at t = {k * dt:.3f} s"
-    log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m)
+    log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m, dt, gcmd, pcmd)
     for col in ("guard_active", "saturated"):
         if col in log.columns:
             log[col] = log[col].astype(int)
