@@ -20,7 +20,8 @@ A law may also have ``property_outputs`` (output name -> property path): those o
 properties every frame, after the surface commands (the stock-autopilot driver sets ``ap/`` setpoints this way).
 
 A flight stops early (``completed = False``, the reason in ``stop_reason``) on a non-finite signal, alpha above
-the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance, or
+the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance (for longer than
+the law's ``config.zero_g_persist_s``, default 0: at once), or
 Ctrl-C; the log up to that moment is kept.
 """
 
@@ -133,12 +134,17 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
 
 
-def _limits(fdm: FDM, gains: dict[str, float]) -> tuple[SurfaceLimits, ...]:
+def _limits(fdm: FDM, gains: dict[str, float], control_unit: str = "rad") -> tuple[SurfaceLimits, ...]:
+    """Surface limits in the law's units: rad (the channel's ``range_rad``, else +-gain) or, for derivatives per
+    normalized surface position (``control_unit`` other than ``"rad"``), the command clip (``clip_norm``, else
+    +-1) times the gain; rate ``|gain| / travel_time_s`` either way (infinite without a travel time)."""
     out = []
     for axis in _AXES:
         g = gains[axis]
         ch = fdm.config.channels.get(_CHANNELS[axis], {})
-        if "range_rad" in ch:
+        if control_unit != "rad":
+            lo, hi = sorted(float(v) * abs(g) for v in ch.get("clip_norm", (-1.0, 1.0)))
+        elif "range_rad" in ch:
             lo, hi = (float(v) for v in ch["range_rad"])
         else:
             lo, hi = sorted((-abs(g), abs(g)))
@@ -149,7 +155,7 @@ def _limits(fdm: FDM, gains: dict[str, float]) -> tuple[SurfaceLimits, ...]:
 
 
 def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None,
-            law_factory: Callable[..., Any] | None = None) -> Host:
+            law_factory: Callable[..., Any] | None = None, control_units: tuple[str, ...] = ("rad",)) -> Host:
     """Load, get derivatives, trim and build the law for ``plan``.
 
     Parameters
@@ -161,6 +167,11 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
         An already loaded aircraft to reuse (it is trimmed again).
     law_factory : callable, optional
         ``law_factory(derivatives, trim_commands, limits, config) -> law`` (default :class:`HostAutopilot`).
+    control_units : tuple of str
+        Control-derivative units the law accepts (``Derivatives.meta["control_unit"]``): ``"rad"`` (default), or
+        also ``"cmd-norm"`` for a law that works in normalized surface positions (the T38's aero model has no rad
+        deflection; :func:`autopilot.laws.host_direct.prepare`). The trim commands, the limits and the law's
+        outputs are then normalized positions, converted by the same surface gains.
     """
     fdm = fdm or FDM(plan.aircraft, dt_s=plan.dt_s)
     if abs(fdm.dt_s - plan.dt_s) > 1e-12:
@@ -168,9 +179,12 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
     for path in SIGNAL_PATHS.values():
         fdm.node(path)
     d, source = _derivatives(plan, fdm)
-    if d.meta.get("control_unit", "rad") != "rad":
+    unit = d.meta.get("control_unit", "rad")
+    if unit not in control_units:
         raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives are per normalized command "
-                             f"(control_unit {d.meta.get('control_unit')!r}); the host law needs them per rad")
+                             f"(control_unit {unit!r}); the host law needs them per rad")
+    if unit != "rad":
+        source = f"{source} (normalized surface units: control_unit {unit!r})"
     trim = fdm.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
     gains = fdm.surface_gains()
     for axis, g in gains.items():
@@ -193,7 +207,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       rudder_rad=total["rudder"] * gains["rudder"], throttle_norm=trim.throttle_norm,
                       vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
-    limits = _limits(fdm, gains)
+    limits = _limits(fdm, gains, unit)
     cfg = config or host_config(plan)
     law = (law_factory or HostAutopilot)(d, tc, limits, cfg)
     if plan.guidance:  # altitude hold/select, heading select in front of the law (the flight file's [guidance])
@@ -291,6 +305,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
               for name, path in (getattr(law, "property_outputs", None) or {}).items()]
     tol = getattr(getattr(law, "config", None), "singular_tol_g", 0.0) * law.nominal.g_over_V \
         if i_n >= 0 and hasattr(law, "nominal") else 0.0
+    # a zero-g stop needs |n| below tol for more than zero_g_persist_s (the law's config; 0: the first frame)
+    zg_frames = int(round(float(getattr(getattr(law, "config", None), "zero_g_persist_s", 0.0) or 0.0) / dt))
+    zg_count = 0
     alpha_max = plan.alpha_max_deg * RAD_PER_DEG
     h_min = host.terrain_ft + plan.min_altitude_agl_ft
     two_pi, pi = 2.0 * math.pi, math.pi
@@ -353,9 +370,13 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                           f"< {plan.min_altitude_agl_ft:g} ft")
                 break
             if i_n >= 0 and abs(out[i_n]) < tol:
-                reason = (f"zero-g singularity: |det D| = |q_w + (g/V0) cos(phi)| = {abs(out[i_n]):.3g} rad/s "
-                          f"< {tol:.3g} rad/s")
-                break
+                zg_count += 1
+                if zg_count > zg_frames:
+                    reason = (f"zero-g singularity: |det D| = |q_w + (g/V0) cos(phi)| = {abs(out[i_n]):.3g} rad/s "
+                              f"< {tol:.3g} rad/s" + (f" for {zg_count * dt:.3g} s" if zg_frames else ""))
+                    break
+            elif zg_count:
+                zg_count = 0
             if k == steps:
                 break
             x = euler(x, xd, dt)
