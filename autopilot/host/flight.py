@@ -143,7 +143,7 @@ def _limits(fdm: FDM, gains: dict[str, float], control_unit: str = "rad") -> tup
         g = gains[axis]
         ch = fdm.config.channels.get(_CHANNELS[axis], {})
         if control_unit != "rad":
-            lo, hi = sorted(float(v) * abs(g) for v in ch.get("clip_norm", (-1.0, 1.0)))
+            lo, hi = sorted(float(v) * g for v in ch.get("clip_norm", (-1.0, 1.0)))
         elif "range_rad" in ch:
             lo, hi = (float(v) for v in ch["range_rad"])
         else:

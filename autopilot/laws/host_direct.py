@@ -325,59 +325,12 @@ def prepare(plan, config: DirectHostConfig | None = None, fdm=None, inner_loop: 
     """:func:`autopilot.host.flight.prepare` with this law (``inner_loop="direct"``) or with the zero-dynamics
     selection (``"auto"``, ``"paper"``: :func:`selecting_factory`); also for aircraft whose derivatives are per unit
     of normalized surface position (T38, ``control_unit = "cmd-norm"``), where the law's outputs are normalized
-    positions and the host's surface gains (position norm per command norm) convert them the same way."""
-    from autopilot.errors import UserInputError
+    positions and the host's surface gains (position norm per command norm) convert them the same way (the host's
+    ``control_units``)."""
     from autopilot.host import flight
 
     make = factory(config) if inner_loop == "direct" else selecting_factory(inner_loop, config, report)
-    try:
-        return flight.prepare(plan, fdm=fdm, law_factory=make)
-    except UserInputError as exc:  # only the unit refusal is handled here
-        if "control_unit" not in str(exc):
-            raise
-        why = str(exc)
-    return _prepare_norm(plan, make, fdm, why)
-
-
-def _prepare_norm(plan, make, fdm, why):
-    """The host's prepare for derivatives in normalized surface units (same steps, no rad conversion)."""
-    import math
-
-    from autopilot.errors import UserInputError
-    from autopilot.host import flight
-    from autopilot.host.jsbsim_adapter import FDM
-    from autopilot.laws.host_autopilot import SurfaceLimits, TrimCommands
-
-    fdm = fdm or FDM(plan.aircraft, dt_s=plan.dt_s)
-    for path in flight.SIGNAL_PATHS.values():
-        fdm.node(path)
-    d, source = flight._derivatives(plan, fdm)
-    trim = fdm.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
-    gains = fdm.surface_gains()
-    for axis, g in gains.items():
-        if not (math.isfinite(g) and abs(g) > 1e-9):
-            raise UserInputError(f"aircraft {plan.aircraft!r}: {axis} gain d(position)/d(command) = {g!r} at trim")
-    surf = fdm.config.surfaces
-    total = {}
-    for axis in ("elevator", "aileron", "rudder"):
-        s = surf[axis]
-        total[axis] = fdm.get(s.command) + (fdm.get(s.trim) if s.trim else 0.0)
-    for axis in ("elevator", "aileron", "rudder"):
-        s = surf[axis]
-        if s.trim:
-            fdm.set(s.trim, 0.0)
-        fdm.set(s.command, total[axis])
-    tc = TrimCommands(elevator_rad=total["elevator"] * gains["elevator"],
-                      aileron_rad=total["aileron"] * gains["aileron"],
-                      rudder_rad=total["rudder"] * gains["rudder"], throttle_norm=trim.throttle_norm,
-                      vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
-                      psi_rad=math.radians(plan.heading_deg), alpha_rad=trim.alpha_rad)
-    limits = tuple(SurfaceLimits(-abs(gains[a]), abs(gains[a])) for a in ("elevator", "aileron", "rudder"))
-    law = make(d, tc, limits, None)
-    terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
-        "position/terrain-elevation-asl-ft") else 0.0
-    return flight.Host(plan, fdm, law, trim, d, f"{source} (normalized surface units: {why.split(':')[0]})",
-                       gains, limits, terrain)
+    return flight.prepare(plan, fdm=fdm, law_factory=make, control_units=("rad", "cmd-norm"))
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None):
