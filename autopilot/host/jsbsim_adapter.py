@@ -230,6 +230,10 @@ class Linearization:
         return self.x_names.index(name)
 
 
+def _nan() -> float:
+    return math.nan
+
+
 # ------------------------------------------------------------------------------------------------ FDM
 class FDM:
     """A loaded JSBSim aircraft with checked property handles, trim, fast per-step I/O and linearization.
@@ -284,6 +288,8 @@ class FDM:
             paths[f"{axis}_pos_rad"] = s[axis].position_rad or ""
             paths[f"{axis}_pos_norm"] = s[axis].position_norm
         self._state_nodes = tuple(self.node(paths[n]) if paths[n] else None for n in STATE_NAMES)
+        # bound getters, NaN where the model lacks the signal: one pass of calls per snapshot
+        self._state_getters = tuple(n.get_double_value if n is not None else _nan for n in self._state_nodes)
         self._cmd_nodes = {axis: self.node(p) for axis, p in self._cmd_paths.items()}
         self._throttle_nodes = tuple(self.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(self.n_engines))
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
@@ -329,11 +335,11 @@ class FDM:
     # -------------------------------------------------------------- per step
     def state(self) -> State:
         """Snapshot of :data:`STATE_NAMES` as a frozen :class:`State`."""
-        return State(*self.state_array().tolist())
+        return State(*[g() for g in self._state_getters])
 
     def state_array(self) -> np.ndarray:
         """Snapshot as a float array in the order of :data:`STATE_NAMES` (NaN where a model lacks a signal)."""
-        return np.array([n.get_double_value() if n is not None else math.nan for n in self._state_nodes])
+        return np.array([g() for g in self._state_getters])
 
     def command(self, elevator_norm: float | None = None, aileron_norm: float | None = None,
                 rudder_norm: float | None = None, throttle_norm: float | None = None) -> None:
