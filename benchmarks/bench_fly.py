@@ -7,7 +7,7 @@ list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, 
 ``autopilot fly`` picks (``--inner-loop auto``: the paper's two loops on the f16, the direct law of
 :mod:`autopilot.laws.host_direct` where Eq. 21's zero dynamics are unstable, c172p and 737).
 
-    python benchmarks/bench_fly.py [--steps N] [--aircraft f16 c172p 737] [--controller-every 1 2]
+    python benchmarks/bench_fly.py [--steps N] [--repeats R] [--aircraft f16 c172p 737] [--controller-every 1 2]
 
 ``--controller-every 2`` runs JSBSim at 240 Hz under the same 120 Hz law (``controller_every`` of the flight
 file): the Python cost per FDM step halves, the FDM is integrated twice as finely.
@@ -57,6 +57,8 @@ def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--steps", type=int, default=6000)
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="interleaved bare/closed-loop runs per row, the minimum of each is kept (more on a busy machine)")
     ap.add_argument("--aircraft", nargs="+", default=["f16", "c172p", "737"])
     ap.add_argument("--controller-every", type=int, nargs="+", default=[1, 2],
                     help="FDM steps per law step (the law stays at 120 Hz, the FDM runs at 120 N Hz)")
@@ -65,7 +67,7 @@ def main() -> None:
           f"target <= {TARGET}")
     for a in args.aircraft:
         for every in args.controller_every:
-            b, f, reason = bench(a, args.steps, every=every)
+            b, f, reason = bench(a, args.steps, repeats=args.repeats, every=every)
             flag = "ok" if f / b <= TARGET else "OVER"
             print(f"{a:10s} {120 * every:6d} {b * 1e6:13.2f} {f * 1e6:12.2f} {f / b:6.2f}  {flag}  ({reason})",
                   flush=True)
