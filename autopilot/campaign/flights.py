@@ -7,10 +7,12 @@ flight so that nothing carries over. The order per flight (a reused FDM gets its
 otherwise changed the next flight's altitude deviation by 1e-4 relative):
 
 1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
-2. steady wind (``atmosphere/wind-north-fps``, ``-east-fps``) set *before* the trim, so the aircraft starts
-   trimmed in the moving air mass; turbulence off for the trim;
-3. :func:`autopilot.host.flight.prepare` with a law factory that gives the law the nominal derivatives scaled by
-   the drawn factors and puts the sensor chain (:class:`~autopilot.campaign.sensors.SensedLaw`) in front of it;
+2. :func:`autopilot.host.flight.prepare` (trim in still air, turbulence off) with a law factory that gives the law
+   the nominal derivatives scaled by the drawn factors and puts the sensor chain
+   (:class:`~autopilot.campaign.sensors.SensedLaw`) in front of it;
+3. steady wind (``atmosphere/wind-north-fps``, ``-east-fps``): :func:`_into_wind` puts the trimmed aircraft into
+   the moving air mass with its air-relative state kept, so it starts in trim (JSBSim's ``run_ic`` zeroes a wind
+   set before the trim); the law restarts on the drifted ground track;
 4. turbulence on (``atmosphere/turb-type``, MIL-F-8785C severity and 20-ft wind, ``atmosphere/randomseed``);
 5. :func:`autopilot.host.flight.fly`; the summary metrics and the stop reason become the result row.
 
@@ -42,17 +44,38 @@ METRIC_KEYS: tuple[str, ...] = (
 """Summary metrics copied into each result row (those the host's summary has)."""
 
 
-def base_factory(autopilot: str):
+def robust_environment(spec: CampaignSpec) -> bool:
+    """True when the campaign flies in turbulence, wind or through noisy/delayed sensors: then the decoupling laws
+    fly their robust configurations (:meth:`~autopilot.laws.host_autopilot.HostConfig.robust`,
+    :meth:`~autopilot.laws.host_direct.DirectHostConfig.robust`), as a pilot engages an autopilot's turbulence
+    mode; calm air with perfect sensors keeps the default (precision) configuration."""
+    p = spec.perturbations
+    return (p.turbulence != "none" or p.wind_kt > 0 or p.sensor_delay_s > 0
+            or any(v > 0 for v in p.sensor_noise.values()))
+
+
+def base_factory(autopilot: str, robust: bool = False):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
-    two-loop law and the direct law (:func:`autopilot.laws.host_direct.selecting_factory`), ``classical`` =
-    :mod:`autopilot.laws.classical`."""
+    two-loop law and the direct law (:func:`autopilot.laws.host_direct.selecting_factory`), in their robust
+    configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.classical`."""
     if autopilot == "classical":
         from autopilot.laws import classical
 
         return classical.factory()
     from autopilot.laws import host_direct
 
-    return host_direct.selecting_factory()
+    if not robust:
+        return host_direct.selecting_factory()
+    from autopilot.laws.host_autopilot import HostConfig
+
+    select = host_direct.selecting_factory(config=host_direct.DirectHostConfig.robust())
+
+    def make(nominal, trim, limits, host_config=None, *extra):
+        # a flight file's own [autopilot] choices are kept; the default configuration becomes the robust one
+        hc = HostConfig.robust() if host_config is None or host_config == HostConfig() else host_config
+        return select(nominal, trim, limits, hc, *extra)
+
+    return make
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -97,6 +120,43 @@ def _set_atmosphere(fdm, d: Draw | None, turbulence: bool) -> None:
                 TURBULENCE_WIND_20FT_KT[d.turbulence] * KT_TO_FPS)
     else:
         fdm.set("atmosphere/turb-type", 0.0)
+
+
+def _clean_ic(fdm, plan) -> None:
+    """Still air in JSBSim's initial condition, its velocity along the flight's heading: the IC keeps the velocity
+    direction of the last :func:`_into_wind` otherwise, and the next trim comes out on that heading."""
+    h = math.radians(plan.heading_deg)
+    v = plan.speed_kcas * KT_TO_FPS
+    for path, value in (("ic/vw-mag-fps", 0.0), ("ic/vn-fps", v * math.cos(h)), ("ic/ve-fps", v * math.sin(h)),
+                        ("ic/vd-fps", 0.0), ("ic/beta-deg", 0.0), ("ic/psi-true-deg", plan.heading_deg)):
+        fdm.set(path, value)
+
+
+def _into_wind(fdm, d: Draw) -> None:
+    """Put the trimmed aircraft into the steady wind of ``d`` with its air-relative state unchanged (in trim).
+
+    JSBSim's ``run_ic`` sets the atmosphere's wind from the initial condition's (0), so a wind set before the trim
+    is not there during it: the trim is in still air and the wind then arrives as a step at t = 0 (measured, c172p:
+    a 9.4-kt tailwind component took 12 ft/s of airspeed in one frame and 0.3 deg of gamma; in the calm campaign
+    the c172p's gamma_per_bank grew with the wind speed). Here the trimmed attitude, rates and air velocity are kept
+    and the ground velocity becomes air velocity + wind: a steady uniform wind changes nothing in the dynamics, so
+    the aircraft stays in trim (airspeed within 0.001 kt over 2 s) on a drifted ground track.
+    """
+    w = d.wind_speed_kt * KT_TO_FPS
+    a = d.wind_from_deg * RAD_PER_DEG
+    wn, we = -w * math.cos(a), -w * math.sin(a)
+    vn, ve, vd = (fdm.get(f"velocities/v-{c}-fps") for c in ("north", "east", "down"))
+    att = [fdm.get(f"attitude/{c}-rad") for c in ("phi", "theta", "psi")]
+    rates = [fdm.get(f"velocities/{c}-rad_sec") for c in ("p", "q", "r")]
+    h = fdm.get("position/h-sl-ft")
+    fdm.set("ic/vw-mag-fps", w)
+    fdm.set("ic/vw-dir-deg", (d.wind_from_deg + 180.0) % 360.0)  # the IC's wind direction is where it blows to
+    for path, value in (("ic/phi-rad", att[0]), ("ic/theta-rad", att[1]), ("ic/psi-true-rad", att[2]),
+                        ("ic/h-sl-ft", h), ("ic/vn-fps", vn + wn), ("ic/ve-fps", ve + we), ("ic/vd-fps", vd),
+                        ("ic/p-rad_sec", rates[0]), ("ic/q-rad_sec", rates[1]), ("ic/r-rad_sec", rates[2])):
+        fdm.set(path, value)
+    fdm.raw.run_ic()
+    _set_atmosphere(fdm, d, turbulence=False)
 
 
 def perturbed_factory(base, d: Draw, dt_s: float):
@@ -167,8 +227,17 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         _set_atmosphere(fdm, d, turbulence=False)
         # the law (and so its sensor delay line) steps every controller_every JSBSim frames
         law_dt_s = plan.dt_s * plan.controller_every
-        host = flight.prepare(plan, fdm=fdm, law_factory=perturbed_factory(base_factory(spec.autopilot), d,
-                                                                           law_dt_s))
+        make = perturbed_factory(base_factory(spec.autopilot, robust_environment(spec)), d, law_dt_s)
+        _clean_ic(fdm, plan)
+        host = flight.prepare(plan, fdm=fdm, law_factory=make)
+        if d.wind_speed_kt > 0:
+            # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
+            # drifted ground track
+            _into_wind(fdm, d)
+            psi0 = math.radians(plan.heading_deg)
+            psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
+            t = replace(host.law.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
+            host.law = make(host.derivatives, t, host.limits, flight.host_config(plan))
         _set_atmosphere(fdm, d, turbulence=True)
         res = flight.fly(host)
         s = res.summary

@@ -72,7 +72,7 @@ STATE_NAMES: tuple[str, ...] = (
     "gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2",
     "psi_ref_rad", "psi_ref_rate_rad_s", "psi_ref_acc_rad_s2",
     "gamma_dev_int_rad_s", "psi_dev_int_rad_s", "throttle_int_norm", "alpha_filt_rad",
-    "q_w_ref_rad_s", "p_ref_rad_s",
+    "q_w_ref_rad_s", "p_ref_rad_s", "alpha_outer_filt_rad",
 )
 """Controller state of :class:`HostAutopilot`."""
 
@@ -90,6 +90,7 @@ smaller aileron, less roll-induced coupling into gamma)."""
 RUDDER_FORMS: tuple[str, ...] = ("yaw-moment", "beta-hold", "A4")
 RATE_SOURCES: tuple[str, ...] = ("blend", "model", "kinematic", "kinematic-blend")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("blend", "measured")
+BETA_DOT_SOURCES: tuple[str, ...] = ("measured", "model")
 
 
 @dataclass(frozen=True)
@@ -190,6 +191,9 @@ class HostConfig:
     inner_tracking_1_s: float = 20.0
     alpha_dot: str = "blend"
     alpha_blend_tau_s: float = 0.1
+    outer_alpha_blend_tau_s: float | None = None
+    det_floor_g: float = 0.0
+    beta_dot: str = "measured"
     q_feedback: bool = True
     q_feedback_zeta: float = 0.7
     rudder: str = "yaw-moment"
@@ -201,14 +205,42 @@ class HostConfig:
     autothrottle_gains: AutothrottleGains = field(default_factory=AutothrottleGains)
     guard: ZeroGGuard | None = field(default_factory=ZeroGGuard)
     singular_tol_g: float = 0.02
+    zero_g_persist_s: float = 0.0
+
+    @classmethod
+    def robust(cls, **changes) -> HostConfig:
+        """The configuration for turbulence, wind and sensor noise (the campaigns fly it; the README's calm figures
+        are for the default, tuned for perfect sensors in calm air).
+
+        * q_w, hence det D = -(q_w + (g/V0) cos(phi)), is the inertial rotation of the flight path, which the lift
+          drives: A1b's alpha_dot on the measured (air-mass) alpha, corrected over 2 s in both loops. With the
+          default 0.1 s the filter passes the measured alpha's rate below 10 rad/s: in turbulence that is the
+          gust's derivative, and with 0.05 deg of alpha-vane noise it puts 0.009 rad/s of noise on n (g/V0 = 0.047).
+        * gamma poles -1.5, -1.5 +- 1.5j (half the default) and inner model following at 5 1/s: the default's gust
+          response runs the elevator into its rate limit (1.45 rad/s) within a second of moderate turbulence.
+        * |det D| saturated from below at 0.2 g/V0 for the inversion; the zero-g stop only after 0.5 s below tol.
+        """
+        kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0,
+                  gamma_poles=(-1.5, complex(-1.5, 1.5), complex(-1.5, -1.5)), inner_tracking_1_s=5.0,
+                  det_floor_g=0.2, zero_g_persist_s=0.5)
+        kw.update(changes)
+        return cls(**kw)
 
     def __post_init__(self):
         if self.rudder not in RUDDER_FORMS:
             raise UserInputError(f"rudder = {self.rudder!r} unknown; allowed: {', '.join(RUDDER_FORMS)}")
         if self.alpha_dot not in ALPHA_DOT_SOURCES:
             raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
+        if self.beta_dot not in BETA_DOT_SOURCES:
+            raise UserInputError(f"beta_dot = {self.beta_dot!r} unknown; allowed: {', '.join(BETA_DOT_SOURCES)}")
         if self.rates not in RATE_SOURCES:
             raise UserInputError(f"rates = {self.rates!r} unknown; allowed: {', '.join(RATE_SOURCES)}")
+        if self.outer_alpha_blend_tau_s is not None and not self.outer_alpha_blend_tau_s > 0:
+            raise UserInputError(f"outer_alpha_blend_tau_s = {self.outer_alpha_blend_tau_s!r} must be > 0 (or None)")
+        if not 0.0 <= self.det_floor_g < 1.0:
+            raise UserInputError(f"det_floor_g = {self.det_floor_g!r} must be in [0, 1)")
+        if not 0.0 <= self.zero_g_persist_s <= 10.0:
+            raise UserInputError(f"zero_g_persist_s = {self.zero_g_persist_s!r} must be in [0, 10]")
         for name in ("rate_blend_tau_s", "alpha_blend_tau_s", "k_beta_1_s", "q_feedback_zeta"):
             if not getattr(self, name) > 0:
                 raise UserInputError(f"{name} = {getattr(self, name)!r} must be > 0")
@@ -287,7 +319,7 @@ class HostAutopilot:
         the filters and references at the trim gamma/psi, everything else 0."""
         t = self.trim
         return (t.elevator_rad, 0.0, t.gamma_rad, t.psi_rad, t.gamma_rad, 0.0, 0.0, t.psi_rad, 0.0, 0.0, 0.0, 0.0,
-                t.throttle_norm, t.alpha_rad, 0.0, 0.0)
+                t.throttle_norm, t.alpha_rad, 0.0, 0.0, t.alpha_rad)
 
     def with_config(self, **changes) -> HostAutopilot:
         """A copy with some :class:`HostConfig` fields changed (the ablation)."""
@@ -313,22 +345,35 @@ class HostAutopilot:
             self._qdot, t.alpha_rad, t.elevator_rad, t.aileron_rad, t.rudder_rad, rud, self._yaw, rcv,
             cfg.limits, (le.min_rad, le.max_rad, le.rate_rad_s, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad),
             (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
-            if at is not None else None)
+            if at is not None else None,
+            0.0 if cfg.outer_alpha_blend_tau_s is None else 1.0 / cfg.outer_alpha_blend_tau_s,
+            cfg.det_floor_g * c.g_over_V, cfg.beta_dot == "model")
 
     def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
         """Evaluate the law (pure). Returns ``(outputs, state_dot)`` in the orders of :data:`OUTPUT_NAMES` and
         :data:`STATE_NAMES`."""
         phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
-        (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref) = x
+        (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref, za_o) = x
         (Za, Zde, Lp, Lphi, iLda, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, Ga, Gb, Gc, Pa, Pb, Pc, eg_k,
-         ep_k, guard, guard_k, kt, qdot_k, alpha_t, de_t, da_t, dr_t, rud, yaw, rcv, lim, lims, atv) = self._packed
+         ep_k, guard, guard_k, kt, qdot_k, alpha_t, de_t, da_t, dr_t, rud, yaw, rcv, lim, lims, atv, itau_o,
+         n_floor, bd_model) = self._packed
         sp, cp = _sin(phi), _cos(phi)
+        if bd_model:
+            # A1a's beta_dot (side force from the measured beta, no rudder term): the inertial sideslip rate; the
+            # measured one carries the lateral gust's derivative in turbulence
+            beta_dot = -(yaw[4] / yaw[9]) * r + yaw[0] * p + gV * sp - yaw[1] * beta
         de = de_int + kq * q
+        alpha_dot_o = 0.0
         if blend_a:
-            alpha_dot = (kaq * q - Za * (alpha - alpha_t) + Zde * (de - de_t) - gV * (1.0 - cp)
-                         + (alpha - za) * itau_a)
-        q_w = q - alpha_dot
+            # A1b's alpha_dot: the lift the model knows (q_w = Z_alpha (alpha - alpha_t) - Z_de (de - de_t) + ...,
+            # the rotation of the velocity that the lift drives), corrected by the measured alpha over tau
+            ad_model = kaq * q - Za * (alpha - alpha_t) + Zde * (de - de_t) - gV * (1.0 - cp)
+            alpha_dot = ad_model + (alpha - za) * itau_a
+            alpha_dot_o = ad_model + (alpha - za_o) * itau_o
+        q_w_inner = q - alpha_dot
+        # the outer loop (flight-path rates, D, f*, n) takes q_w from its own, slower, filter when asked for
+        q_w = q - alpha_dot_o if (itau_o != 0.0 and blend_a) else q_w_inner
         s2, c2 = 2.0 * sp * cp, cp * cp - sp * sp
         # flight-path rates: Eq. A2 with the measured wind-axis yaw rate (kinematic) or Eq. 17 (model), optionally
         # corrected by the measured angles through the complementary filter
@@ -359,7 +404,9 @@ class HostAutopilot:
         r1 = -(k3 * (gdd - grdd) + k2 * (gd - grd) + k1 * eg + k0 * ig - grddd) + mu * p + p * w1 * sp
         r2 = -(m3 * (pdd - prdd) + m2 * (pd - prd) + m1 * ep + m0 * ip - prddd) - nu * p - p * w1 * cp
         n = q_w + gV * cp
-        det = -n if abs(n) >= 1e-9 else (-1e-9 if n >= 0.0 else 1e-9)
+        # det D = -n, saturated from below at n_floor (sign kept): a transient near zero g stays survivable
+        n_inv = n if abs(n) >= n_floor else (n_floor if n >= 0.0 else -n_floor)
+        det = -n_inv if abs(n_inv) >= 1e-9 else (-1e-9 if n_inv >= 0.0 else 1e-9)
         w2 = (sp * r1 - cp * r2) / det
         w3 = (-zeta * r1 - xi * r2) / det
         active = False
@@ -369,13 +416,13 @@ class HostAutopilot:
             if -gV * sp * w2 + w3 < gV * p * p * cp - om * om * (n - n_min) - 2.0 * om * (w1 - gV * p * sp):
                 w2, w3, active = guard.limit(gV, phi, p, q_w, w1, w2, w3)
         # Eq. 21 inner loop, with model following of q_w and p
-        w1i = w1 + kt * (qwr - q_w)
+        w1i = w1 + kt * (qwr - q_w_inner)
         w2i = w2 + kt * (pref - p)
         one_kaq, Mq, Ma, Mde = qdot_k
         qdot_term = one_kaq * (-Mq * q - Ma * (alpha - alpha_t) + Mde * (de - de_t)) if one_kaq != 0.0 else 0.0
         dda = (w2i - Lp * p - Lphi * sp) * iLda
         da = da_t + dda
-        de_dot = (Za * (q - q_w) + qdot_term + gV * p * sp - w1i) / Zde
+        de_dot = (Za * (q - q_w_inner) + qdot_term + gV * p * sp - w1i) / Zde
         # rudder
         if rud == 0:
             # yaw-moment sideslip hold: beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot
@@ -433,6 +480,6 @@ class HostAutopilot:
             thr, thr_dot = thr_int, 0.0
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
         x_dot = (de_dot, 0.0 if sat_e else w3, gd, pd, grd, grdd, grddd, prd, prdd, prddd, 0.0 if sat else eg,
-                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w - qwr) if sat_e else w1,
-                 w2 + 10.0 * (p - pref) if sat_a else w2)
+                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w_inner - qwr) if sat_e else w1,
+                 w2 + 10.0 * (p - pref) if sat_a else w2, alpha_dot_o if itau_o != 0.0 else alpha_dot)
         return out, x_dot

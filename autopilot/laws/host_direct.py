@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS
 from autopilot.laws.autopilot import Snapshot
@@ -59,6 +59,22 @@ class DirectHostConfig:
     (including the aileron's direct lift Z_da) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
+    det_floor_g: float = 0.0
+    """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
+    sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
+    zero_g_persist_s: float = 0.0
+    """The host's zero-g stop needs ``|n| < singular_tol_g g/V0`` for longer than this (0: at once)."""
+
+    @classmethod
+    def robust(cls, **changes) -> DirectHostConfig:
+        """The configuration for turbulence, wind and sensor noise (the campaigns fly it; the README's calm figures
+        are for the default). q_w is the flight path's inertial rotation, which the lift drives: A1b's model on the
+        measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
+        derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
+        the zero-g stop only after 0.5 s below 0.1 g."""
+        kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5)
+        kw.update(changes)
+        return cls(**kw)
 
     def __post_init__(self):
         from autopilot.errors import UserInputError
@@ -67,6 +83,10 @@ class DirectHostConfig:
             raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
         if not self.alpha_blend_tau_s > 0:
             raise UserInputError(f"alpha_blend_tau_s = {self.alpha_blend_tau_s!r} must be > 0")
+        if not 0.0 <= self.det_floor_g < 1.0:
+            raise UserInputError(f"det_floor_g = {self.det_floor_g!r} must be in [0, 1)")
+        if not 0.0 <= self.zero_g_persist_s <= 10.0:
+            raise UserInputError(f"zero_g_persist_s = {self.zero_g_persist_s!r} must be in [0, 10]")
 
     def reference_coefficients(self):
         return (self.gains or DirectGains()).reference_coefficients
@@ -105,11 +125,7 @@ class HostDirectAutopilot:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
             self.law = DirectAutopilot(nominal, **kw)
-        self.config = DirectHostConfig(gains=self.law.gains, rudder=cfg.rudder, autothrottle=cfg.autothrottle,
-                                       autothrottle_gains=cfg.autothrottle_gains, limits=cfg.limits,
-                                       singular_tol_g=cfg.singular_tol_g, speed_protection=cfg.speed_protection,
-                                       schedule=cfg.schedule, alpha_dot=cfg.alpha_dot,
-                                       alpha_blend_tau_s=cfg.alpha_blend_tau_s)
+        self.config = replace(cfg, gains=self.law.gains)
         self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
         self._packed = self._pack()
@@ -151,7 +167,8 @@ class HostDirectAutopilot:
                 law.singular_tol_g * law.gV, -G.ref_c, G.ref_b, G.ref_a, G.a, G.b, G.c, G.k_int / G.a,
                 -P.ref_c, P.ref_b, P.ref_a, P.a, P.b, P.c, P.k_int / P.a, law._law.raw, rud,
                 t.elevator_rad, t.aileron_rad, t.rudder_rad, cfg.limits,
-                (le.min_rad, le.max_rad, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad), atv, spv)
+                (le.min_rad, le.max_rad, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad), atv, spv,
+                cfg.det_floor_g * law.gV)
 
     def describe(self) -> str:
         return self.law.describe()
@@ -172,7 +189,7 @@ class HostDirectAutopilot:
         phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi_m, vt, _h = s
         gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz, thr_int, vt_filt, g_hi, g_lo, alpha_f = x
         (blend, Za, alpha_t, gVc, tau_a, gV, n_tol, Grc, Grb, Gra, Ga, Gb, Gc, Gki, Prc, Prb, Pra, Pa, Pb, Pc, Pki,
-         law_fn, rud, de_t, da_t, dr_t, lim, lims, atv, spv) = k
+         law_fn, rud, de_t, da_t, dr_t, lim, lims, atv, spv, n_floor) = k
         cos_phi = _cos(phi)
         if blend:
             alpha_dot = q - Za * (alpha - alpha_t) - gVc * (1.0 - cos_phi) + (alpha - alpha_f) / tau_a
@@ -219,8 +236,11 @@ class HostDirectAutopilot:
             limited = gc != gamma_cmd_rad
         else:
             limited, vt_dot, hi_dot, lo_dot = False, 0.0, 0.0, 0.0
-        # DirectAutopilot.step
-        n = q_w + gV * cos_phi
+        # DirectAutopilot.step, with |n| saturated from below at n_floor (sign kept) for the inversion
+        n = n_meas = q_w + gV * cos_phi
+        if abs(n) < n_floor:
+            q_w = (n_floor if n >= 0.0 else -n_floor) - gV * cos_phi
+            n = q_w + gV * cos_phi
         if abs(n) < n_tol:
             return self._step_layered(s, x, gamma_cmd_rad, psi_cmd_rad)  # raises SingularityReached
         psi = pm + ((psi_m - pm + _PI) % _TWO_PI - _PI)  # wrap_pi
@@ -261,7 +281,7 @@ class HostDirectAutopilot:
         else:
             x_dot = (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot, thr_dot, vt_dot, hi_dot, lo_dot,
                      alpha_dot)
-        return (de, da, dr, thr, n, sat, gm, pm, gc, limited), x_dot
+        return (de, da, dr, thr, n_meas, sat, gm, pm, gc, limited), x_dot
 
     def _step_layered(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
                       psi_cmd_rad: float) -> tuple[tuple, tuple]:
@@ -278,7 +298,12 @@ class HostDirectAutopilot:
             # corrects over alpha_blend_tau_s)
             ad_m = q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - math.cos(phi))
             alpha_dot = ad_m + (alpha - alpha_f) / cfg.alpha_blend_tau_s
-        snap = Snapshot(q_w_rad_s=q - alpha_dot, q_rad_s=q, p_rad_s=p, r_rad_s=r, phi_rad=phi, beta_rad=beta,
+        q_w = q - alpha_dot
+        n_meas = q_w + self.law.gV * math.cos(phi)
+        n_floor = cfg.det_floor_g * self.law.gV
+        if abs(n_meas) < n_floor:  # |det D| saturated from below for the inversion (sign kept)
+            q_w = (n_floor if n_meas >= 0.0 else -n_floor) - self.law.gV * math.cos(phi)
+        snap = Snapshot(q_w_rad_s=q_w, q_rad_s=q, p_rad_s=p, r_rad_s=r, phi_rad=phi, beta_rad=beta,
                         gamma_rad=gamma, psi_rad=psi)
         thr_int, sp_state = x[n_law], tuple(x[n_law + 1:n_law + 4])
         if self.autothrottle is not None:
@@ -308,7 +333,8 @@ class HostDirectAutopilot:
         xd = out.state_dot
         if sat:  # anti-windup: hold the integrators (reference models keep running)
             xd = tuple(0.0 if n.endswith("_int_rad_s") else v for n, v in zip(DIRECT_STATES, xd))
-        outputs = (de, da, dr, thr, out.n_rad_s, sat, out.gamma_ref_rad, out.psi_ref_rad, gc, limited)
+        outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else out.n_rad_s, sat, out.gamma_ref_rad, out.psi_ref_rad,
+                   gc, limited)
         return outputs, tuple(xd) + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
 
 
