@@ -170,7 +170,7 @@ def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolat
 @pytest.mark.parametrize("ac, overrides", [
     ("c172p", {}), ("737", {}), ("T38", {}), ("c172p", {"alpha_dot": "blend"}), ("c172p", {"rudder": "beta-hold"}),
     ("737", {"rudder": "none", "limits": False}), ("737", {"autothrottle": False}),
-    ("c172p", {"speed_protection": None}),
+    ("c172p", {"speed_protection": None}), ("737", {"det_floor_g": 0.5}), ("c172p", "robust"),
 ])
 def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides):
     """HostDirectAutopilot.step (fused, on plain floats) against _step_layered (the law objects) on random inputs
@@ -183,7 +183,9 @@ def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides
     tc = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, throttle_norm=0.6, vt_fps=400.0,
                       gamma_rad=0.0, psi_rad=0.3, alpha_rad=0.05)
     limits = (SurfaceLimits(-0.3, 0.2), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
-    law = HostDirectAutopilot(d, tc, limits, DirectHostConfig(**overrides))
+    cfg = DirectHostConfig.robust() if overrides == "robust" else DirectHostConfig(**overrides)
+    overrides = {} if overrides == "robust" else overrides
+    law = HostDirectAutopilot(d, tc, limits, cfg)
     assert law._packed is not None
     rng = np.random.default_rng(5)
     x0 = law.initial_state()
