@@ -90,7 +90,6 @@ smaller aileron, less roll-induced coupling into gamma)."""
 RUDDER_FORMS: tuple[str, ...] = ("yaw-moment", "beta-hold", "A4")
 RATE_SOURCES: tuple[str, ...] = ("blend", "model", "kinematic", "kinematic-blend")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("blend", "measured")
-BETA_DOT_SOURCES: tuple[str, ...] = ("measured", "model")
 
 
 @dataclass(frozen=True)
@@ -193,7 +192,6 @@ class HostConfig:
     alpha_blend_tau_s: float = 0.1
     outer_alpha_blend_tau_s: float | None = None
     det_floor_g: float = 0.0
-    beta_dot: str = "measured"
     q_feedback: bool = True
     q_feedback_zeta: float = 0.7
     rudder: str = "yaw-moment"
@@ -218,9 +216,12 @@ class HostConfig:
           gust's derivative, and with 0.05 deg of alpha-vane noise it puts 0.009 rad/s of noise on n (g/V0 = 0.047).
         * gamma poles -1.5, -1.5 +- 1.5j (half the default) and inner model following at 5 1/s: the default's gust
           response runs the elevator into its rate limit (1.45 rad/s) within a second of moderate turbulence.
+        * flight-path rates from Eq. 17 (``rates = "model"``): the kinematic form's wind-axis yaw rate takes JSBSim's
+          ``aero/betadot``, the lateral gust's derivative in turbulence (with it, 6 of 40 f16 flights in moderate
+          turbulence had roll upsets of 85 deg of bank or more and 2 stalled; with Eq. 17, none).
         * |det D| saturated from below at 0.2 g/V0 for the inversion; the zero-g stop only after 0.5 s below tol.
         """
-        kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0,
+        kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0, rates="model",
                   gamma_poles=(-1.5, complex(-1.5, 1.5), complex(-1.5, -1.5)), inner_tracking_1_s=5.0,
                   det_floor_g=0.2, zero_g_persist_s=0.5)
         kw.update(changes)
@@ -231,8 +232,6 @@ class HostConfig:
             raise UserInputError(f"rudder = {self.rudder!r} unknown; allowed: {', '.join(RUDDER_FORMS)}")
         if self.alpha_dot not in ALPHA_DOT_SOURCES:
             raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
-        if self.beta_dot not in BETA_DOT_SOURCES:
-            raise UserInputError(f"beta_dot = {self.beta_dot!r} unknown; allowed: {', '.join(BETA_DOT_SOURCES)}")
         if self.rates not in RATE_SOURCES:
             raise UserInputError(f"rates = {self.rates!r} unknown; allowed: {', '.join(RATE_SOURCES)}")
         if self.outer_alpha_blend_tau_s is not None and not self.outer_alpha_blend_tau_s > 0:
@@ -347,7 +346,7 @@ class HostAutopilot:
             (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
             if at is not None else None,
             0.0 if cfg.outer_alpha_blend_tau_s is None else 1.0 / cfg.outer_alpha_blend_tau_s,
-            cfg.det_floor_g * c.g_over_V, cfg.beta_dot == "model")
+            cfg.det_floor_g * c.g_over_V)
 
     def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
@@ -357,12 +356,8 @@ class HostAutopilot:
         (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref, za_o) = x
         (Za, Zde, Lp, Lphi, iLda, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, Ga, Gb, Gc, Pa, Pb, Pc, eg_k,
          ep_k, guard, guard_k, kt, qdot_k, alpha_t, de_t, da_t, dr_t, rud, yaw, rcv, lim, lims, atv, itau_o,
-         n_floor, bd_model) = self._packed
+         n_floor) = self._packed
         sp, cp = _sin(phi), _cos(phi)
-        if bd_model:
-            # A1a's beta_dot (side force from the measured beta, no rudder term): the inertial sideslip rate; the
-            # measured one carries the lateral gust's derivative in turbulence
-            beta_dot = -(yaw[4] / yaw[9]) * r + yaw[0] * p + gV * sp - yaw[1] * beta
         de = de_int + kq * q
         alpha_dot_o = 0.0
         if blend_a:
