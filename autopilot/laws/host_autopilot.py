@@ -214,15 +214,15 @@ class HostConfig:
           drives: A1b's alpha_dot on the measured (air-mass) alpha, corrected over 2 s in both loops. With the
           default 0.1 s the filter passes the measured alpha's rate below 10 rad/s: in turbulence that is the
           gust's derivative, and with 0.05 deg of alpha-vane noise it puts 0.009 rad/s of noise on n (g/V0 = 0.047).
-        * gamma poles -1.5, -1.5 +- 1.5j (half the default) and inner model following at 5 1/s: the default's gust
-          response runs the elevator into its rate limit (1.45 rad/s) within a second of moderate turbulence.
+        * inner model following at 5 1/s (default 20): it multiplies the q_w error by (Z_alpha + k) / Z_de in the
+          elevator rate (Z_de = 0.06 on the f16), and in turbulence it ran the elevator into its rate limit (1.45
+          rad/s) within a second (measured: with 20, 40 of 40 flights in moderate turbulence stalled).
         * flight-path rates from Eq. 17 (``rates = "model"``): the kinematic form's wind-axis yaw rate takes JSBSim's
           ``aero/betadot``, the lateral gust's derivative in turbulence (with it, 6 of 40 f16 flights in moderate
           turbulence had roll upsets of 85 deg of bank or more and 2 stalled; with Eq. 17, none).
         * |det D| saturated from below at 0.2 g/V0 for the inversion; the zero-g stop only after 0.5 s below tol.
         """
-        kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0, rates="model",
-                  gamma_poles=(-1.5, complex(-1.5, 1.5), complex(-1.5, -1.5)), inner_tracking_1_s=5.0,
+        kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0, rates="model", inner_tracking_1_s=5.0,
                   det_floor_g=0.2, zero_g_persist_s=0.5)
         kw.update(changes)
         return cls(**kw)
