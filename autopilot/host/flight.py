@@ -324,6 +324,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     reason, completed, interrupted = "completed", True, False
     # the loop makes no reference cycles, but its ~4 new tuples per step set off the cyclic GC every ~175 steps
     # (and its older generations walk every logged row): off for the loop (~0.6 us per step), restored after
+    # (process-wide: other threads, e.g. a threaded Dask worker's, go without the cyclic GC meanwhile)
     gc_was_enabled = gc.isenabled()
     gc.disable()
     wall0 = time.perf_counter()
