@@ -221,13 +221,16 @@ class DirectAutopilot:
     def _reference(ch: _Channel, y_m: float, y_m1: float, y_m2: float, y_c: float) -> float:
         return -ch.ref_c * y_m2 - ch.ref_b * y_m1 - ch.ref_a * (y_m - y_c)
 
-    def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
-        """Evaluate the law (pure). Raises :class:`SingularityReached` near zero g."""
-        gV = self.gV
+    def _load_term(self, s: Snapshot, gV: float) -> float:
+        """``n = q_w + (g/V0) cos(phi)`` (det D / (Lbar_da Mbar_de Z_alpha)); raises near zero g."""
         n = s.q_w_rad_s + gV * math.cos(s.phi_rad)
         if abs(n) < self.singular_tol_g * gV:
             raise SingularityReached(f"zero-g singularity: |q_w + (g/V0) cos(phi)| = {abs(n):.3g} rad/s "
                                      f"< {self.singular_tol_g:g} g/V0 (det D -> 0)")
+        return n
+
+    def _commands(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float):
+        """Reference models and integral action: (psi near the reference, (v1, v2), reference states and rates)."""
         gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz = state
         G, P = self._g, self._p
         # psi is an angle: work relative to the reference model (JSBSim's ground track is 0..2 pi).
@@ -237,6 +240,13 @@ class DirectAutopilot:
         pm3 = self._reference(P, pm, pm1, pm2, psi_c)
         v1 = gm + (G.b * gm1 + G.c * gm2 + gm3) / G.a + G.k_int / G.a * gz
         v2 = pm + (P.b * pm1 + P.c * pm2 + pm3) / P.a + P.k_int / P.a * pz
+        return psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz)
+
+    def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
+        """Evaluate the law (pure). Raises :class:`SingularityReached` near zero g."""
+        n = self._load_term(s, self.gV)
+        psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz) = self._commands(s, state, gamma_cmd_rad,
+                                                                                 psi_cmd_rad)
         de, da = self._law((s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi), (v1, v2))
         de, da = float(de), float(da)
         if self._rudder is not None:
@@ -351,18 +361,9 @@ class ScheduledDirectAutopilot(DirectAutopilot):
                 altitude_ft: float) -> DirectOutput:
         """:meth:`DirectAutopilot.step` with the derivatives interpolated at ``altitude_ft``."""
         law_p, rud_p = self.schedule.at(altitude_ft)
-        gV = law_p[self._gV_index]
-        n = s.q_w_rad_s + gV * math.cos(s.phi_rad)
-        if abs(n) < self.singular_tol_g * gV:
-            raise SingularityReached(f"zero-g singularity: |q_w + (g/V0) cos(phi)| = {abs(n):.3g} rad/s")
-        gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz = state
-        G, P = self._g, self._p
-        psi = pm + wrap_pi(s.psi_rad - pm)
-        psi_c = pm + wrap_pi(psi_cmd_rad - pm)
-        gm3 = self._reference(G, gm, gm1, gm2, gamma_cmd_rad)
-        pm3 = self._reference(P, pm, pm1, pm2, psi_c)
-        v1 = gm + (G.b * gm1 + G.c * gm2 + gm3) / G.a + G.k_int / G.a * gz
-        v2 = pm + (P.b * pm1 + P.c * pm2 + pm3) / P.a + P.k_int / P.a * pz
+        n = self._load_term(s, law_p[self._gV_index])
+        psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz) = self._commands(s, state, gamma_cmd_rad,
+                                                                                 psi_cmd_rad)
         de, da = self._pfn(s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi, v1, v2, *law_p)
         de, da = float(de), float(da)
         if self.rudder_choice.form == "yaw-moment":
