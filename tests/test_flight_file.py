@@ -142,3 +142,18 @@ def test_autopilot_table_names_the_law_choices(key):
     msg = str(exc.value)
     assert "\n" not in msg and key in msg and "magic" in msg
     assert all(a in msg for a in allowed), msg
+
+
+def test_autopilot_table_applies_over_a_base_configuration():
+    """Regression (review finding): in a turbulence campaign any [autopilot] key used to drop the whole robust
+    configuration; the table's keys now go on top of the base and the rest of the base is kept."""
+    from autopilot.host.flight import host_config
+    from autopilot.laws.host_autopilot import HostConfig
+
+    robust = HostConfig.robust()
+    p = plan(autopilot={"integral": False})
+    cfg = host_config(p, base=robust)
+    assert cfg.integral is False
+    assert (cfg.det_floor_g, cfg.zero_g_persist_s, cfg.rates) == (robust.det_floor_g, robust.zero_g_persist_s,
+                                                                  robust.rates)
+    assert host_config(p) == HostConfig(integral=False)

@@ -66,16 +66,9 @@ def base_factory(autopilot: str, robust: bool = False):
 
     if not robust:
         return host_direct.selecting_factory()
-    from autopilot.laws.host_autopilot import HostConfig
-
-    select = host_direct.selecting_factory(config=host_direct.DirectHostConfig.robust())
-
-    def make(nominal, trim, limits, host_config=None, *extra):
-        # a flight file's own [autopilot] choices are kept; the default configuration becomes the robust one
-        hc = HostConfig.robust() if host_config is None or host_config == HostConfig() else host_config
-        return select(nominal, trim, limits, hc, *extra)
-
-    return make
+    # the two-loop law's robust HostConfig comes in through prepare(config=...) (see fly_job), so a flight
+    # file's own [autopilot] choices are applied on top of it
+    return host_direct.selecting_factory(config=host_direct.DirectHostConfig.robust())
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -206,6 +199,14 @@ def _nominal_derivatives(plan, fdm) -> str:
     return source if os.path.isfile(source) else "identify"
 
 
+def _host_config(plan, robust: bool):
+    """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one."""
+    from autopilot.host import flight
+    from autopilot.laws.host_autopilot import HostConfig
+
+    return flight.host_config(plan, base=HostConfig.robust() if robust else None)
+
+
 def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
     """Fly campaign flight ``index``; never raises for a flight's own failure (the row says why)."""
     from autopilot.host import flight
@@ -227,17 +228,22 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         _set_atmosphere(fdm, d, turbulence=False)
         # the law (and so its sensor delay line) steps every controller_every JSBSim frames
         law_dt_s = plan.dt_s * plan.controller_every
-        make = perturbed_factory(base_factory(spec.autopilot, robust_environment(spec)), d, law_dt_s)
+        robust = robust_environment(spec)
+        make = perturbed_factory(base_factory(spec.autopilot, robust), d, law_dt_s)
         _clean_ic(fdm, plan)
-        host = flight.prepare(plan, fdm=fdm, law_factory=make)
+        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(plan, robust))
         if d.wind_speed_kt > 0:
             # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
             # drifted ground track
             _into_wind(fdm, d)
             psi0 = math.radians(plan.heading_deg)
             psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
-            t = replace(host.law.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
-            host.law = make(host.derivatives, t, host.limits, flight.host_config(plan))
+            # NOTE: the track commands stay those of the still-air plan, so psi_dev_deg of a flight in wind
+            # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
+            inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
+            t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
+            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(plan, robust)),
+                                            plan, fdm, psi0)
         _set_atmosphere(fdm, d, turbulence=True)
         res = flight.fly(host)
         s = res.summary

@@ -27,6 +27,8 @@ Ctrl-C; the log up to that moment is kept.
 
 from __future__ import annotations
 
+import dataclasses
+
 import functools
 import gc
 import math
@@ -92,8 +94,12 @@ class FlightResult:
 
 
 # ------------------------------------------------------------------------------------------------ setup
-def host_config(plan: FlightPlan, **overrides) -> HostConfig:
-    """The law's :class:`HostConfig` from the flight file's ``[autopilot]`` table (plus keyword overrides)."""
+def host_config(plan: FlightPlan, base: HostConfig | None = None, **overrides) -> HostConfig:
+    """The law's :class:`HostConfig` from the flight file's ``[autopilot]`` table (plus keyword overrides).
+
+    ``base`` (default: ``HostConfig()``) supplies every field the table does not set, e.g. ``HostConfig.robust()``
+    for a campaign in turbulence.
+    """
     ap = {**dict(plan.autopilot), **overrides}
     kw: dict[str, Any] = {}
     for k in ("rudder", "integral", "rates", "alpha_dot", "q_feedback", "limits", "autothrottle", "rate_blend_tau_s",
@@ -107,7 +113,7 @@ def host_config(plan: FlightPlan, **overrides) -> HostConfig:
     if ap.get("zero_g_guard", True) is False:
         kw["guard"] = None
     kw.update({k: v for k, v in overrides.items() if k not in kw and k != "zero_g_guard"})
-    return HostConfig(**kw)
+    return dataclasses.replace(base, **kw) if base is not None else HostConfig(**kw)
 
 
 def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
@@ -209,15 +215,20 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
     limits = _limits(fdm, gains, unit)
     cfg = config or host_config(plan)
-    law = (law_factory or HostAutopilot)(d, tc, limits, cfg)
-    if plan.guidance:  # altitude hold/select, heading select in front of the law (the flight file's [guidance])
-        from autopilot.laws.guidance import GuidedLaw, from_table
-
-        alt, hdg = from_table(plan.guidance)
-        law = GuidedLaw(law, alt, hdg, h0_ft=float(fdm.get("position/h-sl-ft")), psi0_rad=tc.psi_rad)
+    law = with_guidance((law_factory or HostAutopilot)(d, tc, limits, cfg), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
         "position/terrain-elevation-asl-ft") else 0.0
     return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)
+
+
+def with_guidance(law: Any, plan: FlightPlan, fdm: FDM, psi0_rad: float) -> Any:
+    """``law`` behind the flight file's ``[guidance]`` (altitude hold/select, heading select), if it has one."""
+    if not plan.guidance:
+        return law
+    from autopilot.laws.guidance import GuidedLaw, from_table
+
+    alt, hdg = from_table(plan.guidance)
+    return GuidedLaw(law, alt, hdg, h0_ft=float(fdm.get("position/h-sl-ft")), psi0_rad=psi0_rad)
 
 
 # ------------------------------------------------------------------------------------------------ the loop
