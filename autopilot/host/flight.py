@@ -44,7 +44,7 @@ import pandas as pd
 
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
-from autopilot.errors import UserInputError
+from autopilot.errors import FlightStopped, UserInputError
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
 from autopilot.host.variants import MODELS_DIR
 from autopilot.laws.host_autopilot import HostAutopilot, HostConfig, SurfaceLimits, TrimCommands
@@ -406,6 +406,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             pass
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
+    except FlightStopped as exc:  # a law that refuses to go on (e.g. its own zero-g check): a stop, log kept
+        reason = exc.reason
     finally:
         if gc_was_enabled:
             gc.enable()
