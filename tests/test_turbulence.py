@@ -78,6 +78,13 @@ def test_direct_law_det_floor_reports_measured_n():
     assert all(math.isfinite(v) for v in out[:4])
     out2, xd2 = law.step(s, tuple(x), 0.0, 0.0)
     assert out2 == out and xd2 == xd  # pure
+    # the floor acts (review finding: this test passed with det_floor_g = 0): the same law without it inverts
+    # the small n and commands different surfaces
+    import dataclasses
+    bare = HostDirectAutopilot(d, t, lim, dataclasses.replace(DirectHostConfig.robust(), det_floor_g=0.0))
+    out0, _ = bare.step(s, tuple(x), 0.0, 0.0)
+    assert out0[law.output_names.index("n_rad_s")] == pytest.approx(0.02 * gv, rel=1e-6)
+    assert max(abs(a - b) for a, b in zip(out0[:3], out[:3])) > 1e-6
 
 
 # ------------------------------------------------------------------------------------------------ harness
