@@ -29,26 +29,36 @@ PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
 STYLES = {"_cmd_deg": dict(ls="--", lw=1.0), "_ref_deg": dict(ls=":", lw=1.2)}
 
 
-def plot_figure(log: pd.DataFrame, path: str | Path, title: str) -> Path:
-    """Draw the eight panels of :data:`PANELS` from ``log`` (with degree columns) into ``path`` (PNG)."""
-    fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
-    for ax, (name, cols, unit) in zip(axes.T.flat, PANELS):
+def _panel_grid(log: pd.DataFrame, path: str | Path, title: str, panels, shape: tuple[int, int],
+                figsize: tuple[float, float], style) -> Path:
+    """Draw ``panels`` (title, columns drawn where present, unit) column-major on a grid and save a PNG."""
+    fig, axes = plt.subplots(*shape, figsize=figsize, sharex=True)
+    for ax, (name, cols, unit) in zip(axes.T.flat, panels):
         for col in cols:
             if col in log.columns:
-                style = next((v for k, v in STYLES.items() if col.endswith(k)), dict(lw=1.4))
-                ax.plot(log["time_s"], log[col], label=col, **style)
+                ax.plot(log["time_s"], log[col], label=col, **style(col))
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)
         if len(cols) > 1:
             ax.legend(fontsize=7, loc="best")
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
+    return _save(fig, path, title)
+
+
+def _save(fig, path: str | Path, title: str) -> Path:
     fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def plot_figure(log: pd.DataFrame, path: str | Path, title: str) -> Path:
+    """Draw the eight panels of :data:`PANELS` from ``log`` (with degree columns) into ``path`` (PNG)."""
+    return _panel_grid(log, path, title, PANELS, (4, 2), (11, 11),
+                       lambda col: next((v for k, v in STYLES.items() if col.endswith(k)), dict(lw=1.4)))
 
 
 def plot_deviation(log: pd.DataFrame, path: str | Path, title: str) -> Path:
@@ -60,12 +70,7 @@ def plot_deviation(log: pd.DataFrame, path: str | Path, title: str) -> Path:
         a.set_ylabel(f"{col} [deg]")
         a.grid(True, alpha=0.3)
     ax[-1].set_xlabel("time [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 FLIGHT_PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
@@ -82,21 +87,5 @@ FLIGHT_PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
 def plot_flight_extras(log: pd.DataFrame, path: str | Path, title: str) -> Path:
     """Altitude (with its reference), airspeed, beta, surfaces, throttle and |det D| of a JSBSim flight (columns of
     the log with degree columns added; ``vt_kt`` and ``abs_det_d_rad_s`` are columns the caller provides)."""
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
-    for ax, (name, cols, unit) in zip(axes.T.flat, FLIGHT_PANELS):
-        for col in cols:
-            if col in log.columns:
-                style = dict(ls=":", lw=1.2) if col.endswith("_ref_ft") else dict(lw=1.3)
-                ax.plot(log["time_s"], log[col], label=col, **style)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(True, alpha=0.3)
-        if len(cols) > 1:
-            ax.legend(fontsize=7, loc="best")
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _panel_grid(log, path, title, FLIGHT_PANELS, (3, 2), (11, 9),
+                       lambda col: dict(ls=":", lw=1.2) if col.endswith("_ref_ft") else dict(lw=1.3))
