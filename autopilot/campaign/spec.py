@@ -34,7 +34,6 @@ and what is allowed.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -174,11 +173,7 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
 
 def load_campaign(path: str | Path) -> CampaignSpec:
     """Read and validate a campaign file."""
-    p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"campaign file {str(p)!r} does not exist")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    from autopilot.scenarios.flight_file import read_toml_file
+
+    data, p = read_toml_file(path, "campaign file")
     return parse_campaign(data, name=p.stem, source=str(p))

@@ -324,15 +324,20 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
         guidance=guid, source=source)
 
 
-def load_flight(path: str | Path) -> FlightPlan:
-    """Read and validate a flight file."""
+def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
+    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong."""
     p = Path(path)
     if not p.is_file():
-        raise UserInputError(f"flight file {str(p)!r} does not exist")
+        raise UserInputError(f"{kind} {str(p)!r} does not exist")
     try:
-        data = tomllib.loads(p.read_text())
+        return tomllib.loads(p.read_text()), p
     except tomllib.TOMLDecodeError as exc:
         raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+
+
+def load_flight(path: str | Path) -> FlightPlan:
+    """Read and validate a flight file."""
+    data, p = read_toml_file(path, "flight file")
     return parse_flight(data, name=p.stem, source=str(p))
 
 
