@@ -143,3 +143,13 @@ def test_speed_protection_bound_moves_to_the_sustainable_gamma():
         assert abs(d[1]) <= math.radians(sp.rate_deg_s) + 1e-12  # ... at no more than 0.5 deg/s
         t += dt
     assert active and lim == pytest.approx(want, abs=1e-4)
+
+
+def test_speed_protection_bad_setting_names_the_value():
+    from autopilot.errors import UserInputError
+    from autopilot.laws.speed_protection import SpeedProtection
+
+    with pytest.raises(UserInputError, match=r"tau_s = -1\.0: must be > 0"):
+        SpeedProtection(tau_s=-1.0)
+    with pytest.raises(UserInputError, match=r"margin_kt = -2\.0: must be >= 0"):
+        SpeedProtection(margin_kt=-2.0)

@@ -55,8 +55,11 @@ class SpeedProtection:
     clearance_deg: float = 5.0
 
     def __post_init__(self):
-        if self.margin_kt < 0 or self.k_v_1_s <= 0 or self.tau_s <= 0 or self.rate_deg_s <= 0:
-            raise UserInputError(f"speed protection {self}: need margin_kt >= 0 and k_v_1_s, tau_s, rate_deg_s > 0")
+        if self.margin_kt < 0:
+            raise UserInputError(f"speed protection margin_kt = {self.margin_kt!r}: must be >= 0")
+        for name in ("k_v_1_s", "tau_s", "rate_deg_s"):
+            if getattr(self, name) <= 0:
+                raise UserInputError(f"speed protection {name} = {getattr(self, name)!r}: must be > 0")
 
     def initial_state(self, vt_fps: float, gamma_rad: float) -> tuple[float, float, float]:
         c = math.radians(self.clearance_deg)
