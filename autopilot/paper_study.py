@@ -25,9 +25,9 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
-from autopilot.laws.autopilot import NO_SIDE_FORCE, AutopilotConfig, PaperAutopilot
-from autopilot.laws.inner_loop import internal_mode_damping, internal_mode_frequency
-from autopilot.laws.rudder import effective_weathercock_a4
+from autopilot.laws.paper.two_loop import NO_SIDE_FORCE, AutopilotConfig, PaperAutopilot
+from autopilot.laws.paper.inner_loop import internal_mode_damping, internal_mode_frequency
+from autopilot.laws.paper.rudder import effective_weathercock_a4
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import DragModel, RealAircraft
 from autopilot.output import logs, plots

@@ -1,6 +1,6 @@
 """Ablation of the host law on the f16 (10000 ft, 400 KCAS): which design element buys what.
 
-Each row switches one element of :class:`autopilot.laws.host_autopilot.HostConfig` back (or off) and flies
+Each row switches one element of :class:`autopilot.laws.paper.six_dof.HostConfig` back (or off) and flies
 turn90, its mirror image (left turn), climb and Fig. 3a/3b/3c; prints gamma_dev, altitude_dev, beta, psi_dev and
 the 3c superposition error, or the stop reason.
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from autopilot import metrics
-from autopilot.host import flight
+from autopilot.host import flight, wiring
 from autopilot.scenarios.flight_file import load_scenario
 
 PAPER = dict(integral=False, rates="model", inner_tracking_1_s=0.0, alpha_dot="measured", rudder="A4",
@@ -39,7 +39,7 @@ def fly(name: str, **overrides):
     plan = load_scenario(name)
     if name == "turn90-left":
         pass
-    return flight.fly_plan(plan, flight.host_config(plan, **overrides))[0]
+    return wiring.fly_plan(plan, flight.host_config(plan, **overrides))[0]
 
 
 def left(plan):
@@ -57,11 +57,11 @@ def main() -> None:
             "climb psi_dev deg", "3c gamma_dev deg", "3c superposition gamma/psi deg")
     print(" | ".join(head))
     for label, kw in ROWS:
-        t = flight.fly_plan(load_scenario("turn90"), flight.host_config(load_scenario("turn90"), **kw))[0]
+        t = wiring.fly_plan(load_scenario("turn90"), flight.host_config(load_scenario("turn90"), **kw))[0]
         lp = left(load_scenario("turn90"))
-        lt = flight.fly_plan(lp, flight.host_config(lp, **kw))[0]
-        c = flight.fly_plan(load_scenario("climb"), flight.host_config(load_scenario("climb"), **kw))[0]
-        f = {n: flight.fly_plan(load_scenario(n), flight.host_config(load_scenario(n), **kw))[0]
+        lt = wiring.fly_plan(lp, flight.host_config(lp, **kw))[0]
+        c = wiring.fly_plan(load_scenario("climb"), flight.host_config(load_scenario("climb"), **kw))[0]
+        f = {n: wiring.fly_plan(load_scenario(n), flight.host_config(load_scenario(n), **kw))[0]
              for n in ("fig3a", "fig3b", "fig3c")}
         if all(r.completed for r in f.values()):
             sp = metrics.superposition_dev_deg(f["fig3c"].log, [f["fig3a"].log, f["fig3b"].log])

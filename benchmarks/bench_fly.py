@@ -5,7 +5,7 @@ For each aircraft: trim at its reference condition, time ``n`` bare ``run()`` ca
 flight of the same number of steps through :func:`autopilot.host.flight.fly` (law, commands, logging into the row
 list, divergence checks), and print the ratio. Target (issue 5): <= 1.5 on f16, c172p and 737. The law is the one
 ``autopilot fly`` picks (``--inner-loop auto``: the paper's two loops on the f16, the direct law of
-:mod:`autopilot.laws.host_direct` where Eq. 21's zero dynamics are unstable, c172p and 737).
+:mod:`autopilot.laws.direct.six_dof` where Eq. 21's zero dynamics are unstable, c172p and 737).
 
     python benchmarks/bench_fly.py [--steps N] [--repeats R] [--aircraft f16 c172p 737] [--controller-every 1 2]
 
@@ -35,10 +35,10 @@ def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[
                          "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
                         name=f"bench-{aircraft}")
     fdm = FDM(aircraft, dt_s=dt)
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
 
     chosen = []
-    host_direct.prepare(plan, fdm=fdm, inner_loop="auto", report=chosen.append)  # what `autopilot fly` flies
+    wiring.prepare(plan, fdm=fdm, inner_loop="auto", report=chosen.append)  # what `autopilot fly` flies
     note = "direct law; " if any("direct" in c.split("using")[-1] for c in chosen) else "paper law; "
     bare, loop, reason = [], [], ""
     for _ in range(repeats):  # interleaved, so that a loaded machine biases both alike
@@ -48,7 +48,7 @@ def bench(aircraft: str, steps: int, repeats: int = 5, every: int = 1) -> tuple[
         for _ in range(steps):
             run()
         bare.append((time.process_time() - t0) / steps)
-        res = flight.fly(host_direct.prepare(plan, fdm=fdm, inner_loop="auto"))
+        res = flight.fly(wiring.prepare(plan, fdm=fdm, inner_loop="auto"))
         loop.append(res.summary["cpu_us_per_fdm_step"] * 1e-6)
         reason = note + res.stop_reason
     return min(bare), min(loop), reason

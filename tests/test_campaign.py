@@ -137,8 +137,12 @@ def test_killed_worker_loses_only_its_flight_and_resume_flies_only_the_missing(t
 
     again = fly_job(spec, lost[0])
     assert again["altitude_dev_ft"] == pytest.approx(after[lost[0]]["altitude_dev_ft"], rel=1e-6, abs=1e-9)
-    table = (out / "flights.csv").read_text().splitlines()
-    assert len(table) == 9 and "gamma_per_bank" in table[0]
+    import pandas as pd
+
+    # flights.parquet where pyarrow is installed (the parquet extra), flights.csv otherwise
+    parquet = out / "flights.parquet"
+    table = pd.read_parquet(parquet) if parquet.is_file() else pd.read_csv(out / "flights.csv")
+    assert len(table) == 8 and "gamma_per_bank" in table.columns
     assert (out / "histograms.png").stat().st_size > 10000
     report = json.loads((out / "campaign.json").read_text())
     assert report["groups"]["c172p"]["fraction_gamma_per_bank_ok"] == 1.0

@@ -9,8 +9,8 @@ import pytest
 
 from autopilot.conventions import G_FTPS2, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws import classical
-from autopilot.laws.host_autopilot import SurfaceLimits, TrimCommands
+from autopilot.laws.baseline import classical
+from autopilot.laws.interface import SurfaceLimits, TrimCommands
 from autopilot.models.derivatives import Derivatives
 from autopilot.host.variants import MODELS_DIR
 
@@ -69,7 +69,7 @@ def test_bad_gain_named():
 def test_c172x_turn90_roll_to_pitch_compensation():
     """90-deg turn at 5.9 deg/s (100 KCAS, 4000 ft, c172x bare). Measured: altitude deviation 4.66 ft with the
     compensation (k_roll_to_pitch = 1), 15.8 ft without; bank peak 38.5 deg."""
-    from autopilot.host import flight
+    from autopilot.host import flight, wiring
     from autopilot.scenarios.flight_file import parse_flight
 
     plan = parse_flight({"aircraft": "c172x", "duration_s": 40.0,
@@ -78,7 +78,7 @@ def test_c172x_turn90_roll_to_pitch_compensation():
     devs = []
     for k in (1.0, 0.0):
         cfg = classical.ClassicalConfig(gains=classical.ClassicalGains(k_roll_to_pitch=k))
-        res = flight.fly(flight.prepare(plan, law_factory=classical.factory(cfg)))
+        res = flight.fly(flight.prepare(plan, law_factory=wiring.classical_factory(cfg)))
         assert res.completed, res.stop_reason
         devs.append(res.summary["altitude_dev_ft"])
         assert math.degrees(res.log.psi_rad.iloc[-1]) == pytest.approx(90.0, abs=0.5)

@@ -36,9 +36,9 @@ import math  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from autopilot.laws.autopilot import Snapshot  # noqa: E402
-from autopilot.laws.direct import DirectAutopilot, DirectGains, rhp_zero  # noqa: E402
-from autopilot.laws import sideslip_rudder  # noqa: E402
+from autopilot.laws.paper.two_loop import Snapshot  # noqa: E402
+from autopilot.laws.direct.law import DirectAutopilot, DirectGains, rhp_zero  # noqa: E402
+from autopilot.laws.direct import sideslip_rudder  # noqa: E402
 from autopilot.errors import UserInputError  # noqa: E402
 from autopilot.models.derivatives import Derivatives  # noqa: E402
 from autopilot.scenarios.paper_profiles import figure_profile  # noqa: E402
@@ -109,7 +109,7 @@ def test_ideal_model_follows_eq31_reference_and_decouples():
 
 
 def test_pole_choice_from_rhp_zero():
-    from autopilot.laws.selection import paper_zero_dynamics
+    from autopilot.host.selection import paper_zero_dynamics
 
     for ac, approx in (("c172p", 15.1), ("737", 6.8), ("T38", 9.8)):
         d = _derivs(ac)
@@ -147,7 +147,7 @@ def test_rudder_choice_per_aircraft():
 
 # ---------------------------------------------------------------------------- gain scheduling
 def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolates_between():
-    from autopilot.laws.direct import ScheduledDirectAutopilot
+    from autopilot.laws.direct.law import ScheduledDirectAutopilot
 
     d = _derivs("737")
     d2 = d.scaled({"M_de": 1.2, "L_da": 0.8, "N_dr": 1.1, "Z_alpha": 0.9})
@@ -175,9 +175,9 @@ def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolat
 def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides):
     """HostDirectAutopilot.step (fused, on plain floats) against _step_layered (the law objects) on random inputs
     that reach the throws, the throttle stops and the speed protection's limits."""
-    from autopilot.laws.autopilot import SingularityReached
-    from autopilot.laws.host_autopilot import SurfaceLimits, TrimCommands
-    from autopilot.laws.host_direct import DirectHostConfig, HostDirectAutopilot
+    from autopilot.laws.interface import SingularityReached
+    from autopilot.laws.interface import SurfaceLimits, TrimCommands
+    from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
 
     d = _derivs(ac)
     tc = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, throttle_norm=0.6, vt_fps=400.0,

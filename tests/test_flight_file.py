@@ -134,7 +134,7 @@ def test_autopilot_table_accepts_every_law_choice(key, value):
 
 @pytest.mark.parametrize("key", ["rudder", "rates", "alpha_dot"])
 def test_autopilot_table_names_the_law_choices(key):
-    from autopilot.laws import host_autopilot as ha
+    from autopilot.laws.paper import six_dof as ha
 
     allowed = {"rudder": ha.RUDDER_FORMS, "rates": ha.RATE_SOURCES, "alpha_dot": ha.ALPHA_DOT_SOURCES}[key]
     with pytest.raises(UserInputError) as exc:
@@ -148,7 +148,7 @@ def test_autopilot_table_applies_over_a_base_configuration():
     """Regression (review finding): in a turbulence campaign any [autopilot] key used to drop the whole robust
     configuration; the table's keys now go on top of the base and the rest of the base is kept."""
     from autopilot.host.flight import host_config
-    from autopilot.laws.host_autopilot import HostConfig
+    from autopilot.laws.paper.six_dof import HostConfig
 
     robust = HostConfig.robust()
     p = plan(autopilot={"integral": False})

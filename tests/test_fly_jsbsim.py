@@ -17,7 +17,7 @@ import pytest
 
 from autopilot import metrics
 from autopilot.cli import main
-from autopilot.host import flight
+from autopilot.host import flight, wiring
 from autopilot.scenarios.flight_file import load_flight, load_scenario, parse_flight
 
 pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
@@ -38,10 +38,10 @@ REF_ATOL_DEFAULT = 1e-8
 def flights():
     out = {}
     for name in ("turn90", "climb", "fig3a", "fig3b", "fig3c"):
-        out[name] = flight.fly_plan(load_scenario(name))[0]
+        out[name] = wiring.fly_plan(load_scenario(name))[0]
     left = load_scenario("turn90")
     left = replace(left, name="turn90-left", commands=tuple(replace(c, psi_deg=-c.psi_deg) for c in left.commands))
-    out["turn90-left"] = flight.fly_plan(left)[0]
+    out["turn90-left"] = wiring.fly_plan(left)[0]
     return out
 
 
@@ -107,14 +107,14 @@ BASE = 'aircraft = "f16"\nduration_s = {d}\n[initial]\naltitude_ft = 10000\nspee
 def test_stall_stop_keeps_the_log():
     plan = _plan(BASE.format(d=20) + "[stop]\nalpha_max_deg = 1.0\n[[command]]\nt_s = 1\ngamma_deg = 10\n"
                  "rate_deg_s = 5\n")
-    res = flight.fly_plan(plan)[0]
+    res = wiring.fly_plan(plan)[0]
     assert not res.completed and res.stop_reason.startswith("stall: alpha")
     assert 1.0 < res.log.time_s.iloc[-1] < 20.0
     assert np.degrees(res.log.alpha_rad.iloc[-1]) > 1.0 and len(res.log) == res.summary["steps"]
 
 
 def test_ctrl_c_writes_the_log(tmp_path):
-    host = flight.prepare(load_scenario("climb"))
+    host = wiring.prepare(load_scenario("climb"))
 
     def interrupt(t_s, duration_s):
         raise KeyboardInterrupt
@@ -142,7 +142,7 @@ def test_cli_run_folder(tmp_path, capsys):
 
 
 def _reference_log() -> pd.DataFrame:
-    res = flight.fly_plan(load_flight(REF_FLIGHT))[0]
+    res = wiring.fly_plan(load_flight(REF_FLIGHT))[0]
     assert res.completed
     return res.log.loc[::REF_EVERY, list(REF_COLUMNS)].reset_index(drop=True)
 
@@ -173,7 +173,7 @@ def test_identified_at_the_initial_condition():
     """Off the stored point (10000 ft / 400 KCAS) the derivatives are identified at the flight's own trim.
     Measured: 20000 ft / 450 KCAS turn90 at 58 deg of bank, gamma_dev 0.0012 deg, 0.04 ft."""
     plan = replace(load_scenario("turn90"), altitude_ft=20000.0, speed_kcas=450.0)
-    res, host = flight.fly_plan(plan)
+    res, host = wiring.fly_plan(plan)
     assert host.derivatives_source.startswith("identified at 20000 ft, 450 KCAS")
     s = res.summary
     assert s["completed"] and s["max_abs_bank_deg"] > 50.0
@@ -183,7 +183,7 @@ def test_identified_at_the_initial_condition():
 def test_flightgear_output_directive(tmp_path):
     """--flightgear writes JSBSim's FLIGHTGEAR output directive and the flight runs with output on (UDP to a
     port nobody listens on is harmless)."""
-    host = flight.prepare(load_scenario("climb").with_duration(1.0))
+    host = wiring.prepare(load_scenario("climb").with_duration(1.0))
     path = host.fdm.stream_flightgear(port=55991, rate_hz=30.0)
     assert 'type="FLIGHTGEAR"' in path.read_text() and 'port="55991"' in path.read_text()
     assert flight.fly(host).completed
@@ -193,9 +193,9 @@ def test_controller_every_two_fdm_steps():
     """The law at 120 Hz over JSBSim at 240 Hz (controller_every = 2) flies turn90 to the same figures
     (measured: gamma_dev 0.0010 deg, 0.04 ft); at 60 Hz over 120 Hz the law diverges (zero-g stop)."""
     base = load_scenario("turn90")
-    fine = flight.fly_plan(replace(base, dt_s=1.0 / 240.0, controller_every=2))[0].summary
+    fine = wiring.fly_plan(replace(base, dt_s=1.0 / 240.0, controller_every=2))[0].summary
     assert fine["completed"] and fine["controller_dt_s"] == pytest.approx(1.0 / 120.0)
     assert fine["fdm_steps"] == 12001 and fine["steps"] == 6001
     assert fine["gamma_dev_deg"] <= 0.005 and fine["altitude_dev_ft"] <= 0.3
-    coarse = flight.fly_plan(replace(base, controller_every=2))[0]
+    coarse = wiring.fly_plan(replace(base, controller_every=2))[0]
     assert not coarse.completed

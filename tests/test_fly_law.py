@@ -1,4 +1,4 @@
-"""The host law (autopilot.laws.host_autopilot) as a pure function: Eq. 21/29/A4 reproduced with the extensions
+"""The host law (autopilot.laws.paper.six_dof) as a pure function: Eq. 21/29/A4 reproduced with the extensions
 off, trim folding (zero transient), anti-windup, autothrottle."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.laws import inner_loop, outer_loop, rudder
-from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
-from autopilot.laws.host_autopilot import (OUTPUT_NAMES, SNAPSHOT_NAMES, STATE_NAMES, HostAutopilot, HostConfig,
-                                           SurfaceLimits, TrimCommands)
-from autopilot.laws.inner_loop import QFeedback
+from autopilot.laws.paper import inner_loop, outer_loop, rudder
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
+from autopilot.laws.paper.six_dof import OUTPUT_NAMES, STATE_NAMES, HostAutopilot, HostConfig
+from autopilot.laws.paper.inner_loop import QFeedback
 from autopilot.paper_study import DEFAULT_DERIVATIVES
 from autopilot.models.derivatives import Derivatives
 

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from autopilot.errors import FlightStopped
-from autopilot.host import flight
+from autopilot.host import flight, wiring
 from autopilot.scenarios.flight_file import load_flight
 
 RUNS = Path(__file__).resolve().parents[1] / "runs"
@@ -11,7 +11,7 @@ RUNS = Path(__file__).resolve().parents[1] / "runs"
 
 def test_law_raising_flight_stopped_is_a_stop_with_the_log_kept():
     plan = load_flight(RUNS / "turn90.toml")
-    host = flight.prepare(plan)
+    host = wiring.prepare(plan)
     inner_step = host.law.step
     calls = {"n": 0}
 

@@ -10,7 +10,7 @@ import pytest
 
 from autopilot.conventions import G_FTPS2, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws import guidance as gd
+from autopilot.laws.common import guidance as gd
 
 
 def test_altitude_command_linear_then_limited():
@@ -86,14 +86,14 @@ def test_guided_flight_c172x_altitude_select_and_heading_select():
     Measured: altitude 4199.86-4199.93 ft over the last 5 s, bank peak 26.5 deg (the 5 deg/s selected ramp is
     below the 5.9 deg/s bank-limited rate), track 90.000 deg, gamma command at its 5 deg limit in the climb."""
     from autopilot.host import flight
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
     from autopilot.scenarios.flight_file import parse_flight
 
     plan = parse_flight({"aircraft": "c172x", "duration_s": 60.0,
                          "initial": {"altitude_ft": 4000.0, "speed_kcas": 100.0},
                          "command": [{"t_s": 2.0, "psi_deg": 90.0, "rate_deg_s": 5.0}]}, name="guided")
     alt, hdg = gd.AltitudeHold(4200.0), gd.HeadingSelect(30.0 * RAD_PER_DEG)
-    base = host_direct.factory()
+    base = wiring.factory()
 
     def factory(d, tc, limits, *rest):
         return gd.GuidedLaw(base(d, tc, limits, *rest), alt, hdg, h0_ft=4000.0, psi0_rad=tc.psi_rad)
@@ -113,7 +113,7 @@ def test_guidance_from_flight_file(tmp_path):
     """``[guidance]`` in a flight file: heading select makes a 90-deg step at 25 deg of bank at most; altitude hold
     keeps 4000 ft. Measured on c172p (direct law): bank peak 25.3 deg, altitude within 0.024 ft, track 90.000 deg."""
     from autopilot.host import flight
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
     from autopilot.scenarios.flight_file import load_flight, parse_flight
 
     p = tmp_path / "g.toml"
@@ -123,7 +123,7 @@ def test_guidance_from_flight_file(tmp_path):
     plan = load_flight(p)
     assert dict(plan.guidance) == {"altitude_hold": True, "heading_select": True, "bank_max_deg": 25}
     assert "guidance" in plan.as_dict()
-    res = flight.fly(host_direct.prepare(plan, inner_loop="auto"))
+    res = flight.fly(wiring.prepare(plan, inner_loop="auto"))
     assert res.completed, res.stop_reason
     log = res.log
     assert np.degrees(log.phi_rad.abs().max()) == pytest.approx(25.0, abs=1.0)
@@ -140,7 +140,7 @@ def test_guided_flight_scored_against_guidance_commands():
     file's: heading select on a step to 90 deg at 30 deg of bank (c172p, direct law). Scored against the flight
     file's ramp this flight read psi_dev 11.8 deg (c172p-turn90 with heading select: 20.8); against the guidance
     command it is 0.015 deg (gamma_dev 0.003 deg)."""
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
     from autopilot.host import flight
     from autopilot.scenarios.flight_file import parse_flight
 
@@ -148,7 +148,7 @@ def test_guided_flight_scored_against_guidance_commands():
                          "initial": {"altitude_ft": 4000.0, "speed_kcas": 100.0},
                          "command": [{"t_s": 2.0, "psi_deg": 90.0, "rate_deg_s": 5.945}],
                          "guidance": {"heading_select": True, "bank_max_deg": 30}}, name="guided-score")
-    res = flight.fly(host_direct.prepare(plan, inner_loop="auto"))
+    res = flight.fly(wiring.prepare(plan, inner_loop="auto"))
     assert res.completed, res.stop_reason
     log = res.log
     assert np.allclose(log.psi_ref_rad.iloc[0], log.psi_guidance_cmd_rad.iloc[0])

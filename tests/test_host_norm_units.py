@@ -1,5 +1,5 @@
 """Aircraft whose derivatives are per unit of normalized surface position (T38, ``control_unit = "cmd-norm"``) go
-through the one :func:`autopilot.host.flight.prepare` (host_direct.prepare asks for it with ``control_units``): the
+through the one :func:`autopilot.host.flight.prepare` (wiring.prepare asks for it with ``control_units``): the
 ``[guidance]`` table, surface limits from the channel (range in normalized units, rate from travel_time_s) and a
 single FDM load, like every other aircraft."""
 
@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import pytest
 
 from autopilot.errors import UserInputError
-from autopilot.host import flight
+from autopilot.host import flight, wiring
 
 T38_BASE = {"aircraft": "T38", "duration_s": 4.0, "initial": {"altitude_ft": 10000.0, "speed_kcas": 350.0}}
 
@@ -35,8 +35,8 @@ def test_t38_guidance_and_one_fdm(monkeypatch):
     """A T38 flight keeps its [guidance] table (the normalized-unit copy of prepare dropped it) and loads the FDM
     once (the copy loaded it again after the host refused the units)."""
     from autopilot.host import jsbsim_adapter
-    from autopilot.laws import host_direct
-    from autopilot.laws.guidance import GuidedLaw
+
+    from autopilot.laws.common.guidance import GuidedLaw
     from autopilot.scenarios.flight_file import parse_flight
 
     loads = []
@@ -50,7 +50,7 @@ def test_t38_guidance_and_one_fdm(monkeypatch):
     monkeypatch.setattr(flight, "FDM", Counting)
     monkeypatch.setattr(jsbsim_adapter, "FDM", Counting)
     plan = parse_flight({**T38_BASE, "guidance": {"altitude_hold": True}}, name="t38-guided")
-    host = host_direct.prepare(plan, inner_loop="auto")
+    host = wiring.prepare(plan, inner_loop="auto")
     assert len(loads) == 1
     assert isinstance(host.law, GuidedLaw)
     assert "normalized surface units" in host.derivatives_source
@@ -62,8 +62,8 @@ def test_t38_guidance_and_one_fdm(monkeypatch):
 
 @pytest.mark.jsbsim
 def test_host_law_still_refuses_normalized_units():
-    """flight.prepare with the default (rad) law refuses cmd-norm derivatives, naming the unit."""
+    """The paper's two-loop law (rad only) refuses cmd-norm derivatives, naming the unit."""
     from autopilot.scenarios.flight_file import parse_flight
 
     with pytest.raises(UserInputError, match="control_unit 'cmd-norm'"):
-        flight.prepare(parse_flight(T38_BASE, name="t38"))
+        wiring.prepare(parse_flight(T38_BASE, name="t38"), inner_loop="paper")

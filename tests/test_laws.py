@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from autopilot.errors import UserInputError
-from autopilot.laws import alternative_outer, inner_loop, outer_loop
-from autopilot.laws.autopilot import AutopilotConfig, PaperAutopilot, Snapshot
-from autopilot.laws.inner_loop import QFeedback
-from autopilot.laws.outer_loop import ChannelGains, OuterGains, ZeroGGuard
+from autopilot.laws.paper import alternative_outer, inner_loop, outer_loop
+from autopilot.laws.paper.two_loop import AutopilotConfig, PaperAutopilot
+from autopilot.laws.interface import Snapshot
+from autopilot.laws.paper.inner_loop import QFeedback
+from autopilot.laws.paper.outer_loop import ChannelGains, OuterGains, ZeroGGuard
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import RealAircraft
 from autopilot.simulation import RealPlant

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from autopilot import metrics
-from autopilot.laws.autopilot import AutopilotConfig, PaperAutopilot
+from autopilot.laws.paper.two_loop import AutopilotConfig, PaperAutopilot
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import DragModel, RealAircraft
 from autopilot.paper_study import Offsets, StudyConfig, run_figure

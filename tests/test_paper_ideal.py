@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from autopilot.errors import UserInputError
-from autopilot.laws.autopilot import AutopilotConfig, PaperAutopilot
+from autopilot.laws.paper.two_loop import AutopilotConfig, PaperAutopilot
 from autopilot.models.derivatives import Derivatives
 from autopilot.paper_study import finish
 from autopilot.scenarios.paper_profiles import figure_profile, zero_g_pushover
@@ -76,7 +76,7 @@ def test_ideal_plant_matches_the_symbolic_ideal_aircraft():
     """The float IdealPlant (typed by hand for speed) against Eq. 18 of autopilot.models.ideal_aircraft plus Eq. 17."""
     import sympy
 
-    from autopilot.laws.autopilot import ControlOutput
+    from autopilot.laws.paper.two_loop import ControlOutput
     from autopilot.models import ideal_aircraft as ia
 
     d = Derivatives.load(F16)
@@ -104,7 +104,7 @@ def test_ideal_plant_matches_the_symbolic_ideal_aircraft():
 def test_engine_zero_dynamics_of_the_inner_loop_is_the_q_mode():
     """The theory engine's zero dynamics of Eq. 18 at trim: stable, s^2 - Mbar_q s - Mbar_de Z_alpha / Z_de
     (17.87 rad/s, zeta 0.037 on the f16), the mode the q feedback damps."""
-    from autopilot.laws.inner_loop import internal_mode_damping, internal_mode_frequency
+    from autopilot.laws.paper.inner_loop import internal_mode_damping, internal_mode_frequency
     from autopilot.models import ideal_aircraft as ia
 
     c = Derivatives.load(F16).ideal(rudder="A4")

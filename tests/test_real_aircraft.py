@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from autopilot.errors import UserInputError
-from autopilot.laws import rudder
+from autopilot.laws.paper import rudder
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import STATE_NAMES, DragModel, RealAircraft
 from autopilot.paper_study import StudyConfig, run_figure

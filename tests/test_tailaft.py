@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.laws import direct_validation as dv
-from autopilot.laws.direct import DirectAutopilot
-from autopilot.laws.selection import UnstableInnerLoopWarning, build_autopilot, select_inner_loop
+from autopilot.simulation import direct_validation as dv
+from autopilot.laws.direct.law import DirectAutopilot
+from autopilot.host.selection import UnstableInnerLoopWarning, build_autopilot, select_inner_loop
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import RealAircraft
 from autopilot.paper_study import Offsets
@@ -45,12 +45,12 @@ def test_paper_inner_loop_on_c172p_warns_and_diverges():
     from autopilot.simulation.closed_loop import closed_loop_linearization
     from autopilot.simulation.plants import RealPlant
 
-    from autopilot.laws.autopilot import AutopilotConfig
+    from autopilot.laws.paper.two_loop import AutopilotConfig
 
     # (the paper's q feedback cannot even be designed there: its internal mode has no frequency)
     ap = build_autopilot(d, sel, config=AutopilotConfig(q_feedback=False))
     ev = closed_loop_linearization(RealPlant(RealAircraft(d)), ap)
-    from autopilot.laws.direct import rhp_zero
+    from autopilot.laws.direct.law import rhp_zero
 
     # the closed loop's worst eigenvalue is the zero the inversion cancels (+15.1 1/s)
     assert max(e.real for e in ev) == pytest.approx(rhp_zero(d.ideal()), rel=1e-4)
@@ -123,7 +123,7 @@ def test_speed_protection_bound_moves_to_the_sustainable_gamma():
     import math
 
     from autopilot.conventions import G_FTPS2, KT_TO_FPS
-    from autopilot.laws.speed_protection import SpeedProtection
+    from autopilot.laws.common.speed_protection import SpeedProtection
 
     sp = SpeedProtection()
     vt_ref, gamma = 675.0, math.radians(5.0)
@@ -147,7 +147,7 @@ def test_speed_protection_bound_moves_to_the_sustainable_gamma():
 
 def test_speed_protection_bad_setting_names_the_value():
     from autopilot.errors import UserInputError
-    from autopilot.laws.speed_protection import SpeedProtection
+    from autopilot.laws.common.speed_protection import SpeedProtection
 
     with pytest.raises(UserInputError, match=r"tau_s = -1\.0: must be > 0"):
         SpeedProtection(tau_s=-1.0)

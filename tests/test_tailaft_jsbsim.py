@@ -12,8 +12,9 @@ import pytest
 
 from autopilot import metrics
 from autopilot.host import flight
-from autopilot.laws.host_direct import HostDirectAutopilot, prepare, selecting_factory
-from autopilot.laws.selection import UnstableInnerLoopWarning
+from autopilot.host.wiring import prepare, selecting_factory
+from autopilot.laws.direct.six_dof import HostDirectAutopilot
+from autopilot.host.selection import UnstableInnerLoopWarning
 from autopilot.scenarios.flight_file import RUNS_DIR, load_flight
 
 TAIL_AFT = ("c172p", "737", "T38")
@@ -95,7 +96,7 @@ def test_speed_protection_737_steep_climb():
     """A 7-deg climb at 20000 ft / 300 KCAS needs more than full throttle: with the protection the command is
     limited (logged) and the true airspeed settles 3 kt low; without it the 737 loses 78 kt in two minutes."""
     from autopilot.conventions import KT_TO_FPS
-    from autopilot.laws.host_direct import DirectHostConfig
+    from autopilot.laws.direct.six_dof import DirectHostConfig
 
     plan = _plan("737", 20000, 300, [{"t_s": 5, "gamma_deg": 7, "rate_deg_s": 0.5}], 120, "climb7")
     res = flight.fly(prepare(plan))
@@ -107,7 +108,7 @@ def test_speed_protection_737_steep_climb():
     assert (vt0 - L.vt_fps.min()) / KT_TO_FPS < 8.0                       # measured 6.9 kt (transient)
     assert (vt0 - L.vt_fps.iloc[-1]) / KT_TO_FPS == pytest.approx(3.0, abs=0.3)   # settles at the margin
     assert math.degrees(L.gamma_cmd_limited_rad.iloc[-1]) < 5.0          # what the excess thrust allows (4.4 deg)
-    off = flight.fly(prepare(plan, DirectHostConfig(speed_protection=None)))
+    off = flight.fly(prepare(plan, direct_config=DirectHostConfig(speed_protection=None)))
     assert (vt0 - off.log.vt_fps.iloc[-1]) / KT_TO_FPS > 50.0             # measured 78 kt
 
 
@@ -117,14 +118,14 @@ def test_gain_scheduling_737_climb_through_5000_ft_then_turn():
     import numpy as np
 
     from autopilot.identification.identify import identify
-    from autopilot.laws.host_direct import DirectHostConfig
+    from autopilot.laws.direct.six_dof import DirectHostConfig
 
     grid = ((20000.0, 300.0), (22500.0, 288.3), (25000.0, 277.9))
     pts = tuple((h, identify("737", h, v).derivatives) for h, v in grid)
     t_turn = 168
     cmds = [{"t_s": 5, "gamma_deg": 3, "rate_deg_s": 0.5}, {"t_s": 148, "gamma_deg": 0, "rate_deg_s": 0.5},
             {"t_s": t_turn, "psi_deg": 90, "rate_deg_s": 1.58}]
-    res = flight.fly(prepare(_plan("737", 20000, 300, cmds, 250, "climb-turn"), DirectHostConfig(schedule=pts)))
+    res = flight.fly(prepare(_plan("737", 20000, 300, cmds, 250, "climb-turn"), direct_config=DirectHostConfig(schedule=pts)))
     assert res.completed, res.stop_reason
     L = res.log
     climb, turn = L[L.time_s < t_turn - 1], L[L.time_s >= t_turn - 1]

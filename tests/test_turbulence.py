@@ -21,8 +21,9 @@ import pytest
 from autopilot.campaign import flights as F
 from autopilot.campaign.perturbations import draw
 from autopilot.campaign.spec import load_campaign
-from autopilot.laws.host_autopilot import HostAutopilot, HostConfig, SurfaceLimits, TrimCommands
-from autopilot.laws.host_direct import DirectHostConfig, HostDirectAutopilot
+from autopilot.laws.paper.six_dof import HostAutopilot, HostConfig
+from autopilot.laws.interface import SurfaceLimits, TrimCommands
+from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
 from autopilot.models.derivatives import Derivatives
 
 ROOT = Path(__file__).resolve().parents[1]

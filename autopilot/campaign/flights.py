@@ -46,8 +46,8 @@ METRIC_KEYS: tuple[str, ...] = (
 
 def robust_environment(spec: CampaignSpec) -> bool:
     """True when the campaign flies in turbulence, wind or through noisy/delayed sensors: then the decoupling laws
-    fly their robust configurations (:meth:`~autopilot.laws.host_autopilot.HostConfig.robust`,
-    :meth:`~autopilot.laws.host_direct.DirectHostConfig.robust`), as a pilot engages an autopilot's turbulence
+    fly their robust configurations (:meth:`~autopilot.laws.paper.six_dof.HostConfig.robust`,
+    :meth:`~autopilot.laws.direct.six_dof.DirectHostConfig.robust`), as a pilot engages an autopilot's turbulence
     mode; calm air with perfect sensors keeps the default (precision) configuration."""
     p = spec.perturbations
     return (p.turbulence != "none" or p.wind_kt > 0 or p.sensor_delay_s > 0
@@ -56,19 +56,18 @@ def robust_environment(spec: CampaignSpec) -> bool:
 
 def base_factory(autopilot: str, robust: bool = False):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
-    two-loop law and the direct law (:func:`autopilot.laws.host_direct.selecting_factory`), in their robust
-    configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.classical`."""
-    if autopilot == "classical":
-        from autopilot.laws import classical
+    two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
+    configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
+    from autopilot.host import wiring
 
-        return classical.factory()
-    from autopilot.laws import host_direct
+    if autopilot == "classical":
+        return wiring.classical_factory()
 
     if not robust:
-        return host_direct.selecting_factory()
+        return wiring.selecting_factory()
     # the two-loop law's robust HostConfig comes in through prepare(config=...) (see fly_job), so a flight
     # file's own [autopilot] choices are applied on top of it
-    return host_direct.selecting_factory(config=host_direct.DirectHostConfig.robust())
+    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust())
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -202,7 +201,7 @@ def _nominal_derivatives(plan, fdm) -> str:
 def _host_config(plan, robust: bool):
     """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one."""
     from autopilot.host import flight
-    from autopilot.laws.host_autopilot import HostConfig
+    from autopilot.laws.paper.six_dof import HostConfig
 
     return flight.host_config(plan, base=HostConfig.robust() if robust else None)
 

@@ -7,7 +7,7 @@ nature; the law behind it stays pure. The host logs the true aircraft state, so 
 not the sensors. The unwrapped ground track gets the angle noise like the other angles; the altitude gets
 ``h_ft`` noise.
 
-Signal classes (snapshot order :data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES`): angles phi, alpha, beta,
+Signal classes (snapshot order :data:`autopilot.laws.paper.six_dof.SNAPSHOT_NAMES`): angles phi, alpha, beta,
 gamma, psi (``angles_deg``); rates p, q, r, alpha_dot, beta_dot (``rates_deg_s``); ``vt_fps``; ``h_ft``.
 """
 

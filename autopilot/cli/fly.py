@@ -37,7 +37,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
                    help="inner-loop representation: auto (zero-dynamics check of Eq. 21 at trim: the paper's loops "
                         "where stable, else the direct law), paper (Eq. 21 + Eq. 29, warns where unstable), direct "
-                        "(Z_de out of the inversion, autopilot.laws.direct)")
+                        "(Z_de out of the inversion, autopilot.laws.direct.law)")
     return p
 
 
@@ -68,9 +68,9 @@ def run(args: argparse.Namespace) -> int:
 
     resolve_config(plan.aircraft)  # unknown aircraft: one-line error with close names, before anything loads
     progress = None if args.quiet or plan.duration_s < 20.0 else flight.stderr_progress
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
 
-    host = host_direct.prepare(plan, inner_loop=args.inner_loop, report=lambda text: print(text, file=sys.stderr))
+    host = wiring.prepare(plan, inner_loop=args.inner_loop, report=lambda text: print(text, file=sys.stderr))
     if plan.flightgear:
         host.fdm.stream_flightgear(plan.flightgear_port, plan.flightgear_rate_hz)
     result = flight.fly(host, progress=progress)

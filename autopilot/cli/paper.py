@@ -11,8 +11,8 @@ import math
 from pathlib import Path
 
 from autopilot.errors import UserInputError
-from autopilot.laws.autopilot import OUTER_LOOPS, AutopilotConfig
-from autopilot.laws.rudder import RUDDER_LAWS
+from autopilot.laws.paper.two_loop import OUTER_LOOPS, AutopilotConfig
+from autopilot.laws.paper.rudder import RUDDER_LAWS
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import DragModel
 from autopilot.paper_study import (DEFAULT_DERIVATIVES, OFFSET_SIGNS, Offsets, StudyConfig, design_figures,

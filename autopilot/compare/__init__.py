@@ -4,9 +4,9 @@ aircraft's own JSBSim autopilot where it ships one.
 Rows (:data:`AUTOPILOTS`):
 
 * ``decoupling``: this package's law with the host's inner-loop selection
-  (:func:`autopilot.laws.host_direct.selecting_factory`: the paper's two loops where Eq. 21's zero dynamics are
+  (:func:`autopilot.host.wiring.selecting_factory`: the paper's two loops where Eq. 21's zero dynamics are
   stable, the direct law where they are not, e.g. the tail-aft c172 family);
-* ``classical``: :mod:`autopilot.laws.classical` (bank-to-heading, gamma PI with roll-to-pitch compensation, yaw
+* ``classical``: :mod:`autopilot.laws.baseline.classical` (bank-to-heading, gamma PI with roll-to-pitch compensation, yaw
   damper, the same autothrottle);
 * ``stock``: :mod:`autopilot.host.stock_autopilot` (JSBSim's own autopilot through ``ap/``; c172x only).
 
@@ -51,16 +51,16 @@ def _fly(plan, kind: str, variant: str | None, reference):
         host = stock_autopilot.prepare(plan, config=stock_autopilot.StockConfig(reference=reference)
                                        if reference else None, variant=variant)
     else:
+        from autopilot.host import wiring
+
         fdm = FDM(plan.aircraft, variant=variant, dt_s=plan.dt_s)
         if kind == "classical":
-            from autopilot.laws import classical
+            from autopilot.laws.baseline import classical
 
             cfg = classical.ClassicalConfig(reference=reference) if reference else classical.ClassicalConfig()
-            factory = classical.factory(cfg)
+            factory = wiring.classical_factory(cfg)
         else:
-            from autopilot.laws import host_direct
-
-            factory = host_direct.selecting_factory()
+            factory = wiring.selecting_factory()
         host = flight.prepare(plan, fdm=fdm, law_factory=factory)
     return flight.fly(host), host
 

@@ -15,7 +15,7 @@ its state. :func:`fly` runs the loop, per frame of ``dt_s``:
 A law is any object with ``state_names``, ``output_names`` (starting with ``elevator_cmd_rad, aileron_cmd_rad,
 rudder_cmd_rad, throttle_cmd_norm``; ``n_rad_s`` if it has the zero-g singularity), ``initial_state()`` and
 ``step(snapshot, state, gamma_cmd_rad, psi_cmd_rad) -> (outputs, state_dot)`` with the snapshot in the order of
-:data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES` (e.g. :class:`~autopilot.laws.host_autopilot.HostAutopilot`).
+:data:`autopilot.laws.paper.six_dof.SNAPSHOT_NAMES` (e.g. :class:`~autopilot.laws.paper.six_dof.HostAutopilot`).
 A law may also have ``property_outputs`` (output name -> property path): those outputs are written to those
 properties every frame, after the surface commands (the stock-autopilot driver sets ``ap/`` setpoints this way).
 
@@ -47,8 +47,9 @@ from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
 from autopilot.host.variants import MODELS_DIR
-from autopilot.laws.host_autopilot import HostAutopilot, HostConfig, SurfaceLimits, TrimCommands
-from autopilot.laws.outer_loop import ZeroGGuard
+from autopilot.laws.paper.six_dof import HostConfig
+from autopilot.laws.interface import SurfaceLimits, TrimCommands
+from autopilot.laws.paper.outer_loop import ZeroGGuard
 from autopilot.models.derivatives import Derivatives
 from autopilot.scenarios.flight_file import FlightPlan
 
@@ -160,8 +161,8 @@ def _limits(fdm: FDM, gains: dict[str, float], control_unit: str = "rad") -> tup
     return tuple(out)
 
 
-def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None,
-            law_factory: Callable[..., Any] | None = None, control_units: tuple[str, ...] = ("rad",)) -> Host:
+def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None, *,
+            law_factory: Callable[..., Any], control_units: tuple[str, ...] = ("rad",)) -> Host:
     """Load, get derivatives, trim and build the law for ``plan``.
 
     Parameters
@@ -171,12 +172,13 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
         Overrides the flight file's ``[autopilot]`` table.
     fdm : FDM, optional
         An already loaded aircraft to reuse (it is trimmed again).
-    law_factory : callable, optional
-        ``law_factory(derivatives, trim_commands, limits, config) -> law`` (default :class:`HostAutopilot`).
+    law_factory : callable
+        ``law_factory(derivatives, trim_commands, limits, config) -> law``; which law flies is chosen in one place,
+        :mod:`autopilot.host.wiring` (its ``prepare`` is what the CLI, compare and campaigns call).
     control_units : tuple of str
         Control-derivative units the law accepts (``Derivatives.meta["control_unit"]``): ``"rad"`` (default), or
         also ``"cmd-norm"`` for a law that works in normalized surface positions (the T38's aero model has no rad
-        deflection; :func:`autopilot.laws.host_direct.prepare`). The trim commands, the limits and the law's
+        deflection; :func:`autopilot.host.wiring.prepare`). The trim commands, the limits and the law's
         outputs are then normalized positions, converted by the same surface gains.
     """
     fdm = fdm or FDM(plan.aircraft, dt_s=plan.dt_s)
@@ -215,7 +217,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
     limits = _limits(fdm, gains, unit)
     cfg = config or host_config(plan)
-    law = with_guidance((law_factory or HostAutopilot)(d, tc, limits, cfg), plan, fdm, tc.psi_rad)
+    law = with_guidance(law_factory(d, tc, limits, cfg), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
         "position/terrain-elevation-asl-ft") else 0.0
     return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)
@@ -225,7 +227,7 @@ def with_guidance(law: Any, plan: FlightPlan, fdm: FDM, psi0_rad: float) -> Any:
     """``law`` behind the flight file's ``[guidance]`` (altitude hold/select, heading select), if it has one."""
     if not plan.guidance:
         return law
-    from autopilot.laws.guidance import GuidedLaw, from_table
+    from autopilot.laws.common.guidance import GuidedLaw, from_table
 
     alt, hdg = from_table(plan.guidance)
     return GuidedLaw(law, alt, hdg, h0_ft=float(fdm.get("position/h-sl-ft")), psi0_rad=psi0_rad)
@@ -458,17 +460,10 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     return s
 
 
-def fly_plan(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None,
-             progress: Callable[[float, float], None] | None = None) -> tuple[FlightResult, Host]:
-    """:func:`prepare` then :func:`fly`."""
-    host = prepare(plan, config, fdm)
-    return fly(host, progress), host
-
-
 def stderr_progress(t_s: float, duration_s: float) -> None:
     """The progress line of long flights (stderr, overwritten in place)."""
     print(f"\r  t = {t_s:6.1f} / {duration_s:g} s", end="", file=sys.stderr, flush=True)
 
 
-__all__ = ["Host", "FlightResult", "prepare", "fly", "fly_plan", "host_config", "log_columns", "SIGNAL_PATHS",
+__all__ = ["Host", "FlightResult", "prepare", "fly", "host_config", "log_columns", "SIGNAL_PATHS",
            "ZeroGGuard"]

@@ -10,7 +10,7 @@ pilot commands inside the stock FCS.
 :class:`StockAutopilotLaw` makes that autopilot fly a flight file on the host (:func:`autopilot.host.flight.fly`):
 
 * surfaces: the trim positions, held (the FCS adds the autopilot's outputs on top; the rudder is free of it);
-* throttle: the same autothrottle as the other laws (:mod:`autopilot.laws.autothrottle`; c172ap has no airspeed
+* throttle: the same autothrottle as the other laws (:mod:`autopilot.laws.common.autothrottle`; c172ap has no airspeed
   channel);
 * ``ap/heading_setpoint`` = the flight file's psi command in deg (0..360), ``ap/altitude_setpoint`` = the altitude
   the gamma command gives, ``h0 + integral(V sin(gamma_c))``, minus the terrain elevation; both written each frame
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
-from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 
 STOCK_AUTOPILOTS: dict[str, dict[str, str]] = {
     "c172x": {"heading_hold": "ap/heading_hold", "heading_setpoint_deg": "ap/heading_setpoint",

@@ -27,8 +27,8 @@ A flight file (``runs/*.toml``)::
     gamma_deg = 3
     rate_deg_s = 0.5
 
-    [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.host_autopilot
-    rudder = "yaw-moment"          # RUDDER_FORMS of autopilot.laws.host_autopilot
+    [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.paper.six_dof
+    rudder = "yaw-moment"          # RUDDER_FORMS of autopilot.laws.paper.six_dof
     integral = true
     rates = "kinematic"            # RATE_SOURCES; alpha_dot = "blend" (ALPHA_DOT_SOURCES)
     q_feedback = true
@@ -42,7 +42,7 @@ A flight file (``runs/*.toml``)::
     alpha_max_deg = 25
     min_altitude_agl_ft = 50
 
-    [guidance]                    # optional modes on top of gamma/psi (autopilot.laws.guidance)
+    [guidance]                    # optional modes on top of gamma/psi (autopilot.laws.common.guidance)
     altitude_hold = true          # gamma command from the altitude error (or altitude_ft = 4500: select)
     gamma_max_deg = 5
     heading_select = true         # the psi commands become the selected track, ramped at the bank limit
@@ -73,7 +73,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.host_autopilot import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
+from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
 RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
@@ -294,7 +294,7 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
         cmds.append(Command(t_s=t, rate_deg_s=rate, psi_deg=psi, gamma_deg=gam))
     guid = dict(data.get("guidance", {}))
     if guid:
-        from autopilot.laws.guidance import from_table
+        from autopilot.laws.common.guidance import from_table
 
         from_table(guid, f"{where} [guidance]")  # validates
     ap = dict(data.get("autopilot", {}))

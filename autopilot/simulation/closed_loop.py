@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from autopilot.errors import FlightStopped, UserInputError
-from autopilot.laws.autopilot import ControlOutput, PaperAutopilot
+from autopilot.laws.paper.two_loop import ControlOutput, PaperAutopilot
 from autopilot.scenarios.paper_profiles import Profile
 
 DEFAULT_DT_S: float = 1.0 / 120.0

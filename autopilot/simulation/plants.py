@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 
-from autopilot.laws.autopilot import ControlOutput, Snapshot
+from autopilot.laws.paper.two_loop import ControlOutput
+
+from autopilot.laws.interface import Snapshot
 from autopilot.models.derivatives import IdealConstants
 from autopilot.models.real_aircraft import RealAircraft
 

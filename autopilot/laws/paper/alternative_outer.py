@@ -24,7 +24,7 @@ import numpy as np
 
 from autopilot.errors import UserInputError
 from autopilot.models.derivatives import IdealConstants
-from autopilot.laws.outer_loop import OuterFn
+from autopilot.laws.paper.outer_loop import OuterFn
 
 DEFAULT_ALT_POLES: tuple[tuple[complex, ...], tuple[complex, ...]] = (
     (complex(-1.5, 1.0), complex(-1.5, -1.0)), (complex(-1.5, 1.0), complex(-1.5, -1.0)))

@@ -18,10 +18,10 @@ This is the structure of the ArduPlane and PX4 fixed-wing controllers, tuned onc
   (the elevator trim starts in the integrator; ``M_de`` in the A1d form ``q_dot = ... + M_de de``, negative).
 * **Yaw damper**: ``dr = dr_trim - k_r r_hp / N_dr`` with ``r_hp`` the yaw rate through a washout of ``tau_wo``
   (so a steady turn's yaw rate is not opposed).
-* **Autothrottle**: :mod:`autopilot.laws.autothrottle` (PI on true airspeed), as the decoupling law.
+* **Autothrottle**: :mod:`autopilot.laws.common.autothrottle` (PI on true airspeed), as the decoupling law.
 * **Limits**: surfaces clipped to their throws; the integrators stop while a surface is saturated.
 
-The snapshot is :data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES`; the law is pure (state in, state rate out).
+The snapshot is :data:`autopilot.laws.paper.six_dof.SNAPSHOT_NAMES`; the law is pure (state in, state rate out).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 from autopilot.conventions import RAD_PER_DEG, wrap_pi
 from autopilot.errors import UserInputError
-from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.models.derivatives import Derivatives
 
 STATE_NAMES: tuple[str, ...] = (
@@ -103,8 +103,8 @@ class ClassicalAutopilot:
     ----------
     nominal : Derivatives
         Identified derivatives at the initial condition (uses L_p, L_da, M_de, N_dr, V0).
-    trim : autopilot.laws.host_autopilot.TrimCommands
-    limits : tuple of autopilot.laws.host_autopilot.SurfaceLimits
+    trim : autopilot.laws.paper.six_dof.TrimCommands
+    limits : tuple of autopilot.laws.paper.six_dof.SurfaceLimits
     config : ClassicalConfig
     """
 
@@ -188,12 +188,3 @@ class ClassicalAutopilot:
         out = (de, da, dr, thr, phi_c, q_c, rtp, sat)
         xd = (de_dot, ig_dot, iphi_dot, psi_c_dot, r_hp / g.washout_s, thr_dot)
         return out, xd
-
-
-def factory(config: ClassicalConfig | None = None):
-    """A ``law_factory`` for :func:`autopilot.host.flight.prepare` (the host's own config argument is ignored)."""
-
-    def make(nominal, trim, limits, *_host_args):
-        return ClassicalAutopilot(nominal, trim, limits, config)
-
-    return make

@@ -3,10 +3,10 @@
 Two representations of the ideal aircraft are available to the engine:
 
 * ``"paper"``: Eq. 18 (states q_w, q, p, phi, delta_e; inputs de_dot, delta_a; y = [q_w, phi]), d = (0, 1), inverted
-  by Eq. 21, with the outer loop Eq. 29 on top (:class:`~autopilot.laws.autopilot.PaperAutopilot`). It leaves two
+  by Eq. 21, with the outer loop Eq. 29 on top (:class:`~autopilot.laws.paper.two_loop.PaperAutopilot`). It leaves two
   internal states (q, delta_e) whose zero dynamics are the zeros of the elevator -> q_w map.
 * ``"direct"``: :func:`~autopilot.models.ideal_aircraft.direct_system` (Z_de out of the inversion), d = (2, 2),
-  no zero dynamics (:class:`~autopilot.laws.direct.DirectAutopilot`).
+  no zero dynamics (:class:`~autopilot.laws.direct.law.DirectAutopilot`).
 
 :func:`select_inner_loop` computes the zero dynamics of Eq. 18 at the trim point with the engine
 (:func:`autopilot.theory.zero_dynamics.zero_dynamics`) and, with ``requested="auto"``, keeps the paper's
@@ -95,12 +95,12 @@ def select_inner_loop(derivs: Derivatives, requested: str = "auto", warn: bool =
 
 
 def build_autopilot(derivs: Derivatives, selection: Selection, **kwargs):
-    """The law object for ``selection``: :class:`~autopilot.laws.direct.DirectAutopilot` or
-    :class:`~autopilot.laws.autopilot.PaperAutopilot` (``kwargs`` go to its constructor)."""
+    """The law object for ``selection``: :class:`~autopilot.laws.direct.law.DirectAutopilot` or
+    :class:`~autopilot.laws.paper.two_loop.PaperAutopilot` (``kwargs`` go to its constructor)."""
     if selection.representation == "direct":
-        from autopilot.laws.direct import DirectAutopilot
+        from autopilot.laws.direct.law import DirectAutopilot
 
         return DirectAutopilot(derivs, **kwargs)
-    from autopilot.laws.autopilot import PaperAutopilot
+    from autopilot.laws.paper.two_loop import PaperAutopilot
 
     return PaperAutopilot(derivs, **kwargs)

@@ -10,12 +10,12 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
 
 * **Rudder**: ``yaw-moment`` (default): Eq. 14 on y = beta with the rudder acting through its *yawing moment*
   (relative degree 1: ``beta_ddot`` from A1a and A1e with ``p_dot = w2``), placing ``beta_ddot + k1 beta_dot +
-  k0 beta = 0`` at ``omega_beta``, ``zeta_beta``; or, from :mod:`autopilot.laws.rudder`, ``beta-hold`` (Eq. 14 on
+  k0 beta = 0`` at ``omega_beta``, ``zeta_beta``; or, from :mod:`autopilot.laws.paper.rudder`, ``beta-hold`` (Eq. 14 on
   beta through the side force Y_dr, relative degree 0) and ``A4`` as printed. On the f16 Y_dr is small (0.027 1/s),
   so the side-force forms need 37 rad of rudder per rad/s of yaw rate and run into the rudder's rate limit.
 * **Inner loop** Eq. 21: ``de_dot = [Z_alpha (q - q_w) + (g/V0) p sin(phi) - w1i] / Z_de`` into the elevator
   integrator, ``da = -(Lbar_p p + Lbar_phi sin(phi) - w2i) / Lbar_da``; elevator = integrator + ``k_q q`` (the
-  paper's q feedback, :class:`~autopilot.laws.inner_loop.QFeedback`). Model following (``inner_tracking_1_s``):
+  paper's q feedback, :class:`~autopilot.laws.paper.inner_loop.QFeedback`). Model following (``inner_tracking_1_s``):
   the controller integrates the Eq. 22 targets ``q_w_ref`` (from w1) and ``p_ref`` (from w2) and feeds
   ``w1i = w1 + k (q_w_ref - q_w)``, ``w2i = w2 + k (p_ref - p)``; zero on the ideal model.
 * **alpha_dot** (hence ``q_w = q - alpha_dot``): from A1b (``q - Z_alpha (alpha - alpha_trim) + Z_de (de - de_trim)
@@ -32,13 +32,13 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
   is Eq. 17; the ``blend`` variants add a first-order complementary filter against the measured angles
   (``rate = model + (y - z)/tau``, ``z_dot = rate``; no differencing of sampled angles). ``gamma_ddot``,
   ``psi_ddot`` from Eq. 30.
-* **Zero-g guard** (:class:`~autopilot.laws.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
+* **Zero-g guard** (:class:`~autopilot.laws.paper.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
 * **Limits and anti-windup**: surfaces clipped to their throws; the elevator integrator stops when the elevator is
   at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator stops and the
   q_w target is pulled back to the measured q_w while the elevator is at a throw, the p target to the measured p
   while the aileron is; the deviation integrators stop while any surface is saturated; the autothrottle integrator
   stops at 0 and 1.
-* **Autothrottle** (:mod:`autopilot.laws.autothrottle`): PI holding the trim true airspeed (the paper's constant V).
+* **Autothrottle** (:mod:`autopilot.laws.common.autothrottle`): PI holding the trim true airspeed (the paper's constant V).
 * **Trim folding**: :meth:`initial_state` puts the trim elevator into the elevator integrator and the trim
   throttle into the autothrottle integrator; aileron and rudder trim are constant offsets. At trim the law
   returns the trim commands exactly, so the host starts with no transient.
@@ -53,19 +53,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from autopilot.errors import UserInputError
-from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
-from autopilot.laws.inner_loop import QFeedback
-from autopilot.laws.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard
-from autopilot.laws.rudder import RudderCoefficients
+from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.paper.inner_loop import QFeedback
+from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard
+from autopilot.laws.paper.rudder import RudderCoefficients
 from autopilot.models.derivatives import Derivatives
 
 _sin, _cos, _PI, _TWO_PI = math.sin, math.cos, math.pi, 2.0 * math.pi
-
-SNAPSHOT_NAMES: tuple[str, ...] = (
-    "phi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad", "beta_dot_rad_s",
-    "gamma_rad", "psi_rad", "vt_fps", "h_ft",
-)
-"""Order of the snapshot tuple. ``psi_rad`` is the ground track, *unwrapped* by the host (continuous)."""
 
 STATE_NAMES: tuple[str, ...] = (
     "elevator_int_rad", "w1_rad_s2", "gamma_filt_rad", "psi_filt_rad",
@@ -92,33 +87,6 @@ RATE_SOURCES: tuple[str, ...] = ("blend", "model", "kinematic", "kinematic-blend
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("blend", "measured")
 
 
-@dataclass(frozen=True)
-class SurfaceLimits:
-    """Throws (rad of deflection) and actuator rate (rad/s) of one surface."""
-
-    min_rad: float
-    max_rad: float
-    rate_rad_s: float = math.inf
-
-    def __post_init__(self):
-        if not self.min_rad < self.max_rad or self.rate_rad_s <= 0:
-            raise UserInputError(f"surface limits {self} need min_rad < max_rad and rate_rad_s > 0")
-
-
-@dataclass(frozen=True)
-class TrimCommands:
-    """What the law must output at t = 0 to start in trim: total surface positions (rad) and throttle (0..1)."""
-
-    elevator_rad: float = 0.0
-    aileron_rad: float = 0.0
-    rudder_rad: float = 0.0
-    throttle_norm: float = 0.0
-    vt_fps: float = 0.0
-    gamma_rad: float = 0.0
-    psi_rad: float = 0.0
-    alpha_rad: float = 0.0
-
-
 def _poly_gains(poles: Sequence[complex]) -> tuple[float, ...]:
     """Coefficients ``(k_{n-1}, ..., k_0)`` of the monic polynomial with the given (stable, conjugate) roots."""
     poles = list(poles)
@@ -137,7 +105,7 @@ class HostConfig:
     Parameters
     ----------
     gamma_poles, psi_poles : tuple of complex
-        Eq. 31 reference poles, rad/s (default :data:`~autopilot.laws.outer_loop.DEFAULT_POLES`).
+        Eq. 31 reference poles, rad/s (default :data:`~autopilot.laws.paper.outer_loop.DEFAULT_POLES`).
     integral : bool
         Integral action on the deviation from the Eq. 31 reference (outer loop).
     gamma_integral_pole_rad_s, psi_integral_pole_rad_s : float

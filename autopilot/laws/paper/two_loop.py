@@ -17,33 +17,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from autopilot.errors import FlightStopped, UserInputError
-from autopilot.laws import alternative_outer, inner_loop, outer_loop, rudder
-from autopilot.laws.alternative_outer import AltGains
-from autopilot.laws.inner_loop import QFeedback
-from autopilot.laws.outer_loop import OuterGains, ZeroGGuard
+from autopilot.laws.paper import alternative_outer, inner_loop, outer_loop, rudder
+from autopilot.laws.paper.alternative_outer import AltGains
+from autopilot.laws.paper.inner_loop import QFeedback
+from autopilot.laws.paper.outer_loop import OuterGains, ZeroGGuard
+from autopilot.laws.interface import SingularityReached, Snapshot
 from autopilot.models.derivatives import Derivatives, IdealConstants
 
 OUTER_LOOPS: tuple[str, ...] = ("eq29", "alternative")
 NO_SIDE_FORCE = ("the paper's design needs rudder side force (Eq. A4/A6 divide by Y_dr), but this derivative set "
                  "has Y_dr = 0; allowed: a set with Y_dr != 0, e.g. jsbsim_models/f16/derivatives.toml")
-
-
-class SingularityReached(FlightStopped):
-    """``|q_w + (g/V0) cos(phi)|`` fell below the tolerance: Eq. 29 would divide by (nearly) zero."""
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """What the law measures, radians and seconds. ``q_w_rad_s = q - alpha_dot`` (Eq. A3a)."""
-
-    q_w_rad_s: float
-    q_rad_s: float
-    p_rad_s: float
-    r_rad_s: float
-    phi_rad: float
-    beta_rad: float
-    gamma_rad: float
-    psi_rad: float
 
 
 @dataclass(frozen=True)
@@ -76,7 +59,7 @@ class AutopilotConfig:
         Add ``k_q q`` to the elevator (the paper's Fig. 3 uses it); ``k_q`` gives the internal q/delta_e mode the
         damping ratio ``q_feedback_zeta`` on the ideal model (:meth:`QFeedback.for_damping`).
     rudder : {"beta-hold", "A4", "none"}
-        Rudder law (:mod:`autopilot.laws.rudder`); ``"none"`` holds the rudder at trim.
+        Rudder law (:mod:`autopilot.laws.paper.rudder`); ``"none"`` holds the rudder at trim.
     k_beta_1_s : float
         Sideslip decay rate of the beta-hold rudder, 1/s.
     outer : {"eq29", "alternative"}

@@ -1,4 +1,4 @@
-"""5-DOF validation of :class:`~autopilot.laws.direct.DirectAutopilot`: a sampled-data loop like the JSBSim host's.
+"""5-DOF validation of :class:`~autopilot.laws.direct.law.DirectAutopilot`: a sampled-data loop like the JSBSim host's.
 
 The plant is the paper's real aircraft (Eqs. A1-A3, :class:`~autopilot.models.real_aircraft.RealAircraft`) on the
 identified derivatives of an aircraft; the law runs once per frame (default 1/120 s, JSBSim's rate) and its surfaces
@@ -28,8 +28,8 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, RAD_PER_DEG
 from autopilot.errors import FlightStopped
-from autopilot.laws.autopilot import Snapshot
-from autopilot.laws.direct import DirectAutopilot
+from autopilot.laws.interface import Snapshot
+from autopilot.laws.direct.law import DirectAutopilot
 from autopilot.models.real_aircraft import RealAircraft
 from autopilot.scenarios.paper_profiles import Profile, Ramp, figure_profile
 

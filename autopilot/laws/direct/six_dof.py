@@ -1,17 +1,15 @@
-"""The direct law (:mod:`autopilot.laws.direct`) in the JSBSim host's law interface (:mod:`autopilot.host.flight`).
+"""The direct law (:mod:`autopilot.laws.direct.law`) in the JSBSim host's law interface (:mod:`autopilot.host.flight`).
 
-Glue only: the snapshot tuple of :data:`autopilot.laws.host_autopilot.SNAPSHOT_NAMES` is mapped onto a
-:class:`~autopilot.laws.autopilot.Snapshot` (``q_w = q - alpha_dot`` with JSBSim's measured
-``aero/alphadot-rad_sec``), :class:`~autopilot.laws.direct.DirectAutopilot` computes the surface perturbations, and
+Glue only: the snapshot tuple of :data:`autopilot.laws.paper.six_dof.SNAPSHOT_NAMES` is mapped onto a
+:class:`~autopilot.laws.paper.two_loop.Snapshot` (``q_w = q - alpha_dot`` with JSBSim's measured
+``aero/alphadot-rad_sec``), :class:`~autopilot.laws.direct.law.DirectAutopilot` computes the surface perturbations, and
 this wrapper adds the trim surfaces, the throws (with the integrators frozen while a surface is saturated: anti-windup),
-the teammates' autothrottle (PI on true airspeed, :mod:`autopilot.laws.autothrottle`) and the speed protection
-(:mod:`autopilot.laws.speed_protection`: at full throttle the gamma command is limited to what the excess thrust
+the teammates' autothrottle (PI on true airspeed, :mod:`autopilot.laws.common.autothrottle`) and the speed protection
+(:mod:`autopilot.laws.common.speed_protection`: at full throttle the gamma command is limited to what the excess thrust
 sustains; the limited command and the flag are logged as ``gamma_cmd_limited_rad``, ``speed_limit_active``).
 Pure like the law.
 
-Use as the host's ``law_factory`` (:func:`factory`), or through :func:`make_law`, which runs the inner-loop
-selection (:mod:`autopilot.laws.selection`) and falls back to the host's own two-loop law where the paper's inner
-loop is stable (f16) unless the direct law is asked for.
+The host builds it through :mod:`autopilot.host.wiring` (the one place that chooses which law flies).
 """
 
 from __future__ import annotations
@@ -22,12 +20,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS
-from autopilot.laws.autopilot import Snapshot
-from autopilot.laws.autothrottle import Autothrottle, AutothrottleGains
-from autopilot.laws.direct import STATE_NAMES as DIRECT_STATES
-from autopilot.laws.direct import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
-from autopilot.laws.sideslip_rudder import choose_rudder
-from autopilot.laws.speed_protection import SpeedProtection
+from autopilot.laws.interface import Snapshot
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
+from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
+from autopilot.laws.direct.sideslip_rudder import choose_rudder
+from autopilot.laws.common.speed_protection import SpeedProtection
 from autopilot.models.derivatives import Derivatives
 
 OUTPUT_NAMES: tuple[str, ...] = (
@@ -98,8 +96,8 @@ class HostDirectAutopilot:
     Parameters
     ----------
     nominal : Derivatives
-    trim : autopilot.laws.host_autopilot.TrimCommands
-    limits : tuple of autopilot.laws.host_autopilot.SurfaceLimits
+    trim : autopilot.laws.paper.six_dof.TrimCommands
+    limits : tuple of autopilot.laws.paper.six_dof.SurfaceLimits
         Elevator, aileron, rudder throws (rad).
     config : DirectHostConfig
     """
@@ -254,7 +252,7 @@ class HostDirectAutopilot:
             (dr,) = rud_fn(beta, p, r, phi, da, rud_k * bz)
             bz_dot = -beta
         elif form == 2:
-            from autopilot.laws import rudder as paper_rudder
+            from autopilot.laws.paper import rudder as paper_rudder
 
             dr, bz_dot = paper_rudder.rudder_beta_hold(rud_fn, 5.0, beta, p, r, phi), 0.0
         else:
@@ -336,60 +334,3 @@ class HostDirectAutopilot:
         outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else out.n_rad_s, sat, out.gamma_ref_rad, out.psi_ref_rad,
                    gc, limited)
         return outputs, tuple(xd) + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
-
-
-def factory(config: DirectHostConfig | None = None):
-    """A ``law_factory`` for :func:`autopilot.host.flight.prepare` (its ``config`` argument is ignored)."""
-
-    def make(nominal, trim, limits, _host_config=None, *extra):
-        return HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
-
-    return make
-
-
-def prepare(plan, config: DirectHostConfig | None = None, fdm=None, inner_loop: str = "direct", report=None):
-    """:func:`autopilot.host.flight.prepare` with this law (``inner_loop="direct"``) or with the zero-dynamics
-    selection (``"auto"``, ``"paper"``: :func:`selecting_factory`); also for aircraft whose derivatives are per unit
-    of normalized surface position (T38, ``control_unit = "cmd-norm"``), where the law's outputs are normalized
-    positions and the host's surface gains (position norm per command norm) convert them the same way (the host's
-    ``control_units``)."""
-    from autopilot.host import flight
-
-    make = factory(config) if inner_loop == "direct" else selecting_factory(inner_loop, config, report)
-    return flight.prepare(plan, fdm=fdm, law_factory=make, control_units=("rad", "cmd-norm"))
-
-
-def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None):
-    """A ``law_factory`` that runs the zero-dynamics selection (:func:`autopilot.laws.selection.select_inner_loop`)
-    on the flight's derivatives: the direct law where Eq. 21's zero dynamics are unstable (or when asked for), the
-    host's two-loop law (:class:`~autopilot.laws.host_autopilot.HostAutopilot`) where they are stable (or when
-    asked for: with an :class:`~autopilot.laws.selection.UnstableInnerLoopWarning` before the flight on an unstable
-    airframe). ``report(text)`` (default: nothing) receives the one-line selection report; the law carries it as
-    ``law.selection``.
-    """
-    from autopilot.laws.selection import select_inner_loop
-
-    def make(nominal, trim, limits, host_config=None, *extra):
-        sel = select_inner_loop(nominal, inner_loop)
-        if sel.representation == "direct":
-            law = HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
-        else:
-            from dataclasses import replace as _replace
-
-            from autopilot.errors import UserInputError
-            from autopilot.laws.host_autopilot import HostAutopilot, HostConfig
-
-            hc = host_config or HostConfig()
-            try:
-                law = HostAutopilot(nominal, trim, limits, hc, *extra)
-            except UserInputError:
-                if not (sel.warning and hc.q_feedback):
-                    raise
-                # the paper's q feedback has no design where the internal mode is unstable: fly without it
-                law = HostAutopilot(nominal, trim, limits, _replace(hc, q_feedback=False), *extra)
-        law.selection = sel
-        if report is not None:
-            report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
-        return law
-
-    return make

@@ -18,7 +18,7 @@ the engine finds d = 1 (the rudder reaches beta through the yaw rate, the "r_w l
 -2.5, -2.5 +- 2.5j rad/s (above the roll-to-turn coupling of the outer loop, a decade below the frame rate).
 
 :func:`choose_rudder` keeps the paper's d = 0 form (Eq. A4 plus the beta-hold term of
-:func:`autopilot.laws.rudder.rudder_beta_hold`) where it is defined and well conditioned: Y_dr != 0, the weathercock
+:func:`autopilot.laws.paper.rudder.rudder_beta_hold`) where it is defined and well conditioned: Y_dr != 0, the weathercock
 stiffness left under A4 (``N_beta + N_dr Y_beta / Y_dr``) positive, and the side-force path at least as strong as the
 yaw path at the loop's bandwidth (``|Y_dr| omega >= |D|``). On the four project aircraft the yaw path wins by a
 factor 14 (c172p) to infinity (737, T38), and A4 would also leave the c172p and f16 with negative yaw stiffness.

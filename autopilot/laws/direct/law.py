@@ -23,7 +23,7 @@ The law is Eq. 14 derived by the engine, ``u = D^-1(x) [K Q(x) - f*(x) + Lambda 
   takes up what the model gets wrong (Z_de, the real rudder, inertia coupling, speed).
 
 Rates are measured (q_w = q - alpha_dot, p, q from the aircraft), not modelled. The rudder is
-:mod:`autopilot.laws.sideslip_rudder` (beta loop through N_dr with integral action) unless Eq. A4 is defined and
+:mod:`autopilot.laws.direct.sideslip_rudder` (beta loop through N_dr with integral action) unless Eq. A4 is defined and
 well conditioned.
 
 Pole choice (:meth:`DirectGains.for_aircraft`). The error poles set how hard the law fights the model error; their
@@ -48,9 +48,9 @@ import numpy as np
 
 from autopilot.conventions import wrap_pi
 from autopilot.errors import UserInputError
-from autopilot.laws.autopilot import SingularityReached, Snapshot
-from autopilot.laws.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
-from autopilot.laws.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
+from autopilot.laws.interface import SingularityReached, Snapshot
+from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
+from autopilot.laws.direct.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
 from autopilot.models.derivatives import Derivatives, IdealConstants
 from autopilot.theory.control_law import gains_from_poles
 
@@ -173,9 +173,9 @@ class DirectAutopilot:
     gains : DirectGains, optional
         Default :meth:`DirectGains.for_aircraft` from the nominal derivatives' RHP zero.
     rudder : {"auto", "yaw-moment", "beta-hold", "none"}
-        See :func:`autopilot.laws.sideslip_rudder.choose_rudder`.
+        See :func:`autopilot.laws.direct.sideslip_rudder.choose_rudder`.
     singular_tol_g : float
-        The law stops (:class:`~autopilot.laws.autopilot.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
+        The law stops (:class:`~autopilot.laws.paper.two_loop.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
     roll_accel_max_rad_s2 : float, optional
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
 
@@ -201,7 +201,7 @@ class DirectAutopilot:
         self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment" \
             else None
         if self.rudder_choice.form == "beta-hold":
-            from autopilot.laws import rudder as paper_rudder
+            from autopilot.laws.paper import rudder as paper_rudder
 
             self._beta_hold = paper_rudder.RudderCoefficients.from_derivatives(nominal)
 
@@ -252,7 +252,7 @@ class DirectAutopilot:
         if self._rudder is not None:
             dr, bz_dot = self._rudder.rudder(s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad, da, bz)
         elif self.rudder_choice.form == "beta-hold":
-            from autopilot.laws import rudder as paper_rudder
+            from autopilot.laws.paper import rudder as paper_rudder
 
             dr = paper_rudder.rudder_beta_hold(self._beta_hold, 5.0, s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad)
             bz_dot = 0.0
@@ -302,7 +302,7 @@ class Schedule:
     """
 
     def __init__(self, points: Sequence[tuple[float, Derivatives]], rudder_form: str, law_param_names: Sequence[str]):
-        from autopilot.laws import sideslip_rudder
+        from autopilot.laws.direct import sideslip_rudder
 
         pts = sorted((float(h), d) for h, d in points)
         if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
@@ -352,7 +352,7 @@ class ScheduledDirectAutopilot(DirectAutopilot):
         self.schedule = Schedule(points, self.rudder_choice.form, names)
         self._gV_index = names.index("g_over_V")
         if self.rudder_choice.form == "yaw-moment":
-            from autopilot.laws import sideslip_rudder
+            from autopilot.laws.direct import sideslip_rudder
 
             self._rfn, self._rk_int, self._rk0 = sideslip_rudder.parametric_fn(tuple(kwargs.get(
                 "rudder_poles", RUDDER_POLES)))

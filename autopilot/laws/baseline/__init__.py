@@ -1,0 +1,1 @@
+"""Baselines to compare against: the classical cascaded autopilot."""

@@ -1,0 +1,1 @@
+"""Pieces every law shares: autothrottle, speed protection, guidance (commands from a flight plan)."""

@@ -1,0 +1,75 @@
+"""The one interface every law in :mod:`autopilot.laws` shares with its host.
+
+A law is a pure function of a measured snapshot and its explicit controller state::
+
+    outputs, state_dot = law.step(snapshot, state, gamma_cmd_rad, psi_cmd_rad)
+
+* ``snapshot``: a float tuple in the order of :data:`SNAPSHOT_NAMES` (radians, seconds, feet where JSBSim speaks
+  them); the 5-DOF study uses the :class:`Snapshot` record instead.
+* ``state``: a float tuple in the order of ``law.state_names``; ``law.initial_state()`` gives it at trim.
+* ``outputs``: a tuple in the order of ``law.output_names``, whose first four entries are always the elevator,
+  aileron and rudder commands (rad of deflection, or normalized where the law's derivatives are per cmd-norm) and
+  the throttle (0..1); ``state_dot`` is the state's time derivative. Integrating it per frame is the host's job.
+
+What the host hands a law at construction: the identified :class:`~autopilot.models.derivatives.Derivatives`, the
+:class:`TrimCommands` (what the law must output at t = 0 to start in trim) and one :class:`SurfaceLimits` per
+surface (elevator, aileron, rudder). Tuples, not dataclasses, in the per-step call: it runs every 1/120 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.errors import FlightStopped, UserInputError
+
+SNAPSHOT_NAMES: tuple[str, ...] = (
+    "phi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "alpha_rad", "alpha_dot_rad_s", "beta_rad", "beta_dot_rad_s",
+    "gamma_rad", "psi_rad", "vt_fps", "h_ft",
+)
+"""Order of the snapshot tuple. ``psi_rad`` is the ground track, *unwrapped* by the host (continuous)."""
+
+
+@dataclass(frozen=True)
+class SurfaceLimits:
+    """Throws (rad of deflection) and actuator rate (rad/s) of one surface."""
+
+    min_rad: float
+    max_rad: float
+    rate_rad_s: float = math.inf
+
+    def __post_init__(self):
+        if not self.min_rad < self.max_rad or self.rate_rad_s <= 0:
+            raise UserInputError(f"surface limits {self} need min_rad < max_rad and rate_rad_s > 0")
+
+
+@dataclass(frozen=True)
+class TrimCommands:
+    """What the law must output at t = 0 to start in trim: total surface positions (rad) and throttle (0..1)."""
+
+    elevator_rad: float = 0.0
+    aileron_rad: float = 0.0
+    rudder_rad: float = 0.0
+    throttle_norm: float = 0.0
+    vt_fps: float = 0.0
+    gamma_rad: float = 0.0
+    psi_rad: float = 0.0
+    alpha_rad: float = 0.0
+
+
+class SingularityReached(FlightStopped):
+    """``|q_w + (g/V0) cos(phi)|`` fell below the tolerance: Eq. 29 would divide by (nearly) zero."""
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What the law measures, radians and seconds. ``q_w_rad_s = q - alpha_dot`` (Eq. A3a)."""
+
+    q_w_rad_s: float
+    q_rad_s: float
+    p_rad_s: float
+    r_rad_s: float
+    phi_rad: float
+    beta_rad: float
+    gamma_rad: float
+    psi_rad: float
