@@ -21,8 +21,10 @@ properties every frame, after the surface commands (the stock-autopilot driver s
 
 A flight stops early (``completed = False``, the reason in ``stop_reason``) on a non-finite signal, alpha above
 the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance (for longer than
-the law's ``config.zero_g_persist_s``, default 0: at once), or
-Ctrl-C; the log up to that moment is kept.
+the law's ``config.zero_g_persist_s``, default 0: at once), a loss of control found by
+:class:`~autopilot.host.monitor.LossOfControlMonitor` (attitude upset, bank or sideslip beyond what the commands
+need, gamma or track lost, a saturated channel; checked first), or Ctrl-C; the log up to that moment is kept. The
+summary's ``held`` says whether the commands were held within :data:`~autopilot.host.monitor.HELD_TOLERANCES`.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
+from autopilot.host.monitor import LossOfControlMonitor, held_verdict, reference_coefficients
 from autopilot.host.variants import MODELS_DIR
 from autopilot.laws.paper.six_dof import HostConfig
 from autopilot.laws.interface import SurfaceLimits, TrimCommands
@@ -324,6 +327,10 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     alpha_max = plan.alpha_max_deg * RAD_PER_DEG
     h_min = host.terrain_ft + plan.min_altitude_agl_ft
     two_pi, pi = 2.0 * math.pi, math.pi
+    # loss-of-control stops (attitude upset, sideslip, lost gamma/track, saturated channel): autopilot.host.monitor
+    monitor = LossOfControlMonitor(law, host.limits, dt, gcmd, pcmd, host.trim.vt_fps, dict(plan.guidance))
+    lost_control = monitor.check
+    snap = ()
     x = tuple(law.initial_state())
     euler = _euler(len(x))
     psi_raw_prev = r_psi()
@@ -374,6 +381,10 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             app_o(out)
             app_x(x)
             app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()))
+            lost = lost_control(k, snap, out)
+            if lost is not None:
+                reason = lost
+                break
             if not alpha < alpha_max:
                 reason = ("non-finite state" if alpha != alpha else
                           f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
@@ -409,7 +420,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
     except FlightStopped as exc:  # a law that refuses to go on (e.g. its own zero-g check): a stop, log kept
-        reason = exc.reason
+        reason = (monitor.attitude_reason(snap) if snap else None) or exc.reason  # rolled inverted: say so
     finally:
         if gc_was_enabled:
             gc.enable()
@@ -436,8 +447,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
 
 def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str) -> dict[str, Any]:
     """Eq. 31 references and altitude reference into ``log`` (in place), then the summary metrics."""
-    cfg = getattr(host.law, "config", None)
-    kg, kp = cfg.reference_coefficients() if cfg is not None else HostConfig().reference_coefficients()
+    kg, kp = reference_coefficients(host.law)
     if len(log):
         # the commands the law flies: a [guidance] law replaces the flight file's (its *_guidance_cmd_rad outputs)
         g_cmd = log.gamma_guidance_cmd_rad if "gamma_guidance_cmd_rad" in log.columns else log.gamma_cmd_rad
@@ -457,6 +467,7 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     s.update(metrics.flight_extras(log, host.trim.vt_fps / KT_TO_FPS) if len(log) else {})
     s = {"flight": host.plan.name, "aircraft": host.plan.aircraft, "variant": host.fdm.variant, **s}
     s["derivatives"] = host.derivatives_source
+    s.update(held_verdict(s))
     return s
 
 

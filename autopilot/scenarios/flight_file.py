@@ -56,8 +56,9 @@ A flight file (``runs/*.toml``)::
 Each ``[[command]]`` sets one channel (``psi_deg`` or ``gamma_deg``; both in one entry ramp both at the same rate).
 A new command starts from the channel's commanded value at ``t_s``, so overlapping ramps chain. Every key is
 checked (unknown key: the error names it and lists the allowed ones), and so are types and ranges; a command that
-asks for more than the envelope (|gamma| > 20 deg, a psi rate that needs more than 60 deg of bank, a gamma rate
-above 5 deg/s) is refused before anything flies.
+asks for more than the envelope (|gamma| > 20 deg; a flight path that needs a normal load factor outside
+0.5 .. 2 g, i.e. a psi rate needing more than 60 deg of bank, a push-over or a pull-up too fast for the airspeed,
+gamma and psi ramps that overlap taken together) is refused before anything flies.
 """
 
 from __future__ import annotations
@@ -81,9 +82,13 @@ RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
 
 DEFAULT_DT_S: float = 1.0 / 120.0
 GAMMA_MAX_DEG: float = 20.0
-GAMMA_RATE_MAX_DEG_S: float = 5.0
 BANK_MAX_DEG: float = 60.0
 PSI_RATE_MAX_DEG_S: float = 30.0
+LOAD_FACTOR_MAX_G: float = 1.0 / math.cos(math.radians(BANK_MAX_DEG))
+"""Most normal load factor a command may need (2 g: a level turn at 60 deg of bank, the bank limit)."""
+LOAD_FACTOR_MIN_G: float = 0.5
+"""Least normal load factor a command may need: a push-over unloads the wing, and the laws' det D is proportional
+to the load factor (singular at 0 g; the zero-g guard holds 0.25 g, the direct law stops below 0.1 g)."""
 
 _TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description": str, "dt_s": (int, float),
         "controller_every": int,
@@ -233,6 +238,66 @@ def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
     return poles
 
 
+def load_factor_g(gamma_rad: float, gamma_rate_rad_s: float, psi_rate_rad_s: float,
+                  vt_fps: float) -> tuple[float, float]:
+    """Normal load factor a flight path needs, ``(n cos(mu), n)`` in g (point mass in wind axes, bank mu):
+    ``V gamma_dot = g (n cos(mu) - cos(gamma))`` and ``V cos(gamma) psi_dot = g n sin(mu)``."""
+    n_vert = math.cos(gamma_rad) + vt_fps * gamma_rate_rad_s / G_FTPS2
+    n_lat = vt_fps * math.cos(gamma_rad) * psi_rate_rad_s / G_FTPS2
+    return n_vert, math.hypot(n_vert, n_lat)
+
+
+def check_load_factor(gamma0_deg: float, heading_deg: float, commands: tuple[Command, ...], vt_fps: float,
+                      kcas: float, where: str) -> None:
+    """Refuse commands whose flight path needs a normal load factor outside
+    [:data:`LOAD_FACTOR_MIN_G`, :data:`LOAD_FACTOR_MAX_G`] (:func:`load_factor_g` along the commanded ramps, with the
+    gamma and psi ramps that overlap taken together), naming the command and the rate that would be allowed.
+
+    ``vt_fps`` is a rough true airspeed of the initial condition (the commands do not change it)."""
+    if not commands:
+        return
+    gp = _profile(gamma0_deg, [(c.t_s, c.gamma_deg, c.rate_deg_s) for c in commands if c.gamma_deg is not None])
+    pp = _profile(heading_deg, [(c.t_s, c.psi_deg, c.rate_deg_s) for c in commands if c.psi_deg is not None])
+    times = sorted(set(gp.times_s) | set(pp.times_s))
+
+    def active(t: float, channel: str) -> int:
+        """1-based index of the command of ``channel`` that ramps at ``t`` (the latest one started by then)."""
+        idx = [i for i, c in enumerate(commands) if getattr(c, channel) is not None and c.t_s <= t + 1e-9]
+        return idx[-1] + 1 if idx else 0
+
+    for ta, tb in zip(times, times[1:]):
+        ga, gb = gp(ta), gp(tb)
+        g_rate = (gb - ga) / (tb - ta)
+        p_rate = (pp(tb) - pp(ta)) / (tb - ta)
+        for gam in ((ga, gb, 0.0) if ga * gb < 0 else (ga, gb)):
+            n_vert, n = load_factor_g(gam, g_rate, p_rate, vt_fps)
+            if n_vert >= LOAD_FACTOR_MIN_G and n <= LOAD_FACTOR_MAX_G:
+                continue
+            _, n_turn = load_factor_g(gam, 0.0, p_rate, vt_fps)
+            if n_turn > LOAD_FACTOR_MAX_G:  # the turn alone: the bank it needs
+                i = active(ta, "psi_deg")
+                bank = math.degrees(math.atan(vt_fps * abs(p_rate) / G_FTPS2))
+                top = G_FTPS2 * math.tan(BANK_MAX_DEG * RAD_PER_DEG) / vt_fps / RAD_PER_DEG
+                raise UserInputError(
+                    f"{where} [[command]] #{i}: rate_deg_s = {commands[i - 1].rate_deg_s:g} for psi_deg needs about "
+                    f"{bank:.0f} deg of bank ({n_turn:.2f} g) at {kcas:g} KCAS; allowed: (0, {top:.2f}] deg/s "
+                    f"({BANK_MAX_DEG:g} deg bank, {LOAD_FACTOR_MAX_G:.3g} g)")
+            i = active(ta, "gamma_deg")
+            c = commands[i - 1]
+            if n_vert < LOAD_FACTOR_MIN_G:
+                top = (math.cos(gam) - LOAD_FACTOR_MIN_G) * G_FTPS2 / vt_fps / RAD_PER_DEG
+                what = f"a load factor of {n_vert:.2f} g (push-over)"
+            else:
+                n_side = n * n - n_vert * n_vert
+                top = ((math.sqrt(max(0.0, LOAD_FACTOR_MAX_G ** 2 - n_side)) - math.cos(gam)) * G_FTPS2 / vt_fps
+                       / RAD_PER_DEG)
+                what = f"a load factor of {n:.2f} g (pull-up" + (" in the turn)" if p_rate else ")")
+            raise UserInputError(
+                f"{where} [[command]] #{i}: rate_deg_s = {c.rate_deg_s:g} for gamma_deg needs {what} at {kcas:g} "
+                f"KCAS, outside the envelope; allowed: a load factor in [{LOAD_FACTOR_MIN_G:g}, "
+                f"{LOAD_FACTOR_MAX_G:.3g}] g, here (0, {max(0.0, top):.2f}] deg/s")
+
+
 def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = "") -> FlightPlan:
     """Validate a flight-file mapping (parsed TOML) into a :class:`FlightPlan`.
 
@@ -282,16 +347,8 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
         rate = _range(w, "rate_deg_s", c["rate_deg_s"], 0.0, PSI_RATE_MAX_DEG_S, lo_open=True)
         psi = _range(w, "psi_deg", c["psi_deg"], -720.0, 1080.0) if "psi_deg" in c else None
         gam = _range(w, "gamma_deg", c["gamma_deg"], -GAMMA_MAX_DEG, GAMMA_MAX_DEG) if "gamma_deg" in c else None
-        if gam is not None and rate > GAMMA_RATE_MAX_DEG_S:
-            raise UserInputError(f"{w}: rate_deg_s = {rate:g} for gamma_deg is outside the envelope; allowed: "
-                                 f"(0, {GAMMA_RATE_MAX_DEG_S:g}] deg/s")
-        if psi is not None:
-            bank = math.degrees(math.atan(vt_fps * rate * RAD_PER_DEG / G_FTPS2))
-            if bank > BANK_MAX_DEG:
-                top = G_FTPS2 * math.tan(BANK_MAX_DEG * RAD_PER_DEG) / vt_fps / RAD_PER_DEG
-                raise UserInputError(f"{w}: rate_deg_s = {rate:g} for psi_deg needs about {bank:.0f} deg of bank "
-                                     f"at {kcas:g} KCAS; allowed: (0, {top:.2f}] deg/s ({BANK_MAX_DEG:g} deg bank)")
         cmds.append(Command(t_s=t, rate_deg_s=rate, psi_deg=psi, gamma_deg=gam))
+    check_load_factor(gamma0, heading, tuple(cmds), vt_fps, kcas, where)
     guid = dict(data.get("guidance", {}))
     if guid:
         from autopilot.laws.common.guidance import from_table

@@ -1,0 +1,246 @@
+"""Loss-of-control stops and the ``held`` verdict of a JSBSim flight (issue 10 item 6, issue 14).
+
+A flight that loses its commands must never read as completed. :class:`LossOfControlMonitor` is called once per
+controller frame by :func:`autopilot.host.flight.fly`, before the host's own stall / ground / zero-g checks, and
+returns a stop reason (a string) when the aircraft has departed, else ``None``:
+
+========================  =================================================================  =====================
+stop (reason starts with)  condition                                                          persistence
+========================  =================================================================  =====================
+``attitude upset``         ``|phi|`` above :attr:`phi_upset_rad` = clip(bank the commands     immediate (every
+                           need + 30 deg, 45 deg, 90 deg): a roll towards inverted; or        frame)
+                           ``|gamma|`` above 45 deg (commands are limited to 20 deg)
+``bank beyond command``    ``|phi|`` above the bank the commands need + 15 deg                 2 s
+``sideslip departure``     ``|beta|`` above 10 deg (every command asks for beta = 0)          1 s
+``lost gamma command``     ``|gamma - gamma_ref|`` above 3 deg (about its value at t = 0)      3 s
+``lost track command``     ``|psi - psi_ref|`` above 10 deg (about its value at t = 0)         5 s
+``<axis> saturated``       the pitch, roll or yaw command at its limit (the host drives each  3 s
+                           channel through one command; the FCS mixes it into every
+                           effector of that channel, so the command at its clip is every
+                           effector of the channel at its stop)
+========================  =================================================================  =====================
+
+``gamma_ref``/``psi_ref`` are the Eq. 31 responses of the flight file's commands with the law's own reference
+coefficients (the same references :func:`autopilot.host.flight.summarize_flight` scores against), computed once
+before the loop. Deviations are taken about their value at t = 0, so a flight restarted on a drifted track in wind
+is not "lost" by its drift angle. A flight under ``[guidance]`` (commands made in flight) gets no tracking stops;
+its ``held`` verdict covers it. The bank the commands need is ``atan(V psi_dot / g)`` at the trim airspeed for the
+largest psi rate of the commands (a guided flight: its ``bank_max_deg``). A tracking stop names the throttle when
+it has sat at a stop meanwhile (not enough thrust for the flight: the speed protection trades gamma for speed).
+
+The thresholds are loss-of-control limits, far outside what a flight that holds its commands shows (the figures in
+the README: gamma within 0.01 deg, beta within 0.05 deg, bank within 1 deg of the need; in moderate turbulence
+gamma within 1.7 deg). The sustained checks run every :attr:`check_every` frames (10 Hz), so the monitor costs
+about 0.2 us per frame.
+
+:func:`held_verdict` is the ``held`` key of ``summary.json``: completed, and the commands held within
+:data:`HELD_TOLERANCES` (max deviations from the Eq. 31 references and max sideslip).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from autopilot import metrics
+from autopilot.conventions import DEG_PER_RAD, G_FTPS2, RAD_PER_DEG
+
+HELD_TOLERANCES: dict[str, float] = {"gamma_dev_deg": 0.5, "psi_dev_deg": 1.0, "max_abs_beta_deg": 2.0}
+"""A completed flight *held* its commands when every one of these summary figures is at most its value: gamma and
+the ground track within 0.5 deg and 1 deg of their Eq. 31 references at every sample, sideslip within 2 deg."""
+
+UPSET_BANK_MARGIN_DEG: float = 30.0
+UPSET_BANK_MIN_DEG: float = 45.0
+UPSET_BANK_MAX_DEG: float = 90.0
+UPSET_GAMMA_DEG: float = 45.0
+BANK_MARGIN_DEG: float = 15.0
+BANK_PERSIST_S: float = 2.0
+BETA_MAX_DEG: float = 10.0
+BETA_PERSIST_S: float = 1.0
+GAMMA_DEV_MAX_DEG: float = 3.0
+GAMMA_PERSIST_S: float = 3.0
+PSI_DEV_MAX_DEG: float = 10.0
+PSI_PERSIST_S: float = 5.0
+SATURATION_PERSIST_S: float = 3.0
+CHECK_PERIOD_S: float = 0.1
+
+_AXES = ("elevator", "aileron", "rudder")
+_CHANNEL = {"elevator": "pitch", "aileron": "roll", "rudder": "yaw"}
+
+
+def reference_coefficients(law: Any) -> tuple[Sequence[float], Sequence[float]]:
+    """The Eq. 31 reference coefficients ``(gamma, psi)`` a flight of ``law`` is scored against."""
+    cfg = getattr(law, "config", None)
+    if cfg is not None and hasattr(cfg, "reference_coefficients"):
+        return cfg.reference_coefficients()
+    from autopilot.laws.paper.six_dof import HostConfig
+
+    return HostConfig().reference_coefficients()
+
+
+def bank_needed_rad(psi_cmd_rad: Sequence[float], dt_s: float, vt_fps: float, guidance: dict | None = None) -> float:
+    """Bank of a level coordinated turn at the largest ground-track rate of the commands, ``atan(V psi_dot / g)``."""
+    p = np.asarray(psi_cmd_rad, dtype=float)
+    rate = float(np.max(np.abs(np.diff(p)))) / dt_s if p.size > 1 else 0.0
+    phi = math.atan(vt_fps * rate / G_FTPS2)
+    if guidance and guidance.get("heading_select"):
+        phi = max(phi, float(guidance.get("bank_max_deg", 30.0)) * RAD_PER_DEG)
+    return phi
+
+
+class LossOfControlMonitor:
+    """Per-frame loss-of-control checks of one flight (see the module docstring for the table).
+
+    Parameters
+    ----------
+    law : the flight's law (its ``output_names``, ``config.reference_coefficients()``)
+    limits : the three :class:`~autopilot.laws.interface.SurfaceLimits` of the host, in the law's units
+    dt_s : controller frame, s
+    gamma_cmd_rad, psi_cmd_rad : the commands at every frame (the loop's own lists)
+    vt_fps : trim true airspeed
+    guidance : the flight file's ``[guidance]`` table (no tracking stops when it is not empty)
+    """
+
+    def __init__(self, law: Any, limits: Sequence[Any], dt_s: float, gamma_cmd_rad: Sequence[float],
+                 psi_cmd_rad: Sequence[float], vt_fps: float, guidance: dict | None = None):
+        self.dt_s = dt_s
+        self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
+        n = len(gamma_cmd_rad)
+        self.tracking = not guidance and n > 1
+        if self.tracking:
+            kg, kp = reference_coefficients(law)
+            t = np.arange(n) * dt_s
+            self.gamma_ref = metrics.reference_response(t, gamma_cmd_rad, kg, y0=float(gamma_cmd_rad[0])).tolist()
+            self.psi_ref = metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])).tolist()
+        self.phi_need_rad = bank_needed_rad(psi_cmd_rad, dt_s, vt_fps, guidance)
+        need_deg = self.phi_need_rad * DEG_PER_RAD
+        self.phi_upset_rad = min(max(need_deg + UPSET_BANK_MARGIN_DEG, UPSET_BANK_MIN_DEG),
+                                 UPSET_BANK_MAX_DEG) * RAD_PER_DEG
+        self.phi_excess_rad = self.phi_need_rad + BANK_MARGIN_DEG * RAD_PER_DEG
+        self.gamma_upset_rad = UPSET_GAMMA_DEG * RAD_PER_DEG
+        self.limits = tuple((lim.min_rad, lim.max_rad, 1e-6 * max(1e-9, lim.max_rad - lim.min_rad)) for lim in limits)
+        self._n = {"bank": self._frames(BANK_PERSIST_S), "beta": self._frames(BETA_PERSIST_S),
+                   "gamma": self._frames(GAMMA_PERSIST_S), "psi": self._frames(PSI_PERSIST_S),
+                   "sat": self._frames(SATURATION_PERSIST_S)}
+        self._count = {"bank": 0, "beta": 0, "gamma": 0, "psi": 0, "elevator": 0, "aileron": 0, "rudder": 0,
+                       "throttle": 0}
+        self._dev0: tuple[float, float] | None = None
+        self._next_k = 0
+
+    def _frames(self, seconds: float) -> int:
+        """Consecutive sustained checks that make ``seconds``."""
+        return max(1, int(math.ceil(seconds / (self.check_every * self.dt_s) - 1e-9)))
+
+    # ------------------------------------------------------------ the per-frame call
+    def check(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
+        """Stop reason at frame ``k`` (snapshot in SNAPSHOT_NAMES order, the law's outputs), else None."""
+        phi = snap[0]
+        lim = self.phi_upset_rad
+        if not -lim < phi < lim or not -self.gamma_upset_rad < snap[8] < self.gamma_upset_rad:
+            return self.attitude_reason(snap)
+        if k < self._next_k:
+            return None
+        self._next_k = k + self.check_every
+        return self._sustained(k, snap, out)
+
+    def attitude_reason(self, snap: Sequence[float]) -> str | None:
+        """``attitude upset: ...`` when the snapshot's bank or flight-path angle is beyond the upset limits (also
+        what the host reports instead of a law's own zero-g stop while the aircraft rolls inverted)."""
+        phi, gamma = snap[0], snap[8]
+        if phi != phi or gamma != gamma:
+            return None  # the host reports a non-finite state
+        if abs(phi) >= self.phi_upset_rad:
+            what = "inverted" if abs(phi) > 0.5 * math.pi else "rolling off"
+            return (f"attitude upset: bank {phi * DEG_PER_RAD:+.0f} deg ({what}) beyond "
+                    f"{self.phi_upset_rad * DEG_PER_RAD:.0f} deg (the commands need "
+                    f"{self.phi_need_rad * DEG_PER_RAD:.0f} deg)")
+        if abs(gamma) >= self.gamma_upset_rad:
+            return (f"attitude upset: flight-path angle {gamma * DEG_PER_RAD:+.0f} deg beyond "
+                    f"{UPSET_GAMMA_DEG:g} deg")
+        return None
+
+    def _sustained(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
+        c, n = self._count, self._n
+        period = self.check_every * self.dt_s
+        phi, beta = snap[0], snap[6]
+        if abs(phi) > self.phi_excess_rad:
+            c["bank"] += 1
+            if c["bank"] >= n["bank"]:
+                return (f"bank beyond command: |bank| {abs(phi) * DEG_PER_RAD:.0f} deg > "
+                        f"{self.phi_excess_rad * DEG_PER_RAD:.0f} deg (the commands need "
+                        f"{self.phi_need_rad * DEG_PER_RAD:.0f} deg) for {c['bank'] * period:.1f} s")
+        else:
+            c["bank"] = 0
+        if abs(beta) > BETA_MAX_DEG * RAD_PER_DEG:
+            c["beta"] += 1
+            if c["beta"] >= n["beta"]:
+                return (f"sideslip departure: |beta| {abs(beta) * DEG_PER_RAD:.1f} deg > {BETA_MAX_DEG:g} deg "
+                        f"for {c['beta'] * period:.1f} s")
+        else:
+            c["beta"] = 0
+        thr = out[3]
+        c["throttle"] = c["throttle"] + 1 if (thr >= 1.0 - 1e-6 or thr <= 1e-6) else 0
+        for i, axis in enumerate(_AXES):
+            lo, hi, eps = self.limits[i]
+            v = out[i]
+            if v <= lo + eps or v >= hi - eps:
+                c[axis] += 1
+                if c[axis] >= n["sat"]:
+                    side = "lower" if v <= lo + eps else "upper"
+                    return (f"{_CHANNEL[axis]} channel saturated: {axis} command at its {side} limit "
+                            f"({(lo if side == 'lower' else hi):.3g}) for {c[axis] * period:.1f} s")
+            else:
+                c[axis] = 0
+        if not self.tracking or k >= len(self.gamma_ref):
+            return None
+        dg = snap[8] - self.gamma_ref[k]
+        dp = snap[9] - self.psi_ref[k]
+        if self._dev0 is None:
+            self._dev0 = (dg, dp)
+        dg -= self._dev0[0]
+        dp -= self._dev0[1]
+        if abs(dg) > GAMMA_DEV_MAX_DEG * RAD_PER_DEG:
+            c["gamma"] += 1
+            if c["gamma"] >= n["gamma"]:
+                return (f"lost gamma command: gamma {abs(dg) * DEG_PER_RAD:.1f} deg "
+                        f"{'below' if dg < 0 else 'above'} its reference (> {GAMMA_DEV_MAX_DEG:g} deg) for "
+                        f"{c['gamma'] * period:.1f} s" + self._throttle_note(thr))
+        else:
+            c["gamma"] = 0
+        if abs(dp) > PSI_DEV_MAX_DEG * RAD_PER_DEG:
+            c["psi"] += 1
+            if c["psi"] >= n["psi"]:
+                return (f"lost track command: track {abs(dp) * DEG_PER_RAD:.1f} deg "
+                        f"{'left' if dp < 0 else 'right'} of its reference (> {PSI_DEV_MAX_DEG:g} deg) for "
+                        f"{c['psi'] * period:.1f} s" + self._throttle_note(thr))
+        else:
+            c["psi"] = 0
+        return None
+
+    def _throttle_note(self, thr: float) -> str:
+        n = self._count["throttle"]
+        if n * self.check_every * self.dt_s < 1.0:
+            return ""
+        return (f"; throttle at its {'upper' if thr > 0.5 else 'lower'} stop ({thr:.2f}) for "
+                f"{n * self.check_every * self.dt_s:.1f} s (the thrust cannot hold the speed in this flight)")
+
+
+def held_verdict(summary: dict[str, Any], tolerances: dict[str, float] | None = None) -> dict[str, Any]:
+    """``held`` (bool), ``held_tolerances`` and ``held_reason`` for a flight's summary: held means completed and
+    every figure of ``tolerances`` (default :data:`HELD_TOLERANCES`) at most its tolerance; a missing or NaN figure
+    is not held."""
+    tol = dict(HELD_TOLERANCES if tolerances is None else tolerances)
+    why = []
+    if not summary.get("completed", False):
+        why.append(f"not completed ({summary.get('stop_reason', '')})")
+    for key, limit in tol.items():
+        v = summary.get(key)
+        if v is None or not (float(v) <= limit):
+            why.append(f"{key} {float('nan') if v is None else float(v):.3g} > {limit:g}")
+    return {"held": not why, "held_tolerances": tol, "held_reason": "; ".join(why)}
+
+
+__all__ = ["LossOfControlMonitor", "held_verdict", "HELD_TOLERANCES", "reference_coefficients", "bank_needed_rad"]
