@@ -1,6 +1,8 @@
 """Where campaign flights run: local worker processes (default) or a Dask distributed cluster.
 
-Both backends take ``(spec, indices)`` and yield result rows as flights finish (any order). Each worker process
+Both backends take ``(spec, indices)`` and yield result rows as flights finish (any order). A spec with a
+``fly_job(index)`` method of its own (the fleet's :class:`~autopilot.campaign.fleet.FleetSpec`) flies that job;
+a :class:`~autopilot.campaign.spec.CampaignSpec` flies :func:`autopilot.campaign.flights.fly_job`. Each worker process
 builds its own FDM (:mod:`autopilot.campaign.flights`); nothing JSBSim crosses a process boundary, only the
 picklable :class:`~autopilot.campaign.spec.CampaignSpec` and an integer index go out and a dict comes back.
 
@@ -42,7 +44,7 @@ def _worker_main(conn, spec: CampaignSpec) -> None:
         if index is None:
             return
         with quiet_stdout():
-            row = fly_job(spec, index)
+            row = spec.fly_job(index) if hasattr(spec, "fly_job") else fly_job(spec, index)
         conn.send(row)
 
 
@@ -130,7 +132,7 @@ def _dask_fly(spec: CampaignSpec, index: int) -> dict[str, Any]:
     from autopilot.host.jsbsim_adapter import quiet_stdout
 
     with quiet_stdout():
-        return fly_job(spec, index)
+        return spec.fly_job(index) if hasattr(spec, "fly_job") else fly_job(spec, index)
 
 
 def import_distributed():

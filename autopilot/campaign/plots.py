@@ -43,3 +43,39 @@ def plot_histograms(table: pd.DataFrame, path: str | Path, title: str, gamma_per
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_fleet(table: pd.DataFrame, path: str | Path, title: str, targets: dict) -> Path:
+    """Coupling per aircraft: turn90 gamma/bank and altitude deviation, climb psi deviation (log scales), one
+    marker per flight (filled: completed and held; x: stopped or not held, drawn at the axis floor), the targets
+    as dashed lines."""
+    aircraft = list(dict.fromkeys(table["aircraft"]))
+    y = {a: i for i, a in enumerate(aircraft)}
+    panels = (("turn90", "gamma_per_bank", "turn90: gamma deviation / bank [deg/deg]"),
+              ("turn90", "altitude_dev_ft", "turn90: altitude deviation [ft]"),
+              ("climb", "psi_dev_deg", "climb: ground-track deviation [deg]"))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 0.28 * len(aircraft) + 2.0), sharey=True)
+    for ax, (scenario, col, label) in zip(axes, panels):
+        g = table[table["flight"] == scenario]
+        vals = pd.to_numeric(g[col], errors="coerce").to_numpy(dtype=float)
+        ok = (g["status"] == "completed").to_numpy() & g["held"].astype(bool).to_numpy() & np.isfinite(vals)
+        pos = vals[ok & (vals > 0)]
+        floor = float(pos.min()) / 3.0 if pos.size else 1e-6
+        yy = np.array([y[a] for a in g["aircraft"]], dtype=float)
+        ax.scatter(np.maximum(vals[ok], floor), yy[ok], s=18, label="completed, held")
+        ax.scatter(np.full(int((~ok).sum()), floor), yy[~ok], marker="x", color="r", s=30,
+                   label="stopped / not held")
+        if col in targets.get(scenario, {}):
+            ax.axvline(targets[scenario][col], color="k", ls="--", lw=1.0, label=f"target {targets[scenario][col]:g}")
+        ax.set_xscale("log")
+        ax.set_xlabel(label)
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="lower right")
+    axes[0].set_yticks(range(len(aircraft)))
+    axes[0].set_yticklabels(aircraft, fontsize=8)
+    axes[0].invert_yaxis()
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
