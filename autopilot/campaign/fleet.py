@@ -294,7 +294,7 @@ def fleet_report(spec: FleetSpec, table: pd.DataFrame) -> dict[str, Any]:
 
 
 TABLE_COLUMNS: tuple[str, ...] = (
-    "aircraft", "kind", "flight", "condition", "altitude_ft", "speed_kcas", "status", "held", "meets_targets",
+    "aircraft", "kind", "flight", "condition", "altitude_ft", "speed_kcas", "status", "held", "held_reason", "meets_targets",
     "gamma_per_bank", "altitude_dev_ft", "max_abs_beta_deg", "psi_dev_deg", "gamma_dev_deg", "max_abs_bank_deg",
     "law", "variant", "reason", "target_miss", "wall_s",
 )
