@@ -172,9 +172,11 @@ def test_scheduled_law_equals_the_law_designed_at_each_grid_point_and_interpolat
     ("737", {"rudder": "none", "limits": False}), ("737", {"autothrottle": False}),
     ("c172p", {"speed_protection": None}), ("737", {"det_floor_g": 0.5}), ("c172p", "robust"),
 ])
-def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides):
-    """HostDirectAutopilot.step (fused, on plain floats) against _step_layered (the law objects) on random inputs
-    that reach the throws, the throttle stops and the speed protection's limits."""
+def test_host_direct_step_adds_only_trim_limits_and_antiwindup_to_the_law(ac, overrides):
+    """HostDirectAutopilot.step on random inputs that reach the throws, the throttle stops and the speed protection's
+    limits: unsaturated, its surfaces are trim + DirectAutopilot.step (the 5-DOF form, on a Snapshot) at the limited
+    gamma command and the floored q_w; saturated, they sit at the throws and the integrators hold (anti-windup);
+    the throttle is the autothrottle's PI clipped to [0, 1]."""
     from autopilot.laws.interface import SingularityReached
     from autopilot.laws.interface import SurfaceLimits, TrimCommands
     from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
@@ -186,7 +188,6 @@ def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides
     cfg = DirectHostConfig.robust() if overrides == "robust" else DirectHostConfig(**overrides)
     overrides = {} if overrides == "robust" else overrides
     law = HostDirectAutopilot(d, tc, limits, cfg)
-    assert law._packed is not None
     rng = np.random.default_rng(5)
     x0 = law.initial_state()
     seen = set()
@@ -201,15 +202,42 @@ def test_host_direct_fused_step_equals_the_layered_step_to_the_bit(ac, overrides
                                                                      400.0 + rng.normal(0.0, 20.0)) + x[11:]
         gc, pc = k * rng.normal(0.0, 0.1), s[9] + k * rng.normal(0.0, 0.1) + 2.0 * math.pi * rng.integers(-1, 2)
         s, x, gc, pc = tuple(map(float, s)), tuple(map(float, x)), float(gc), float(pc)  # as the host passes them
+        phi, p_, q, r, alpha, alpha_dot, beta, _bd, gamma, psi, vt, _h = s
+        if cfg.alpha_dot == "blend":
+            c = law.law.constants
+            alpha_dot = (q - c.Z_alpha * (alpha - tc.alpha_rad) - c.g_over_V * (1 - math.cos(phi))
+                         + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
+        q_w = q - alpha_dot
+        n = q_w + law.law.gV * math.cos(phi)
+        floor = cfg.det_floor_g * law.law.gV
+        if abs(n) < floor:
+            q_w = math.copysign(floor, n if n != 0 else 1.0) - law.law.gV * math.cos(phi)
+        snap = Snapshot(q_w_rad_s=q_w, q_rad_s=q, p_rad_s=p_, r_rad_s=r, phi_rad=phi, beta_rad=beta, gamma_rad=gamma,
+                        psi_rad=psi)
         try:
-            ref = law._step_layered(s, x, gc, pc)
-        except SingularityReached as exc:
-            with pytest.raises(SingularityReached, match=str(exc).split(" = ")[0].replace("|", r"\|")):
-                law.step(s, x, gc, pc)
+            got = law.step(s, x, gc, pc)
+        except SingularityReached:
+            with pytest.raises(SingularityReached):
+                law.law.step(snap, x[:9], gc, pc)
             continue
-        got = law.step(s, x, gc, pc)
-        assert repr(got) == repr(ref)
-        seen.update({("sat", ref[0][5]), ("limited", ref[0][9]), ("thr", ref[0][3] in (0.0, 1.0))})
+        out, xd = got
+        ref = law.law.step(snap, x[:9], out[8], pc)  # out[8]: the (speed-protection) limited gamma command
+        surf = (tc.elevator_rad + ref.elevator_rad, tc.aileron_rad + ref.aileron_rad, tc.rudder_rad + ref.rudder_rad)
+        sat = out[5]
+        if cfg.limits:
+            clipped = tuple(min(max(v, lim.min_rad), lim.max_rad) for v, lim in zip(surf, limits))
+            assert out[:3] == pytest.approx(clipped, abs=1e-15)
+            assert sat == (clipped != surf)
+        else:
+            assert out[:3] == pytest.approx(surf, abs=1e-15) and not sat
+        held = tuple(0.0 if i in (3, 7, 8) else v for i, v in enumerate(ref.state_dot)) if sat else ref.state_dot
+        assert xd[:9] == pytest.approx(held, abs=1e-15)
+        if cfg.autothrottle:
+            e_v = tc.vt_fps - vt
+            assert out[3] == pytest.approx(min(max(x[9] + cfg.autothrottle_gains.k_p_per_fps * e_v, 0.0), 1.0))
+        else:
+            assert out[3] == x[9]
+        seen.update({("sat", sat), ("limited", out[9]), ("thr", out[3] in (0.0, 1.0))})
     if overrides.get("limits", True):
         assert ("sat", True) in seen and ("sat", False) in seen
     if overrides.get("autothrottle", True):

@@ -73,3 +73,12 @@ class Snapshot:
     beta_rad: float
     gamma_rad: float
     psi_rad: float
+
+
+def clip(value: float, lo: float, hi: float) -> tuple[float, bool]:
+    """``(value clipped to [lo, hi], whether it was clipped)``: a surface at its throw."""
+    if value > hi:
+        return hi, True
+    if value < lo:
+        return lo, True
+    return value, False

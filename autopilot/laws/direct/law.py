@@ -49,6 +49,7 @@ import numpy as np
 from autopilot.conventions import wrap_pi
 from autopilot.errors import UserInputError
 from autopilot.laws.interface import SingularityReached, Snapshot
+from autopilot.laws.paper.rudder import RudderCoefficients, rudder_beta_hold
 from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 from autopilot.laws.direct.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
 from autopilot.models.derivatives import Derivatives, IdealConstants
@@ -184,6 +185,8 @@ class DirectAutopilot:
     """
 
     state_names = STATE_NAMES
+    k_beta_1_s: float = 5.0
+    """Sideslip decay rate of the beta-hold rudder form (Eq. 14 on beta through Y_dr), 1/s."""
 
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
@@ -201,9 +204,7 @@ class DirectAutopilot:
         self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment" \
             else None
         if self.rudder_choice.form == "beta-hold":
-            from autopilot.laws.paper import rudder as paper_rudder
-
-            self._beta_hold = paper_rudder.RudderCoefficients.from_derivatives(nominal)
+            self._beta_hold = RudderCoefficients.from_derivatives(nominal)
 
     def initial_state(self, gamma_rad: float = 0.0, psi_rad: float = 0.0) -> tuple[float, ...]:
         """Controller state at rest on the current flight path (reference models at the measured angles)."""
@@ -217,48 +218,53 @@ class DirectAutopilot:
                 f"[{fmt(g.gamma_error_poles)}], psi error poles [{fmt(g.psi_error_poles)}]; rudder: "
                 f"{self.rudder_choice.form} ({self.rudder_choice.reason})")
 
-    @staticmethod
-    def _reference(ch: _Channel, y_m: float, y_m1: float, y_m2: float, y_c: float) -> float:
-        return -ch.ref_c * y_m2 - ch.ref_b * y_m1 - ch.ref_a * (y_m - y_c)
+    def core(self, q_w: float, q: float, p: float, r: float, phi: float, beta: float, gamma: float, psi_meas: float,
+             state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float, params: tuple | None = None) -> tuple:
+        """The law on plain floats (the one implementation; :meth:`step` and the host form call it).
 
-    def _load_term(self, s: Snapshot, gV: float) -> float:
-        """``n = q_w + (g/V0) cos(phi)`` (det D / (Lbar_da Mbar_de Z_alpha)); raises near zero g."""
-        n = s.q_w_rad_s + gV * math.cos(s.phi_rad)
+        Returns ``(de, da, dr, n, gamma_ref, psi_ref, state_dot)``: surface perturbations from trim, the load term
+        ``n = q_w + (g/V0) cos(phi)`` and the reference models' outputs. ``params`` (scheduled law only): the law's
+        and the rudder's parameter tuples at the current condition (:meth:`Schedule.at`).
+        Raises :class:`SingularityReached` near zero g.
+        """
+        gV = self.gV if params is None else params[0][self._gV_index]
+        n = q_w + gV * math.cos(phi)
         if abs(n) < self.singular_tol_g * gV:
             raise SingularityReached(f"zero-g singularity: |q_w + (g/V0) cos(phi)| = {abs(n):.3g} rad/s "
                                      f"< {self.singular_tol_g:g} g/V0 (det D -> 0)")
-        return n
-
-    def _commands(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float):
-        """Reference models and integral action: (psi near the reference, (v1, v2), reference states and rates)."""
         gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz = state
         G, P = self._g, self._p
         # psi is an angle: work relative to the reference model (JSBSim's ground track is 0..2 pi).
-        psi = pm + wrap_pi(s.psi_rad - pm)
+        psi = pm + wrap_pi(psi_meas - pm)
         psi_c = pm + wrap_pi(psi_cmd_rad - pm)
-        gm3 = self._reference(G, gm, gm1, gm2, gamma_cmd_rad)
-        pm3 = self._reference(P, pm, pm1, pm2, psi_c)
+        # Eq. 31 reference models; the Eq. 14 command v that makes the error obey Eq. 15 with integral action
+        gm3 = -G.ref_c * gm2 - G.ref_b * gm1 - G.ref_a * (gm - gamma_cmd_rad)
+        pm3 = -P.ref_c * pm2 - P.ref_b * pm1 - P.ref_a * (pm - psi_c)
         v1 = gm + (G.b * gm1 + G.c * gm2 + gm3) / G.a + G.k_int / G.a * gz
         v2 = pm + (P.b * pm1 + P.c * pm2 + pm3) / P.a + P.k_int / P.a * pz
-        return psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz)
-
-    def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
-        """Evaluate the law (pure). Raises :class:`SingularityReached` near zero g."""
-        n = self._load_term(s, self.gV)
-        psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz) = self._commands(s, state, gamma_cmd_rad,
-                                                                                 psi_cmd_rad)
-        de, da = self._law((s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi), (v1, v2))
-        de, da = float(de), float(da)
-        if self._rudder is not None:
-            dr, bz_dot = self._rudder.rudder(s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad, da, bz)
-        elif self.rudder_choice.form == "beta-hold":
-            from autopilot.laws.paper import rudder as paper_rudder
-
-            dr = paper_rudder.rudder_beta_hold(self._beta_hold, 5.0, s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad)
-            bz_dot = 0.0
+        if params is None:
+            de, da = self._law.raw(q_w, q, p, phi, gamma, psi, v1, v2)
+        else:
+            de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
+        form = self.rudder_choice.form
+        if form == "yaw-moment":
+            if params is None:
+                dr, bz_dot = self._rudder.rudder(beta, p, r, phi, da, bz)
+            else:
+                dr = float(self._rfn(beta, p, r, phi, da, self._rk_int / self._rk0 * bz, *params[1]))
+                bz_dot = -beta
+        elif form == "beta-hold":
+            dr, bz_dot = rudder_beta_hold(self._beta_hold, self.k_beta_1_s, beta, p, r, phi), 0.0
         else:
             dr, bz_dot = 0.0, 0.0
-        state_dot = (gm1, gm2, gm3, gm - s.gamma_rad, pm1, pm2, pm3, pm - psi, bz_dot)
+        return (float(de), float(da), dr, n, gm, pm,
+                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+
+    def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
+        """Evaluate the law (pure) on a :class:`Snapshot`. Raises :class:`SingularityReached` near zero g."""
+        de, da, dr, n, gm, pm, state_dot = self.core(s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.r_rad_s, s.phi_rad,
+                                                     s.beta_rad, s.gamma_rad, s.psi_rad, state, gamma_cmd_rad,
+                                                     psi_cmd_rad)
         return DirectOutput(elevator_rad=de, aileron_rad=da, rudder_rad=dr, n_rad_s=n, gamma_ref_rad=gm,
                             psi_ref_rad=pm, state_dot=state_dot)
 
@@ -360,18 +366,8 @@ class ScheduledDirectAutopilot(DirectAutopilot):
     def step_at(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float,
                 altitude_ft: float) -> DirectOutput:
         """:meth:`DirectAutopilot.step` with the derivatives interpolated at ``altitude_ft``."""
-        law_p, rud_p = self.schedule.at(altitude_ft)
-        n = self._load_term(s, law_p[self._gV_index])
-        psi, (v1, v2), (gm, gm1, gm2, gm3, pm, pm1, pm2, pm3, bz) = self._commands(s, state, gamma_cmd_rad,
-                                                                                 psi_cmd_rad)
-        de, da = self._pfn(s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.phi_rad, s.gamma_rad, psi, v1, v2, *law_p)
-        de, da = float(de), float(da)
-        if self.rudder_choice.form == "yaw-moment":
-            dr = float(self._rfn(s.beta_rad, s.p_rad_s, s.r_rad_s, s.phi_rad, da, self._rk_int / self._rk0 * bz,
-                                 *rud_p))
-            bz_dot = -s.beta_rad
-        else:
-            dr, bz_dot = 0.0, 0.0
-        state_dot = (gm1, gm2, gm3, gm - s.gamma_rad, pm1, pm2, pm3, pm - psi, bz_dot)
+        de, da, dr, n, gm, pm, state_dot = self.core(s.q_w_rad_s, s.q_rad_s, s.p_rad_s, s.r_rad_s, s.phi_rad,
+                                                     s.beta_rad, s.gamma_rad, s.psi_rad, state, gamma_cmd_rad,
+                                                     psi_cmd_rad, self.schedule.at(altitude_ft))
         return DirectOutput(elevator_rad=de, aileron_rad=da, rudder_rad=dr, n_rad_s=n, gamma_ref_rad=gm,
                             psi_ref_rad=pm, state_dot=state_dot)

@@ -19,8 +19,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from autopilot.conventions import G_FTPS2, KT_TO_FPS
-from autopilot.laws.interface import Snapshot
+
+from autopilot.laws.interface import clip
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
@@ -36,7 +36,6 @@ STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fp
                                                   "alpha_filt_rad")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
 
-_sin, _cos, _PI, _TWO_PI = math.sin, math.cos, math.pi, 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -126,47 +125,11 @@ class HostDirectAutopilot:
         self.config = replace(cfg, gains=self.law.gains)
         self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
-        self._packed = self._pack()
-
-    def _pack(self) -> tuple | None:
-        """Constants of the fused :meth:`step` in one tuple (None: no fused form, e.g. gain scheduling).
-
-        The fused step is :meth:`_step_layered` (this wrapper, :meth:`DirectAutopilot.step`,
-        :meth:`SideslipRudder.rudder`, :meth:`Autothrottle.step`, :meth:`SpeedProtection.limit`) written out on
-        plain floats, operation for operation (same results to the bit; ``tests/test_direct_law.py`` checks):
-        the layered form builds two dataclasses and makes ~10 calls per step (~7 us against ~2.5 us).
-        """
-        cfg, law, t = self.config, self.law, self.trim
-        if cfg.schedule or type(law) is not DirectAutopilot:
-            return None
-        form = law.rudder_choice.form
-        if form == "yaw-moment":
-            rud = (1, law._rudder.fn.raw, law._rudder.k_int / law._rudder.k0)
-        elif form == "beta-hold":
-            rud = (2, law._beta_hold, 0.0)
-        else:
-            rud = (0, None, 0.0)
-        G, P = law._g, law._p
-        at, sp = self.autothrottle, cfg.speed_protection
-        if at is not None:
-            atv = (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
-        else:
-            atv = None
-        if sp is not None and at is not None:
-            margin = sp.margin_kt * KT_TO_FPS
-            spv = (sp.tau_s, t.vt_fps - 0.5 * margin, t.vt_fps + 0.5 * margin, t.vt_fps - margin, t.vt_fps + margin,
-                   math.radians(sp.clearance_deg), sp.throttle_max_norm, sp.throttle_min_norm, sp.k_v_1_s,
-                   math.radians(sp.rate_deg_s))
-        else:
-            spv = None
-        c = law.constants
-        le, la, lr = self.limits
-        return (cfg.alpha_dot == "blend", c.Z_alpha, t.alpha_rad, c.g_over_V, cfg.alpha_blend_tau_s, law.gV,
-                law.singular_tol_g * law.gV, -G.ref_c, G.ref_b, G.ref_a, G.a, G.b, G.c, G.k_int / G.a,
-                -P.ref_c, P.ref_b, P.ref_a, P.a, P.b, P.c, P.k_int / P.a, law._law.raw, rud,
-                t.elevator_rad, t.aileron_rad, t.rudder_rad, cfg.limits,
-                (le.min_rad, le.max_rad, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad), atv, spv,
-                cfg.det_floor_g * law.gV)
+        self._n_law = len(DIRECT_STATES)
+        self._blend = cfg.alpha_dot == "blend"
+        self._n_floor = cfg.det_floor_g * self.law.gV
+        # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
+        self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
 
     def describe(self) -> str:
         return self.law.describe()
@@ -179,158 +142,49 @@ class HostDirectAutopilot:
 
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
-        """Evaluate (pure): host snapshot tuple, controller state, commands -> (outputs, state_dot)."""
-        k = self._packed
-        if k is None:
-            return self._step_layered(s, x, gamma_cmd_rad, psi_cmd_rad)
-        # the fused form of _step_layered (see _pack): keep the two in step, operation for operation
-        phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi_m, vt, _h = s
-        gm, gm1, gm2, gz, pm, pm1, pm2, pz, bz, thr_int, vt_filt, g_hi, g_lo, alpha_f = x
-        (blend, Za, alpha_t, gVc, tau_a, gV, n_tol, Grc, Grb, Gra, Ga, Gb, Gc, Gki, Prc, Prb, Pra, Pa, Pb, Pc, Pki,
-         law_fn, rud, de_t, da_t, dr_t, lim, lims, atv, spv, n_floor) = k
-        cos_phi = _cos(phi)
-        if blend:
-            alpha_dot = q - Za * (alpha - alpha_t) - gVc * (1.0 - cos_phi) + (alpha - alpha_f) / tau_a
-        q_w = q - alpha_dot
-        # autothrottle (Autothrottle.step)
-        if atv is not None:
-            vt_ref, kp_at, ki_at, u_min, u_max = atv
-            e_v = vt_ref - vt
-            thr = thr_int + kp_at * e_v
-            thr_dot = ki_at * e_v
-            if thr >= u_max:
-                thr = u_max
-                if thr_dot > 0.0:
-                    thr_dot = 0.0
-            elif thr <= u_min:
-                thr = u_min
-                if thr_dot < 0.0:
-                    thr_dot = 0.0
-        else:
-            thr, thr_dot = thr_int, 0.0
-        # speed protection (SpeedProtection.limit)
-        gc = gamma_cmd_rad
-        if spv is not None:
-            tau_v, v_climb, v_descent, v_lo, v_hi, clear, thr_max, thr_min, k_v, rate = spv
-            vt_dot = (vt - vt_filt) / tau_v
-            climb_lim = thr >= thr_max and vt < v_climb
-            descent_lim = thr <= thr_min and vt > v_descent
-            target_hi = (gc if gc > gamma else gamma) + clear  # max(gamma, gc), min(gamma, gc)
-            target_lo = (gc if gc < gamma else gamma) - clear
-            if climb_lim:
-                target_hi = math.asin(max(-1.0, min(1.0, _sin(gamma) + (vt_dot + k_v * (vt - v_lo)) / G_FTPS2)))
-            if descent_lim:
-                target_lo = math.asin(max(-1.0, min(1.0, _sin(gamma) + (vt_dot + k_v * (vt - v_hi)) / G_FTPS2)))
-            hi_dot = (target_hi - g_hi) / tau_v
-            if hi_dot < -rate:
-                hi_dot = -rate
-            lo_dot = (target_lo - g_lo) / tau_v
-            if lo_dot > rate:
-                lo_dot = rate
-            if climb_lim and gc > g_hi:
-                gc = g_hi
-            if descent_lim and gc < g_lo:
-                gc = g_lo
-            limited = gc != gamma_cmd_rad
-        else:
-            limited, vt_dot, hi_dot, lo_dot = False, 0.0, 0.0, 0.0
-        # DirectAutopilot.step, with |n| saturated from below at n_floor (sign kept) for the inversion
-        n = n_meas = q_w + gV * cos_phi
-        if abs(n) < n_floor:
-            q_w = (n_floor if n >= 0.0 else -n_floor) - gV * cos_phi
-            n = q_w + gV * cos_phi
-        if abs(n) < n_tol:
-            return self._step_layered(s, x, gamma_cmd_rad, psi_cmd_rad)  # raises SingularityReached
-        psi = pm + ((psi_m - pm + _PI) % _TWO_PI - _PI)  # wrap_pi
-        psi_c = pm + ((psi_cmd_rad - pm + _PI) % _TWO_PI - _PI)
-        gm3 = Grc * gm2 - Grb * gm1 - Gra * (gm - gc)
-        pm3 = Prc * pm2 - Prb * pm1 - Pra * (pm - psi_c)
-        de, da = law_fn(q_w, q, p, phi, gamma, psi, gm + (Gb * gm1 + Gc * gm2 + gm3) / Ga + Gki * gz,
-                        pm + (Pb * pm1 + Pc * pm2 + pm3) / Pa + Pki * pz)
-        form, rud_fn, rud_k = rud
-        if form == 1:  # SideslipRudder.rudder
-            (dr,) = rud_fn(beta, p, r, phi, da, rud_k * bz)
-            bz_dot = -beta
-        elif form == 2:
-            from autopilot.laws.paper import rudder as paper_rudder
+        """Evaluate (pure): host snapshot tuple, controller state, commands -> (outputs, state_dot).
 
-            dr, bz_dot = paper_rudder.rudder_beta_hold(rud_fn, 5.0, beta, p, r, phi), 0.0
-        else:
-            dr, bz_dot = 0.0, 0.0
-        # trim, throws and anti-windup
-        de, da, dr = de_t + de, da_t + da, dr_t + dr
-        sat = False
-        if lim:
-            de_min, de_max, da_min, da_max, dr_min, dr_max = lims
-            if de > de_max:
-                de, sat = de_max, True
-            elif de < de_min:
-                de, sat = de_min, True
-            if da > da_max:
-                da, sat = da_max, True
-            elif da < da_min:
-                da, sat = da_min, True
-            if dr > dr_max:
-                dr, sat = dr_max, True
-            elif dr < dr_min:
-                dr, sat = dr_min, True
-        if sat:  # hold the integrators (gamma_int, psi_int, beta_int)
-            x_dot = (gm1, gm2, gm3, 0.0, pm1, pm2, pm3, 0.0, 0.0, thr_dot, vt_dot, hi_dot, lo_dot, alpha_dot)
-        else:
-            x_dot = (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot, thr_dot, vt_dot, hi_dot, lo_dot,
-                     alpha_dot)
-        return (de, da, dr, thr, n_meas, sat, gm, pm, gc, limited), x_dot
-
-    def _step_layered(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
-                      psi_cmd_rad: float) -> tuple[tuple, tuple]:
-        """:meth:`step` through the layers (law objects, dataclasses): the reference form of the fused step."""
+        The autothrottle (:meth:`Autothrottle.step`), the speed protection (:meth:`SpeedProtection.limit`) and the
+        law (:meth:`DirectAutopilot.core`) are called, not restated; this wrapper adds the alpha_dot source, the
+        |det D| floor, trim, throws and anti-windup."""
         phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi, vt, h_ft = s
-        n_law = len(DIRECT_STATES)
-        t = self.trim
-        cfg = self.config
-        alpha_f = x[-1]
-        if cfg.alpha_dot == "blend":
-            c = self.law.constants
-            # the surfaces the aircraft flies with now are the previous frame's: use the filter's model at the
-            # current state with the elevator/aileron perturbations left out (their lift is what the filter
-            # corrects over alpha_blend_tau_s)
-            ad_m = q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - math.cos(phi))
-            alpha_dot = ad_m + (alpha - alpha_f) / cfg.alpha_blend_tau_s
+        law, t, cfg = self.law, self.trim, self.config
+        n_law = self._n_law
+        cos_phi = math.cos(phi)
+        if self._blend:
+            c = law.constants
+            # the surfaces the aircraft flies with now are the previous frame's: the filter's model at the current
+            # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
+            # alpha_blend_tau_s)
+            alpha_dot = (q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - cos_phi)
+                         + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
-        n_meas = q_w + self.law.gV * math.cos(phi)
-        n_floor = cfg.det_floor_g * self.law.gV
+        gV = law.gV
+        n_meas = q_w + gV * cos_phi
+        n_floor = self._n_floor
         if abs(n_meas) < n_floor:  # |det D| saturated from below for the inversion (sign kept)
-            q_w = (n_floor if n_meas >= 0.0 else -n_floor) - self.law.gV * math.cos(phi)
-        snap = Snapshot(q_w_rad_s=q_w, q_rad_s=q, p_rad_s=p, r_rad_s=r, phi_rad=phi, beta_rad=beta,
-                        gamma_rad=gamma, psi_rad=psi)
-        thr_int, sp_state = x[n_law], tuple(x[n_law + 1:n_law + 4])
-        if self.autothrottle is not None:
-            thr, thr_dot = self.autothrottle.step(vt, thr_int)
+            q_w = (n_floor if n_meas >= 0.0 else -n_floor) - gV * cos_phi
+        at = self.autothrottle
+        thr_int = x[n_law]
+        if at is not None:
+            thr, thr_dot = at.step(vt, thr_int)
         else:
             thr, thr_dot = thr_int, 0.0
-        sp = cfg.speed_protection
-        gc, limited = gamma_cmd_rad, False
-        sp_dot = (0.0, 0.0, 0.0)
-        if sp is not None and self.autothrottle is not None:
-            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, sp_state)
-        if self.config.schedule:
-            out = self.law.step_at(snap, x[:n_law], gc, psi_cmd_rad, h_ft)
-        else:
-            out = self.law.step(snap, x[:n_law], gc, psi_cmd_rad)
-        de, da, dr = t.elevator_rad + out.elevator_rad, t.aileron_rad + out.aileron_rad, t.rudder_rad + out.rudder_rad
+        gc, limited, sp_dot = gamma_cmd_rad, False, (0.0, 0.0, 0.0)
+        sp = self._speed_protection
+        if sp is not None:
+            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4])
+        params = law.schedule.at(h_ft) if cfg.schedule else None
+        de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
+        de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
         sat = False
-        if self.config.limits:
-            clipped = []
-            for v, lim in zip((de, da, dr), self.limits):
-                if v > lim.max_rad:
-                    v, sat = lim.max_rad, True
-                elif v < lim.min_rad:
-                    v, sat = lim.min_rad, True
-                clipped.append(v)
-            de, da, dr = clipped
-        xd = out.state_dot
+        if cfg.limits:
+            le, la, lr = self.limits
+            de, sat_e = clip(de, le.min_rad, le.max_rad)
+            da, sat_a = clip(da, la.min_rad, la.max_rad)
+            dr, sat_r = clip(dr, lr.min_rad, lr.max_rad)
+            sat = sat_e or sat_a or sat_r
         if sat:  # anti-windup: hold the integrators (reference models keep running)
-            xd = tuple(0.0 if n.endswith("_int_rad_s") else v for n, v in zip(DIRECT_STATES, xd))
-        outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else out.n_rad_s, sat, out.gamma_ref_rad, out.psi_ref_rad,
-                   gc, limited)
-        return outputs, tuple(xd) + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
+            xd = xd[:3] + (0.0,) + xd[4:7] + (0.0, 0.0)
+        outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else n, sat, gm, pm, gc, limited)
+        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
