@@ -420,7 +420,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
     except FlightStopped as exc:  # a law that refuses to go on (e.g. its own zero-g check): a stop, log kept
-        reason = (monitor.attitude_reason(snap) if snap else None) or exc.reason  # rolled inverted: say so
+        reason = exc.reason
     finally:
         if gc_was_enabled:
             gc.enable()
@@ -429,7 +429,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     if reason != "completed":
         completed = False
         if not interrupted:
-            reason = f"{reason} at t = {k * dt:.3f} s"
+            reason = f"{monitor.explain(snap, reason)} at t = {k * dt:.3f} s"  # a departure before a stall/zero-g
     log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m, dt, gcmd, pcmd)
     for col in ("guard_active", "saturated"):
         if col in log.columns:
@@ -467,7 +467,7 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     s.update(metrics.flight_extras(log, host.trim.vt_fps / KT_TO_FPS) if len(log) else {})
     s = {"flight": host.plan.name, "aircraft": host.plan.aircraft, "variant": host.fdm.variant, **s}
     s["derivatives"] = host.derivatives_source
-    s.update(held_verdict(s))
+    s.update(held_verdict(s, log=log))
     return s
 
 

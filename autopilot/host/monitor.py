@@ -67,6 +67,9 @@ PSI_PERSIST_S: float = 5.0
 SATURATION_PERSIST_S: float = 3.0
 CHECK_PERIOD_S: float = 0.1
 
+EXPLAIN_BETA_DEG: float = 5.0
+_OWN_REASONS = ("attitude upset", "bank beyond command", "sideslip departure", "lost gamma command",
+                "lost track command", "pitch channel", "roll channel", "yaw channel", "non-finite", "interrupted")
 _AXES = ("elevator", "aileron", "rudder")
 _CHANNEL = {"elevator": "pitch", "aileron": "roll", "rudder": "yaw"}
 
@@ -162,6 +165,24 @@ class LossOfControlMonitor:
                     f"{UPSET_GAMMA_DEG:g} deg")
         return None
 
+    def explain(self, snap: Sequence[float], reason: str) -> str:
+        """A stop ``reason`` (stall, zero-g, a law's own stop) with the departure that led to it, when the last
+        snapshot shows one: an attitude upset, a bank beyond what the commands need + 15 deg, or ``|beta|`` above
+        5 deg. The host's own reason is kept at the end (``... ending in zero-g singularity ...``)."""
+        if not snap or reason.startswith(_OWN_REASONS):
+            return reason
+        upset = self.attitude_reason(snap)
+        if upset is not None:
+            return f"{upset}, ending in {reason}"
+        phi, beta = snap[0], snap[6]
+        if abs(phi) > self.phi_excess_rad:
+            return (f"lateral departure: bank {phi * DEG_PER_RAD:+.0f} deg where the commands need "
+                    f"{self.phi_need_rad * DEG_PER_RAD:.0f} deg (sideslip {beta * DEG_PER_RAD:+.1f} deg), "
+                    f"ending in {reason}")
+        if abs(beta) > EXPLAIN_BETA_DEG * RAD_PER_DEG:
+            return f"sideslip departure: beta {beta * DEG_PER_RAD:+.1f} deg, ending in {reason}"
+        return reason
+
     def _sustained(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
         c, n = self._count, self._n
         period = self.check_every * self.dt_s
@@ -228,10 +249,11 @@ class LossOfControlMonitor:
                 f"{n * self.check_every * self.dt_s:.1f} s (the thrust cannot hold the speed in this flight)")
 
 
-def held_verdict(summary: dict[str, Any], tolerances: dict[str, float] | None = None) -> dict[str, Any]:
+def held_verdict(summary: dict[str, Any], tolerances: dict[str, float] | None = None, log: Any = None) -> dict[str, Any]:
     """``held`` (bool), ``held_tolerances`` and ``held_reason`` for a flight's summary: held means completed and
     every figure of ``tolerances`` (default :data:`HELD_TOLERANCES`) at most its tolerance; a missing or NaN figure
-    is not held."""
+    is not held. With the flight's ``log``, a reason also says how long the throttle sat at its upper stop and the
+    speed protection limited the gamma command (the thrust does not sustain the flight)."""
     tol = dict(HELD_TOLERANCES if tolerances is None else tolerances)
     why = []
     if not summary.get("completed", False):
@@ -240,6 +262,14 @@ def held_verdict(summary: dict[str, Any], tolerances: dict[str, float] | None = 
         v = summary.get(key)
         if v is None or not (float(v) <= limit):
             why.append(f"{key} {float('nan') if v is None else float(v):.3g} > {limit:g}")
+    if why and log is not None and len(log) > 1 and "throttle_pos_norm" in log.columns:
+        dt = float(log.time_s.iloc[1] - log.time_s.iloc[0])
+        t_thr = float((log.throttle_pos_norm >= 1.0 - 1e-3).sum()) * dt
+        t_spd = float(log.speed_limit_active.astype(bool).sum()) * dt if "speed_limit_active" in log.columns else 0.0
+        if t_thr >= 1.0:
+            why.append(f"throttle at its upper stop for {t_thr:.1f} s"
+                       + (f", gamma command limited by the speed protection for {t_spd:.1f} s (the thrust does not "
+                          "sustain the commanded gamma)" if t_spd > 0 else ""))
     return {"held": not why, "held_tolerances": tol, "held_reason": "; ".join(why)}
 
 
