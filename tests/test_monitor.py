@@ -185,3 +185,13 @@ def test_concorde_thrust_limited_turn_is_not_completed():
     assert not s["held"]
     assert not res.completed and "lost gamma command" in res.stop_reason, res.stop_reason
     assert s["gamma_dev_deg"] < 6.0  # stopped soon after the deviation passed 3 deg (it reached 12 deg unstopped)
+
+
+def test_a_host_stop_names_the_departure_before_it():
+    m, _ = _monitor()
+    zg = "zero-g singularity: |det D| = 0.006 rad/s < 0.0066 rad/s"
+    r = m.explain(_snap(phi=math.radians(-38), beta=math.radians(-1.9)), zg)
+    assert r.startswith("lateral departure: bank -38 deg") and r.endswith(f"ending in {zg}"), r
+    assert m.explain(_snap(phi=math.radians(100)), "stall: alpha 30 deg").startswith("attitude upset: bank +100 deg")
+    assert m.explain(_snap(beta=math.radians(7)), zg).startswith("sideslip departure: beta +7.0 deg")
+    assert m.explain(_snap(phi=math.radians(5)), zg) == zg          # no departure: the host's reason alone

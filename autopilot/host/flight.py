@@ -431,6 +431,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
         if not interrupted:
             reason = f"{monitor.explain(snap, reason)} at t = {k * dt:.3f} s"  # a departure before a stall/zero-g
     log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m, dt, gcmd, pcmd)
+    if not completed and not interrupted:
+        reason = monitor.diagnose(log, reason)  # e.g. a surface command that chatters at the frame rate
     for col in ("guard_active", "saturated"):
         if col in log.columns:
             log[col] = log[col].astype(int)

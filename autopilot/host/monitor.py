@@ -68,6 +68,10 @@ SATURATION_PERSIST_S: float = 3.0
 CHECK_PERIOD_S: float = 0.1
 
 EXPLAIN_BETA_DEG: float = 5.0
+CHATTER_HZ: float = 10.0
+"""Full swings per second of a surface command (total variation / twice its span) that :meth:`diagnose` calls
+chatter, over a span of at least :data:`CHATTER_SPAN` of the surface's travel."""
+CHATTER_SPAN: float = 0.25
 _OWN_REASONS = ("attitude upset", "bank beyond command", "sideslip departure", "lost gamma command",
                 "lost track command", "pitch channel", "roll channel", "yaw channel", "non-finite", "interrupted")
 _AXES = ("elevator", "aileron", "rudder")
@@ -182,6 +186,31 @@ class LossOfControlMonitor:
         if abs(beta) > EXPLAIN_BETA_DEG * RAD_PER_DEG:
             return f"sideslip departure: beta {beta * DEG_PER_RAD:+.1f} deg, ending in {reason}"
         return reason
+
+    def diagnose(self, log: Any, reason: str) -> str:
+        """A stop ``reason`` with what the log shows about it: a surface command that *chatters* over the last
+        second (:data:`CHATTER_HZ` full swings per second or more across a quarter of its travel; a loop closed at
+        the frame rate, e.g. through a measured signal that feels the surface within the frame) is named, because
+        a saturation check sampling it reads it as pinned at one limit."""
+        n = int(round(1.0 / self.dt_s))
+        if log is None or len(log) < 8:
+            return reason
+        notes = []
+        for i, axis in enumerate(_AXES):
+            col = f"{axis}_cmd_rad"
+            if col not in log.columns:
+                continue
+            x = log[col].to_numpy(dtype=float)[-n:]
+            lo, hi, _ = self.limits[i]
+            span = float(np.max(x) - np.min(x)) if len(x) else 0.0
+            if len(x) < 4 or not span > CHATTER_SPAN * (hi - lo):
+                continue
+            swings_hz = float(np.sum(np.abs(np.diff(x)))) / (2.0 * span) / (len(x) * self.dt_s)
+            if swings_hz >= CHATTER_HZ:
+                notes.append(f"the {axis} command chatters between {np.min(x):.3g} and {np.max(x):.3g} rad at "
+                             f"about {swings_hz:.0f} Hz in the last {len(x) * self.dt_s:.1f} s (a loop closed at "
+                             f"the frame rate)")
+        return reason + ("; " + "; ".join(notes) if notes else "")
 
     def _sustained(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
         c, n = self._count, self._n
