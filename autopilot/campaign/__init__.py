@@ -11,4 +11,6 @@ Layout (one module per concept):
 * :mod:`~autopilot.campaign.backends` - local worker processes (default) and Dask distributed.
 * :mod:`~autopilot.campaign.runner` - the campaign: results appended to ``results.jsonl`` as they arrive,
   ``--resume``, the table, ``campaign.json`` and the histogram plot.
+* :mod:`~autopilot.campaign.fleet` - ``autopilot fleet``: turn90 and climb on every fleet aircraft at its cruise
+  through the same backends and runner, with the issue-10 targets and verdicts per aircraft.
 """

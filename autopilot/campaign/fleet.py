@@ -52,7 +52,7 @@ TARGETS: dict[str, dict[str, float]] = {
 
 ROW_KEYS: tuple[str, ...] = (
     "gamma_per_bank", "gamma_dev_deg", "psi_dev_deg", "altitude_dev_ft", "max_abs_bank_deg", "max_abs_beta_deg",
-    "max_abs_alpha_deg", "airspeed_dev_kt", "saturated_s", "duration_s", "wall_s",
+    "max_abs_alpha_deg", "airspeed_dev_kt", "saturated_s", "duration_s", "steps",
 )
 
 
@@ -160,7 +160,13 @@ def make_spec(aircraft: list[str] | None = None, conditions: str = "cruise") -> 
     names = fleet if not aircraft else tuple(aircraft)
     kinds = []
     for n in names:
-        kinds.append((n, str(_kind(cat.classify(n)))))   # refuses gliders, rotorcraft, unknown names (exit 2)
+        c = cat.classify(n)  # an unknown name: one-line error with the close names
+        kind = _kind(c)
+        if n not in fleet:  # gliders, rotorcraft, airships, balloons, launch vehicles, stores: refused (exit 2)
+            why = f": {c[1]}" if isinstance(c, tuple) and len(c) > 1 else ""
+            raise UserInputError(f"aircraft {n!r} is not a powered fixed-wing airplane ({kind}{why}); the fleet has "
+                                 f"{len(fleet)} aircraft (autopilot fleet without --aircraft flies them all)")
+        kinds.append((n, kind))
     flights = tuple(f for n in names for f in condition_flights(n, conditions))
     return FleetSpec(flights, conditions, kinds=tuple(kinds))
 
@@ -299,7 +305,7 @@ def fleet_report(spec: FleetSpec, table: pd.DataFrame) -> dict[str, Any]:
 TABLE_COLUMNS: tuple[str, ...] = (
     "aircraft", "kind", "flight", "condition", "altitude_ft", "speed_kcas", "status", "held", "held_reason", "meets_targets",
     "gamma_per_bank", "altitude_dev_ft", "max_abs_beta_deg", "psi_dev_deg", "gamma_dev_deg", "max_abs_bank_deg",
-    "law", "variant", "reason", "target_miss", "wall_s",
+    "law", "variant", "reason", "target_miss", "steps", "wall_s",
 )
 
 

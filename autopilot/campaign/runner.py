@@ -181,6 +181,7 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
         "campaign": spec.name, "source": spec.source, "autopilot": spec.autopilot, "seed": spec.seed,
         "flights": spec.n_flights, "completed": status.get("completed", 0), "failed": status.get("failed", 0),
         "lost": status.get("lost", 0), "missing": spec.n_flights - sum(status.get(s, 0) for s in FINAL),
+        "held": int(table["held"].fillna(False).astype(bool).sum()) if "held" in table.columns else 0,
         "failure_reasons": dict(reasons.most_common()),
         "gamma_per_bank_target": GAMMA_PER_BANK_TARGET,
     }

@@ -66,7 +66,7 @@ def check_scheduler_address(address: str) -> str:
 def format_report(report: dict) -> str:
     lines = [f"campaign {report['campaign']} ({report['autopilot']}): {report['flights']} flights, "
              f"{report['completed']} completed, {report['failed']} failed, {report['lost']} lost, "
-             f"{report['missing']} missing"]
+             f"{report['missing']} missing; {report.get('held', 0)} held their commands"]
     for reason, n in report.get("failure_reasons", {}).items():
         lines.append(f"  {n:4d} x {reason}")
     t = report["gamma_per_bank_target"]
