@@ -106,8 +106,10 @@ def test_untrimmable_point_is_one_line_with_a_hint(fdms):
         fdms["c172p"].trim(13000.0, 100.0)
     msg = str(exc.value)
     assert "\n" not in msg and "13000 ft" in msg and "100 KCAS" in msg and "trims at" in msg
-    with pytest.raises(TrimError, match="speeds that trim at 20000 ft: .*300"):
-        fdms["737"].trim(20000.0, 180.0)
+    # 110 KCAS is below what the 737 can hold at 20000 ft (alpha would pass 20 deg); 180 KCAS, where JSBSim's own
+    # trim fails, trims by least squares (alpha 8.9 deg): the message names the band that trims
+    with pytest.raises(TrimError, match="trimmable band at 20000 ft: 180-380 KCAS"):
+        fdms["737"].trim(20000.0, 110.0)
 
 
 @pytest.mark.jsbsim

@@ -47,6 +47,22 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _at_cruise(plan):
+    """A shipped scenario flown by another aircraft: from that aircraft's own cruise condition, with the turn rate
+    of about 30 deg of bank (:func:`autopilot.host.fleet_catalog.cruise_condition`; printed on stderr)."""
+    from autopilot.host import fleet_catalog
+    from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
+    from autopilot.scenarios.flight_file import at_condition
+
+    resolve_config(plan.aircraft)  # a refusal (glider, ...) or an unknown name: one line, exit 2
+    with quiet_stdout():
+        alt, kcas = fleet_catalog.cruise_condition(plan.aircraft)
+    rate = fleet_catalog.bank_turn_rate_deg_s(kcas, alt, 30.0)
+    print(f"cruise condition of {plan.aircraft}: {alt:g} ft, {kcas:g} KCAS; ground-track rate {rate:.2f} deg/s "
+          "(about 30 deg of bank)", file=sys.stderr)
+    return at_condition(plan, alt, kcas, rate)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.flight is not None and (args.scenario or args.aircraft):
         raise UserInputError("give either a flight file or --aircraft/--scenario, not both")
@@ -54,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
         plan = load_flight(args.flight)
     elif args.scenario:
         plan = load_scenario(args.scenario, args.aircraft)
+        if args.aircraft is not None and args.aircraft != load_scenario(args.scenario).aircraft:
+            plan = _at_cruise(plan)
     else:
         raise UserInputError("a flight file or --scenario NAME is required; scenarios: "
                              + ", ".join(scenario_names()))

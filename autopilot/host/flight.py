@@ -305,7 +305,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     r_pos = [fdm.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES]
     r_pe, r_pa, r_pr = r_pos
     w_e, w_a, w_r = (fdm.node(surf[a].command).set_double_value for a in _AXES)
-    w_thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(fdm.n_engines)]
+    w_thr = [fdm.node(p).set_double_value for p in fdm.throttle_paths]
     w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
@@ -457,6 +457,9 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     s.update(metrics.flight_extras(log, host.trim.vt_fps / KT_TO_FPS) if len(log) else {})
     s = {"flight": host.plan.name, "aircraft": host.plan.aircraft, "variant": host.fdm.variant, **s}
     s["derivatives"] = host.derivatives_source
+    s["trim_method"] = host.trim.method
+    s["trim_residual"] = host.trim.residual
+    s.update(host.fdm.discovery_summary())
     return s
 
 

@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import io
 import math
 import os
+import re
 import sys
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -32,6 +34,7 @@ import numpy as np
 
 from autopilot.conventions import DEG_PER_RAD, RAD_PER_DEG
 from autopilot.errors import TrimError, UserInputError
+from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 from autopilot.host.variants import AircraftConfig, VariantInfo
 
@@ -40,6 +43,10 @@ JSBSIM_VERSION: str = jsbsim.__version__
 
 DEFAULT_DT_S: float = 1.0 / 120.0
 """Integration step used by the project (120 Hz)."""
+
+
+_PROPERTY_NAME = re.compile(r"^/?[a-z][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-]+(\[[0-9]+\])?)+$")
+_MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
 
 
 def jsbsim_root_dir() -> Path:
@@ -111,7 +118,11 @@ def resolve_config(aircraft: str) -> AircraftConfig:
     if cfg is not None:
         return cfg
     if (jsbsim_root_dir() / "aircraft" / aircraft / f"{aircraft}.xml").is_file():
-        return _variants.default_config(aircraft)
+        kind, reason = _xml.classify_xml(_xml.read(aircraft, jsbsim_root_dir()))
+        if kind not in _xml.FIXED_WING_KINDS:
+            raise UserInputError(f"aircraft {aircraft!r} is not a powered fixed-wing airplane ({kind}: {reason}); "
+                                 "the autopilot flies the fleet of `autopilot.host.fleet_catalog.fleet_aircraft()`")
+        return _variants.fleet_config(aircraft, kind)
     raise _variants.unknown_aircraft_error(aircraft, jsbsim_root_dir())
 
 
@@ -209,6 +220,10 @@ class TrimPoint:
     throttle_norm: float
     commands_norm: Mapping[str, float] = field(default_factory=dict)
     surfaces: Mapping[str, float] = field(default_factory=dict)
+    method: str = "jsbsim"
+    """``jsbsim`` (JSBSim's own trim) or ``least-squares`` (:meth:`FDM.trim_least_squares`)."""
+    residual: float = math.nan
+    """Largest scaled body acceleration left by the trim (:meth:`FDM.trim_residuals`), when it was computed."""
 
     def describe(self) -> str:
         return (f"{self.aircraft} at {self.altitude_ft:.0f} ft, {self.speed_kcas:.1f} KCAS, "
@@ -270,6 +285,11 @@ class FDM:
         if not ok:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
+        self.dt_s: float = float(dt_s)
+        self.propeller_modes: dict[int, str] = {}
+        """How each constant-speed propeller flies after :meth:`trim_least_squares` (governed rpm or fixed pitch)."""
+        self.last_trim_note: str = ""
+        """Why the last :meth:`trim_least_squares` did not trim (or its residual when it did)."""
         self._fdm = fdm
         self._pm = fdm.get_property_manager()
         self._nodes: dict[str, Any] = {}
@@ -278,8 +298,24 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
+        self._xml = _xml.read(self.config.base, root)
+        self.created_properties: tuple[str, ...] = self._create_external_properties()
+        """Properties the model reads that nothing defines (FlightGear-side names), created with value 0."""
+        self.throttle_paths: tuple[str, ...] = tuple(f"fcs/throttle-cmd-norm[{i}]" for i in range(self.n_engines))
+        """Per engine, the property the throttle command is written to."""
+        self.engine_setup: dict[str, float] = {}
+        """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
+        self.effectors: dict[str, dict[str, float]] = {}
+        """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
         for path, value in self.config.properties.items():
             self.node(path).set_double_value(value)
+        if self.config.discovered:
+            self.throttle_paths = tuple(_xml.throttle_inputs(self._xml, self.n_engines))
+            for p in self.throttle_paths:
+                if not self._pm.hasNode(p):
+                    fdm[p] = 0.0
+            self.engine_setup = self._engine_setup()
+            self.config = self._discover_surfaces()
         s = self.config.surfaces
         self._cmd_paths = {axis: s[axis].command for axis in ("elevator", "aileron", "rudder")}
         self._trim_paths = {axis: s[axis].trim for axis in ("elevator", "aileron", "rudder") if s[axis].trim}
@@ -291,11 +327,154 @@ class FDM:
         # bound getters, NaN where the model lacks the signal: one pass of calls per snapshot
         self._state_getters = tuple(n.get_double_value if n is not None else _nan for n in self._state_nodes)
         self._cmd_nodes = {axis: self.node(p) for axis, p in self._cmd_paths.items()}
-        self._throttle_nodes = tuple(self.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(self.n_engines))
+        self._throttle_nodes = tuple(self.node(p) for p in self.throttle_paths)
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
         fdm.set_dt(self.dt_s)
+
+    # -------------------------------------------------------------- discovery (any aircraft)
+    def _create_external_properties(self) -> tuple[str, ...]:
+        """Create, with value 0, every property the model's XML reads that the loaded model does not define.
+
+        These are FlightGear-side names (``/sim/model/pushback/position-norm``, ``/controls/engines/engine/throttle``,
+        ``systems/radar/range`` ...) that JSBSim resolves late and would otherwise raise on at ``run_ic``.
+        """
+        created = []
+        for p in sorted(_xml.referenced_properties(self._xml)):
+            if not _PROPERTY_NAME.match(p) or self._pm.hasNode(p):
+                continue
+            try:
+                self._fdm[p] = 0.0
+            except Exception:  # noqa: BLE001 - a token that is not a property name after all
+                continue
+            created.append(p)
+        return tuple(created)
+
+    def _run_ic(self) -> None:
+        """``run_ic``, creating any further missing property it names (value 0) and trying again."""
+        for _ in range(20):
+            try:
+                with quiet_stdout():
+                    self._fdm.run_ic()
+                return
+            except Exception as exc:  # noqa: BLE001 - JSBSim raises its own types; only this message is handled
+                m = _MISSING.search(str(exc))
+                if not m:
+                    raise UserInputError(f"aircraft {self.name!r}: JSBSim run_ic failed: "
+                                         f"{' '.join(str(exc).split())[:200]}") from None
+                self._fdm[m.group(1)] = 0.0
+                self.created_properties = self.created_properties + (m.group(1),)
+        raise UserInputError(f"aircraft {self.name!r}: run_ic keeps naming missing properties "
+                             f"({', '.join(self.created_properties[-3:])})")
+
+    def _engine_setup(self) -> dict[str, float]:
+        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propeller
+        lever forward for the highest governed rpm and not feathered (propellers), cutoff off (turbines)."""
+        out: dict[str, float] = {}
+        kinds = [e.kind for e in self._xml.engines]
+        thrusters = [e.thruster for e in self._xml.engines]
+        for i in range(self.n_engines):
+            k = kinds[i] if i < len(kinds) else ""
+            t = thrusters[i] if i < len(thrusters) else ""
+            if k == "piston":
+                out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+                out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
+            if t == "propeller":
+                out[f"fcs/advance-cmd-norm[{i}]"] = 1.0
+                out[f"fcs/feather-cmd-norm[{i}]"] = 0.0
+            if k in ("turbine", "turboprop"):
+                out[f"propulsion/engine[{i}]/cutoff_cmd"] = 0.0
+        if "piston" in kinds:
+            out["propulsion/magneto_cmd"] = 3.0
+        return {p: v for p, v in out.items() if self._pm.hasNode(p)}
+
+    def _discover_surfaces(self) -> AircraftConfig:
+        """Find the pitch, roll and yaw effectors of a discovered aircraft from its property catalog.
+
+        At a benign initial condition, with the FCS in trim mode (actuators pass their input through) and
+        integration suspended, each command ``fcs/elevator|aileron|rudder-cmd-norm`` is set to +-0.1 and every
+        effector candidate is read: the ``fcs/`` properties the aerodynamics reads and every ``fcs/*-pos-rad|norm``
+        of the catalog. Those that move are the axis's effectors (:attr:`effectors`, elevons, flaperons, spoilers
+        and thrust vectoring included). The axis's position is the default one (``fcs/elevator-pos-rad``,
+        ``fcs/left-aileron-pos-rad``, ``fcs/rudder-pos-rad``) if it moves, else the aerodynamics-read ``*-rad``
+        effector with the largest gain, else a normalized one (the derivatives are then per normalized position).
+        Its throws (positions at commands -1 and +1) become the channel's ``range_rad``.
+        """
+        import dataclasses
+
+        f = self._fdm
+        aero = {p for p in _xml.aero_properties(self._xml) if p.startswith("fcs/") and self._pm.hasNode(p)}
+        catalog = [line.split(" (")[0] for line in f.query_property_catalog("fcs/").splitlines()]
+        cands = sorted(aero | {p for p in catalog if p.endswith(("-pos-rad", "-pos-norm"))})
+        nodes = {p: self._pm.get_node(p, False) for p in cands}
+        self._ic_raw(5000.0, 120.0, 0.0, 0.0, 0.0)
+        f.set_trim_status(True)
+        f.suspend_integration()
+        effectors: dict[str, dict[str, float]] = {}
+        throws: dict[str, dict[str, tuple[float, float]]] = {}
+        try:
+            for axis in ("elevator", "aileron", "rudder"):
+                cmd = self._pm.get_node(f"fcs/{axis}-cmd-norm", False)
+                vals = {}
+                for c in (0.1, -0.1, 1.0, -1.0, 0.0):
+                    cmd.set_double_value(c)
+                    f.run()
+                    vals[c] = {p: n.get_double_value() for p, n in nodes.items()}
+                gains = {p: (vals[0.1][p] - vals[-0.1][p]) / 0.2 for p in cands}
+                moved = {p: g for p, g in gains.items() if abs(g) > 1e-6 and math.isfinite(g)}
+                effectors[axis] = moved
+                throws[axis] = {p: tuple(sorted((vals[-1.0][p], vals[1.0][p]))) for p in moved}
+        finally:
+            f.set_trim_status(False)
+            self.set_dt(self.dt_s)
+        self.effectors = effectors
+        surfaces = dict(self.config.surfaces)
+        channels: dict[str, dict[str, Any]] = {}
+        for axis, chan in (("elevator", "Pitch"), ("aileron", "Roll"), ("rudder", "Yaw")):
+            moved = effectors[axis]
+            default = _variants.DEFAULT_SURFACES[axis]
+            if not moved:
+                raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm "
+                                     f"(candidates: {', '.join(cands[:8])})")
+            rad = [p for p in moved if p.endswith("-rad") and p in aero]
+            if default.position_rad in moved:
+                pos_rad = default.position_rad
+            elif rad:
+                pos_rad = max(rad, key=lambda p: abs(moved[p]))
+            else:
+                pos_rad = None
+            norms = [p for p in moved if p.endswith("-norm")]
+            if default.position_norm in moved:
+                pos_norm = default.position_norm
+            elif pos_rad is not None and pos_rad.replace("-rad", "-norm") in moved:
+                pos_norm = pos_rad.replace("-rad", "-norm")
+            elif norms:
+                pos_norm = max(norms, key=lambda p: (p in aero, abs(moved[p])))
+            else:
+                pos_norm = pos_rad
+            surfaces[axis] = _variants.SurfaceConfig(command=default.command, trim=default.trim,
+                                                     position_rad=pos_rad, position_norm=pos_norm)
+            if pos_rad is not None:
+                channels[chan] = {"range_rad": list(throws[axis][pos_rad])}
+        return dataclasses.replace(self.config, surfaces=surfaces, channels=channels)
+
+    def discovery_summary(self) -> dict[str, Any]:
+        """What was discovered or changed to fly this aircraft, for a run's ``summary.json``: its kind, the FCS
+        elements the bare variant bypassed (and why it could not, for a fly-by-wire law), the external properties
+        created, the effectors of each axis, the throttle inputs, the engine set-up and the propeller modes."""
+        meta = self.variant_info.meta
+        return {"aircraft_kind": self.config.kind or ("configured" if self.config.path else ""),
+                "configured": self.config.path is not None,
+                "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
+                "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
+                "fbw_kept": list(meta.get("fbw", [])),
+                "created_properties": list(self.created_properties),
+                "effectors": {a: sorted(e) for a, e in self.effectors.items()},
+                "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
+                "throttle_inputs": list(self.throttle_paths) if self.config.discovered else [],
+                "engine_setup": dict(self.engine_setup),
+                "propeller_modes": {str(k): v for k, v in self.propeller_modes.items()}}
 
     # -------------------------------------------------------------- properties
     @property
@@ -397,15 +576,22 @@ class FDM:
     # -------------------------------------------------------------- trim
     def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
                 phi_deg: float) -> None:
+        for axis in ("elevator", "aileron", "rudder"):
+            self._cmd_nodes[axis].set_double_value(0.0)
+        for p in self._trim_paths.values():
+            self.set(p, 0.0)
+        self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
+
+    def _ic_raw(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
+                phi_deg: float) -> None:
+        """Initial condition, engines started (with what they need to run), gear up, ``run_ic``."""
         f = self._fdm
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-deg", gamma_deg),
                             ("ic/psi-true-deg", heading_deg), ("ic/phi-deg", phi_deg), ("ic/beta-deg", 0.0),
                             ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0), ("ic/r-rad_sec", 0.0)):
             f[path] = value
-        for axis in ("elevator", "aileron", "rudder"):
-            self._cmd_nodes[axis].set_double_value(0.0)
-        for p in self._trim_paths.values():
-            self.set(p, 0.0)
+        for path, value in self.engine_setup.items():
+            f[path] = value
         f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
@@ -413,8 +599,35 @@ class FDM:
         f.set_dt(self.dt_s)
         if f.integration_suspended():
             f.resume_integration()
-        with quiet_stdout():
-            f.run_ic()
+        self._run_ic()
+        if self.config.discovered:
+            # run_ic re-initializes the engines: start them again on the initialized state (c310, c182, Boeing314
+            # are not running otherwise), with what they need to run
+            for path, value in self.engine_setup.items():
+                f[path] = value
+            f["propulsion/set-running"] = -1
+            self._spin_up()
+
+    SPIN_UP_S: float = 2.0
+    """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
+
+    def _spin_up(self) -> None:
+        """Run the engines at full throttle for :attr:`SPIN_UP_S`, then put the airframe back to the IC.
+
+        JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
+        a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
+        on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
+        """
+        f = self._fdm
+        nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
+        saved = [n.get_double_value() for n in nodes]
+        for n in nodes:
+            n.set_double_value(1.0)
+        for _ in range(int(round(self.SPIN_UP_S / self.dt_s))):
+            f.run()
+        for n, v in zip(nodes, saved):
+            n.set_double_value(v)
+        self._run_ic()
 
     def _try_trim(self, mode: int) -> bool:
         with quiet_stdout():
@@ -457,31 +670,203 @@ class FDM:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise UserInputError(f"{label} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
         mode = 1 if phi_deg is None else 5
-        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
-        if not self._try_trim(mode):
+        point = self._trim_any(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
+        if point is None:
             cond = (f"{self.name} at {altitude_ft:g} ft, {speed_kcas:g} KCAS, gamma {gamma_deg:g} deg"
                     + ("" if phi_deg is None else f", phi {phi_deg:g} deg"))
-            msg = f"JSBSim {'full' if mode == 1 else 'steady-turn'} trim failed for {cond}"
+            msg = (f"JSBSim {'full' if mode == 1 else 'steady-turn'} trim failed for {cond}"
+                   + ("" if mode != 1 else f" (and the least-squares trim: {self.last_trim_note})"))
             if hint:
                 good = self.trimmable_speeds(altitude_ft, gamma_deg)
                 scan = ", ".join(f"{v:g}" for v in self.config.trim_scan_kcas)
                 if good:
-                    msg += f"; speeds that trim at {altitude_ft:g} ft: {', '.join(f'{v:g}' for v in good)} KCAS"
+                    msg += (f"; trimmable band at {altitude_ft:g} ft: {min(good):g}-{max(good):g} KCAS "
+                            f"(of {', '.join(f'{v:g}' for v in good)} KCAS)")
                 else:
                     lower = self.trimmable_altitudes(speed_kcas, altitude_ft, gamma_deg)
                     msg += (f"; none of {scan} KCAS trims at {altitude_ft:g} ft"
                             + (f"; {speed_kcas:g} KCAS trims at {', '.join(f'{h:g}' for h in lower)} ft"
                                if lower else ""))
             raise TrimError(msg)
-        self.set_dt(self.dt_s)
-        return self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+        return point
+
+    def _trim_any(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
+                  phi_deg: float | None = None) -> TrimPoint | None:
+        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight."""
+        mode = 1 if phi_deg is None else 5
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if mode != 1:
+            self.last_trim_note = "not tried for a steady turn"
+            return None
+        return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+
+    # -------------------------------------------------------------- our own trim
+    TRIM_TOL: float = 1e-4
+    """Acceptance of :meth:`trim_least_squares`: the largest body acceleration left, u/v/w dot in g and p/q/r dot in
+    rad/s^2 (1e-4 g = 0.0032 ft/s^2)."""
+
+    TRIM_ALPHA_DEG: tuple[float, float] = (-10.0, 20.0)
+    """Alpha range searched by :meth:`trim_least_squares` (deg)."""
+
+    def _governed_propellers(self) -> list[tuple[int, float, float, tuple[float, float]]]:
+        """Constant-speed propellers: ``(engine index, min blade angle deg, max blade angle deg, (min, max) rpm)``.
+
+        Their governor (``Pitch -= dRPM * dt``) is what JSBSim's engine steady state cannot settle (with its 0.5 s
+        step it throws the blade to a stop), so :meth:`trim_least_squares` holds their blade angle as an unknown in
+        manual-pitch mode (a seventh unknown, starting coarse), then sets the propeller lever
+        (``fcs/advance-cmd-norm``) to govern the trimmed rpm, or leaves the blade at its trimmed angle when that
+        rpm is outside the governor's range (:attr:`propeller_modes` says which)."""
+        out = []
+        for i, e in enumerate(self._xml.engines[: self.n_engines]):
+            mode = f"propulsion/engine[{i}]/constant-speed-mode"
+            if e.thruster != "propeller" or e.pitch_deg is None or e.rpm is None or not self.has_property(mode):
+                continue
+            if self.get(mode) == 0.0:
+                continue
+            out.append((i, e.pitch_deg[0], e.pitch_deg[1], e.rpm))
+        return out
+
+    def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
+                       heading_rad: float, props: list[tuple[int, float, float, tuple[float, float]]] = ()
+                       ) -> np.ndarray:
+        """Body accelerations of a wings-level condition, the residuals of :meth:`trim_least_squares`.
+
+        ``x = (alpha_rad, beta_rad, throttle_norm, elevator, aileron, rudder[, blade_angle_deg])`` (commands in
+        ``fcs/*-cmd-norm``; the blade angle of the governed propellers ``props`` when there are any). Done the way
+        JSBSim's FGTrim evaluates an axis (initialize from the IC, run the models with integration suspended and the
+        FCS in trim mode so that actuators pass their input through), with the engines brought to steady state at
+        that throttle (and blade angle). Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+        """
+        f = self._fdm
+        alpha, beta, thr, de, da, dr = (float(v) for v in x[:6])
+        for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
+                            ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
+                            ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
+                            ("ic/r-rad_sec", 0.0)):
+            f[path] = value
+        self._cmd_nodes["elevator"].set_double_value(de)
+        self._cmd_nodes["aileron"].set_double_value(da)
+        self._cmd_nodes["rudder"].set_double_value(dr)
+        for n in self._throttle_nodes:
+            n.set_double_value(thr)
+        for i, *_ in props:
+            f[f"propulsion/engine[{i}]/blade-angle"] = float(x[6])
+        self._run_ic()
+        # the engines' steady state depends on where it starts (a piston engine left at idle rpm by the previous
+        # evaluation may not reach it in one call): repeat until the total thrust no longer changes
+        thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)]
+        last = math.inf
+        for _ in range(8):
+            f.get_propulsion().get_steady_state()
+            self._run_ic()
+            total = sum(f[t] for t in thrust)
+            if abs(total - last) <= 1e-6 * max(1.0, abs(total)):
+                break
+            last = total
+        g = 32.174
+        out = [f["accelerations/udot-ft_sec2"] / g, f["accelerations/vdot-ft_sec2"] / g,
+               f["accelerations/wdot-ft_sec2"] / g, f["accelerations/pdot-rad_sec2"],
+               f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]]
+        return np.array(out)
+
+    def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
+                           heading_deg: float = 0.0) -> TrimPoint | None:
+        """Our own wings-level trim: least squares (``scipy.optimize.least_squares``, bounded trust region) over
+        alpha, beta, throttle and the three commands with the six body accelerations as residuals
+        (:meth:`trim_residuals`); with constant-speed propellers, also their blade angle, with the governed rpm as
+        no extra residual (:meth:`_governed_propellers`).
+
+        Unlike JSBSim's trim (one control per axis, solved in turn, with the elevator through the pitch-trim
+        command only, and an engine steady state that cannot settle a propeller governor), all unknowns move
+        together. A solution is accepted when every residual is below :attr:`TRIM_TOL`; it is left as the FDM's
+        initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0, governors back on at the trimmed
+        blade angle) and returned, else None (the reason in :attr:`last_trim_note`). Bounds: alpha
+        :attr:`TRIM_ALPHA_DEG`, |beta| <= 15 deg, throttle 0..1, commands -1..1, the propeller's blade-angle range.
+        Starts from alpha 3 deg, half throttle, then from alpha 8 deg, full throttle.
+        """
+        from scipy.optimize import least_squares
+
+        f = self._fdm
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0)
+        gam, hdg = gamma_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG
+        props = self._governed_propellers()
+        lo = [self.TRIM_ALPHA_DEG[0] * RAD_PER_DEG, -0.26, 0.0, -1.0, -1.0, -1.0]
+        hi = [self.TRIM_ALPHA_DEG[1] * RAD_PER_DEG, 0.26, 1.0, 1.0, 1.0, 1.0]
+        scale = [0.05, 0.05, 0.3, 0.3, 0.3, 0.3]
+        names = ["alpha_rad", "beta_rad", "throttle", "elevator", "aileron", "rudder"]
+        starts = [[0.05, 0.0, 0.5, 0.0, 0.0, 0.0], [0.14, 0.0, 0.9, -0.2, 0.0, 0.0]]
+        if props:
+            p_lo, p_hi = max(p[1] for p in props), min(p[2] for p in props)
+            lo.append(p_lo)
+            hi.append(p_hi)
+            scale.append(5.0)
+            names.append("blade_angle_deg")
+            for s in starts:
+                s.append(p_hi)
+            for i, *_ in props:
+                f[f"propulsion/engine[{i}]/constant-speed-mode"] = 0.0
+        lo_a, hi_a = np.array(lo), np.array(hi)
+        best = None
+        f.set_trim_status(True)
+        try:
+            for x0 in starts:
+                try:
+                    sol = least_squares(self.trim_residuals, np.clip(np.array(x0), lo_a, hi_a), bounds=(lo_a, hi_a),
+                                        method="trf", x_scale=np.array(scale), diff_step=1e-4,
+                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200,
+                                        args=(altitude_ft, speed_kcas, gam, hdg, props))
+                except UserInputError:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - a model raising inside JSBSim at some trial state
+                    self.last_trim_note = f"raised {type(exc).__name__}"
+                    continue
+                r = float(np.max(np.abs(sol.fun)))
+                if best is None or r < best[1]:
+                    best = (sol.x, r)
+                if r < self.TRIM_TOL:
+                    break
+            if best is None:
+                return None
+            x, r = best
+            res = self.trim_residuals(x, altitude_ft, speed_kcas, gam, hdg, props)
+        finally:
+            self.propeller_modes = {}
+            for i, _, _, (rpm_lo, rpm_hi) in props:
+                rpm = f[f"propulsion/engine[{i}]/propeller-rpm"]
+                if rpm_lo <= rpm <= rpm_hi:  # the governor holds the trimmed rpm from here on
+                    adv = (rpm - rpm_lo) / (rpm_hi - rpm_lo)
+                    for path in (f"fcs/advance-cmd-norm[{i}]", f"fcs/advance-pos-norm[{i}]"):
+                        if self.has_property(path):
+                            f[path] = adv
+                    f[f"propulsion/engine[{i}]/constant-speed-mode"] = 1.0
+                    self.propeller_modes[i] = f"governed at {rpm:.0f} rpm (lever {adv:.3f})"
+                else:  # no governor setting holds this rpm: the blade stays at its trimmed angle
+                    self.propeller_modes[i] = (f"fixed pitch {f[f'propulsion/engine[{i}]/blade-angle']:.2f} deg "
+                                               f"({rpm:.0f} rpm, outside the governor's {rpm_lo:g}-{rpm_hi:g})")
+            f.set_trim_status(False)
+            self.set_dt(self.dt_s)
+        rnames = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
+        if r >= self.TRIM_TOL:
+            worst = int(np.argmax(np.abs(res)))
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(names, x))
+                  if abs(v - lo_a[i]) < 1e-6 or abs(v - hi_a[i]) < 1e-6]
+            self.last_trim_note = (f"{rnames[worst]} = {res[worst]:.3g} left"
+                                   + (f", at its limit: {', '.join(at)}" if at else ""))
+            return None
+        self.last_trim_note = f"residual {r:.2g}"
+        point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
+        return dataclasses.replace(point, method="least-squares", residual=r)
 
     def trimmable_speeds(self, altitude_ft: float, gamma_deg: float = 0.0) -> tuple[float, ...]:
         """Speeds of ``config.trim_scan_kcas`` (KCAS) at which a full trim succeeds at ``altitude_ft``."""
         good = []
         for v in self.config.trim_scan_kcas:
-            self._set_ic(altitude_ft, v, gamma_deg, 0.0, 0.0)
-            if self._try_trim(1):
+            if self._trim_any(altitude_ft, v, gamma_deg) is not None:
                 good.append(v)
         return tuple(good)
 
@@ -491,8 +876,7 @@ class FDM:
         for h in sorted({round(altitude_ft * f, -2) for f in (0.75, 0.5, 0.25)} | {1000.0}, reverse=True):
             if h >= altitude_ft:
                 continue
-            self._set_ic(h, speed_kcas, gamma_deg, 0.0, 0.0)
-            if self._try_trim(1):
+            if self._trim_any(h, speed_kcas, gamma_deg) is not None:
                 good.append(h)
         return tuple(good)
 

@@ -89,6 +89,11 @@ class AircraftConfig:
     trim_scan_kcas: tuple[float, ...] = (60.0, 100.0, 150.0, 200.0, 300.0, 400.0, 500.0)
     notes: tuple[str, ...] = ()
     path: Path | None = None
+    discovered: bool = False
+    """True for a fleet aircraft with no ``jsbsim_models/<name>/`` folder: effectors, engines and the bare variant
+    are discovered from its XML and property catalog (:mod:`autopilot.host.fleet_catalog`)."""
+    kind: str = ""
+    """Classification of a discovered aircraft (:func:`autopilot.host.aircraft_xml.classify_xml`)."""
 
     @property
     def config_dir(self) -> Path | None:
@@ -170,6 +175,18 @@ def load_config(name: str, models_dir: Path = MODELS_DIR) -> AircraftConfig | No
 def default_config(name: str) -> AircraftConfig:
     """Configuration of a plain JSBSim aircraft with no project folder: stock FCS, default surface names."""
     return AircraftConfig(name=name, base=name, variant="original", surfaces=dict(DEFAULT_SURFACES))
+
+
+def fleet_config(name: str, kind: str = "") -> AircraftConfig:
+    """Configuration of a fleet aircraft with no project folder: the bare airframe derived automatically
+    (:func:`auto_bare`), surfaces discovered at load (:class:`autopilot.host.jsbsim_adapter.FDM`)."""
+    return AircraftConfig(name=name, base=name, variant="bare", surfaces=dict(DEFAULT_SURFACES), discovered=True,
+                          kind=kind, trim_scan_kcas=FLEET_TRIM_SCAN_KCAS)
+
+
+FLEET_TRIM_SCAN_KCAS: tuple[float, ...] = (45.0, 55.0, 65.0, 80.0, 95.0, 110.0, 130.0, 150.0, 175.0, 200.0, 230.0,
+                                           260.0, 300.0, 340.0, 380.0, 430.0, 480.0)
+"""Speeds tried for a fleet aircraft's trimmable band (KCAS; about 15 % apart)."""
 
 
 # ------------------------------------------------------------------------------------------------ XML surgery
@@ -277,6 +294,8 @@ def transform(root: ET.Element, kind: str, channels: dict[str, dict[str, Any]]) 
     meta["alphadot_pitch_functions"] = alphadot_pitch_functions(root)
     if kind == "original":
         return meta
+    if kind == "auto":
+        raise UserInputError("variant 'auto' is built by auto_bare (it edits the system files too)")
     fcs = root.find("flight_control")
     if fcs is None:
         raise UserInputError("variant 'bare': the aircraft has no <flight_control> section")
@@ -345,6 +364,8 @@ def build_variant(config: AircraftConfig, root_dir: Path, variant: str | None = 
         Override of ``config.variant``.
     """
     kind = variant or config.variant
+    if config.discovered and kind == "bare":
+        return auto_bare(config, root_dir, cache_dir)
     if kind not in VARIANTS:
         raise UserInputError(f"variant {kind!r} unknown; allowed: {', '.join(VARIANTS)}")
     if kind == "bare" and not config.channels and config.variant != "bare":
@@ -379,3 +400,195 @@ def build_variant(config: AircraftConfig, root_dir: Path, variant: str | None = 
         shutil.rmtree(tmp, ignore_errors=True)
     return VariantInfo(config.base, out_root, meta)
 
+
+
+# ------------------------------------------------------------------------------------------------ any aircraft
+_NEUTRALIZABLE = {"summer", "pure_gain", "scheduled_gain", "lag_filter", "lead_lag_filter", "washout_filter",
+                  "second_order_filter", "integrator", "pid", "deadband", "sensor", "fcs_function", "switch",
+                  "actuator", "kinematic", "aerosurface_scale", "gyro", "accelerometer"}
+PILOT_COMMANDS: tuple[str, ...] = ("fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
+                                   "fcs/pitch-trim-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/yaw-trim-cmd-norm")
+
+
+def _fcs_components(roots: list[tuple[str, ET.Element]]) -> list[tuple[str, ET.Element, ET.Element]]:
+    """``(part label, channel, component)`` of every FCS component of the given XML roots."""
+    out = []
+    for label, root in roots:
+        for ch in root.iter("channel"):
+            for comp in list(ch):
+                if comp.tag in _NEUTRALIZABLE:
+                    out.append((label, ch, comp))
+    return out
+
+
+def analyze_feedback(roots: list[tuple[str, ET.Element]], effectors: set[str]) -> dict[str, Any]:
+    """Which FCS components close loops on sensed motion upstream of the aerodynamic effectors.
+
+    ``effectors``: properties under ``fcs/`` the aerodynamics reads (surface positions). A component is *on an effector path* if its output reaches
+    one of them through other components; it *reads motion* if an input matches
+    :data:`autopilot.host.aircraft_xml.MOTION_PATTERN` (rates, attitudes, alpha, beta, accelerations), or the
+    output of a component that does; it is *command-driven* if a pilot command (:data:`PILOT_COMMANDS`) reaches it.
+
+    Returns ``{"feedback": [...], "mixed": [...], "limits": [...]}``: pure feedback components on an effector path
+    (motion in, no pilot command: SAS, dampers, stock autopilot loops), components that mix a pilot command with
+    sensed motion (fly-by-wire laws), and motion-driven values used as a clip limit (kept).
+    """
+    from autopilot.host.aircraft_xml import MOTION_PATTERN, component_output, tokens
+
+    comps = _fcs_components(roots)
+    outs = {id(c): component_output(c) for _, _, c in comps}
+    ins = {}
+    limit_ins = {}
+    for _, _, c in comps:
+        lim = set()
+        for cl in c.iter("clipto"):
+            lim.update(tokens(cl))
+        limit_ins[id(c)] = lim
+        ins[id(c)] = set(tokens(c)) - lim
+    writer: dict[str, list[int]] = {}
+    for _, _, c in comps:
+        for o in outs[id(c)]:
+            writer.setdefault(o, []).append(id(c))
+    by_id = {id(c): (label, ch, c) for label, ch, c in comps}
+    # upstream closure of the effectors
+    upstream: set[int] = set()
+    stack = [w for e in effectors for w in writer.get(e, [])]
+    while stack:
+        k = stack.pop()
+        if k in upstream:
+            continue
+        upstream.add(k)
+        for t in ins[k] | limit_ins[k]:
+            stack.extend(writer.get(t, []))
+
+    def closure(seed_fn) -> set[int]:
+        tainted: set[int] = set()
+        changed = True
+        while changed:
+            changed = False
+            for _, _, c in comps:
+                k = id(c)
+                if k in tainted:
+                    continue
+                if seed_fn(ins[k]) or any(w in tainted for t in ins[k] for w in writer.get(t, []) if w != k):
+                    tainted.add(k)
+                    changed = True
+        return tainted
+
+    motion = closure(lambda toks: any(MOTION_PATTERN.match(t) for t in toks))
+    command = closure(lambda toks: any(t in PILOT_COMMANDS for t in toks))
+    used_as_input = {t for k in ins for t in ins[k]}
+    used_as_limit = {t for k in limit_ins for t in limit_ins[k]}
+    readers: dict[str, set[int]] = {}
+    for k in ins:
+        for t in ins[k] | limit_ins[k]:
+            readers.setdefault(t, set()).add(k)
+    fb, limits = [], []
+    for k in upstream:
+        if any(r not in upstream for o in outs[k] for r in readers.get(o, ())):
+            continue  # also read off the effector paths (e.g. a hydrodynamics height): left as is
+        if k in motion and k not in command:
+            only_limit = any(o in used_as_limit for o in outs[k]) and not any(o in used_as_input for o in outs[k])
+            (limits if only_limit else fb).append(k)
+    mixed = [k for k in upstream if k in motion and k in command
+             and any(MOTION_PATTERN.match(t) for t in ins[k])]
+    return {"feedback": [by_id[k] for k in fb], "mixed": [by_id[k] for k in mixed],
+            "limits": [by_id[k] for k in limits]}
+
+
+def _neutralize(comp: ET.Element) -> None:
+    """Turn an FCS component into a zero output with the same name and outputs (a pure gain of 0)."""
+    name = comp.get("name", "")
+    outputs = [o.text for o in comp.findall("output")]
+    comp.clear()
+    comp.tag = "pure_gain"
+    comp.set("name", name)
+    _sub(comp, "input", "simulation/sim-time-sec")
+    _sub(comp, "gain", "0.0")
+    for o in outputs:
+        _sub(comp, "output", o)
+
+
+def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DIR) -> VariantInfo:
+    """The bare-airframe variant of any aircraft, derived from its XML and its system files.
+
+    Every FCS component on a path to an aerodynamic effector that closes a loop on sensed motion without a pilot
+    command in it (yaw dampers, SAS, stock autopilot loops: :func:`analyze_feedback`) becomes a zero output, so
+    the pilot commands reach the surfaces through the rest of the FCS unchanged (mixing, throws, actuators,
+    schedules). A summer that mixes a pilot command with a motion signal loses the motion inputs. Any other
+    component that mixes them (a fly-by-wire law inside a function or PID) cannot be opened this way: the variant
+    then keeps the stock FCS (``variant = "original"``) and records why in ``meta["fbw"]``. System files are
+    edited as copies in the variant's own ``Systems/`` folder. ``meta`` records ``bypassed_feedback`` (the
+    neutralized components, with their part), ``bypassed_inputs`` and ``variant`` (``bare`` when something was
+    bypassed, ``original`` when the stock FCS has no feedback).
+    """
+    from autopilot.host import aircraft_xml as AX
+
+    ax = AX.read(config.base, root_dir)
+    src_dir = root_dir / "aircraft" / config.base
+    src_xml = src_dir / f"{config.base}.xml"
+    text = src_xml.read_bytes()
+    h = hashlib.sha256(text)
+    for _, p, _ in ax.parts[1:]:
+        h.update(p.read_bytes())
+    key = hashlib.sha256(h.digest() + f"auto-bare v{_TRANSFORM_VERSION}".encode()).hexdigest()[:16]
+    out_root = cache_dir / f"{config.name}-auto-{key}"
+    out_dir = out_root / config.base
+    meta_path = out_root / "variant.json"
+    if meta_path.is_file() and (out_dir / f"{config.base}.xml").is_file():
+        return VariantInfo(config.base, out_root, json.loads(meta_path.read_text()))
+    tree = ET.ElementTree(ET.fromstring(text))
+    root = tree.getroot()
+    meta = transform(root, "original", {})
+    parts: list[tuple[str, ET.Element, Path | None]] = [("main", root, None)]
+    for label, p, _ in ax.parts[1:]:
+        parts.append((label, ET.parse(p).getroot(), p))
+    effectors = {p for p in AX.aero_properties(ax) if p.startswith("fcs/")}
+    analysis = analyze_feedback([(label, r) for label, r, _ in parts], effectors)
+    from autopilot.host.aircraft_xml import MOTION_PATTERN, tokens
+
+    fbw = []
+    dropped = []
+    for label, ch, comp in analysis["mixed"]:
+        if comp.tag == "summer":
+            for inp in list(comp.findall("input")):
+                if MOTION_PATTERN.match((inp.text or "").strip().lstrip("-")):
+                    comp.remove(inp)
+                    dropped.append(f"{label}:{_component_property(comp)} <- {(inp.text or '').strip()}")
+        else:
+            motion = sorted({t for t in tokens(comp) if MOTION_PATTERN.match(t)})
+            fbw.append(f"{label}:{_component_property(comp)} ({comp.tag} of a pilot command and {', '.join(motion)})")
+    neutral = []
+    if not fbw:
+        for label, ch, comp in analysis["feedback"]:
+            neutral.append(f"{label}:{_component_property(comp)}")
+            _neutralize(comp)
+    meta.update(variant="bare" if (neutral or dropped) and not fbw else "original",
+                bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
+                source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
+                base=config.base, auto=True)
+    tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src_dir, tmp / config.base)
+    if fbw:  # the stock FCS: write the main file without its <input>/<output> directives only
+        tree = ET.ElementTree(ET.fromstring(text))
+        transform(tree.getroot(), "original", {})
+        parts = parts[:1]
+    ET.indent(tree)
+    tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
+    for label, r, p in parts[1:]:
+        if p is None:
+            continue
+        try:
+            rel = p.relative_to(src_dir)
+        except ValueError:  # a package systems/ file: the edited copy goes where JSBSim looks first
+            rel = Path("Systems") / p.name
+        dest = tmp / config.base / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(r).write(dest, encoding="utf-8", xml_declaration=True)
+    (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
+    try:
+        tmp.rename(out_root)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return VariantInfo(config.base, out_root, meta)

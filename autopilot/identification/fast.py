@@ -121,7 +121,7 @@ def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: 
         A = np.linalg.solve(dX.T, dF.T).T  # dF = A dX
         # inputs: back at trim, perturb each command with the trim flag set (actuators pass through)
         ev.at_ic(c0)
-        cmds = [fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)]
+        cmds = [fdm.node(p) for p in fdm.throttle_paths]
         groups = {"ThtlCmd": cmds, "DaCmd": [fdm.node(fdm.config.surfaces["aileron"].command)],
                   "DeCmd": [fdm.node(fdm.config.surfaces["elevator"].command)],
                   "DrCmd": [fdm.node(fdm.config.surfaces["rudder"].command)]}

@@ -346,6 +346,20 @@ def scenario_names() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in RUNS_DIR.glob("*.toml")))
 
 
+def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_rate_deg_s: float) -> FlightPlan:
+    """``plan`` flown from another trim condition, every ground-track ramp at ``psi_rate_deg_s`` (the fleet's
+    cruise: :func:`autopilot.host.fleet_catalog.cruise_condition`, with the rate for about 30 deg of bank).
+
+    Gamma commands, their rates and the timing of every command are kept; a psi ramp that now lasts longer
+    ends later (``duration_s`` grows to keep the time the original left after the last ramp ended)."""
+    cmds = tuple(replace(c, rate_deg_s=psi_rate_deg_s) if c.psi_deg is not None and c.gamma_deg is None else c
+                 for c in plan.commands)
+    old_end = max(plan.psi_profile_rad().times_s[-1], plan.gamma_profile_rad().times_s[-1])
+    new = replace(plan, altitude_ft=float(altitude_ft), speed_kcas=float(speed_kcas), commands=cmds)
+    new_end = max(new.psi_profile_rad().times_s[-1], new.gamma_profile_rad().times_s[-1])
+    return replace(new, duration_s=float(min(3600.0, plan.duration_s + max(0.0, new_end - old_end))))
+
+
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
     """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft."""
     import difflib

@@ -1,0 +1,291 @@
+"""What a JSBSim aircraft is, read from its own XML (no jsbsim import): parts, engines, kind, referenced properties.
+
+Used by :mod:`autopilot.host.fleet_catalog` (the fleet and its classification), :mod:`autopilot.host.variants`
+(the bare-airframe variant of any aircraft) and :mod:`autopilot.host.jsbsim_adapter` (external properties, the
+throttle inputs). Everything here takes the jsbsim package root directory as an argument.
+
+Classification rule (from the aircraft's own XML, in this order):
+
+* no ``<engine>`` in ``<propulsion>``: ``balloon`` (has ``<buoyant_forces>``), ``rotorcraft`` (three or more
+  rotor/propeller forces in ``<external_reactions>``), ``store`` (no wing: ``metrics/wingarea`` missing or 0),
+  else ``glider``;
+* with engines: ``rotorcraft`` (a ``rotor`` thruster), ``airship`` (``<buoyant_forces>``), ``launch-vehicle``
+  (rocket engines only), ``paraglider`` (the file header says so), ``ornithopter`` (a flapping-wing system);
+* powered fixed-wing airplanes: ``piston-single``, ``piston-twin``, ``piston-multi`` (piston engines by count),
+  ``turboprop`` (turboprop engines, or turbines driving propellers), and for turbines with direct thrust
+  ``elevon-delta`` (no horizontal tail area, or aspect ratio below 2.2: Concorde, XB-70), ``fighter`` (aspect
+  ratio below 5), ``jet-transport`` (empty weight >= 20000 lb), ``jet-light`` (the rest: T37, t6texan2, F80C).
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+FIXED_WING_KINDS: tuple[str, ...] = ("piston-single", "piston-twin", "piston-multi", "turboprop", "jet-light",
+                                     "jet-transport", "fighter", "elevon-delta")
+"""Kinds of powered fixed-wing aircraft (the fleet)."""
+
+REFUSED_KINDS: tuple[str, ...] = ("glider", "rotorcraft", "airship", "balloon", "launch-vehicle", "store",
+                                  "paraglider", "ornithopter", "unreadable")
+
+MOTION_PATTERN = re.compile(
+    r"^(velocities/([pqr](-aero)?-rad_sec|[uvw](-aero)?-fps|(phi|theta|psi)dot-rad_sec)"
+    r"|accelerations/|aero/(alpha|beta)|attitude/)")
+"""Properties of sensed aircraft motion (body rates, attitudes, alpha, beta, accelerations, body velocities).
+Schedules (Mach, airspeed, dynamic pressure, altitude) are not motion."""
+
+_TOKEN = re.compile(r"-?[A-Za-z_/][A-Za-z0-9_\-/\[\]\.]*")
+
+
+@dataclass(frozen=True)
+class EngineInfo:
+    """One ``<engine>``: its kind (``piston``, ``turbine``, ``turboprop``, ``rocket``, ``electric``) and thruster
+    (``propeller``, ``direct``, ``nozzle``, ``rotor``)."""
+
+    file: str
+    kind: str
+    thruster: str
+    pitch_deg: tuple[float, float] | None = None
+    """Blade-angle range of a variable-pitch propeller (``minpitch``, ``maxpitch``), None for a fixed one."""
+    rpm: tuple[float, float] | None = None
+    """Governed rpm range of a constant-speed propeller (``minrpm``, ``maxrpm``)."""
+
+
+@dataclass(frozen=True)
+class AircraftXML:
+    """An aircraft's XML: the main file and every part it loads (system files, file-referenced sections)."""
+
+    name: str
+    aircraft_dir: Path
+    root: ET.Element
+    parts: tuple[tuple[str, Path, ET.Element], ...]
+    engines: tuple[EngineInfo, ...]
+    description: str = ""
+    missing_parts: tuple[str, ...] = field(default_factory=tuple)
+
+    def section(self, tag: str) -> ET.Element | None:
+        """A top-level section (``metrics``, ``propulsion``...), inline or loaded from its ``file=``."""
+        for _, _, root in self.parts:
+            if root.tag == tag:
+                return root
+        e = self.root.find(tag)
+        return e
+
+    def metric(self, tag: str) -> float | None:
+        m = self.section("metrics")
+        e = m.find(tag) if m is not None else None
+        try:
+            return float(e.text) if e is not None and e.text and e.text.strip() else None
+        except ValueError:
+            return None
+
+    def empty_weight_lbs(self) -> float | None:
+        mb = self.section("mass_balance")
+        e = mb.find("emptywt") if mb is not None else None
+        if e is None or not (e.text or "").strip():
+            return None
+        v = float(e.text)
+        return v * 2.20462 if (e.get("unit") or "LBS").upper() == "KG" else v
+
+    def aspect_ratio(self) -> float | None:
+        s, b = self.metric("wingarea"), self.metric("wingspan")
+        return b * b / s if s and b else None
+
+
+def find_part(aircraft_dir: Path, root_dir: Path, file: str) -> Path | None:
+    """Where JSBSim finds a ``<system file=...>`` (aircraft ``Systems/``, the aircraft folder, package ``systems/``)."""
+    names = [file] if file.endswith(".xml") else [f"{file}.xml", file]
+    for base in (aircraft_dir / "Systems", aircraft_dir, root_dir / "systems"):
+        for n in names:
+            p = base / n
+            if p.is_file():
+                return p
+    return None
+
+
+def _engine_info(aircraft_dir: Path, root_dir: Path, e: ET.Element) -> EngineInfo:
+    def root_of(file: str | None) -> ET.Element | None:
+        if not file:
+            return None
+        for base in (aircraft_dir / "Engines", root_dir / "engine", aircraft_dir):
+            p = base / f"{file}.xml"
+            if p.is_file():
+                try:
+                    return ET.parse(p).getroot()
+                except ET.ParseError:
+                    return None
+        return None
+
+    def num(r: ET.Element, tag: str) -> float | None:
+        x = r.find(tag)
+        try:
+            return float(x.text) if x is not None and x.text else None
+        except ValueError:
+            return None
+    er = root_of(e.get("file"))
+    th = e.find("thruster")
+    tr = root_of(th.get("file") if th is not None else None)
+    pitch = rpm = None
+    if tr is not None and tr.tag == "propeller":
+        lo, hi = num(tr, "minpitch"), num(tr, "maxpitch")
+        if lo is not None and hi is not None and hi > lo:
+            pitch = (lo, hi)
+        lo, hi = num(tr, "minrpm"), num(tr, "maxrpm")
+        if lo is not None and hi is not None:
+            rpm = (lo, hi)
+    return EngineInfo(file=e.get("file", ""), kind=(er.tag if er is not None else "?").replace("_engine", ""),
+                      thruster=tr.tag if tr is not None else "?", pitch_deg=pitch, rpm=rpm)
+
+
+@lru_cache(maxsize=128)
+def _read_cached(name: str, root_dir: str, mtime: float) -> AircraftXML:
+    root_dir_p = Path(root_dir)
+    adir = root_dir_p / "aircraft" / name
+    root = ET.parse(adir / f"{name}.xml").getroot()
+    parts: list[tuple[str, Path, ET.Element]] = [("main", adir / f"{name}.xml", root)]
+    missing = []
+    for sect in root:
+        f = sect.get("file")
+        if not f:
+            continue
+        p = find_part(adir, root_dir_p, f)
+        if p is None:
+            missing.append(f)
+            continue
+        try:
+            parts.append((f, p, ET.parse(p).getroot()))
+        except ET.ParseError:
+            missing.append(f)
+    engines = tuple(_engine_info(adir, root_dir_p, e) for _, _, part in parts for e in part.iter("engine"))
+    hdr = root.find("fileheader/description")
+    return AircraftXML(name=name, aircraft_dir=adir, root=root, parts=tuple(parts), engines=engines,
+                       description=" ".join((hdr.text or "").split()) if hdr is not None else "",
+                       missing_parts=tuple(missing))
+
+
+def read(name: str, root_dir: Path) -> AircraftXML:
+    """Parse ``aircraft/<name>/<name>.xml`` and the parts it loads (cached per file modification time)."""
+    p = Path(root_dir) / "aircraft" / name / f"{name}.xml"
+    return _read_cached(name, str(root_dir), p.stat().st_mtime)
+
+
+def classify_xml(ax: AircraftXML) -> tuple[str, str]:
+    """``(kind, reason)`` by the rule of the module docstring; ``reason`` is one line naming the evidence."""
+    engines = ax.engines
+    buoyant = ax.section("buoyant_forces") is not None
+    wing = ax.metric("wingarea") or 0.0
+    systems = " ".join(s.get("file", s.get("name", "")) for s in ax.root.findall("system")).lower()
+    if not engines:
+        forces = [f.get("name", "").lower() for _, _, part in ax.parts for f in part.iter("force")]
+        rotors = [f for f in forces if any(k in f for k in ("rotor", "prop", "motor"))]
+        if buoyant:
+            return "balloon", "no <engine> and <buoyant_forces>: a balloon"
+        if len(rotors) >= 3:
+            return "rotorcraft", f"no <engine>; {len(rotors)} rotor forces in <external_reactions>: a multirotor"
+        if wing < 10.0:
+            return "store", f"no <engine> and wing area {wing:g} ft2: a store or test body"
+        return "glider", f"no <engine> in <propulsion> (wing area {wing:g} ft2): a glider"
+    kinds = {e.kind for e in engines}
+    thrusters = {e.thruster for e in engines}
+    if "rotor" in thrusters:
+        return "rotorcraft", "rotor thruster: a rotorcraft"
+    if len(engines) >= 3 and kinds <= {"electric", "brushless_dc_motor"}:
+        return "rotorcraft", f"{len(engines)} electric motors with propellers: a multirotor"
+    if buoyant:
+        return "airship", "<buoyant_forces> (gas cells): an airship"
+    if kinds == {"rocket"}:
+        return "launch-vehicle", (f"rocket engines only ({len(engines)}): a launch vehicle or rocket plane, "
+                                  "no sustained cruise")
+    if "paraglider" in ax.description.lower():
+        return "paraglider", f"file header: {ax.description!r} (flexible ram-air wing)"
+    if "ornithopter" in systems or "wing motion" in systems:
+        return "ornithopter", "flapping-wing systems (Ornithopter Controls, Wing Motion)"
+    if wing <= 0.0:
+        return "store", "no wing area"
+    n = len(engines)
+    if kinds <= {"piston"}:
+        return ({1: "piston-single", 2: "piston-twin"}.get(n, "piston-multi"),
+                f"{n} piston engine{'s' if n > 1 else ''} with propellers")
+    if "turboprop" in kinds or ("turbine" in kinds and "propeller" in thrusters):
+        return "turboprop", f"{n} turbine engine{'s' if n > 1 else ''} driving propellers"
+    if kinds <= {"turbine", "electric"}:
+        ar = ax.aspect_ratio() or 0.0
+        ht = ax.metric("htailarea")
+        empty = ax.empty_weight_lbs() or 0.0
+        if (ht is not None and ht <= 0.0) or ar < 2.2:
+            return "elevon-delta", f"{n} jet engine(s), delta wing (aspect ratio {ar:.1f}, tail area {ht or 0:g} ft2)"
+        if ar < 5.0:
+            return "fighter", f"{n} jet engine(s), aspect ratio {ar:.1f} < 5"
+        if empty >= 20000.0:
+            return "jet-transport", f"{n} jet engines, aspect ratio {ar:.1f}, empty weight {empty:.0f} lb"
+        return "jet-light", f"{n} jet engine(s), aspect ratio {ar:.1f}, empty weight {empty:.0f} lb"
+    return "unreadable", f"engine kinds {sorted(kinds)} not recognised"
+
+
+# ------------------------------------------------------------------------------------------------ properties
+def tokens(elem: ET.Element) -> list[str]:
+    """Property names an element reads: ``<input>``, ``<property>``, ``<independentVar>`` and ``<test>`` texts."""
+    out = []
+    for e in elem.iter():
+        if e.tag in ("input", "property", "independentVar", "test", "min", "max", "gain", "bias", "setpoint",
+                     "default", "value", "kp", "ki", "kd", "trigger", "source"):
+            for t in _TOKEN.findall(e.text or ""):
+                t = t.lstrip("-")
+                if "/" in t:
+                    out.append(t)
+        for attr in ("value",):
+            v = e.get(attr, "")
+            if "/" in v:
+                out.append(v.lstrip("-").strip())
+    return out
+
+
+def referenced_properties(ax: AircraftXML) -> set[str]:
+    """Every property name any part of the aircraft reads (a superset: the model's own outputs are included)."""
+    out: set[str] = set()
+    for _, _, root in ax.parts:
+        out.update(tokens(root))
+    return out
+
+
+def aero_properties(ax: AircraftXML) -> set[str]:
+    """Properties the ``<aerodynamics>`` section reads (its effector inputs are among those under ``fcs/``)."""
+    out: set[str] = set()
+    for _, _, root in ax.parts:
+        for sect in ([root] if root.tag == "aerodynamics" else list(root.iter("aerodynamics"))):
+            out.update(tokens(sect))
+    return out
+
+
+def component_output(elem: ET.Element) -> list[str]:
+    """Properties an FCS component writes: its name (lower case, spaces as dashes, under ``fcs/``) and ``<output>``s."""
+    name = elem.get("name", "").strip()
+    prop = name if "/" in name else "fcs/" + name.lower().replace(" ", "-")
+    return [prop] + [(o.text or "").strip() for o in elem.findall("output") if (o.text or "").strip()]
+
+
+def throttle_inputs(ax: AircraftXML, n_engines: int) -> list[str]:
+    """Per engine, the property that commands its throttle.
+
+    ``fcs/throttle-cmd-norm[i]`` unless an FCS component of the model writes that property (fokker50: its EEC
+    multiplies FlightGear's ``/controls/engines/engine[i]/throttle``): then the external (FlightGear-side, absolute
+    ``/...``) property that component reads.
+    """
+    out = []
+    for i in range(n_engines):
+        names = {f"fcs/throttle-cmd-norm[{i}]"} | ({"fcs/throttle-cmd-norm"} if i == 0 else set())
+        found = None
+        for _, _, root in ax.parts:
+            for ch in root.iter("channel"):
+                for comp in ch:
+                    outs = {o for o in component_output(comp)[1:]}
+                    if outs & names:
+                        ext = [t for t in tokens(comp) if t.startswith("/")]
+                        if ext:
+                            found = ext[0]
+        out.append(found or f"fcs/throttle-cmd-norm[{i}]")
+    return out
