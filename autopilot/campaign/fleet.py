@@ -121,36 +121,9 @@ class FleetSpec:
 
 def catalog():
     """The fleet catalog module (:mod:`autopilot.host.fleet_catalog`)."""
-    try:
-        from autopilot.host import fleet_catalog
-    except ImportError:  # INTERIM until the fleet-aircraft branch lands: the aircraft that already fly
-        return _Interim
+    from autopilot.host import fleet_catalog
+
     return fleet_catalog
-
-
-class _Interim:
-    """INTERIM (removed when :mod:`autopilot.host.fleet_catalog` lands): aircraft that fly today."""
-
-    CRUISE = {"c172r": (4000, 100), "J3Cub": (3000, 65), "787-8": (30000, 300), "A320": (30000, 280),
-              "t6texan2": (10000, 200), "global5000": (30000, 280), "Concorde": (30000, 350), "T37": (10000, 250),
-              "c172p": (4000, 100), "737": (20000, 300), "T38": (10000, 350), "f16": (10000, 400),
-              "pa28": (4000, 100), "DHC6": (8000, 130), "OV10": (8000, 180), "B747": (30000, 300),
-              "MD11": (30000, 300), "A4": (10000, 350), "F4N": (15000, 400), "F80C": (10000, 300),
-              "f15": (15000, 400), "Camel": (2000, 70)}
-
-    @staticmethod
-    def fleet_aircraft():
-        return tuple(_Interim.CRUISE)
-
-    @staticmethod
-    def classify(name):
-        if name not in _Interim.CRUISE:
-            raise UserInputError(f"aircraft {name!r} is not in the fleet; allowed: {', '.join(_Interim.CRUISE)}")
-        return "interim"
-
-    @staticmethod
-    def cruise_condition(name):
-        return _Interim.CRUISE[name]
 
 
 def make_spec(aircraft: list[str] | None = None, conditions: str = "cruise") -> FleetSpec:
@@ -167,7 +140,10 @@ def make_spec(aircraft: list[str] | None = None, conditions: str = "cruise") -> 
             raise UserInputError(f"aircraft {n!r} is not a powered fixed-wing airplane ({kind}{why}); the fleet has "
                                  f"{len(fleet)} aircraft (autopilot fleet without --aircraft flies them all)")
         kinds.append((n, kind))
-    flights = tuple(f for n in names for f in condition_flights(n, conditions))
+    # flight j of every aircraft before flight j + 1 of any: the workers never find one aircraft's cruise condition
+    # at the same time (it is cached once found), and an aircraft's FDM is loaded once per worker at most
+    per = [condition_flights(n, conditions) for n in names]
+    flights = tuple(fl[j] for j in range(max((len(fl) for fl in per), default=0)) for fl in per if j < len(fl))
     return FleetSpec(flights, conditions, kinds=tuple(kinds))
 
 
@@ -235,7 +211,7 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
     from autopilot.campaign import flights as cf
     from autopilot.host import flight, wiring
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"index": index, "status": "failed", "reason": "", "pid": os.getpid(),
                            "aircraft": f.aircraft, "kind": kind, "flight": f.scenario, "condition": f.condition,
                            "direction": f.direction}
@@ -271,6 +247,7 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         row["reason"] = f"error: {type(exc).__name__}: {msg}"
     row["meets_targets"], row["target_miss"] = meets_targets(f.scenario, row)
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0  # the worker's CPU: cruise search, load, identification, trim, flight
     return row
 
 
@@ -305,7 +282,7 @@ def fleet_report(spec: FleetSpec, table: pd.DataFrame) -> dict[str, Any]:
 TABLE_COLUMNS: tuple[str, ...] = (
     "aircraft", "kind", "flight", "condition", "altitude_ft", "speed_kcas", "status", "held", "held_reason", "meets_targets",
     "gamma_per_bank", "altitude_dev_ft", "max_abs_beta_deg", "psi_dev_deg", "gamma_dev_deg", "max_abs_bank_deg",
-    "law", "variant", "reason", "target_miss", "steps", "wall_s",
+    "law", "variant", "reason", "target_miss", "steps", "wall_s", "cpu_s",
 )
 
 
