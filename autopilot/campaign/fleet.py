@@ -242,7 +242,9 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         row["variant"] = s.get("variant", "")
         sel = getattr(host.law, "selection", None)
         row["law"] = sel.representation if sel is not None else ""
-    except Exception as exc:  # noqa: BLE001 - a fleet run records every flight's failure and goes on
+    except UserInputError as exc:  # a named refusal (e.g. TrimError: no trim, with the band that trims)
+        row["reason"] = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+    except Exception as exc:  # noqa: BLE001 - what would be a traceback: recorded as 'error:', the run goes on
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row["reason"] = f"error: {type(exc).__name__}: {msg}"
     row["meets_targets"], row["target_miss"] = meets_targets(f.scenario, row)
