@@ -135,13 +135,13 @@ def test_sideslip_rudder_relative_degree_and_D():
 def test_rudder_choice_per_aircraft():
     for ac in ("737", "T38"):
         ch = sideslip_rudder.choose_rudder(_derivs(ac))
-        assert ch.form == "yaw-moment" and "Y_dr = 0" in ch.reason
+        assert ch.form == "yaw-moment-pid" and "Y_dr = 0" in ch.reason
         with pytest.raises(UserInputError, match="Y_dr"):
             sideslip_rudder.choose_rudder(_derivs(ac), "beta-hold")
     # A4 is defined on the c172p and f16 but leaves negative yaw stiffness: not used.
     for ac in ("c172p", "f16"):
         ch = sideslip_rudder.choose_rudder(_derivs(ac))
-        assert ch.form == "yaw-moment" and "yaw stiffness under A4" in ch.reason
+        assert ch.form == "yaw-moment-pid" and "yaw stiffness under A4" in ch.reason
     assert sideslip_rudder.choose_rudder(_derivs("c172p"), "beta-hold").form == "beta-hold"
 
 

@@ -119,11 +119,11 @@ def test_controller_every_validated():
         plan(controller_every=4, dt_s=0.01)
 
 
-@pytest.mark.parametrize("key, value", [("rudder", "yaw-moment"), ("rudder", "beta-hold"), ("rudder", "A4"),
+@pytest.mark.parametrize("key, value", [("rudder", "yaw-moment-pd"), ("rudder", "beta-hold"), ("rudder", "A4"),
                                         ("rates", "kinematic"), ("rates", "kinematic-blend"), ("rates", "model"),
                                         ("alpha_dot", "blend"), ("alpha_dot", "measured")])
 def test_autopilot_table_accepts_every_law_choice(key, value):
-    """The [autopilot] table accepts every choice HostConfig accepts (its own defaults yaw-moment / kinematic were
+    """The [autopilot] table accepts every choice HostConfig accepts (its own defaults yaw-moment-pd / kinematic were
     rejected, and alpha_dot was not in the schema), validated against the law's constants, and the value reaches
     the law's config."""
     from autopilot.host.flight import host_config

@@ -82,3 +82,23 @@ def clip(value: float, lo: float, hi: float) -> tuple[float, bool]:
     if value < lo:
         return lo, True
     return value, False
+
+
+def polynomial_from_poles(poles, what: str = "poles") -> tuple[float, ...]:
+    """``(k_0, ..., k_{n-1})`` of the monic ``s^n + k_{n-1} s^(n-1) + ... + k_0`` whose roots are ``poles`` (1/s):
+    the Eq. 15 gains of one channel (:func:`autopilot.theory.control_law.gains_from_poles`), for a *stable* design.
+
+    Raises :class:`UserInputError` naming ``what`` for a non-finite pole, a pole with real part >= 0, or complex
+    poles without their conjugates."""
+    from autopilot.theory.control_law import gains_from_poles
+
+    poles = tuple(complex(z) for z in poles)
+    shown = [complex(z) if complex(z).imag else complex(z).real for z in poles]
+    if not all(math.isfinite(z.real) and math.isfinite(z.imag) for z in poles):
+        raise UserInputError(f"{what} = {shown}: every pole must be a finite number")
+    if any(z.real >= 0.0 for z in poles):
+        raise UserInputError(f"{what} = {shown}: every pole must have a negative real part")
+    try:
+        return gains_from_poles(poles).coefficients
+    except ValueError as exc:
+        raise UserInputError(f"{what} = {shown}: {exc}") from None

@@ -28,7 +28,7 @@ A flight file (``runs/*.toml``)::
     rate_deg_s = 0.5
 
     [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.paper.six_dof
-    rudder = "yaw-moment"          # RUDDER_FORMS of autopilot.laws.paper.six_dof
+    rudder = "yaw-moment-pd"        # RUDDER_FORMS of autopilot.laws.paper.six_dof
     integral = true
     rates = "kinematic"            # RATE_SOURCES; alpha_dot = "blend" (ALPHA_DOT_SOURCES)
     q_feedback = true

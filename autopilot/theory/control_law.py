@@ -20,7 +20,7 @@ import sympy as sp
 
 from autopilot.theory.decoupling import DecouplingAnalysis
 
-__all__ = ["ChannelGains", "ControlLaw", "gains_from_poles", "resolve_params"]
+__all__ = ["ChannelGains", "ControlLaw", "gains_from_poles", "inversion", "resolve_params"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,22 @@ def gains_from_poles(poles: Sequence[complex]) -> ChannelGains:
     if c[0] == 0.0:
         raise ValueError(f"a pole at the origin in {poles} leaves no DC gain to set (lambda = 0)")
     return ChannelGains(coefficients=c, lam=c[0], poles=poles)
+
+
+def inversion(analysis: DecouplingAnalysis, top: Any, det: Any = None) -> sp.Matrix:
+    """Eq. 14's inversion: the inputs ``u = D^-1(x) [top - f*(x)]`` that give ``y_i^(1+d_i) = top_i`` (Eq. 8).
+
+    ``top`` is any column of expressions (Eq. 14 takes ``K Q(x) + Lambda v``; a host may put measured or
+    reference-model terms there). Up to 3 outputs the paper's form is used, ``adj(D) [top - f*] / det D``, with
+    ``det`` in place of det D when given (e.g. a symbol, so that a caller can keep |det D| away from zero).
+    """
+    rhs = sp.Matrix(top) - analysis.f_star
+    D = analysis.D
+    if D.shape[0] <= 3:
+        return (D.adjugate() * rhs) / (analysis.det_D if det is None else det)
+    if det is not None:
+        raise ValueError("a det D replacement needs the adjugate form (at most 3 outputs)")
+    return sp.Matrix(D.LUsolve(rhs))
 
 
 def resolve_params(params: Sequence[sp.Symbol], values: Mapping[Any, float] | None,
@@ -131,14 +147,9 @@ class ControlLaw:
         self.Lambda = self._lambda_matrix(Lambda, m)
         self.commands = tuple(sp.Symbol(f"{name}_cmd") for name in sysm.output_names)
         v = sp.Matrix(self.commands)
-        rhs = self.K * analysis.Q - analysis.f_star + self.Lambda * v
-        D = analysis.D
-        if D.shape[0] <= 3:
-            # The paper's form (Eq. 29): D^-1 = adj(D) / det D, with det D already factored (its zero set is the
-            # singularity the zero-g guard keeps away from).
-            self.expr = (D.adjugate() * rhs) / analysis.det_D
-        else:
-            self.expr = sp.Matrix(D.LUsolve(rhs))
+        # the paper's form (Eq. 29): D^-1 = adj(D) / det D, with det D already factored (its zero set is the
+        # singularity the zero-g guard keeps away from)
+        self.expr = inversion(analysis, self.K * analysis.Q + self.Lambda * v)
 
     @staticmethod
     def _k_matrix(K: Any, sizes: list[int], p: int) -> sp.Matrix:

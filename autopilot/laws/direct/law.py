@@ -173,7 +173,7 @@ class DirectAutopilot:
         Derivatives the law believes (one trim point).
     gains : DirectGains, optional
         Default :meth:`DirectGains.for_aircraft` from the nominal derivatives' RHP zero.
-    rudder : {"auto", "yaw-moment", "beta-hold", "none"}
+    rudder : {"auto", "yaw-moment-pid", "beta-hold", "none"}
         See :func:`autopilot.laws.direct.sideslip_rudder.choose_rudder`.
     singular_tol_g : float
         The law stops (:class:`~autopilot.laws.paper.two_loop.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
@@ -193,7 +193,7 @@ class DirectAutopilot:
                  roll_accel_max_rad_s2: float | None = None):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
-        form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment", "none") else "A4"
+        form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
         self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
         self.gV = self.constants.g_over_V
@@ -201,7 +201,7 @@ class DirectAutopilot:
         self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)
         self._p = _Channel.make(self.gains.psi_error_poles, self.gains.psi_reference_poles)
         self._law = _compiled(self.constants, (self._g.a, self._g.b, self._g.c), (self._p.a, self._p.b, self._p.c))
-        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment" \
+        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment-pid" \
             else None
         if self.rudder_choice.form == "beta-hold":
             self._beta_hold = RudderCoefficients.from_derivatives(nominal)
@@ -247,7 +247,7 @@ class DirectAutopilot:
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
         form = self.rudder_choice.form
-        if form == "yaw-moment":
+        if form == "yaw-moment-pid":
             if params is None:
                 dr, bz_dot = self._rudder.rudder(beta, p, r, phi, da, bz)
             else:
@@ -314,7 +314,7 @@ class Schedule:
         if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
             raise UserInputError("a schedule needs at least two points at distinct altitudes")
         self.altitudes_ft = tuple(h for h, _ in pts)
-        form = "yaw-moment" if rudder_form in ("yaw-moment", "none") else "A4"
+        form = "yaw-moment" if rudder_form in ("yaw-moment-pid", "none") else "A4"
         law_rows, rud_rows = [], []
         for _h, d in pts:
             c = d.ideal(rudder=form).as_dict()
@@ -357,7 +357,7 @@ class ScheduledDirectAutopilot(DirectAutopilot):
         self._pfn, names = _parametric((g.a, g.b, g.c), (p.a, p.b, p.c))
         self.schedule = Schedule(points, self.rudder_choice.form, names)
         self._gV_index = names.index("g_over_V")
-        if self.rudder_choice.form == "yaw-moment":
+        if self.rudder_choice.form == "yaw-moment-pid":
             from autopilot.laws.direct import sideslip_rudder
 
             self._rfn, self._rk_int, self._rk0 = sideslip_rudder.parametric_fn(tuple(kwargs.get(

@@ -41,7 +41,7 @@ from autopilot.theory.system import NonlinearSystem
 DEFAULT_POLES: tuple[complex, ...] = (-2.5, complex(-2.5, 2.5), complex(-2.5, -2.5))
 """Closed-loop poles of the sideslip loop with its integrator, 1/s."""
 
-RUDDER_FORMS: tuple[str, ...] = ("auto", "yaw-moment", "beta-hold", "none")
+RUDDER_FORMS: tuple[str, ...] = ("auto", "yaw-moment-pid", "beta-hold", "none")
 
 (beta, p, r, phi, delta_a, delta_r) = sp.symbols("beta p r phi delta_a delta_r", real=True)
 _PARAM_NAMES = ("Y_beta", "Y_p", "Y_r", "L_beta", "L_p", "L_r", "L_da", "L_dr", "N_beta", "N_p", "N_r", "N_da",
@@ -96,7 +96,7 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
     Raises
     ------
     UserInputError
-        Unknown form, or ``beta-hold`` asked for where Y_dr = 0, or ``yaw-moment`` where its D is 0.
+        Unknown form, or ``beta-hold`` asked for where Y_dr = 0, or ``yaw-moment-pid`` where its D is 0.
     """
     if requested not in RUDDER_FORMS:
         raise UserInputError(f"rudder form {requested!r} unknown; allowed: {', '.join(RUDDER_FORMS)}")
@@ -107,14 +107,14 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
     if requested == "beta-hold":
         if d.Y_dr == 0.0:
             raise UserInputError("rudder form 'beta-hold' (Eq. A4 + beta term) divides by Y_dr, which is 0 for this "
-                                 "aircraft; allowed: auto, yaw-moment, none")
+                                 "aircraft; allowed: auto, yaw-moment-pid, none")
         return RudderChoice("beta-hold", "Eq. A4 + beta-hold (requested)")
-    if requested == "yaw-moment":
+    if requested == "yaw-moment-pid":
         if D == 0.0:
-            raise UserInputError("rudder form 'yaw-moment' needs (alpha0 - Y_p) L_dr - (1 + Y_r) N_dr != 0")
-        return RudderChoice("yaw-moment", f"beta loop through N_dr, D = {D:.4g} 1/s^2 (requested)")
+            raise UserInputError("rudder form 'yaw-moment-pid' needs (alpha0 - Y_p) L_dr - (1 + Y_r) N_dr != 0")
+        return RudderChoice("yaw-moment-pid", f"beta loop through N_dr, D = {D:.4g} 1/s^2 (requested)")
     if d.Y_dr == 0.0:
-        return RudderChoice("yaw-moment", "Y_dr = 0: Eq. A4 undefined; beta loop through N_dr "
+        return RudderChoice("yaw-moment-pid", "Y_dr = 0: Eq. A4 undefined; beta loop through N_dr "
                                           f"(D = {D:.4g} 1/s^2)")
     stiff = d.N_beta + d.N_dr * d.Y_beta / d.Y_dr
     ratio = abs(d.Y_dr) * omega / abs(D) if D != 0.0 else math.inf
@@ -123,7 +123,7 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
                                          f"yaw stiffness under A4 {stiff:.3g} 1/s^2)")
     why = (f"yaw stiffness under A4 N_beta + N_dr Y_beta / Y_dr = {stiff:.3g} 1/s^2 < 0" if stiff <= 0.0 else
            f"side-force path weak: |Y_dr| omega / |D| = {ratio:.3g} < 1")
-    return RudderChoice("yaw-moment", f"Eq. A4 defined but not used ({why}); beta loop through N_dr")
+    return RudderChoice("yaw-moment-pid", f"Eq. A4 defined but not used ({why}); beta loop through N_dr")
 
 
 RudderFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]

@@ -115,7 +115,7 @@ class HostDirectAutopilot:
         la = limits[1]
         travel = min(la.max_rad - trim.aileron_rad, trim.aileron_rad - la.min_rad)
         form = choose_rudder(nominal, cfg.rudder).form
-        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment", "none") else "A4").Lbar_da) \
+        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel)
         if cfg.schedule:

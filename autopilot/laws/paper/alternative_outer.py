@@ -20,10 +20,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
 
 from autopilot.errors import UserInputError
 from autopilot.models.derivatives import IdealConstants
+from autopilot.laws.interface import polynomial_from_poles
 from autopilot.laws.paper.outer_loop import OuterFn
 
 DEFAULT_ALT_POLES: tuple[tuple[complex, ...], tuple[complex, ...]] = (
@@ -45,9 +45,9 @@ class AltGains:
                    psi_poles: Sequence[complex] = DEFAULT_ALT_POLES[1]) -> AltGains:
         out = []
         for poles in (gamma_poles, psi_poles):
-            if len(poles) != 2 or any(complex(p).real >= 0 for p in poles):
+            if len(poles) != 2:
                 raise UserInputError(f"alternative outer loop needs 2 stable poles per channel, got {list(poles)}")
-            _one, b, a = (float(v) for v in np.real_if_close(np.poly(list(poles))))
+            a, b = polynomial_from_poles(poles, "alternative outer-loop poles")
             out += [a, b]
         return cls(a1=out[0], b1=out[1], a2=out[2], b2=out[3])
 

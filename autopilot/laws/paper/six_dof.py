@@ -8,7 +8,7 @@ Tuples, not dataclasses, because it runs every 1/120 s inside the host loop (a f
 
 What it computes, per step (all surfaces in rad of deflection, *total* positions, trim included):
 
-* **Rudder**: ``yaw-moment`` (default): Eq. 14 on y = beta with the rudder acting through its *yawing moment*
+* **Rudder**: ``yaw-moment-pd`` (default): Eq. 14 on y = beta with the rudder acting through its *yawing moment*
   (relative degree 1: ``beta_ddot`` from A1a and A1e with ``p_dot = w2``), placing ``beta_ddot + k1 beta_dot +
   k0 beta = 0`` at ``omega_beta``, ``zeta_beta``; or, from :mod:`autopilot.laws.paper.rudder`, ``beta-hold`` (Eq. 14 on
   beta through the side force Y_dr, relative degree 0) and ``A4`` as printed. On the f16 Y_dr is small (0.027 1/s),
@@ -50,13 +50,16 @@ import math
 from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
 
-import numpy as np
 
 from autopilot.errors import UserInputError
 from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.paper.inner_loop import QFeedback
-from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard
+from autopilot.laws.common.reference import reference_jerk
+from autopilot.laws.interface import clip, polynomial_from_poles
+from autopilot.laws.paper.inner_loop import inner_law
+from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard, error_form_law, flight_path_rates
+from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
 from autopilot.laws.paper.rudder import RudderCoefficients
 from autopilot.models.derivatives import Derivatives
 
@@ -82,20 +85,14 @@ HOST_PSI_POLES: tuple[complex, ...] = (-0.5, complex(-0.5, 0.5), complex(-0.5, -
 """Default psi-channel poles on the 6-DOF host (rad/s): half the paper study's, for a gentler roll (smaller p,
 smaller aileron, less roll-induced coupling into gamma)."""
 
-RUDDER_FORMS: tuple[str, ...] = ("yaw-moment", "beta-hold", "A4")
+RUDDER_FORMS: tuple[str, ...] = ("yaw-moment-pd", "beta-hold", "A4")
 RATE_SOURCES: tuple[str, ...] = ("blend", "model", "kinematic", "kinematic-blend")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("blend", "measured")
 
 
 def _poly_gains(poles: Sequence[complex]) -> tuple[float, ...]:
     """Coefficients ``(k_{n-1}, ..., k_0)`` of the monic polynomial with the given (stable, conjugate) roots."""
-    poles = list(poles)
-    if any(complex(p).real >= 0 for p in poles):
-        raise UserInputError(f"poles {poles} must all have negative real parts")
-    c = np.real_if_close(np.poly(poles))
-    if np.iscomplexobj(c):
-        raise UserInputError(f"poles {poles} are not closed under conjugation")
-    return tuple(float(v) for v in c[1:])
+    return tuple(reversed(polynomial_from_poles(poles)))
 
 
 @dataclass(frozen=True)
@@ -133,11 +130,11 @@ class HostConfig:
         closes a 20 Hz loop aileron -> alpha_dot -> q_w -> det D -> w2 -> aileron against the aileron rate limit.
     q_feedback : bool
         The paper's ``k_q q`` to the elevator (damping ratio ``q_feedback_zeta`` of the internal q/delta_e mode).
-    rudder : {"yaw-moment", "beta-hold", "A4"}
+    rudder : {"yaw-moment-pd", "beta-hold", "A4"}
     k_beta_1_s : float
         Sideslip decay rate of the beta-hold rudder, 1/s.
     beta_omega_rad_s, beta_zeta : float
-        Sideslip dynamics of the yaw-moment rudder.
+        Sideslip dynamics of the yaw-moment-pd rudder.
     limits : bool
         Surface throws/rates with anti-windup (off: the law's commands go out unclipped; JSBSim clips anyway).
     autothrottle : bool
@@ -162,7 +159,7 @@ class HostConfig:
     det_floor_g: float = 0.0
     q_feedback: bool = True
     q_feedback_zeta: float = 0.7
-    rudder: str = "yaw-moment"
+    rudder: str = "yaw-moment-pd"
     k_beta_1_s: float = 5.0
     beta_omega_rad_s: float = 5.0
     beta_zeta: float = 0.8
@@ -261,14 +258,14 @@ class HostAutopilot:
         self.nominal = nominal
         self.trim = trim
         self.limits = limits
-        self.constants = c = nominal.ideal(rudder="yaw-moment" if cfg.rudder == "yaw-moment" else "A4")
+        self.constants = c = nominal.ideal(rudder="yaw-moment" if cfg.rudder == "yaw-moment-pd" else "A4")
         if c.Z_de == 0.0 or c.Lbar_da == 0.0:
             raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; this derivative set has one of them = 0")
         self.k_q_s = QFeedback.for_damping(c, cfg.q_feedback_zeta).k_q_s if cfg.q_feedback else 0.0
-        if cfg.rudder != "yaw-moment":
+        if cfg.rudder != "yaw-moment-pd":
             self.rudder_coefficients = RudderCoefficients.from_derivatives(nominal)
         elif nominal.N_dr == 0.0:
-            raise UserInputError("the yaw-moment rudder divides by N_dr, which is 0 for this derivative set")
+            raise UserInputError("the yaw-moment-pd rudder divides by N_dr, which is 0 for this derivative set")
         d = nominal
         wb, zb = cfg.beta_omega_rad_s, cfg.beta_zeta
         self._yaw = (d.alpha0_rad - d.Y_p, d.Y_beta, 2.0 * zb * wb, wb * wb, (1.0 + d.Y_r) * d.N_dr,
@@ -294,37 +291,39 @@ class HostAutopilot:
 
     # ------------------------------------------------------------------ the law
     def _pack(self) -> None:
-        """Constants and switches of :meth:`step` in one tuple (one unpack per step instead of ~60 lookups)."""
+        """Constants, switches and compiled pieces of :meth:`step` in one tuple (one unpack per step)."""
         c, cfg, t = self.constants, self.config, self.trim
-        G, P = self.outer_gains.gamma, self.outer_gains.psi
         le, la, lr = self.limits
-        g = cfg.guard
-        at = self.autothrottle
-        rud = {"yaw-moment": 0, "A4": 1, "beta-hold": 2}[cfg.rudder]
+        rud = {"yaw-moment-pd": 0, "A4": 1, "beta-hold": 2}[cfg.rudder]
+        G, P = self.outer_gains.gamma, self.outer_gains.psi
         rc = getattr(self, "rudder_coefficients", None)
-        rcv = ((rc.Y_p, rc.Y_r, rc.Y_beta, 1.0 / rc.Y_dr, rc.alpha0_rad, rc.g_over_V,
-                (1.0 + rc.Y_betadot) * cfg.k_beta_1_s) if rc is not None else (0.0,) * 7)
         self._packed = (
-            c.Z_alpha, c.Z_de, c.Lbar_p, c.Lbar_phi, 1.0 / c.Lbar_da, c.g_over_V, self.k_q_s, self._kaq,
+            c.Z_alpha, c.Z_de, c.g_over_V, self.k_q_s, self._kaq,
             cfg.alpha_dot == "blend", 1.0 / cfg.alpha_blend_tau_s, cfg.rates.startswith("k"),
-            cfg.rates.endswith("d"), 1.0 / cfg.rate_blend_tau_s, G.a, G.b, G.c, P.a, P.b, P.c, self._eg, self._ep,
-            g, (g.n_min_g * c.g_over_V, g.omega_rad_s) if g is not None else (0.0, 0.0), cfg.inner_tracking_1_s,
-            self._qdot, t.alpha_rad, t.elevator_rad, t.aileron_rad, t.rudder_rad, rud, self._yaw, rcv,
-            cfg.limits, (le.min_rad, le.max_rad, le.rate_rad_s, la.min_rad, la.max_rad, lr.min_rad, lr.max_rad),
-            (at.vt_ref_fps, at.gains.k_p_per_fps, at.gains.k_i_per_ft, at.min_norm, at.max_norm)
-            if at is not None else None,
+            cfg.rates.endswith("d"), 1.0 / cfg.rate_blend_tau_s, flight_path_rates(),
+            error_form_law(self._eg, self._ep), (G.a, G.b, G.c, P.a, P.b, P.c),
+            cfg.guard, cfg.inner_tracking_1_s, inner_law(c).raw,
+            self._qdot, t.alpha_rad, t.elevator_rad, t.aileron_rad, t.rudder_rad, rud, self._yaw, rc,
+            cfg.k_beta_1_s, cfg.limits, (le.min_rad, le.max_rad, le.rate_rad_s, la.min_rad, la.max_rad, lr.min_rad,
+                                         lr.max_rad),
+            self.autothrottle.step if self.autothrottle is not None else None,
             0.0 if cfg.outer_alpha_blend_tau_s is None else 1.0 / cfg.outer_alpha_blend_tau_s,
             cfg.det_floor_g * c.g_over_V)
 
     def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
         """Evaluate the law (pure). Returns ``(outputs, state_dot)`` in the orders of :data:`OUTPUT_NAMES` and
-        :data:`STATE_NAMES`."""
+        :data:`STATE_NAMES`.
+
+        The equations are not typed here: Eq. 29 in error form is generated by the theory engine
+        (:func:`~autopilot.laws.paper.outer_loop.error_form_law`), Eq. 21 is the engine's
+        (:func:`~autopilot.laws.paper.inner_loop.inner_law`), Eq. 17 the ideal model's, Eq. 31 the reference
+        model's (:func:`~autopilot.laws.paper.outer_loop.reference_jerk`), the guard, the rudder laws A4 / beta
+        hold and the autothrottle are called; this method composes them with the 6-DOF extensions."""
         phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
         (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref, za_o) = x
-        (Za, Zde, Lp, Lphi, iLda, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, Ga, Gb, Gc, Pa, Pb, Pc, eg_k,
-         ep_k, guard, guard_k, kt, qdot_k, alpha_t, de_t, da_t, dr_t, rud, yaw, rcv, lim, lims, atv, itau_o,
-         n_floor) = self._packed
+        (Za, Zde, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, eq17, outer, ref, guard, kt, inner, qdot_k,
+         alpha_t, de_t, da_t, dr_t, rud, yaw, rc, k_beta, lim, lims, autothrottle, itau_o, n_floor) = self._packed
         sp, cp = _sin(phi), _cos(phi)
         de = de_int + kq * q
         alpha_dot_o = 0.0
@@ -337,7 +336,6 @@ class HostAutopilot:
         q_w_inner = q - alpha_dot
         # the outer loop (flight-path rates, D, f*, n) takes q_w from its own, slower, filter when asked for
         q_w = q - alpha_dot_o if (itau_o != 0.0 and blend_a) else q_w_inner
-        s2, c2 = 2.0 * sp * cp, cp * cp - sp * sp
         # flight-path rates: Eq. A2 with the measured wind-axis yaw rate (kinematic) or Eq. 17 (model), optionally
         # corrected by the measured angles through the complementary filter
         if kin:
@@ -345,60 +343,43 @@ class HostAutopilot:
             gd = q_w * cp - r_w * sp
             pd = (q_w * sp + r_w * cp) / _cos(gamma)
         else:
-            gd = q_w * cp - gV * sp * sp
-            pd = q_w * sp + gV * sp * cp
+            gd, pd = eq17(phi, q_w, gV)
         if blend_r:
             gd += (gamma - zg) * itau_r
             pd += (psi - zp) * itau_r
-        xi = q_w * sp + gV * s2
-        zeta = q_w * cp + gV * c2
-        mu = (q_w * cp + 2.0 * gV * c2) * p + w1 * sp
-        nu = -(q_w * sp + 2.0 * gV * s2) * p + w1 * cp
-        gdd = -xi * p + w1 * cp
-        pdd = zeta * p + w1 * sp
         # Eq. 31 references inside the controller (psi errors wrapped to +-pi)
-        grddd = -Gc * grdd - Gb * grd - Ga * (gr - gamma_cmd_rad)
-        prddd = -Pc * prdd - Pb * prd - Pa * ((pr - psi_cmd_rad + _PI) % _TWO_PI - _PI)
+        Ga, Gb, Gc, Pa, Pb, Pc = ref
+        grddd = reference_jerk(Ga, Gb, Gc, grd, grdd, gr - gamma_cmd_rad)
+        prddd = reference_jerk(Pa, Pb, Pc, prd, prdd, (pr - psi_cmd_rad + _PI) % _TWO_PI - _PI)
         eg = gamma - gr
         ep = (psi - pr + _PI) % _TWO_PI - _PI
-        k3, k2, k1, k0 = eg_k
-        m3, m2, m1, m0 = ep_k
-        # Eq. 29 in error form: c e'' + b e' + a e + k0 int(e) - y_ref''' replaces c y'' + b y' + a (y - y_c)
-        r1 = -(k3 * (gdd - grdd) + k2 * (gd - grd) + k1 * eg + k0 * ig - grddd) + mu * p + p * w1 * sp
-        r2 = -(m3 * (pdd - prdd) + m2 * (pd - prd) + m1 * ep + m0 * ip - prddd) - nu * p - p * w1 * cp
         n = q_w + gV * cp
         # det D = -n, saturated from below at n_floor (sign kept): a transient near zero g stays survivable
         n_inv = n if abs(n) >= n_floor else (n_floor if n >= 0.0 else -n_floor)
         det = -n_inv if abs(n_inv) >= 1e-9 else (-1e-9 if n_inv >= 0.0 else 1e-9)
-        w2 = (sp * r1 - cp * r2) / det
-        w3 = (-zeta * r1 - xi * r2) / det
+        w2, w3 = outer(phi, p, q_w, w1, gd, pd, eg, ep, ig, ip, grd, grdd, grddd, prd, prdd, prddd, det, gV)
         active = False
         if guard is not None:
-            # the guard's barrier (ZeroGGuard.limit) checked inline; the correction itself is the guard's
-            n_min, om = guard_k
-            if -gV * sp * w2 + w3 < gV * p * p * cp - om * om * (n - n_min) - 2.0 * om * (w1 - gV * p * sp):
-                w2, w3, active = guard.limit(gV, phi, p, q_w, w1, w2, w3)
-        # Eq. 21 inner loop, with model following of q_w and p
+            w2, w3, active = guard.limit(gV, phi, p, q_w, w1, w2, w3)
+        # Eq. 21 inner loop, with model following of q_w and p; the alpha-row q coefficient adds
+        # (1 - k_aq) q_dot (A1d) to f*_1
         w1i = w1 + kt * (qwr - q_w_inner)
         w2i = w2 + kt * (pref - p)
         one_kaq, Mq, Ma, Mde = qdot_k
         qdot_term = one_kaq * (-Mq * q - Ma * (alpha - alpha_t) + Mde * (de - de_t)) if one_kaq != 0.0 else 0.0
-        dda = (w2i - Lp * p - Lphi * sp) * iLda
+        de_dot, dda = inner(q_w_inner, q, p, phi, de, w1i - qdot_term, w2i)
         da = da_t + dda
-        de_dot = (Za * (q - q_w_inner) + qdot_term + gV * p * sp - w1i) / Zde
         # rudder
         if rud == 0:
-            # yaw-moment sideslip hold: beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot
+            # yaw-moment-pd sideslip hold: beta_ddot = (a0 - Y_p) p_dot + (g/V) cos(phi) p - Y_beta beta_dot
             # - (1 + Y_r) r_dot with r_dot from A1e, set to -k1 beta_dot - k0 beta
             a0y, yb, k1b, k0b, den, Nr, Np, Nb, Nda, Ndr = yaw
             dr = (dr_t + (a0y * w2i + gV * cp * p + (k1b - yb) * beta_dot + k0b * beta) / den
                   - (Nr * r + Np * p + Nb * beta + Nda * dda) / Ndr)
+        elif rud == 1:
+            dr = dr_t + rudder_a4(rc, beta, p, r)
         else:
-            Yp, Yr, Yb, iYdr, a0, gVr, kb = rcv
-            dr = (Yp * p + Yr * r + Yb * beta) * iYdr
-            if rud == 2:
-                dr += (r - a0 * p - gVr * sp - kb * beta) * iYdr
-            dr += dr_t
+            dr = dr_t + rudder_beta_hold(rc, k_beta, beta, p, r, phi)
         # limits and anti-windup
         sat = sat_e = sat_a = False
         if lim:
@@ -417,28 +398,11 @@ class HostAutopilot:
                 sat = sat_e = True
                 if de_dot < 0.0:
                     de_dot = 0.0
-            if da > da_max:
-                da, sat, sat_a = da_max, True, True
-            elif da < da_min:
-                da, sat, sat_a = da_min, True, True
-            if dr > dr_max:
-                dr, sat = dr_max, True
-            elif dr < dr_min:
-                dr, sat = dr_min, True
-        # autothrottle (Autothrottle.step inlined)
-        if atv is not None:
-            v_ref, kp_at, ki_at, u_min, u_max = atv
-            e_v = v_ref - vt
-            thr = thr_int + kp_at * e_v
-            thr_dot = ki_at * e_v
-            if thr >= u_max:
-                thr = u_max
-                if thr_dot > 0.0:
-                    thr_dot = 0.0
-            elif thr <= u_min:
-                thr = u_min
-                if thr_dot < 0.0:
-                    thr_dot = 0.0
+            da, sat_a = clip(da, da_min, da_max)
+            dr, sat_r = clip(dr, dr_min, dr_max)
+            sat = sat or sat_a or sat_r
+        if autothrottle is not None:
+            thr, thr_dot = autothrottle(vt, thr_int)
         else:
             thr, thr_dot = thr_int, 0.0
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from autopilot.errors import FlightStopped, UserInputError
+from autopilot.errors import UserInputError
 from autopilot.laws.paper import alternative_outer, inner_loop, outer_loop, rudder
 from autopilot.laws.paper.alternative_outer import AltGains
 from autopilot.laws.paper.inner_loop import QFeedback
