@@ -126,7 +126,7 @@ def test_autopilot_table_accepts_every_law_choice(key, value):
     """The [autopilot] table accepts every choice HostConfig accepts (its own defaults yaw-moment-pd / kinematic were
     rejected, and alpha_dot was not in the schema), validated against the law's constants, and the value reaches
     the law's config."""
-    from autopilot.host.flight import host_config
+    from autopilot.host.wiring import host_config
 
     p = plan(autopilot={key: value})
     assert getattr(host_config(p), key) == value
@@ -147,7 +147,7 @@ def test_autopilot_table_names_the_law_choices(key):
 def test_autopilot_table_applies_over_a_base_configuration():
     """Regression (review finding): in a turbulence campaign any [autopilot] key used to drop the whole robust
     configuration; the table's keys now go on top of the base and the rest of the base is kept."""
-    from autopilot.host.flight import host_config
+    from autopilot.host.wiring import host_config
     from autopilot.laws.paper.six_dof import HostConfig
 
     robust = HostConfig.robust()

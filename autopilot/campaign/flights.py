@@ -54,7 +54,7 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False):
+def base_factory(autopilot: str, robust: bool = False, table=None):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
     two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
     configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
@@ -63,11 +63,9 @@ def base_factory(autopilot: str, robust: bool = False):
     if autopilot == "classical":
         return wiring.classical_factory()
 
-    if not robust:
-        return wiring.selecting_factory()
-    # the two-loop law's robust HostConfig comes in through prepare(config=...) (see fly_job), so a flight
-    # file's own [autopilot] choices are applied on top of it
-    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust())
+    # the flight file's [autopilot] table goes on top of the chosen law's base: the direct law's robust
+    # configuration here, the two-loop law's through prepare(config=...) (see fly_job)
+    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -198,12 +196,11 @@ def _nominal_derivatives(plan, fdm) -> str:
     return source if os.path.isfile(source) else "identify"
 
 
-def _host_config(plan, robust: bool):
-    """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one."""
-    from autopilot.host import flight
+def _host_config(robust: bool):
+    """The two-loop law's base configuration (the flight file's [autopilot] table goes on top, in the factory)."""
     from autopilot.laws.paper.six_dof import HostConfig
 
-    return flight.host_config(plan, base=HostConfig.robust() if robust else None)
+    return HostConfig.robust() if robust else None
 
 
 def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
@@ -228,9 +225,9 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         # the law (and so its sensor delay line) steps every controller_every JSBSim frames
         law_dt_s = plan.dt_s * plan.controller_every
         robust = robust_environment(spec)
-        make = perturbed_factory(base_factory(spec.autopilot, robust), d, law_dt_s)
+        make = perturbed_factory(base_factory(spec.autopilot, robust, plan.autopilot), d, law_dt_s)
         _clean_ic(fdm, plan)
-        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(plan, robust))
+        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(robust))
         if d.wind_speed_kt > 0:
             # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
             # drifted ground track
@@ -241,7 +238,7 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
             # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
             inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
             t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
-            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(plan, robust)),
+            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(robust)),
                                             plan, fdm, psi0)
         _set_atmosphere(fdm, d, turbulence=True)
         res = flight.fly(host)

@@ -34,7 +34,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="stream to FlightGear (UDP, JSBSim's FLIGHTGEAR output directive; port from the file)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
+    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default=None,
                    help="inner-loop representation: auto (zero-dynamics check of Eq. 21 at trim: the paper's loops "
                         "where stable, else the direct law), paper (Eq. 21 + Eq. 29, warns where unstable), direct "
                         "(Z_de out of the inversion, autopilot.laws.direct.law)")

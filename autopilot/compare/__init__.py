@@ -60,7 +60,7 @@ def _fly(plan, kind: str, variant: str | None, reference):
             cfg = classical.ClassicalConfig(reference=reference) if reference else classical.ClassicalConfig()
             factory = wiring.classical_factory(cfg)
         else:
-            factory = wiring.selecting_factory()
+            factory = wiring.selecting_factory(table=plan.autopilot)
         host = flight.prepare(plan, fdm=fdm, law_factory=factory)
     return flight.fly(host), host
 

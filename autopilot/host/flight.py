@@ -95,28 +95,6 @@ class FlightResult:
 
 
 # ------------------------------------------------------------------------------------------------ setup
-def host_config(plan: FlightPlan, base: HostConfig | None = None, **overrides) -> HostConfig:
-    """The law's :class:`HostConfig` from the flight file's ``[autopilot]`` table (plus keyword overrides).
-
-    ``base`` (default: ``HostConfig()``) supplies every field the table does not set, e.g. ``HostConfig.robust()``
-    for a campaign in turbulence.
-    """
-    ap = {**dict(plan.autopilot), **overrides}
-    kw: dict[str, Any] = {}
-    for k in ("rudder", "integral", "rates", "alpha_dot", "q_feedback", "limits", "autothrottle", "rate_blend_tau_s",
-              "k_beta_1_s", "gamma_integral_pole_rad_s", "psi_integral_pole_rad_s"):
-        if k in ap:
-            kw[k] = ap[k]
-    for k in ("gamma_poles", "psi_poles"):
-        if k in ap:
-            kw[k] = tuple(complex(float(p[0]), float(p[1])) if isinstance(p, (list, tuple)) else complex(p)
-                          for p in ap[k])
-    if ap.get("zero_g_guard", True) is False:
-        kw["guard"] = None
-    kw.update({k: v for k, v in overrides.items() if k not in kw and k != "zero_g_guard"})
-    return dataclasses.replace(base, **kw) if base is not None else HostConfig(**kw)
-
-
 def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
     spec = plan.derivatives
     if spec not in ("auto", "identify"):
@@ -169,7 +147,8 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
     ----------
     plan : FlightPlan
     config : HostConfig, optional
-        Overrides the flight file's ``[autopilot]`` table.
+        Handed to the law factory (the two-loop law's base configuration, under the flight file's ``[autopilot]``
+        table: :mod:`autopilot.host.wiring`).
     fdm : FDM, optional
         An already loaded aircraft to reuse (it is trimmed again).
     law_factory : callable
@@ -216,8 +195,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
     limits = _limits(fdm, gains, unit)
-    cfg = config or host_config(plan)
-    law = with_guidance(law_factory(d, tc, limits, cfg), plan, fdm, tc.psi_rad)
+    law = with_guidance(law_factory(d, tc, limits, config), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
         "position/terrain-elevation-asl-ft") else 0.0
     return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)
@@ -465,5 +443,5 @@ def stderr_progress(t_s: float, duration_s: float) -> None:
     print(f"\r  t = {t_s:6.1f} / {duration_s:g} s", end="", file=sys.stderr, flush=True)
 
 
-__all__ = ["Host", "FlightResult", "prepare", "fly", "host_config", "log_columns", "SIGNAL_PATHS",
+__all__ = ["Host", "FlightResult", "prepare", "fly", "log_columns", "SIGNAL_PATHS",
            "ZeroGGuard"]

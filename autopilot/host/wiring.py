@@ -1,15 +1,25 @@
-"""Which law flies, and how it is built: the one place the CLI, ``fly_plan``, compare and campaigns use.
+"""Which law flies, how it is configured and how it is built: the one place the CLI, ``fly_plan``, compare and
+campaigns use.
 
-A *law factory* is ``make(nominal, trim, limits, host_config=None, *extra) -> law``; :func:`autopilot.host.flight.prepare`
+A *law factory* is ``make(nominal, trim, limits, host_config=None) -> law``; :func:`autopilot.host.flight.prepare`
 calls it once the aircraft is trimmed and its derivatives are known. :func:`selecting_factory` runs the inner-loop
 selection (:mod:`autopilot.host.selection`: the zero dynamics of Eq. 21 at trim) and builds the paper's two-loop
 law (:class:`~autopilot.laws.paper.six_dof.HostAutopilot`) where they are stable, the direct law
 (:class:`~autopilot.laws.direct.six_dof.HostDirectAutopilot`) where they are not, or the one asked for.
+
+**One configuration model.** A flight file's ``[autopilot]`` table configures whichever law flies: its keys go on
+top of that law's base configuration (the default, or the robust one in campaigns); a key the chosen law does not
+have is a one-line error naming the key and the law (:data:`LAW_KEYS` lists them). ``inner_loop`` (``auto``,
+``paper``, ``direct``) chooses the law. :func:`effective_table` gives back the table of what actually flew (every
+key of that law with its value), which the run folder's ``flight.toml`` records.
 """
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import replace
+from typing import Any
 
 from autopilot.errors import UserInputError
 from autopilot.host import flight
@@ -17,31 +27,172 @@ from autopilot.host.selection import select_inner_loop
 from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
 from autopilot.laws.paper.six_dof import HostAutopilot, HostConfig
 
+INNER_LOOPS: tuple[str, ...] = ("auto", "paper", "direct")
 
-def factory(config: DirectHostConfig | None = None):
-    """A ``law_factory`` for :func:`autopilot.host.flight.prepare` (its ``config`` argument is ignored)."""
+LAW_NAMES = {"paper": "paper's two-loop law (Eq. 21 + Eq. 29)", "direct": "direct law (Z_de out of the inversion)"}
 
-    def make(nominal, trim, limits, _host_config=None, *extra):
-        return HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
+_PAPER_FIELDS = ("rudder", "integral", "rates", "alpha_dot", "q_feedback", "limits", "autothrottle",
+                 "rate_blend_tau_s", "k_beta_1_s", "gamma_integral_pole_rad_s", "psi_integral_pole_rad_s")
+_DIRECT_FIELDS = ("rudder", "alpha_dot", "limits", "autothrottle", "alpha_blend_tau_s")
+
+LAW_KEYS: dict[str, tuple[str, ...]] = {
+    "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles"),
+    "direct": ("inner_loop",) + _DIRECT_FIELDS + ("speed_protection", "gamma_poles", "psi_poles"),
+}
+"""The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles)."""
+
+
+def _poles(value) -> tuple[complex, ...]:
+    return tuple(complex(float(z[0]), float(z[1])) if isinstance(z, (list, tuple)) else complex(z) for z in value)
+
+
+def _pole_table(poles) -> list:
+    return [[float(complex(z).real), float(complex(z).imag)] for z in poles]
+
+
+def _check_keys(kind: str, table: Mapping[str, Any]) -> None:
+    for key in table:
+        if key not in LAW_KEYS[kind]:
+            other = "direct" if kind == "paper" else "paper"
+            where = f"; it is a key of the {LAW_NAMES[other]}" if key in LAW_KEYS[other] else ""
+            raise UserInputError(f"[autopilot] {key} does not apply to the {LAW_NAMES[kind]}, which flies here{where}; "
+                                 f"its keys: {', '.join(LAW_KEYS[kind])}")
+
+
+def paper_config(table: Mapping[str, Any], base: HostConfig | None = None) -> HostConfig:
+    """The two-loop law's :class:`HostConfig`: ``table`` (the ``[autopilot]`` keys) on top of ``base``."""
+    table = dict(table)
+    _check_keys("paper", table)
+    kw: dict[str, Any] = {k: table[k] for k in _PAPER_FIELDS if k in table}
+    for k in ("gamma_poles", "psi_poles"):
+        if k in table:
+            kw[k] = _poles(table[k])
+    if "zero_g_guard" in table:
+        kw["guard"] = (base.guard if base is not None and base.guard is not None else HostConfig().guard) \
+            if table["zero_g_guard"] else None
+    return replace(base, **kw) if base is not None else HostConfig(**kw)
+
+
+def direct_config(table: Mapping[str, Any], base: DirectHostConfig | None = None) -> DirectHostConfig:
+    """The direct law's :class:`DirectHostConfig`: ``table`` on top of ``base``."""
+    table = dict(table)
+    _check_keys("direct", table)
+    kw: dict[str, Any] = {k: table[k] for k in _DIRECT_FIELDS if k in table}
+    if "gamma_poles" in table:
+        kw["gamma_reference_poles"] = _poles(table["gamma_poles"])
+    if "psi_poles" in table:
+        kw["psi_reference_poles"] = _poles(table["psi_poles"])
+    if "speed_protection" in table:
+        from autopilot.laws.common.speed_protection import SpeedProtection
+
+        kw["speed_protection"] = SpeedProtection() if table["speed_protection"] else None
+    return replace(base, **kw) if base is not None else DirectHostConfig(**kw)
+
+
+def host_config(plan, base: HostConfig | None = None, **overrides) -> HostConfig:
+    """The two-loop law's configuration for ``plan`` (its ``[autopilot]`` table, without ``inner_loop``, over
+    ``base``), with keyword overrides of :class:`HostConfig` fields on top (the ablation)."""
+    table = {k: v for k, v in dict(plan.autopilot).items() if k != "inner_loop"}
+    return replace(paper_config(table, base), **overrides)
+
+
+def effective_table(law: Any) -> dict[str, Any]:
+    """The ``[autopilot]`` table of what flies in ``law`` (the law behind any guidance), every key of its kind."""
+    law = getattr(law, "inner", law)
+    cfg = law.config
+    if isinstance(law, HostAutopilot):
+        out: dict[str, Any] = {"inner_loop": "paper"}
+        out.update({k: getattr(cfg, k) for k in _PAPER_FIELDS})
+        out["zero_g_guard"] = cfg.guard is not None
+        out["gamma_poles"], out["psi_poles"] = _pole_table(cfg.gamma_poles), _pole_table(cfg.psi_poles)
+        return out
+    if isinstance(law, HostDirectAutopilot):
+        out = {"inner_loop": "direct"}
+        out.update({k: getattr(cfg, k) for k in _DIRECT_FIELDS})
+        out["rudder"] = law.law.rudder_choice.form
+        out["speed_protection"] = law._speed_protection is not None  # noqa: SLF001 - what flies, not what was asked
+        out["gamma_poles"] = _pole_table(law.law.gains.gamma_reference_poles)
+        out["psi_poles"] = _pole_table(law.law.gains.psi_reference_poles)
+        return out
+    return {}
+
+
+def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None):
+    """A ``law_factory`` for :func:`autopilot.host.flight.prepare` that builds the direct law (``config`` over
+    ``table``; the host's two-loop configuration argument is not used)."""
+    cfg = direct_config({k: v for k, v in dict(table or {}).items() if k != "inner_loop"}, config)
+
+    def make(nominal, trim, limits, _host_config=None):
+        return HostDirectAutopilot(nominal, trim, limits, cfg)
 
     return make
 
 
-def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str = "auto", report=None,
+def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
+                      table: Mapping[str, Any] | None = None):
+    """A ``law_factory`` that runs the zero-dynamics selection (:func:`autopilot.host.selection.select_inner_loop`)
+    on the flight's derivatives: the direct law where Eq. 21's zero dynamics are unstable (or when asked for), the
+    host's two-loop law (:class:`~autopilot.laws.paper.six_dof.HostAutopilot`) where they are stable (or when
+    asked for: with an :class:`~autopilot.host.selection.UnstableInnerLoopWarning` before the flight on an unstable
+    airframe). ``table`` (a flight file's ``[autopilot]``) goes on top of the chosen law's base configuration:
+    ``config`` for the direct law, the factory's ``host_config`` argument for the two-loop law. ``report(text)``
+    (default: nothing) receives the one-line selection report; the law carries it as ``law.selection``.
+    """
+    table = {k: v for k, v in dict(table or {}).items() if k != "inner_loop"}
+
+    def make(nominal, trim, limits, host_config=None):
+        sel = select_inner_loop(nominal, inner_loop)
+        if sel.representation == "direct":
+            law = HostDirectAutopilot(nominal, trim, limits, direct_config(table, config))
+        else:
+            hc = paper_config(table, host_config)
+            try:
+                law = HostAutopilot(nominal, trim, limits, hc)
+            except UserInputError:
+                if not (sel.warning and hc.q_feedback):
+                    raise
+                # the paper's q feedback has no design where the internal mode is unstable: fly without it
+                law = HostAutopilot(nominal, trim, limits, replace(hc, q_feedback=False))
+        law.selection = sel
+        if report is not None:
+            report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
+        return law
+
+    return make
+
+
+def inner_loop_of(plan, inner_loop: str | None = None) -> str:
+    """The law choice: ``inner_loop`` (the CLI's ``--inner-loop``) when given, else the flight file's
+    ``[autopilot] inner_loop``, else ``auto``."""
+    choice = inner_loop or dict(plan.autopilot).get("inner_loop", "auto")
+    if choice not in INNER_LOOPS:
+        raise UserInputError(f"inner_loop = {choice!r} unknown; allowed: {', '.join(INNER_LOOPS)}")
+    return choice
+
+
+def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | None = None, report=None,
             direct_config: DirectHostConfig | None = None):
     """Load, trim and build the law that flies ``plan``: the zero-dynamics selection (``inner_loop="auto"``, what
-    ``autopilot fly`` does), or the ``"paper"`` or ``"direct"`` law when asked for.
+    ``autopilot fly`` does), or the ``"paper"`` or ``"direct"`` law when asked for (default: the flight file's
+    ``[autopilot] inner_loop``).
 
-    ``config`` configures the paper's two-loop law (default: the flight file's ``[autopilot]`` table,
-    :func:`autopilot.host.flight.host_config`), ``direct_config`` the direct law. The direct law also takes
-    derivatives per unit of normalized surface position (T38, ``control_unit = "cmd-norm"``): its outputs are then
-    normalized positions and the host's surface gains convert them the same way (``control_units``)."""
-    make = factory(direct_config) if inner_loop == "direct" else selecting_factory(inner_loop, direct_config, report)
-    units = ("rad",) if inner_loop == "paper" else ("rad", "cmd-norm")
-    return flight.prepare(plan, config, fdm, law_factory=make, control_units=units)
+    The flight file's ``[autopilot]`` table goes on top of ``config`` (the two-loop law's base) or
+    ``direct_config`` (the direct law's), whichever flies; the returned host's ``plan`` records the table of what
+    flew (:func:`effective_table`). The direct law also takes derivatives per unit of normalized surface position
+    (T38, ``control_unit = "cmd-norm"``): its outputs are then normalized positions and the host's surface gains
+    convert them the same way (``control_units``)."""
+    choice = inner_loop_of(plan, inner_loop)
+    if choice == "direct":
+        make = factory(direct_config, plan.autopilot)
+    else:
+        make = selecting_factory(choice, direct_config, report, plan.autopilot)
+    units = ("rad",) if choice == "paper" else ("rad", "cmd-norm")
+    host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units)
+    host.plan = dataclasses.replace(plan, autopilot=effective_table(host.law))
+    return host
 
 
-def fly_plan(plan, config: HostConfig | None = None, fdm=None, progress=None, inner_loop: str = "auto"):
+def fly_plan(plan, config: HostConfig | None = None, fdm=None, progress=None, inner_loop: str | None = None):
     """:func:`prepare` then :func:`autopilot.host.flight.fly`; returns ``(FlightResult, Host)``."""
     host = prepare(plan, config, fdm, inner_loop=inner_loop)
     return flight.fly(host, progress), host
@@ -53,34 +204,5 @@ def classical_factory(config=None):
 
     def make(nominal, trim, limits, *_host_args):
         return ClassicalAutopilot(nominal, trim, limits, config)
-
-    return make
-
-
-def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None):
-    """A ``law_factory`` that runs the zero-dynamics selection (:func:`autopilot.host.selection.select_inner_loop`)
-    on the flight's derivatives: the direct law where Eq. 21's zero dynamics are unstable (or when asked for), the
-    host's two-loop law (:class:`~autopilot.laws.paper.six_dof.HostAutopilot`) where they are stable (or when
-    asked for: with an :class:`~autopilot.host.selection.UnstableInnerLoopWarning` before the flight on an unstable
-    airframe). ``report(text)`` (default: nothing) receives the one-line selection report; the law carries it as
-    ``law.selection``.
-    """
-    def make(nominal, trim, limits, host_config=None, *extra):
-        sel = select_inner_loop(nominal, inner_loop)
-        if sel.representation == "direct":
-            law = HostDirectAutopilot(nominal, trim, limits, config, *extra[:1])
-        else:
-            hc = host_config or HostConfig()
-            try:
-                law = HostAutopilot(nominal, trim, limits, hc, *extra)
-            except UserInputError:
-                if not (sel.warning and hc.q_feedback):
-                    raise
-                # the paper's q feedback has no design where the internal mode is unstable: fly without it
-                law = HostAutopilot(nominal, trim, limits, replace(hc, q_feedback=False), *extra)
-        law.selection = sel
-        if report is not None:
-            report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
-        return law
 
     return make

@@ -27,8 +27,9 @@ A flight file (``runs/*.toml``)::
     gamma_deg = 3
     rate_deg_s = 0.5
 
-    [autopilot]                   # optional design choices (HostConfig); see autopilot.laws.paper.six_dof
-    rudder = "yaw-moment-pd"        # RUDDER_FORMS of autopilot.laws.paper.six_dof
+    [autopilot]                   # optional; configures whichever law flies (autopilot.host.wiring.LAW_KEYS)
+    inner_loop = "auto"           # auto (zero dynamics at trim) | paper | direct
+    rudder = "yaw-moment-pd"      # paper: yaw-moment-pd | beta-hold | A4; direct: auto | yaw-moment-pid | beta-hold | none
     integral = true
     rates = "kinematic"            # RATE_SOURCES; alpha_dot = "blend" (ALPHA_DOT_SOURCES)
     q_feedback = true
@@ -73,6 +74,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
+from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
 from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
@@ -92,10 +94,12 @@ _TOP = {"aircraft": str, "duration_s": (int, float), "name": str, "description":
 _INITIAL = {"altitude_ft": (int, float), "speed_kcas": (int, float), "heading_deg": (int, float),
             "gamma_deg": (int, float)}
 _COMMAND = {"t_s": (int, float), "psi_deg": (int, float), "gamma_deg": (int, float), "rate_deg_s": (int, float)}
-_AUTOPILOT = {"rudder": str, "integral": bool, "rates": str, "alpha_dot": str, "q_feedback": bool, "limits": bool,
-              "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
+_AUTOPILOT = {"inner_loop": str, "rudder": str, "integral": bool, "rates": str, "alpha_dot": str, "q_feedback": bool,
+              "limits": bool, "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
               "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
-              "psi_integral_pole_rad_s": (int, float)}
+              "psi_integral_pole_rad_s": (int, float), "speed_protection": bool, "alpha_blend_tau_s": (int, float)}
+"""Every key of the [autopilot] table; which of them the law that flies takes is checked when it is built
+(:data:`autopilot.host.wiring.LAW_KEYS`: a key of the other law is a one-line error)."""
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
 _OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float)}
 _REQUIRED_TOP = ("aircraft", "duration_s", "initial")
@@ -302,7 +306,9 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
             _poles(f"{where} [autopilot]", k, ap[k])
-    for key, choices in (("rudder", RUDDER_FORMS), ("rates", RATE_SOURCES), ("alpha_dot", ALPHA_DOT_SOURCES)):
+    rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
+    for key, choices in (("inner_loop", ("auto", "paper", "direct")), ("rudder", rudders), ("rates", RATE_SOURCES),
+                         ("alpha_dot", ALPHA_DOT_SOURCES)):
         if key in ap and ap[key] not in choices:
             raise UserInputError(f"{where} [autopilot]: {key} = {ap[key]!r}; allowed: {', '.join(choices)}")
     stop = data.get("stop", {})

@@ -42,7 +42,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -179,6 +179,8 @@ class DirectAutopilot:
         The law stops (:class:`~autopilot.laws.paper.two_loop.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
     roll_accel_max_rad_s2 : float, optional
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
+    reference_poles : (gamma, psi), optional
+        Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -190,12 +192,19 @@ class DirectAutopilot:
 
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
-                 roll_accel_max_rad_s2: float | None = None):
+                 roll_accel_max_rad_s2: float | None = None,
+                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None)):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        g_ref, p_ref = reference_poles
+        if g_ref is not None:
+            gains = replace(gains, gamma_reference_poles=tuple(g_ref))
+        if p_ref is not None:
+            gains = replace(gains, psi_reference_poles=tuple(p_ref))
+        self.gains = gains
         self.gV = self.constants.g_over_V
         self.singular_tol_g = singular_tol_g
         self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)

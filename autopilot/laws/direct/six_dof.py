@@ -49,11 +49,14 @@ class DirectHostConfig:
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
+    gamma_reference_poles: tuple[complex, ...] | None = None
+    psi_reference_poles: tuple[complex, ...] | None = None
+    """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
     """``q_w = q - alpha_dot`` with JSBSim's ``aero/alphadot-rad_sec`` (``measured``), or with A1b's alpha_dot
-    (including the aileron's direct lift Z_da) corrected by the measured alpha through a complementary filter of
+    (surface perturbations left out: their lift is what the filter corrects) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
     det_floor_g: float = 0.0
@@ -104,8 +107,7 @@ class HostDirectAutopilot:
     state_names = STATE_NAMES
     output_names = OUTPUT_NAMES
 
-    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None,
-                 Z_da: float = 0.0):
+    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None):
         self.nominal = nominal
         self.trim = trim
         self.limits = limits
@@ -117,13 +119,13 @@ class HostDirectAutopilot:
         form = choose_rudder(nominal, cfg.rudder).form
         roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
-        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel)
+        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
+                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
             self.law = DirectAutopilot(nominal, **kw)
         self.config = replace(cfg, gains=self.law.gains)
-        self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
         self._n_law = len(DIRECT_STATES)
         self._blend = cfg.alpha_dot == "blend"
