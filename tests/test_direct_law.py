@@ -36,7 +36,8 @@ import math  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from autopilot.laws.paper.two_loop import Snapshot  # noqa: E402
+from autopilot.laws.interface import Snapshot  # noqa: E402
+from autopilot.models.real_aircraft import alpha_dot_a1b  # noqa: E402
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, rhp_zero  # noqa: E402
 from autopilot.laws.direct import sideslip_rudder  # noqa: E402
 from autopilot.errors import UserInputError  # noqa: E402
@@ -205,7 +206,7 @@ def test_host_direct_step_adds_only_trim_limits_and_antiwindup_to_the_law(ac, ov
         phi, p_, q, r, alpha, alpha_dot, beta, _bd, gamma, psi, vt, _h = s
         if cfg.alpha_dot == "blend":
             c = law.law.constants
-            alpha_dot = (q - c.Z_alpha * (alpha - tc.alpha_rad) - c.g_over_V * (1 - math.cos(phi))
+            alpha_dot = (alpha_dot_a1b(q, alpha - tc.alpha_rad, phi, 0.0, c.Z_alpha, 0.0, c.g_over_V)
                          + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
         n = q_w + law.law.gV * math.cos(phi)

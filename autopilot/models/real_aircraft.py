@@ -54,6 +54,14 @@ DRAG_STATE: str = "vt_fps"
 INPUT_NAMES: tuple[str, ...] = ("elevator_rad", "aileron_rad", "rudder_rad")
 
 
+def alpha_dot_a1b(q_rad_s: float, alpha_rad: float, phi_rad: float, elevator_rad: float, Z_alpha: float,
+                  Z_de: float, g_over_V: float, k_aq: float = 1.0) -> float:
+    """Eq. A1b, rad/s: ``alpha_dot = k_aq q - Z_alpha alpha - (g/V)(1 - cos(phi)) + Z_de de`` with ``alpha`` and
+    ``de`` perturbations from trim (rad) and ``k_aq`` the alpha row's q coefficient (1 in the paper; the identified
+    one is 0.93 on the f16). The one source of A1b: the 5-DOF model and the laws' lift-model alpha_dot call it."""
+    return k_aq * q_rad_s - Z_alpha * alpha_rad - g_over_V * (1.0 - math.cos(phi_rad)) + Z_de * elevator_rad
+
+
 @dataclass(frozen=True)
 class DragModel:
     """Airspeed equation added to A1 when airspeed is allowed to vary (thrust held at its trim value).
@@ -115,7 +123,7 @@ class RealAircraft:
     def alpha_dot(self, x: tuple[float, ...], elevator_rad: float) -> float:
         """Eq. A1b, rad/s."""
         d = self.derivs
-        return x[3] - d.Z_alpha * x[1] - self.g_over_V(x) * (1.0 - math.cos(x[5])) + d.Z_de * elevator_rad
+        return alpha_dot_a1b(x[3], x[1], x[5], elevator_rad, d.Z_alpha, d.Z_de, self.g_over_V(x))
 
     def q_w(self, x: tuple[float, ...], elevator_rad: float) -> float:
         """Wind-referenced pitch rate ``q_w = q - alpha_dot`` (Eq. A3a), rad/s."""

@@ -27,6 +27,7 @@ from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDir
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
 from autopilot.models.derivatives import Derivatives
+from autopilot.models.real_aircraft import alpha_dot_a1b
 
 OUTPUT_NAMES: tuple[str, ...] = (
     "elevator_cmd_rad", "aileron_cmd_rad", "rudder_cmd_rad", "throttle_cmd_norm", "n_rad_s", "saturated",
@@ -158,7 +159,7 @@ class HostDirectAutopilot:
             # the surfaces the aircraft flies with now are the previous frame's: the filter's model at the current
             # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
             # alpha_blend_tau_s)
-            alpha_dot = (q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - cos_phi)
+            alpha_dot = (alpha_dot_a1b(q, alpha - t.alpha_rad, phi, 0.0, c.Z_alpha, 0.0, c.g_over_V)
                          + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
         gV = law.gV

@@ -62,6 +62,7 @@ from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuar
 from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
 from autopilot.laws.paper.rudder import RudderCoefficients
 from autopilot.models.derivatives import Derivatives
+from autopilot.models.real_aircraft import alpha_dot_a1b
 
 _sin, _cos, _PI, _TWO_PI = math.sin, math.cos, math.pi, 2.0 * math.pi
 
@@ -107,8 +108,9 @@ class HostConfig:
         Integral action on the deviation from the Eq. 31 reference (outer loop).
     gamma_integral_pole_rad_s, psi_integral_pole_rad_s : float
         The extra (real, negative) pole of the error dynamics with integral action, rad/s.
-    rates : {"blend", "model"}
-        Flight-path rates from the complementary filter (default) or from the Eq. 17 model alone.
+    rates : {"kinematic", "model", "blend", "kinematic-blend"}
+        Flight-path rates: ``kinematic`` (default) Eq. A2 with the measured wind-axis yaw rate, ``model`` Eq. 17,
+        and each corrected by the measured angles through a complementary filter (``blend`` = Eq. 17 + filter).
     rate_blend_tau_s : float
         Time constant of the complementary filter, s.
     inner_tracking_1_s : float
@@ -330,7 +332,7 @@ class HostAutopilot:
         if blend_a:
             # A1b's alpha_dot: the lift the model knows (q_w = Z_alpha (alpha - alpha_t) - Z_de (de - de_t) + ...,
             # the rotation of the velocity that the lift drives), corrected by the measured alpha over tau
-            ad_model = kaq * q - Za * (alpha - alpha_t) + Zde * (de - de_t) - gV * (1.0 - cp)
+            ad_model = alpha_dot_a1b(q, alpha - alpha_t, phi, de - de_t, Za, Zde, gV, kaq)
             alpha_dot = ad_model + (alpha - za) * itau_a
             alpha_dot_o = ad_model + (alpha - za_o) * itau_o
         q_w_inner = q - alpha_dot
