@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import math
 
+import hand_forms
 import numpy as np
 import pytest
 
-from autopilot.laws.paper import inner_loop, outer_loop, rudder
+from autopilot.laws.paper import outer_loop, rudder
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.paper.six_dof import OUTPUT_NAMES, STATE_NAMES, HostAutopilot, HostConfig
@@ -69,8 +70,8 @@ def test_paper_form_equals_eq21_eq29_a4():
         gc, pc = rng.uniform(-0.1, 0.1), TRIM.psi_rad + rng.uniform(-0.3, 0.3)
         out, xd = law.step((phi, p, q, r, alpha, ad, beta, bd, gamma, psi, D.V0_fps, 1e4), tuple(x), gc, pc)
         q_w = q - ad
-        w2, w3 = outer_loop.eq29(c.g_over_V, gains, (phi, p, q_w, w1, gamma, psi), (gc, pc))
-        de_dot, da = inner_loop.eq21(c, (q_w, q, p, phi, x[0]), (w1, w2))
+        w2, w3 = hand_forms.eq29(c.g_over_V, gains, (phi, p, q_w, w1, gamma, psi), (gc, pc))
+        de_dot, da = hand_forms.eq21(c, (q_w, q, p, phi, x[0]), (w1, w2))
         assert out[5] == pytest.approx(w2, rel=1e-9, abs=1e-12)
         assert out[6] == pytest.approx(w3, rel=1e-9, abs=1e-12)
         assert xd[0] == pytest.approx(de_dot, rel=1e-9, abs=1e-12)

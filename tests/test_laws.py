@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import hand_forms
 import numpy as np
 import pytest
 
@@ -36,7 +37,7 @@ def _close(a, b, tol=1e-9):
 
 def test_engine_inner_law_equals_eq21(f16):
     c = f16.ideal(rudder="A4")
-    eng, hand = inner_loop.inner_law(c, "engine"), inner_loop.inner_law(c, "hand")
+    eng, hand = inner_loop.inner_law(c), lambda x, v: hand_forms.eq21(c, x, v)
     for _ in range(20):
         x = tuple(RNG.uniform(-1, 1, 5))
         v = tuple(RNG.uniform(-1, 1, 2))
@@ -46,7 +47,7 @@ def test_engine_inner_law_equals_eq21(f16):
 def test_engine_outer_law_equals_eq29(f16):
     c = f16.ideal(rudder="A4")
     g = OuterGains.from_poles()
-    eng, hand = outer_loop.outer_law(c, g, "engine"), outer_loop.outer_law(c, g, "hand")
+    eng, hand = outer_loop.outer_law(c, g), lambda x, v: hand_forms.eq29(c.g_over_V, g, x, v)
     for _ in range(20):
         x = (RNG.uniform(-1.2, 1.2), RNG.uniform(-1, 1), RNG.uniform(0.0, 0.3), RNG.uniform(-1, 1),
              RNG.uniform(-0.5, 0.5), RNG.uniform(-3, 3))  # q_w >= 0 keeps |D| away from 0
@@ -57,7 +58,7 @@ def test_engine_outer_law_equals_eq29(f16):
 def test_engine_alternative_outer_law_equals_hand_form(f16):
     c = f16.ideal(rudder="A4")
     g = alternative_outer.AltGains.from_poles()
-    eng, hand = alternative_outer.alt_law(c, g, "engine"), alternative_outer.alt_law(c, g, "hand")
+    eng, hand = alternative_outer.alt_law(c, g), lambda x, v: hand_forms.alt_law_hand(c.g_over_V, g, x, v)
     for _ in range(20):
         x = (RNG.uniform(-1.2, 1.2), RNG.uniform(0.0, 0.3), RNG.uniform(-0.5, 0.5), RNG.uniform(-3, 3))
         v = tuple(RNG.uniform(-1, 1, 2))
@@ -154,5 +155,3 @@ def test_config_rejects_unknown_choices():
         AutopilotConfig(rudder="X")
     with pytest.raises(UserInputError, match="outer loop"):
         AutopilotConfig(outer="eq30")
-    with pytest.raises(UserInputError, match="law source"):
-        inner_loop.inner_law(Derivatives.load(F16).ideal(rudder="A4"), "typed")

@@ -16,7 +16,6 @@ which the paper obtains with an approximate differentiator: here ``w2 = (w4 - z)
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -52,22 +51,6 @@ class AltGains:
         return cls(a1=out[0], b1=out[1], a2=out[2], b2=out[3])
 
 
-def alt_law_hand(gV: float, g: AltGains, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
-    """Eq. 14 on the four-state outer plant, typed by hand: ``(w1 [rad/s^2], w4 [rad/s])`` from
-    ``x = (phi, q_w, gamma, psi)``, ``v = (gamma_c, psi_c)``."""
-    phi, q_w, gamma, psi = x
-    gamma_c, psi_c = v
-    s, c = math.sin(phi), math.cos(phi)
-    xi = q_w * s + gV * math.sin(2.0 * phi)
-    zeta = q_w * c + gV * math.cos(2.0 * phi)
-    gamma_d = q_w * c - gV * s * s
-    psi_d = q_w * s + gV * s * c
-    r1 = -g.a1 * (gamma - gamma_c) - g.b1 * gamma_d
-    r2 = -g.a2 * (psi - psi_c) - g.b2 * psi_d
-    det = q_w + gV * c
-    return (zeta * r1 + xi * r2) / det, (-s * r1 + c * r2) / det
-
-
 def alternative_outer_system():
     """The four-state outer plant above as an :class:`autopilot.theory.NonlinearSystem` (parameter ``g_over_V``)."""
     import sympy
@@ -86,17 +69,13 @@ def alternative_outer_system():
 
 
 @functools.lru_cache(maxsize=32)
-def alt_law(c: IdealConstants, gains: AltGains, source: str = "engine") -> OuterFn:
-    """The alternative outer law as ``fn((phi, q_w, gamma, psi), (gamma_c, psi_c)) -> (w1, w4)``."""
-    gV = c.g_over_V
-    if source == "hand":
-        return lambda x, v: alt_law_hand(gV, gains, x, v)
-    if source != "engine":
-        raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+def alt_law(c: IdealConstants, gains: AltGains) -> OuterFn:
+    """The alternative outer law as ``fn((phi, q_w, gamma, psi), (gamma_c, psi_c)) -> (w1, w4)``, derived by the
+    engine."""
     import sympy
 
     system = alternative_outer_system()
     analysis = system.decoupling()
     K = sympy.Matrix([[-gains.a1, -gains.b1, 0, 0], [0, 0, -gains.a2, -gains.b2]])
     law = analysis.control_law(K=K, Lambda=sympy.diag(gains.a1, gains.a2))
-    return law.bind({system.params[0]: gV})
+    return law.bind({system.params[0]: c.g_over_V})

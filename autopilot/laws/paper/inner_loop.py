@@ -32,23 +32,6 @@ InnerFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]
 """``fn((q_w, q, p, phi, delta_e), (w1, w2)) -> (de_dot, delta_a)``: the state order of Eq. 18."""
 
 
-def eq21(c: IdealConstants, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
-    """Eq. 21 typed by hand: ``(de_dot [rad/s], delta_a [rad])`` from ``x = (q_w, q, p, phi, delta_e)``,
-    ``v = (w1 [rad/s^2], w2 [rad/s^2])``."""
-    q_w, q, p, phi, _de = x
-    w1, w2 = v
-    de_dot = (c.Z_alpha * (q - q_w) + c.g_over_V * p * math.sin(phi) - w1) / c.Z_de
-    da = -(c.Lbar_p * p + c.Lbar_phi * math.sin(phi) - w2) / c.Lbar_da
-    return de_dot, da
-
-
-def hand_inner_law(c: IdealConstants) -> InnerFn:
-    """:func:`eq21` bound to the constants ``c``."""
-    if c.Z_de == 0.0 or c.Lbar_da == 0.0:
-        raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; both must be nonzero")
-    return lambda x, v: eq21(c, x, v)
-
-
 def engine_inner_law(c: IdealConstants) -> InnerFn:
     """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``."""
     import sympy
@@ -65,13 +48,11 @@ def engine_inner_law(c: IdealConstants) -> InnerFn:
 
 
 @functools.lru_cache(maxsize=32)
-def inner_law(c: IdealConstants, source: str = "engine") -> InnerFn:
-    """Eq. 21 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq21`)."""
-    if source == "engine":
-        return engine_inner_law(c)
-    if source == "hand":
-        return hand_inner_law(c)
-    raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+def inner_law(c: IdealConstants) -> InnerFn:
+    """Eq. 21 as a compiled float function (derived by the engine, :func:`engine_inner_law`)."""
+    if c.Z_de == 0.0 or c.Lbar_da == 0.0:
+        raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; both must be nonzero")
+    return engine_inner_law(c)
 
 
 @dataclass(frozen=True)

@@ -82,33 +82,6 @@ class OuterGains:
         return cls(ChannelGains.from_poles(gamma_poles), ChannelGains.from_poles(psi_poles))
 
 
-def eq29(gV: float, g: OuterGains, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
-    """Eq. 29 typed by hand: ``(w2 [rad/s^2], w3 [rad/s^3])``; ``gV`` is g/V0 in 1/s."""
-    phi, p, q_w, w1, gamma, psi = x
-    gamma_c, psi_c = v
-    s, c = math.sin(phi), math.cos(phi)
-    s2, c2 = math.sin(2.0 * phi), math.cos(2.0 * phi)
-    xi = q_w * s + gV * s2
-    zeta = q_w * c + gV * c2
-    mu = (q_w * c + 2.0 * gV * c2) * p + w1 * s
-    nu = -(q_w * s + 2.0 * gV * s2) * p + w1 * c
-    gamma_d = q_w * c - gV * s * s
-    psi_d = q_w * s + gV * s * c
-    gamma_dd = -xi * p + w1 * c
-    psi_dd = zeta * p + w1 * s
-    G, P = g.gamma, g.psi
-    r1 = -(G.a * gamma + G.b * gamma_d + G.c * gamma_dd - G.a * gamma_c) + mu * p + p * w1 * s
-    r2 = -(P.a * psi + P.b * psi_d + P.c * psi_dd - P.a * psi_c) - nu * p - p * w1 * c
-    det = -(q_w + gV * c)
-    return (s * r1 - c * r2) / det, (-zeta * r1 - xi * r2) / det
-
-
-def hand_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
-    """:func:`eq29` bound to ``c`` and ``gains``."""
-    gV = c.g_over_V
-    return lambda x, v: eq29(gV, gains, x, v)
-
-
 def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
     """Eq. 29 derived by the theory engine from Eq. 24 (``outer_loop_system(extended=True)``) with Eq. 28 gains."""
     import sympy
@@ -125,13 +98,9 @@ def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
 
 
 @functools.lru_cache(maxsize=32)
-def outer_law(c: IdealConstants, gains: OuterGains, source: str = "engine") -> OuterFn:
-    """Eq. 29 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq29`)."""
-    if source == "engine":
-        return engine_outer_law(c, gains)
-    if source == "hand":
-        return hand_outer_law(c, gains)
-    raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+def outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
+    """Eq. 29 as a compiled float function (derived by the engine, :func:`engine_outer_law`)."""
+    return engine_outer_law(c, gains)
 
 
 ERROR_FORM_ARGS: tuple[str, ...] = (

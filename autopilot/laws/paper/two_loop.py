@@ -72,8 +72,6 @@ class AutopilotConfig:
         The zero-g guard; None disables it.
     singular_tol_g : float
         The law refuses to run (raises :class:`SingularityReached`) when ``|n| < singular_tol_g * g/V0``.
-    source : {"engine", "hand"}
-        Where Eqs. 21/29 come from: derived by :mod:`autopilot.theory` (default) or typed by hand (the check).
     """
 
     q_feedback: bool = True
@@ -86,7 +84,6 @@ class AutopilotConfig:
     differentiator_tau_s: float = 0.05
     guard: ZeroGGuard | None = field(default_factory=ZeroGGuard)
     singular_tol_g: float = 0.02
-    source: str = "engine"
 
     def __post_init__(self):
         if self.rudder not in rudder.RUDDER_LAWS:
@@ -118,12 +115,12 @@ class PaperAutopilot:
                            else QFeedback())
         self._rudder_coeffs = (rudder.RudderCoefficients.from_derivatives(nominal) if config.rudder != "none"
                                else None)
-        self._inner = inner_loop.inner_law(self.constants, config.source)
+        self._inner = inner_loop.inner_law(self.constants)
         if config.outer == "eq29":
-            self._outer = outer_loop.outer_law(self.constants, config.gains, config.source)
+            self._outer = outer_loop.outer_law(self.constants, config.gains)
             self.state_names: tuple[str, ...] = ("elevator_int_rad", "w1_rad_s2")
         else:
-            self._outer = alternative_outer.alt_law(self.constants, config.alt_gains, config.source)
+            self._outer = alternative_outer.alt_law(self.constants, config.alt_gains)
             self.state_names = ("elevator_int_rad", "w4_filt_rad_s")
 
     def initial_state(self) -> tuple[float, ...]:
