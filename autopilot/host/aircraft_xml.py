@@ -142,9 +142,9 @@ def _engine_info(aircraft_dir: Path, root_dir: Path, e: ET.Element) -> EngineInf
 
 
 @lru_cache(maxsize=128)
-def _read_cached(name: str, root_dir: str, mtime: float) -> AircraftXML:
+def _read_cached(name: str, root_dir: str, mtime: float, aircraft_dir: str) -> AircraftXML:
     root_dir_p = Path(root_dir)
-    adir = root_dir_p / "aircraft" / name
+    adir = Path(aircraft_dir)
     root = ET.parse(adir / f"{name}.xml").getroot()
     parts: list[tuple[str, Path, ET.Element]] = [("main", adir / f"{name}.xml", root)]
     missing = []
@@ -167,10 +167,12 @@ def _read_cached(name: str, root_dir: str, mtime: float) -> AircraftXML:
                        missing_parts=tuple(missing))
 
 
-def read(name: str, root_dir: Path) -> AircraftXML:
-    """Parse ``aircraft/<name>/<name>.xml`` and the parts it loads (cached per file modification time)."""
-    p = Path(root_dir) / "aircraft" / name / f"{name}.xml"
-    return _read_cached(name, str(root_dir), p.stat().st_mtime)
+def read(name: str, root_dir: Path, aircraft_dir: Path | None = None) -> AircraftXML:
+    """Parse ``aircraft/<name>/<name>.xml`` and the parts it loads (cached per file modification time);
+    ``aircraft_dir``: another folder holding ``<name>.xml`` (a generated variant)."""
+    adir = Path(aircraft_dir) if aircraft_dir is not None else Path(root_dir) / "aircraft" / name
+    p = adir / f"{name}.xml"
+    return _read_cached(name, str(root_dir), p.stat().st_mtime, str(adir))
 
 
 def classify_xml(ax: AircraftXML) -> tuple[str, str]:

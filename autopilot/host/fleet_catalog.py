@@ -109,15 +109,20 @@ def _cache_path(name: str) -> Path:
 
 def envelope(name: str, altitude_ft: float, fdm=None) -> list[dict]:
     """Wings-level trims over the fleet speed scan at ``altitude_ft``: ``[{speed_kcas, alpha_deg, throttle,
-    method}]`` of the speeds that trim with alpha <= 12 deg."""
+    method}]`` of the speeds that trim with alpha <= 12 deg (the scan stops two failed speeds above the band)."""
     from autopilot.host.jsbsim_adapter import FDM
 
     fdm = fdm or FDM(name)
     out = []
+    misses = 0
     for v in _variants.FLEET_TRIM_SCAN_KCAS:
+        if out and misses >= 2:  # two speeds above the band failed: the band has ended
+            break
         p = fdm._trim_any(altitude_ft, v, 0.0)
         if p is None or math.degrees(p.alpha_rad) > _ALPHA_MAX_DEG:
+            misses += 1 if out else 0
             continue
+        misses = 0
         out.append({"speed_kcas": v, "alpha_deg": math.degrees(p.alpha_rad), "throttle": p.throttle_norm,
                     "method": p.method, "mach": p.mach})
     return out

@@ -32,7 +32,7 @@ from typing import Any
 import jsbsim
 import numpy as np
 
-from autopilot.conventions import DEG_PER_RAD, RAD_PER_DEG
+from autopilot.conventions import DEG_PER_RAD, G_FTPS2, RAD_PER_DEG
 from autopilot.errors import TrimError, UserInputError
 from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
@@ -286,8 +286,6 @@ class FDM:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
         self.dt_s: float = float(dt_s)
-        self.propeller_modes: dict[int, str] = {}
-        """How each constant-speed propeller flies after :meth:`trim_least_squares` (governed rpm or fixed pitch)."""
         self.last_trim_note: str = ""
         """Why the last :meth:`trim_least_squares` did not trim (or its residual when it did)."""
         self._fdm = fdm
@@ -298,7 +296,8 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
-        self._xml = _xml.read(self.config.base, root)
+        self._xml = _xml.read(self.variant_info.model_name, root,
+                              Path(self.variant_info.aircraft_dir) / self.variant_info.model_name)
         self.created_properties: tuple[str, ...] = self._create_external_properties()
         """Properties the model reads that nothing defines (FlightGear-side names), created with value 0."""
         self.throttle_paths: tuple[str, ...] = tuple(f"fcs/throttle-cmd-norm[{i}]" for i in range(self.n_engines))
@@ -369,8 +368,8 @@ class FDM:
                              f"({', '.join(self.created_properties[-3:])})")
 
     def _engine_setup(self) -> dict[str, float]:
-        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propeller
-        lever forward for the highest governed rpm and not feathered (propellers), cutoff off (turbines)."""
+        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston; leaned in
+        :meth:`_spin_up`), propellers not feathered, cutoff off (turbines)."""
         out: dict[str, float] = {}
         kinds = [e.kind for e in self._xml.engines]
         thrusters = [e.thruster for e in self._xml.engines]
@@ -380,9 +379,8 @@ class FDM:
             if k == "piston":
                 out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
                 out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
-            if t == "propeller":
-                out[f"fcs/advance-cmd-norm[{i}]"] = 1.0
-                out[f"fcs/feather-cmd-norm[{i}]"] = 0.0
+            if t == "propeller":  # the propeller lever is left where the model puts it (pa28: at 1 its
+                out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
             if k in ("turbine", "turboprop"):
                 out[f"propulsion/engine[{i}]/cutoff_cmd"] = 0.0
         if "piston" in kinds:
@@ -462,7 +460,7 @@ class FDM:
     def discovery_summary(self) -> dict[str, Any]:
         """What was discovered or changed to fly this aircraft, for a run's ``summary.json``: its kind, the FCS
         elements the bare variant bypassed (and why it could not, for a fly-by-wire law), the external properties
-        created, the effectors of each axis, the throttle inputs, the engine set-up and the propeller modes."""
+        created, the effectors of each axis, the throttle inputs and the engine set-up."""
         meta = self.variant_info.meta
         return {"aircraft_kind": self.config.kind or ("configured" if self.config.path else ""),
                 "configured": self.config.path is not None,
@@ -473,8 +471,7 @@ class FDM:
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
                 "throttle_inputs": list(self.throttle_paths) if self.config.discovered else [],
-                "engine_setup": dict(self.engine_setup),
-                "propeller_modes": {str(k): v for k, v in self.propeller_modes.items()}}
+                "engine_setup": dict(self.engine_setup)}
 
     # -------------------------------------------------------------- properties
     @property
@@ -605,8 +602,10 @@ class FDM:
             # are not running otherwise), with what they need to run
             for path, value in self.engine_setup.items():
                 f[path] = value
-            f["propulsion/set-running"] = -1
             self._spin_up()
+
+    BEST_POWER_AFR: float = 12.5
+    """Air-fuel ratio a piston engine's mixture is leaned to in :meth:`_spin_up` (best power)."""
 
     SPIN_UP_S: float = 2.0
     """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
@@ -617,14 +616,38 @@ class FDM:
         JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
         a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
         on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
+        Piston mixtures are leaned to :attr:`BEST_POWER_AFR` on the way (kept in :attr:`engine_setup`).
         """
         f = self._fdm
         nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
         saved = [n.get_double_value() for n in nodes]
         for n in nodes:
             n.set_double_value(1.0)
-        for _ in range(int(round(self.SPIN_UP_S / self.dt_s))):
-            f.run()
+        f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
+        f["propulsion/set-running"] = -1
+        starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
+        if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
+            f["propulsion/magneto_cmd"] = 3.0
+            f["propulsion/starter_cmd"] = 1.0
+        mixtures = [(i, f"fcs/mixture-cmd-norm[{i}]", f"propulsion/engine[{i}]/AFR")
+                    for i, e in enumerate(self._xml.engines[: self.n_engines]) if e.kind == "piston"]
+        mixtures = [m for m in mixtures if self.has_property(m[1]) and self.has_property(m[2])]
+        rounds = 4 if mixtures else 1
+        for _ in range(rounds):
+            for _ in range(int(round(self.SPIN_UP_S / rounds / self.dt_s))):
+                f.run()
+            # full rich drowns a piston engine at altitude (B17 at 10000 ft: air-fuel ratio 7.8, no power): lean
+            # each toward the best-power ratio, as a pilot does, and restart any engine that quit
+            for i, cmd, afr in mixtures:
+                ratio = f[afr]
+                if ratio > 0.0 and math.isfinite(ratio):
+                    mix = min(1.0, max(0.2, f[cmd] * ratio / self.BEST_POWER_AFR))
+                    f[cmd] = mix
+                    self.engine_setup[cmd] = mix
+            if mixtures:
+                f["propulsion/set-running"] = -1
+        if starter:
+            f["propulsion/starter_cmd"] = 0.0
         for n, v in zip(nodes, saved):
             n.set_double_value(v)
         self._run_ic()
@@ -713,37 +736,12 @@ class FDM:
     TRIM_ALPHA_DEG: tuple[float, float] = (-10.0, 20.0)
     """Alpha range searched by :meth:`trim_least_squares` (deg)."""
 
-    def _governed_propellers(self) -> list[tuple[int, float, float, tuple[float, float]]]:
-        """Constant-speed propellers: ``(engine index, min blade angle deg, max blade angle deg, (min, max) rpm)``.
-
-        Their governor (``Pitch -= dRPM * dt``) is what JSBSim's engine steady state cannot settle (with its 0.5 s
-        step it throws the blade to a stop), so :meth:`trim_least_squares` holds their blade angle as an unknown in
-        manual-pitch mode (a seventh unknown, starting coarse), then sets the propeller lever
-        (``fcs/advance-cmd-norm``) to govern the trimmed rpm, or leaves the blade at its trimmed angle when that
-        rpm is outside the governor's range (:attr:`propeller_modes` says which)."""
-        out = []
-        for i, e in enumerate(self._xml.engines[: self.n_engines]):
-            mode = f"propulsion/engine[{i}]/constant-speed-mode"
-            if e.thruster != "propeller" or e.pitch_deg is None or e.rpm is None or not self.has_property(mode):
-                continue
-            if self.get(mode) == 0.0:
-                continue
-            out.append((i, e.pitch_deg[0], e.pitch_deg[1], e.rpm))
-        return out
-
-    def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
-                       heading_rad: float, props: list[tuple[int, float, float, tuple[float, float]]] = ()
-                       ) -> np.ndarray:
-        """Body accelerations of a wings-level condition, the residuals of :meth:`trim_least_squares`.
-
-        ``x = (alpha_rad, beta_rad, throttle_norm, elevator, aileron, rudder[, blade_angle_deg])`` (commands in
-        ``fcs/*-cmd-norm``; the blade angle of the governed propellers ``props`` when there are any). Done the way
-        JSBSim's FGTrim evaluates an axis (initialize from the IC, run the models with integration suspended and the
-        FCS in trim mode so that actuators pass their input through), with the engines brought to steady state at
-        that throttle (and blade angle). Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
-        """
+    def _set_condition(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
+                       heading_rad: float) -> None:
+        """Write a wings-level condition ``x = (alpha_rad, beta_rad, elevator, aileron, rudder)`` (commands in
+        ``fcs/*-cmd-norm``) into the IC and the command properties."""
         f = self._fdm
-        alpha, beta, thr, de, da, dr = (float(v) for v in x[:6])
+        alpha, beta, de, da, dr = (float(v) for v in x)
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
                             ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
                             ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
@@ -752,113 +750,131 @@ class FDM:
         self._cmd_nodes["elevator"].set_double_value(de)
         self._cmd_nodes["aileron"].set_double_value(da)
         self._cmd_nodes["rudder"].set_double_value(dr)
-        for n in self._throttle_nodes:
-            n.set_double_value(thr)
-        for i, *_ in props:
-            f[f"propulsion/engine[{i}]/blade-angle"] = float(x[6])
+
+    def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
+                       heading_rad: float) -> np.ndarray:
+        """Body accelerations at a wings-level condition with the engines as they are (:meth:`_set_condition`):
+        the IC is initialized and the models run once with integration suspended and the FCS in trim mode
+        (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
+
+        Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+        """
+        f = self._fdm
+        self._set_condition(x, altitude_ft, speed_kcas, gamma_rad, heading_rad)
         self._run_ic()
-        # the engines' steady state depends on where it starts (a piston engine left at idle rpm by the previous
-        # evaluation may not reach it in one call): repeat until the total thrust no longer changes
-        thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)]
-        last = math.inf
-        for _ in range(8):
-            f.get_propulsion().get_steady_state()
+        return np.array([f["accelerations/udot-ft_sec2"] / G_FTPS2, f["accelerations/vdot-ft_sec2"] / G_FTPS2,
+                         f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
+                         f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
+
+    ENGINE_RELAX_S: float = 1.0
+    """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
+
+    def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
+        """March the engines (rpm, governor, spool) in real time at a frozen airframe: each step initializes the
+        airframe at the condition and runs one ``dt_s`` step, so only the engine states evolve."""
+        for n in self._throttle_nodes:
+            n.set_double_value(throttle)
+        self._set_condition(x, *cond)
+        run = self._fdm.run
+        for _ in range(max(1, int(round(seconds / self.dt_s)))):
             self._run_ic()
-            total = sum(f[t] for t in thrust)
-            if abs(total - last) <= 1e-6 * max(1.0, abs(total)):
-                break
-            last = total
-        g = 32.174
-        out = [f["accelerations/udot-ft_sec2"] / g, f["accelerations/vdot-ft_sec2"] / g,
-               f["accelerations/wdot-ft_sec2"] / g, f["accelerations/pdot-rad_sec2"],
-               f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]]
-        return np.array(out)
+            run()
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
-        """Our own wings-level trim: least squares (``scipy.optimize.least_squares``, bounded trust region) over
-        alpha, beta, throttle and the three commands with the six body accelerations as residuals
-        (:meth:`trim_residuals`); with constant-speed propellers, also their blade angle, with the governed rpm as
-        no extra residual (:meth:`_governed_propellers`).
+        """Our own wings-level trim, where JSBSim's fails: least squares over alpha, beta and the three commands
+        (``scipy.optimize.least_squares``, bounded trust region) with the body accelerations v/w/p/q/r dot as
+        residuals (:meth:`trim_residuals`), inside a secant iteration of the throttle on u dot.
 
-        Unlike JSBSim's trim (one control per axis, solved in turn, with the elevator through the pitch-trim
-        command only, and an engine steady state that cannot settle a propeller governor), all unknowns move
-        together. A solution is accepted when every residual is below :attr:`TRIM_TOL`; it is left as the FDM's
-        initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0, governors back on at the trimmed
-        blade angle) and returned, else None (the reason in :attr:`last_trim_note`). Bounds: alpha
-        :attr:`TRIM_ALPHA_DEG`, |beta| <= 15 deg, throttle 0..1, commands -1..1, the propeller's blade-angle range.
-        Starts from alpha 3 deg, half throttle, then from alpha 8 deg, full throttle.
+        The engines are not put to steady state by JSBSim's ``GetSteadyState`` (with its 0.5 s step a propeller
+        governor, ``Pitch -= dRPM * dt``, throws the blade to a stop, and a piston engine may settle on a low-rpm
+        branch): between throttle iterations they are marched in real time at the frozen airframe
+        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight, and the
+        airframe unknowns are solved with the engines frozen. Unlike JSBSim's trim (one control per axis, in turn,
+        the elevator through the pitch-trim command only), the airframe unknowns move together.
+
+        Accepted when every residual, after a final second of engine marching, is below :attr:`TRIM_TOL`; the
+        condition is then left as the FDM's initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0) and
+        returned, else None with the reason in :attr:`last_trim_note`. Bounds: alpha :attr:`TRIM_ALPHA_DEG`,
+        |beta| <= 15 deg, commands -1..1, throttle 0..1.
         """
         from scipy.optimize import least_squares
 
         f = self._fdm
         self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0)
-        gam, hdg = gamma_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG
-        props = self._governed_propellers()
-        lo = [self.TRIM_ALPHA_DEG[0] * RAD_PER_DEG, -0.26, 0.0, -1.0, -1.0, -1.0]
-        hi = [self.TRIM_ALPHA_DEG[1] * RAD_PER_DEG, 0.26, 1.0, 1.0, 1.0, 1.0]
-        scale = [0.05, 0.05, 0.3, 0.3, 0.3, 0.3]
-        names = ["alpha_rad", "beta_rad", "throttle", "elevator", "aileron", "rudder"]
-        starts = [[0.05, 0.0, 0.5, 0.0, 0.0, 0.0], [0.14, 0.0, 0.9, -0.2, 0.0, 0.0]]
-        if props:
-            p_lo, p_hi = max(p[1] for p in props), min(p[2] for p in props)
-            lo.append(p_lo)
-            hi.append(p_hi)
-            scale.append(5.0)
-            names.append("blade_angle_deg")
-            for s in starts:
-                s.append(p_hi)
-            for i, *_ in props:
-                f[f"propulsion/engine[{i}]/constant-speed-mode"] = 0.0
-        lo_a, hi_a = np.array(lo), np.array(hi)
-        best = None
+        cond = (altitude_ft, speed_kcas, gamma_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG)
+        lo = np.array([self.TRIM_ALPHA_DEG[0] * RAD_PER_DEG, -0.26, -1.0, -1.0, -1.0])
+        hi = np.array([self.TRIM_ALPHA_DEG[1] * RAD_PER_DEG, 0.26, 1.0, 1.0, 1.0])
+        x = np.array([0.05, 0.0, 0.0, 0.0, 0.0])
+
+        def fun(z):
+            return self.trim_residuals(z, *cond)[1:]
+
+        def jac(z):  # forward differences with absolute steps (scipy's relative steps are 1e-8 at 0)
+            f0 = fun(z)
+            out = np.empty((5, 5))
+            for j in range(5):
+                h = 1e-4 if z[j] + 1e-4 <= hi[j] else -1e-4
+                zj = z.copy()
+                zj[j] += h
+                out[:, j] = (fun(zj) - f0) / h
+            return out
+
+        def airframe(x0):
+            fun(x0)  # the first evaluation after engine marching settles the FCS and engines at dt = 0
+            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
+                                x_scale=np.array([0.05, 0.05, 0.3, 0.3, 0.3]), xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                                max_nfev=40)
+            return sol.x
+
+        hist: list[tuple[float, float]] = []
+        thr = 0.6
+        res = np.full(6, np.inf)
         f.set_trim_status(True)
         try:
-            for x0 in starts:
-                try:
-                    sol = least_squares(self.trim_residuals, np.clip(np.array(x0), lo_a, hi_a), bounds=(lo_a, hi_a),
-                                        method="trf", x_scale=np.array(scale), diff_step=1e-4,
-                                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200,
-                                        args=(altitude_ft, speed_kcas, gam, hdg, props))
-                except UserInputError:
-                    raise
-                except Exception as exc:  # noqa: BLE001 - a model raising inside JSBSim at some trial state
-                    self.last_trim_note = f"raised {type(exc).__name__}"
+            for it in range(14):
+                self._relax_engines(x, thr, cond, self.ENGINE_RELAX_S * (2.0 if it == 0 else 1.0))
+                x = airframe(x)
+                res = self.trim_residuals(x, *cond)
+                hist.append((thr, float(res[0])))
+                if np.max(np.abs(res)) < self.TRIM_TOL:
+                    self._relax_engines(x, thr, cond, 1.0)
+                    res = self.trim_residuals(x, *cond)
+                    if np.max(np.abs(res)) < self.TRIM_TOL:
+                        break
                     continue
-                r = float(np.max(np.abs(sol.fun)))
-                if best is None or r < best[1]:
-                    best = (sol.x, r)
-                if r < self.TRIM_TOL:
+                if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
+                    (t0, u0), (t1, u1) = hist[-2], hist[-1]
+                    new = t1 - u1 * (t1 - t0) / (u1 - u0)
+                else:
+                    new = thr + (0.1 if res[0] < 0.0 else -0.1)
+                new = min(1.0, max(0.0, new))
+                if new == thr:  # at a throttle stop and still accelerating the wrong way
                     break
-            if best is None:
-                return None
-            x, r = best
-            res = self.trim_residuals(x, altitude_ft, speed_kcas, gam, hdg, props)
+                thr = new
+        except UserInputError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a model raising inside JSBSim at a trial state
+            self.last_trim_note = f"raised {type(exc).__name__}: {' '.join(str(exc).split())[:80]}"
+            return None
         finally:
-            self.propeller_modes = {}
-            for i, _, _, (rpm_lo, rpm_hi) in props:
-                rpm = f[f"propulsion/engine[{i}]/propeller-rpm"]
-                if rpm_lo <= rpm <= rpm_hi:  # the governor holds the trimmed rpm from here on
-                    adv = (rpm - rpm_lo) / (rpm_hi - rpm_lo)
-                    for path in (f"fcs/advance-cmd-norm[{i}]", f"fcs/advance-pos-norm[{i}]"):
-                        if self.has_property(path):
-                            f[path] = adv
-                    f[f"propulsion/engine[{i}]/constant-speed-mode"] = 1.0
-                    self.propeller_modes[i] = f"governed at {rpm:.0f} rpm (lever {adv:.3f})"
-                else:  # no governor setting holds this rpm: the blade stays at its trimmed angle
-                    self.propeller_modes[i] = (f"fixed pitch {f[f'propulsion/engine[{i}]/blade-angle']:.2f} deg "
-                                               f"({rpm:.0f} rpm, outside the governor's {rpm_lo:g}-{rpm_hi:g})")
             f.set_trim_status(False)
             self.set_dt(self.dt_s)
-        rnames = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
-        if r >= self.TRIM_TOL:
+        r = float(np.max(np.abs(res)))
+        names = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
+        if not r < self.TRIM_TOL:
             worst = int(np.argmax(np.abs(res)))
-            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(names, x))
-                  if abs(v - lo_a[i]) < 1e-6 or abs(v - hi_a[i]) < 1e-6]
-            self.last_trim_note = (f"{rnames[worst]} = {res[worst]:.3g} left"
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
+                                                                   "rudder"), x))
+                  if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
+            if thr in (0.0, 1.0):
+                at.append(f"throttle {thr:g}")
+            self.last_trim_note = (f"{names[worst]} = {res[worst]:.3g} left"
                                    + (f", at its limit: {', '.join(at)}" if at else ""))
             return None
         self.last_trim_note = f"residual {r:.2g}"
+        self._set_condition(x, *cond)
+        self._run_ic()
         point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
         return dataclasses.replace(point, method="least-squares", residual=r)
 

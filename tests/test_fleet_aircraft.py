@@ -1,0 +1,140 @@
+"""The fleet (issue 10 items 1-5): classification from each aircraft's own XML, refusals, external properties,
+the automatic bare airframe, our own trim where JSBSim's fails, and the cruise condition.
+
+Measured on jsbsim 1.3.3 (41 powered fixed-wing aircraft of 61 folders); the tests pin facts of the models, not
+numbers of one run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.errors import UserInputError
+
+KINDS = {
+    "c172r": "piston-single", "J3Cub": "piston-single", "c310": "piston-twin", "B17": "piston-multi",
+    "pc7": "turboprop", "C130": "turboprop", "fokker50": "turboprop", "A320": "jet-transport",
+    "787-8": "jet-transport", "fokker100": "jet-transport", "A4": "fighter", "f15": "fighter", "f104": "fighter",
+    "Concorde": "elevon-delta", "XB-70": "elevon-delta", "T37": "jet-light", "t6texan2": "jet-light",
+}
+REFUSED = {
+    "SGS": ("glider", "no <engine>"), "sgs233": ("glider", "no <engine>"), "ah1s": ("rotorcraft", "rotor"),
+    "F450": ("rotorcraft", "multirotor"), "ZLT-NT": ("airship", "buoyant"), "Submarine_Scout": ("airship", "buoyant"),
+    "weather-balloon": ("balloon", "buoyant"), "J246": ("launch-vehicle", "rocket"), "X15": ("launch-vehicle", "rocket"),
+    "mk82": ("store", "wing area"), "paraglider": ("paraglider", "Paraglider"),
+}
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name, kind", sorted(KINDS.items()))
+def test_classification_of_fixed_wing_kinds(name, kind):
+    from autopilot.host.fleet_catalog import classify
+
+    got, reason = classify(name)
+    assert got == kind, reason
+    assert reason and "\n" not in reason
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name, expect", sorted(REFUSED.items()))
+def test_refusals_name_why(name, expect):
+    from autopilot.host.fleet_catalog import classify, fleet_aircraft
+
+    kind, reason = classify(name)
+    assert kind == expect[0] and expect[1] in reason
+    assert name not in fleet_aircraft()
+
+
+@pytest.mark.jsbsim
+def test_fleet_is_every_powered_fixed_wing_aircraft():
+    from autopilot.host.fleet_catalog import fleet_aircraft
+
+    fleet = fleet_aircraft()
+    assert set(KINDS) <= set(fleet) and not set(REFUSED) & set(fleet)
+    assert {"c172p", "f16", "737", "T38", "c172x"} <= set(fleet)  # the configured ones are fleet aircraft too
+    assert len(fleet) >= 35  # "about 40" at jsbsim 1.3.3 (41 measured)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name, word", [("SGS", "glider"), ("ah1s", "rotorcraft"), ("weather-balloon", "balloon")])
+def test_cli_refuses_a_non_airplane_in_one_line(name, word, capsys):
+    from autopilot.cli import main
+
+    assert main(["fly", "--aircraft", name, "--scenario", "turn90", "--no-plots", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and word in err and name in err
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name, prop", [("fokker100", "/sim/model/pushback/position-norm"),
+                                        ("f104", "systems/radar/range"),
+                                        ("fokker50", "/controls/engines/engine[1]/throttle")])
+def test_missing_external_properties_are_created_neutral(name, prop):
+    """These models read FlightGear-side properties nothing defines (run_ic raised on them before): each is
+    created with 0 before the first step, listed, and the aircraft initializes and steps."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM(name)
+    assert prop in fdm.created_properties
+    assert fdm.discovery_summary()["created_properties"] == list(fdm.created_properties)
+    fdm._set_ic(10000.0, 250.0, 0.0, 0.0, 0.0)
+    fdm.step(12)
+    assert math.isfinite(fdm.get("position/h-sl-ft"))
+
+
+@pytest.mark.jsbsim
+def test_fokker50_throttle_is_the_eec_input():
+    """The fokker50's EEC writes fcs/throttle-cmd-norm[i] from FlightGear's throttle: that input is discovered."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("fokker50")
+    assert fdm.throttle_paths == ("/controls/engines/engine/throttle", "/controls/engines/engine[1]/throttle")
+
+
+@pytest.mark.jsbsim
+def test_bare_variant_bypasses_the_yaw_damper_of_any_aircraft():
+    """A4 (no project configuration): its yaw damper feeds yaw rate to the rudder. In the derived bare variant a
+    yaw rate at the initial condition leaves the rudder where the pilot command puts it; in the stock FCS it
+    does not. What was bypassed is recorded."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    rudder = {}
+    for variant in ("original", "bare"):
+        fdm = FDM("A4", variant=variant)
+        fdm._set_ic(10000.0, 300.0, 0.0, 0.0, 0.0)
+        raw = fdm.raw
+        raw["ic/r-rad_sec"] = 0.2
+        raw.set_trim_status(True)
+        fdm._run_ic()
+        raw.set_trim_status(False)
+        rudder[variant] = fdm.get("fcs/rudder-pos-rad")
+        if variant == "bare":
+            assert any("yaw-damper-rate" in c for c in fdm.discovery_summary()["bypassed_feedback"])
+    assert abs(rudder["original"]) > 1e-3
+    assert abs(rudder["bare"]) < 1e-9
+
+
+@pytest.mark.jsbsim
+def test_fly_by_wire_law_keeps_the_stock_fcs_and_says_why():
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("f22")
+    assert fdm.variant == "original" and fdm.discovery_summary()["fbw_kept"]
+
+
+@pytest.mark.jsbsim
+def test_effectors_discovered_from_the_catalog():
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("c310")
+    s = fdm.config.surfaces
+    assert (s["elevator"].position_rad, s["aileron"].position_rad, s["rudder"].position_rad) == (
+        "fcs/elevator-pos-rad", "fcs/left-aileron-pos-rad", "fcs/rudder-pos-rad")
+    # both ailerons move with the roll command, in opposite directions; the throws come from the model
+    g = fdm.effectors["aileron"]
+    assert g["fcs/left-aileron-pos-rad"] == pytest.approx(-g["fcs/right-aileron-pos-rad"], rel=1e-6)
+    lo, hi = fdm.config.channels["Roll"]["range_rad"]
+    assert lo < 0.0 < hi
