@@ -138,3 +138,61 @@ def test_effectors_discovered_from_the_catalog():
     assert g["fcs/left-aileron-pos-rad"] == pytest.approx(-g["fcs/right-aileron-pos-rad"], rel=1e-6)
     lo, hi = fdm.config.channels["Roll"]["range_rad"]
     assert lo < 0.0 < hi
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_own_trim_where_jsbsim_trim_fails_c310():
+    """c310 at 6000 ft / 150 KCAS (issue 10: JSBSim's trim fails at every speed the host tried): JSBSim's trim
+    fails; ours (least squares, engines marched in real time) leaves every body acceleration below TRIM_TOL
+    (5e-4 g, 5e-4 rad/s^2), and the aircraft then holds the condition with its commands frozen for 3 s."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("c310")
+    fdm._set_ic(6000.0, 150.0, 0.0, 0.0, 0.0)
+    assert not fdm._try_trim(1)
+    tp = fdm.trim(6000.0, 150.0)
+    assert tp.method == "least-squares" and tp.residual < fdm.TRIM_TOL == 5e-4
+    assert tp.speed_kcas == pytest.approx(150.0, abs=0.1) and 0.0 < tp.throttle_norm < 1.0
+    s0 = fdm.state()
+    fdm.step(int(round(3.0 / fdm.dt_s)))
+    s1 = fdm.state()
+    # a 5e-4 g residual left on u dot or w dot moves the speed by 0.03 kt and gamma by about 0.003 deg in 3 s
+    assert abs(s1.h_ft - s0.h_ft) < 1.0
+    assert abs(s1.vc_kts - s0.vc_kts) < 0.3
+    assert abs(math.degrees(s1.gamma_rad - s0.gamma_rad)) < 0.05
+    assert abs(math.degrees(s1.phi_rad)) < 0.05 and abs(math.degrees(s1.beta_rad)) < 0.2
+
+
+@pytest.mark.jsbsim
+def test_untrimmable_fleet_condition_names_the_band():
+    from autopilot.errors import TrimError
+    from autopilot.host.jsbsim_adapter import FDM
+
+    with pytest.raises(TrimError, match=r"trimmable band at 6000 ft: \d+-\d+ KCAS") as exc:
+        FDM("c310").trim(6000.0, 40.0)
+    assert "\n" not in str(exc.value)
+
+
+def test_turn_rate_for_30_deg_of_bank():
+    from autopilot.host.fleet_catalog import bank_turn_rate_deg_s
+
+    # psi_dot = g tan(phi) / V: 100 KCAS at sea level, 30 deg of bank -> 3.15 deg/s (a standard-rate turn is 3)
+    assert bank_turn_rate_deg_s(100.0, 0.0, 30.0) == pytest.approx(
+        math.degrees(32.174 * math.tan(math.radians(30.0)) / (100.0 * 1.6878098571011957)), rel=1e-9)
+    assert bank_turn_rate_deg_s(300.0, 30000.0) < bank_turn_rate_deg_s(300.0, 0.0)
+
+
+def test_scenario_at_another_condition_keeps_gamma_and_retimes_psi():
+    from autopilot.scenarios.flight_file import at_condition, load_scenario
+
+    plan = load_scenario("turn90")
+    new = at_condition(plan, 5000.0, 100.0, 1.5)
+    assert (new.altitude_ft, new.speed_kcas) == (5000.0, 100.0)
+    assert [c.rate_deg_s for c in new.commands if c.psi_deg is not None] == [1.5]
+    # the 90 deg ramp from t = 5 s takes 60 s at 1.5 deg/s instead of 30 s: the flight is 30 s longer
+    assert new.duration_s == pytest.approx(plan.duration_s + 30.0)
+    fig = load_scenario("fig3c")
+    new = at_condition(fig, 5000.0, 100.0, 1.5)
+    assert [c.rate_deg_s for c in new.commands if c.gamma_deg is not None] == \
+        [c.rate_deg_s for c in fig.commands if c.gamma_deg is not None]

@@ -652,6 +652,15 @@ class FDM:
             n.set_double_value(v)
         self._run_ic()
 
+    def _skip_jsbsim_trim(self) -> bool:
+        """A discovered aircraft with a constant-speed propeller goes straight to :meth:`trim_least_squares`.
+
+        JSBSim's trim puts the engines to steady state with 0.5 s steps, which throws a propeller governor
+        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it fails, and a failing attempt took up to 38 s
+        (c310 at 6000 ft / 150 KCAS) and left the engine states at NaN."""
+        return self.config.discovered and any(e.thruster == "propeller" and e.rpm is not None and e.pitch_deg
+                                              for e in self._xml.engines[: self.n_engines])
+
     def _try_trim(self, mode: int) -> bool:
         with quiet_stdout():
             try:
@@ -717,21 +726,27 @@ class FDM:
                   phi_deg: float | None = None) -> TrimPoint | None:
         """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight."""
         mode = 1 if phi_deg is None else 5
-        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
-        if self._try_trim(mode):
-            self.set_dt(self.dt_s)
-            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
-            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
-                return point
+        if mode == 5 or not self._skip_jsbsim_trim():
+            self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+            if self._try_trim(mode):
+                self.set_dt(self.dt_s)
+                point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+                if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                    return point
+            thrust = [self.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(self.n_engines)
+                      if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+            if not all(math.isfinite(t) for t in thrust):  # a failed JSBSim trim can leave the engines at NaN
+                with quiet_stdout():
+                    self._fdm.reset_to_initial_conditions(0)
         if mode != 1:
             self.last_trim_note = "not tried for a steady turn"
             return None
         return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
 
     # -------------------------------------------------------------- our own trim
-    TRIM_TOL: float = 1e-4
+    TRIM_TOL: float = 5e-4
     """Acceptance of :meth:`trim_least_squares`: the largest body acceleration left, u/v/w dot in g and p/q/r dot in
-    rad/s^2 (1e-4 g = 0.0032 ft/s^2)."""
+    rad/s^2 (5e-4 g = 0.016 ft/s^2; 5e-4 rad/s^2 = 0.03 deg/s^2), after a last second of engine marching."""
 
     TRIM_ALPHA_DEG: tuple[float, float] = (-10.0, 20.0)
     """Alpha range searched by :meth:`trim_least_squares` (deg)."""
@@ -766,7 +781,7 @@ class FDM:
                          f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
                          f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
 
-    ENGINE_RELAX_S: float = 1.0
+    ENGINE_RELAX_S: float = 0.75
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
 
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
@@ -832,24 +847,38 @@ class FDM:
         res = np.full(6, np.inf)
         f.set_trim_status(True)
         try:
-            for it in range(14):
+            for it in range(20):
                 self._relax_engines(x, thr, cond, self.ENGINE_RELAX_S * (2.0 if it == 0 else 1.0))
                 x = airframe(x)
                 res = self.trim_residuals(x, *cond)
                 hist.append((thr, float(res[0])))
+                if np.max(np.abs(res[1:])) > 40.0 * self.TRIM_TOL:
+                    break  # no alpha and surfaces hold the airframe (below its stall speed, beyond an authority)
+                if it == 0 and res[0] < -10.0 * self.TRIM_TOL and thr < 1.0:
+                    thr = 1.0  # is there thrust enough at all? one look at full throttle before the secant
+                    continue
+                if it == 1 and hist[0][1] < 0.0 and res[0] < -10.0 * self.TRIM_TOL and thr == 1.0:
+                    break  # not enough thrust at full throttle
                 if np.max(np.abs(res)) < self.TRIM_TOL:
                     self._relax_engines(x, thr, cond, 1.0)
                     res = self.trim_residuals(x, *cond)
                     if np.max(np.abs(res)) < self.TRIM_TOL:
                         break
                     continue
+                # u dot rises with throttle: keep the bracket, take the secant step inside it, else bisect
+                below = [t for t, u in hist if u < 0.0]
+                above = [t for t, u in hist if u > 0.0]
+                a_thr = max(below) if below else 0.0
+                b_thr = min(above) if above else 1.0
                 if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
                     (t0, u0), (t1, u1) = hist[-2], hist[-1]
                     new = t1 - u1 * (t1 - t0) / (u1 - u0)
                 else:
-                    new = thr + (0.1 if res[0] < 0.0 else -0.1)
+                    new = thr + (0.15 if res[0] < 0.0 else -0.15)
+                if not a_thr <= new <= b_thr:
+                    new = 0.5 * (a_thr + b_thr)
                 new = min(1.0, max(0.0, new))
-                if new == thr:  # at a throttle stop and still accelerating the wrong way
+                if abs(new - thr) < 1e-12:  # at a throttle stop and still accelerating the wrong way
                     break
                 thr = new
         except UserInputError:
@@ -867,8 +896,10 @@ class FDM:
             at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
                                                                    "rudder"), x))
                   if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
-            if thr in (0.0, 1.0):
-                at.append(f"throttle {thr:g}")
+            if hist and all(u < 0.0 for _, u in hist) and thr > 0.95:
+                at.append("throttle (not enough thrust at full throttle)")
+            elif hist and all(u > 0.0 for _, u in hist) and thr < 0.05:
+                at.append("throttle (too much thrust at idle)")
             self.last_trim_note = (f"{names[worst]} = {res[worst]:.3g} left"
                                    + (f", at its limit: {', '.join(at)}" if at else ""))
             return None
