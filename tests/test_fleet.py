@@ -86,3 +86,19 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys):
         assert len(err.splitlines()) == 1
         for w in words:
             assert w in err, err
+
+
+def test_a_flight_over_its_cpu_budget_is_a_named_timeout(monkeypatch):
+    import time
+
+    def slow_cruise(name):
+        t = time.process_time()
+        while time.process_time() - t < 2.0:
+            pass
+        return 4000.0, 100.0
+
+    monkeypatch.setattr(fleet, "CPU_LIMIT_S", 0.3)
+    monkeypatch.setattr(fleet, "_cruise", slow_cruise)
+    row = fleet.fly_fleet_flight(fleet.FleetFlight("c172r", "turn90"), 0)
+    assert row["reason"] == "timeout: more than 0.3 s of CPU in the cruise search"
+    assert row["status"] == "failed" and not row["meets_targets"] and row["cpu_s"] < 1.0

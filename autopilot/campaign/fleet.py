@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -205,6 +206,16 @@ def meets_targets(scenario: str, row: dict[str, Any]) -> tuple[bool, str]:
     return not miss, "; ".join(miss)
 
 
+CPU_LIMIT_S: float = 120.0
+"""CPU seconds a fleet flight may take (cruise search, loading, trim, identification and the flight together;
+measured: 0.3-11 s per flight); beyond it the flight is recorded as a timeout naming the phase it was in."""
+
+
+class FlightTimeout(BaseException):
+    """A fleet flight over :data:`CPU_LIMIT_S` (raised from the SIGPROF handler, inside the worker; a BaseException so
+    that no `except Exception` on the way swallows it)."""
+
+
 def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, Any]:
     """Fly fleet flight ``f`` (in a worker: the FDM is kept per process); never raises for the flight's own
     failure (the row's ``reason`` says why, one line)."""
@@ -215,6 +226,14 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
     row: dict[str, Any] = {"index": index, "status": "failed", "reason": "", "pid": os.getpid(),
                            "aircraft": f.aircraft, "kind": kind, "flight": f.scenario, "condition": f.condition,
                            "direction": f.direction}
+    phase = ["cruise search"]
+
+    def _timeout(signum, frame):
+        raise FlightTimeout(f"timeout: more than {CPU_LIMIT_S:g} s of CPU in the {phase[0]}")
+
+    old_handler = signal.signal(signal.SIGPROF, _timeout) if CPU_LIMIT_S else None
+    if CPU_LIMIT_S:
+        signal.setitimer(signal.ITIMER_PROF, CPU_LIMIT_S)
     try:
         alt, kcas = _cruise(f.aircraft)
         if f.altitude_factor != 1.0:
@@ -225,11 +244,13 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         fdm = cf._fdm(plan.aircraft, plan.dt_s)  # noqa: SLF001 - the campaign's per-process FDM (reset, refilled)
         cf._set_atmosphere(fdm, None, False)  # noqa: SLF001
         cf._clean_ic(fdm, plan)  # noqa: SLF001
+        phase[0] = "load, trim and identification"
         host = wiring.prepare(plan, fdm=fdm)
         if abs(host.trim.vt_fps - _tas_fps(alt, kcas)) > 0.01 * host.trim.vt_fps and f.scenario == "turn90":
             # the turn rate for 30 deg of bank at the trim's own true airspeed
             plan = fleet_plan(f, alt, kcas, host.trim.vt_fps)
             host.plan = plan
+        phase[0] = "flight"
         res = flight.fly(host)
         s = res.summary
         for k in ROW_KEYS:
@@ -242,11 +263,17 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         row["variant"] = s.get("variant", "")
         sel = getattr(host.law, "selection", None)
         row["law"] = sel.representation if sel is not None else ""
+    except FlightTimeout as exc:
+        row["reason"] = str(exc)
     except UserInputError as exc:  # a named refusal (e.g. TrimError: no trim, with the band that trims)
         row["reason"] = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
     except Exception as exc:  # noqa: BLE001 - what would be a traceback: recorded as 'error:', the run goes on
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row["reason"] = f"error: {type(exc).__name__}: {msg}"
+    finally:
+        if CPU_LIMIT_S:
+            signal.setitimer(signal.ITIMER_PROF, 0.0)
+            signal.signal(signal.SIGPROF, old_handler)
     row["meets_targets"], row["target_miss"] = meets_targets(f.scenario, row)
     row["wall_s"] = time.perf_counter() - t0
     row["cpu_s"] = time.process_time() - c0  # the worker's CPU: cruise search, load, identification, trim, flight
