@@ -117,7 +117,10 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
             return d, str(stored)
     from autopilot.identification.identify import identify
 
-    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg)
+    # central differences (autopilot.identification.fast: within 1 % of FGLinearization on the configured aircraft)
+    # for an aircraft without a project configuration: FGLinearization took > 80 s of CPU on the c310 (0.7 s here)
+    method = "fglinearization" if (MODELS_DIR / fdm.name / "config.toml").is_file() else "central"
+    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
 
