@@ -24,7 +24,8 @@ stop (reason starts with)  condition                                            
 coefficients (the same references :func:`autopilot.host.flight.summarize_flight` scores against), computed once
 before the loop. Deviations are taken about their value at t = 0, so a flight restarted on a drifted track in wind
 is not "lost" by its drift angle. A flight under ``[guidance]`` (commands made in flight) gets no tracking stops;
-its ``held`` verdict covers it. The bank the commands need is ``atan(V psi_dot / g)`` at the trim airspeed for the
+its ``held`` verdict covers it, and so does a law with ``follows_reference = False`` (the classical baseline and the
+stock autopilot, which lag the reference by design). The bank the commands need is ``atan(V psi_dot / g)`` at the trim airspeed for the
 largest psi rate of the commands (a guided flight: its ``bank_max_deg``). A tracking stop names the throttle when
 it has sat at a stop meanwhile (not enough thrust for the flight: the speed protection trades gamma for speed).
 
@@ -116,7 +117,7 @@ class LossOfControlMonitor:
         self.dt_s = dt_s
         self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
         n = len(gamma_cmd_rad)
-        self.tracking = not guidance and n > 1
+        self.tracking = not guidance and n > 1 and getattr(law, "follows_reference", True)
         if self.tracking:
             kg, kp = reference_coefficients(law)
             t = np.arange(n) * dt_s

@@ -61,6 +61,9 @@ class StockAutopilotLaw:
 
     state_names = STATE_NAMES
     output_names = OUTPUT_NAMES
+    follows_reference = False
+    """Not designed to follow the Eq. 31 reference (a bank-to-heading loop lags it): no tracking stops in the host
+    (:class:`autopilot.host.monitor.LossOfControlMonitor`)."""
 
     def __init__(self, trim, h0_ft: float, terrain_ft: float, interface: dict[str, str],
                  config: StockConfig | None = None):

@@ -110,6 +110,9 @@ class ClassicalAutopilot:
 
     state_names = STATE_NAMES
     output_names = OUTPUT_NAMES
+    follows_reference = False
+    """Not designed to follow the Eq. 31 reference (a bank-to-heading loop lags it): no tracking stops in the host
+    (:class:`autopilot.host.monitor.LossOfControlMonitor`)."""
 
     def __init__(self, nominal: Derivatives, trim, limits, config: ClassicalConfig | None = None):
         self.nominal = nominal
