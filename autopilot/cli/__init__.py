@@ -20,6 +20,7 @@ COMMANDS: tuple[str, ...] = (
     "fly",
     "compare",
     "campaign",
+    "margins",
 )
 """Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
 

@@ -272,13 +272,19 @@ def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
         from slycot import ab13md  # noqa: F401, PLC0415 - optional, for the structured (mu) bound
         # the mu bound costs ~4 ms per frequency: a coarse grid, then a fine one about its minimum
         L = mimo_return_ratio(loop)
-        coarse = omega[::15]
-        dm0 = ct.disk_margins(L, coarse, skew=0.0, returnall=True)[0]
-        j = int(np.argmin(dm0))
-        fine = np.geomspace(coarse[max(j - 1, 0)], coarse[min(j + 1, len(coarse) - 1)], 15)
-        grid = np.unique(np.concatenate([coarse, fine]))
-        dm, dgm, dpm = ct.disk_margins(L, grid, skew=0.0, returnall=True)
-        omega_d = grid
+        ws = list(omega[::24])
+        res = [ct.disk_margins(L, np.array(ws), skew=0.0, returnall=True)]
+        for _ in range(2):  # two refinements about the smallest so far, 7 points each
+            allw = np.array(ws)
+            dm_all = np.concatenate([r[0] for r in res])
+            order = np.argsort(allw)
+            allw, dm_all = allw[order], dm_all[order]
+            j = int(np.argmin(dm_all))
+            fine = np.geomspace(allw[max(j - 1, 0)], allw[min(j + 1, len(allw) - 1)], 9)[1:-1]
+            res.append(ct.disk_margins(L, fine, skew=0.0, returnall=True))
+            ws.extend(fine)
+        omega_d = np.array(ws)
+        dm, dgm, dpm = (np.concatenate([r[k] for r in res]) for k in range(3))
         method = "python-control disk_margins (mu upper bound, slycot)"
     except ImportError:
         # unstructured: 1 / sigma_max(S - I/2) (a lower bound of the structured disk margin)

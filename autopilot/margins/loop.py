@@ -12,7 +12,7 @@ aircraft's surface paths have no lag; the f16's rate limiters pass a small signa
 gain is 1), which is what the trim-flagged control columns measure. Engine states are frozen (the c172p's
 propeller RPM: the autothrottle's loop is the slowest by far, see the README).
 
-**Law.** The host's law (built by :func:`autopilot.laws.host_direct.prepare`, exactly as ``autopilot fly`` does)
+**Law.** The host's law (built by :func:`autopilot.host.wiring.prepare`, exactly as ``autopilot fly`` does)
 is a pure ``step(snapshot, state, gamma_cmd, psi_cmd) -> (outputs, state_dot)``; its Jacobians with respect to
 snapshot, controller state and commands come from central differences about the trim snapshot and
 ``law.initial_state()``.
@@ -38,7 +38,7 @@ import numpy as np
 from autopilot.errors import UserInputError
 from autopilot.host.flight import SIGNAL_PATHS, Host
 from autopilot.identification.fast import _Evaluator
-from autopilot.laws.host_autopilot import SNAPSHOT_NAMES
+from autopilot.laws.interface import SNAPSHOT_NAMES
 
 PLANT_STATES: tuple[str, ...] = ("vt_fps", "alpha_rad", "theta_rad", "q_rad_s", "beta_rad", "phi_rad", "p_rad_s",
                                  "r_rad_s", "h_ft", "psi_rad")
@@ -406,7 +406,8 @@ class LoopAtTrim:
     law_name: str
     state_names: tuple[str, ...]
     snapshot_matrix: np.ndarray
-    """``s_k = snapshot_matrix z_k`` (deviation of the snapshot from trim)."""
+    """``s_k = snapshot_matrix z_k`` (deviation of the snapshot from trim). States that influence nothing are
+    dropped (:func:`_influential`)."""
 
     @property
     def A_closed(self) -> np.ndarray:
@@ -457,8 +458,25 @@ def build_loop(plant: PlantModel, law: LawModel, controller_every: int, law_name
     names = (ps + tuple(f"u_prev_{a}" for a in ACTUATORS)
              + tuple(f"{kind}{h}_{s}" for kind in ("g", "r") for h in range(1, hist) for s in ps)
              + tuple(f"{nm}_meas" for nm in DERIVATIVE_SIGNALS) + tuple(f"ctl_{nm}" for nm in law.state_names))
-    return LoopAtTrim(Ag=Ag, Bg=Bg, Cg=Cg, Br=Br, Dr=law.Dr, dt_s=dt, plant=plant, law=law, law_name=law_name,
-                      state_names=names, snapshot_matrix=Cs)
+    keep = _influential(Ag, np.vstack([Cg, np.hstack([Cs, np.zeros((Cs.shape[0], nc))])]))
+    Cs_full = np.hstack([Cs, np.zeros((Cs.shape[0], nc))])[:, keep]
+    return LoopAtTrim(Ag=Ag[np.ix_(keep, keep)], Bg=Bg[keep], Cg=Cg[:, keep], Br=Br[keep], Dr=law.Dr, dt_s=dt,
+                      plant=plant, law=law, law_name=law_name, state_names=tuple(names[k] for k in keep),
+                      snapshot_matrix=Cs_full)
+
+
+def _influential(A: np.ndarray, C: np.ndarray) -> list[int]:
+    """States that reach another state or an output (``C``): the others (an integrator history the integrators
+    do not use, a filter state the law does not read) change nothing in the loop and are dropped (exactly:
+    they are unobservable and feed nothing)."""
+    keep = list(range(A.shape[0]))
+    while True:
+        sub = A[np.ix_(keep, keep)].copy()
+        np.fill_diagonal(sub, 0.0)
+        used = [k for j, k in enumerate(keep) if np.any(sub[:, j] != 0.0) or np.any(C[:, k] != 0.0)]
+        if len(used) == len(keep):
+            return keep
+        keep = used
 
 
 def trim_snapshot_commands(host: Host) -> tuple[float, float]:

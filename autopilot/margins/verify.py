@@ -31,6 +31,11 @@ from autopilot.margins.analysis import GROWTH_TOL_1_S, Margins, delayed_closed_l
 from autopilot.margins.loop import ACTUATORS, LoopAtTrim
 
 
+SLOWEST_FLOWN_1_S = 0.05
+"""A predicted divergence slower than this (1/s: e^3 takes more than 60 s) is not flown: the flight could not
+tell it from a hold."""
+
+
 class ScaledActuators:
     """``inner`` with its first four outputs (the actuator commands) moved to ``u0 + gains * (u - u0)``."""
 
@@ -102,10 +107,10 @@ def fly_check(plan, *, delay_frames: int = 0, gains: tuple[float, ...] | None = 
     """Fly ``plan``'s trim with the change in place (module docstring); returns the flown result's scores."""
     from autopilot.campaign.sensors import SensedLaw
     from autopilot.host import flight
-    from autopilot.laws import host_direct
+    from autopilot.host import wiring
 
     p = _plan_for_check(plan, duration_s, t_exc_s, gamma_step_deg, psi_step_deg)
-    host = host_direct.prepare(p, fdm=fdm, inner_loop=inner_loop)
+    host = wiring.prepare(p, fdm=fdm, inner_loop=inner_loop)
     dt = host.fdm.dt_s * p.controller_every
     if gains is not None:
         s0 = _trim_snapshot(host)
@@ -130,7 +135,7 @@ def fly_check(plan, *, delay_frames: int = 0, gains: tuple[float, ...] | None = 
 
 def _trim_snapshot(host) -> tuple[float, ...]:
     from autopilot.host.flight import SIGNAL_PATHS
-    from autopilot.laws.host_autopilot import SNAPSHOT_NAMES
+    from autopilot.laws.interface import SNAPSHOT_NAMES
 
     s = [host.fdm.get(SIGNAL_PATHS[n]) for n in SNAPSHOT_NAMES]
     i = SNAPSHOT_NAMES.index("psi_rad")
@@ -162,7 +167,8 @@ def checks(plan, loop: LoopAtTrim, m: Margins, *, delay_factors=(0.7, 1.5), gain
            fdm=None) -> list[FlightCheck]:
     """The delay checks (``delay_factors`` x the simultaneous delay margin) and, per surface loop, the gain
     checks at ``gain_fraction_in`` and ``gain_fraction_out`` of its gain margins in dB (the upper one, and the
-    gain-reduction one where the loop has it); each flown and predicted. The throttle loop is left out by default: its 40-55 dB margins are gains of 100-500, which put the
+    gain-reduction one where the loop has it); each flown and predicted. A change whose predicted divergence is
+    slower than :data:`SLOWEST_FLOWN_1_S` is left out (a flight cannot decide it). The throttle loop is left out by default: its 40-55 dB margins are gains of 100-500, which put the
     throttle against its stops at once (a bang-bang limit cycle, not the small-signal test)."""
     out: list[FlightCheck] = []
     dt = loop.dt_s
@@ -189,6 +195,8 @@ def checks(plan, loop: LoopAtTrim, m: Margins, *, delay_factors=(0.7, 1.5), gain
     nominal: dict[float, float] = {}
     for kind, act, value, rel, g, osc, kw in cases:
         pred = g < GROWTH_TOL_1_S
+        if not pred and g < SLOWEST_FLOWN_1_S:
+            continue  # a divergence this slow does not show within a flight (e.g. the 737 at 1/20000 elevator)
         dur = _duration(osc)
         if dur not in nominal:
             r0 = fly_check(plan, duration_s=dur, inner_loop=inner_loop, fdm=fdm)
