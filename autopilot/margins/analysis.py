@@ -205,6 +205,10 @@ def loop_margins(loop: LoopAtTrim, i: int, omega: np.ndarray) -> tuple[LoopMargi
     cands = [float(g) for g in gm if np.isfinite(g) and g > 0]
     if resp[0].real < 0 and abs(resp[0].imag) < 1e-3 * abs(resp[0]):
         cands.append(1.0 / abs(resp[0]))
+    # the Nyquist frequency (z = -1, where L is real): a crossover at the grid's end the FRD does not report
+    l_nyq = -_freqresp(loop, loop.Bg[:, [i]], loop.Cg[[i]], A, np.array([math.pi / loop.dt_s]))[0, 0, 0]
+    if l_nyq.real < 0:
+        cands.append(1.0 / abs(l_nyq.real))
     lo, hi = _gain_interval(loop, i, cands)
     pms = [float(p) for p in pm if np.isfinite(p)]
     wgs = [float(w) for w, p in zip(wgc, pm) if np.isfinite(p)]

@@ -500,3 +500,16 @@ def law_name(law: Any) -> str:
     if sel is not None:
         return sel.representation
     return type(law).__name__
+
+
+def simulate(loop: LoopAtTrim, r: np.ndarray) -> np.ndarray:
+    """The linear loop's snapshot deviations (frames x :data:`SNAPSHOT_NAMES`) for command deviations ``r``
+    (frames x 2: gamma, psi, rad) from trim: ``z_{k+1} = Ag z_k + Bg u_k + Br r_k``, ``u_k = Cg z_k + Dr r_k``;
+    row k is the snapshot the host reads at frame k (the frame's law evaluation uses ``r_k``)."""
+    z = np.zeros(loop.Ag.shape[0])
+    out = np.empty((len(r), loop.snapshot_matrix.shape[0]))
+    for k, rk in enumerate(np.asarray(r, dtype=float)):
+        out[k] = loop.snapshot_matrix @ z
+        u = loop.Cg @ z + loop.Dr @ rk
+        z = loop.Ag @ z + loop.Bg @ u + loop.Br @ rk
+    return out

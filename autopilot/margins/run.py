@@ -153,6 +153,11 @@ def worst_over(points: list[MarginPoint]) -> dict:
         v, p = max(((p.margins.loops[a].gain_reduction_margin_db, p) for p in points), key=lambda t: t[0])
         entry["gain_reduction_margin_db"] = v
         entry["gain_reduction_margin_db_at"] = f"{p.aircraft} {p.altitude_ft:g} ft {p.speed_kcas:g} KCAS"
+        # the crossovers where the smallest phase margin (gain crossovers) and gain margin (phase crossovers) are
+        p_pm = min(points, key=lambda q: q.margins.loops[a].phase_margin_deg)
+        p_gm = min(points, key=lambda q: q.margins.loops[a].gain_margin_db)
+        entry["gain_crossover_rad_s"] = p_pm.margins.loops[a].gain_crossover_rad_s
+        entry["phase_crossover_rad_s"] = p_gm.margins.loops[a].phase_crossover_rad_s
         loops[a] = entry
     sim = {}
     for key in ("disk_gain_margin_db", "disk_phase_margin_deg", "delay_margin_s"):
