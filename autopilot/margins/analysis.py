@@ -267,6 +267,21 @@ def _eigen_crossings(L_w: np.ndarray, omega: np.ndarray) -> list[tuple[float, fl
     return out
 
 
+def _balanced_bound(M: np.ndarray, iterations: int = 8) -> np.ndarray:
+    """``sigma_max(D M D^-1)`` per frequency with ``D`` from Osborne balancing (row and column norms equalized):
+    an upper bound of the structured singular value for scalar complex blocks, close to the optimal D-scaled one;
+    used only to locate the frequencies where the exact bound is computed."""
+    d = np.ones(M.shape[:2])
+    A = np.abs(M)
+    for _ in range(iterations):
+        B = A * d[:, :, None] / d[:, None, :]
+        r = np.sqrt(np.sum(B * B, axis=2)) + 1e-300
+        c = np.sqrt(np.sum(B * B, axis=1)) + 1e-300
+        d = d * np.sqrt(c / r)
+    Ms = M * d[:, :, None] / d[:, None, :]
+    return np.linalg.norm(Ms, ord=2, axis=(1, 2))
+
+
 def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
     ct = _control()
     L_w = -_freqresp(loop, loop.Bg, loop.Cg, loop.Ag, omega)
@@ -274,21 +289,15 @@ def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
     S_w = np.linalg.inv(I[None] + L_w)
     try:
         from slycot import ab13md  # noqa: F401, PLC0415 - optional, for the structured (mu) bound
-        # the mu bound costs ~4 ms per frequency: a coarse grid, then a fine one about its minimum
+        # the mu bound (ab13md) costs 4-80 ms per frequency: located first by the balanced bound over the whole
+        # grid, then computed by python-control on a fine grid about its two highest peaks
         L = mimo_return_ratio(loop)
-        ws = list(omega[::24])
-        res = [ct.disk_margins(L, np.array(ws), skew=0.0, returnall=True)]
-        for _ in range(2):  # two refinements about the smallest so far, 7 points each
-            allw = np.array(ws)
-            dm_all = np.concatenate([r[0] for r in res])
-            order = np.argsort(allw)
-            allw, dm_all = allw[order], dm_all[order]
-            j = int(np.argmin(dm_all))
-            fine = np.geomspace(allw[max(j - 1, 0)], allw[min(j + 1, len(allw) - 1)], 9)[1:-1]
-            res.append(ct.disk_margins(L, fine, skew=0.0, returnall=True))
-            ws.extend(fine)
-        omega_d = np.array(ws)
-        dm, dgm, dpm = (np.concatenate([r[k] for r in res]) for k in range(3))
+        bal = _balanced_bound(S_w - 0.5 * I[None])
+        peaks = [j for j in range(len(bal)) if bal[j] >= bal[max(j - 1, 0)] and bal[j] >= bal[min(j + 1, len(bal) - 1)]]
+        peaks = sorted(peaks, key=lambda j: -bal[j])[:2]
+        omega_d = np.unique(np.concatenate(
+            [np.geomspace(omega[max(j - 3, 0)], omega[min(j + 3, len(omega) - 1)], 9) for j in peaks]))
+        dm, dgm, dpm = ct.disk_margins(L, omega_d, skew=0.0, returnall=True)
         method = "python-control disk_margins (mu upper bound, slycot)"
     except ImportError:
         # unstructured: 1 / sigma_max(S - I/2) (a lower bound of the structured disk margin)
