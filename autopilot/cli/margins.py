@@ -45,6 +45,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                                   "from 0.8 to 1.2 x the reference speed")
     p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
                    help="which law (default: the selection autopilot fly makes)")
+    p.add_argument("--robust", action="store_true",
+                   help="the laws' robust configurations (what campaigns in turbulence fly) instead of the default")
     p.add_argument("--verify", action="store_true", help="fly the delay and gain checks (first condition per aircraft)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/margins-<name>-<time>/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -97,11 +99,13 @@ def _span(lo: float, hi: float, n: int) -> list[float]:
 
 
 def _fmt(v: float, spec: str) -> str:
-    return f"{v:{spec}}" if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+    width = int(spec.split(".")[0]) if spec[0].isdigit() else 0
+    return f"{v:{spec}}" if math.isfinite(v) else ("inf" if v > 0 else "-inf").rjust(width)
 
 
 def _print_point(pt) -> None:
-    print(f"{pt.aircraft} at {pt.altitude_ft:g} ft, {pt.speed_kcas:g} KCAS, law: {pt.law} "
+    print(f"{pt.aircraft} at {pt.altitude_ft:g} ft, {pt.speed_kcas:g} KCAS, law: {pt.law}"
+          f"{' (robust configuration)' if pt.extra.get('robust') else ''} "
           f"({pt.elapsed_s:.2f} s)")
     print(f"  {'loop':9s} {'GM up dB':>9s} {'GM down dB':>10s} {'PM deg':>7s} {'w_c rad/s':>9s} {'DM s':>7s}")
     for a, lm in pt.margins.loops.items():
@@ -157,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         first = None
         for plan in ps:
             try:
-                pt = mrun.margins_at(plan, args.inner_loop, fdm=fdm)
+                pt = mrun.margins_at(plan, args.inner_loop, fdm=fdm, robust=args.robust)
             except UserInputError as exc:
                 if len(ps) == 1:
                     raise
@@ -174,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
             from autopilot.margins.verify import checks as fly_checks
 
             plan, pt = first
-            cs = fly_checks(plan, pt.loop, pt.margins, inner_loop=args.inner_loop, fdm=fdm)
+            cs = fly_checks(plan, pt.loop, pt.margins, inner_loop=args.inner_loop, fdm=fdm, robust=args.robust)
             checks[f"{aircraft} {plan.altitude_ft:g} ft {plan.speed_kcas:g} KCAS"] = [c.as_dict() for c in cs]
             print(f"  flight checks ({aircraft}):")
             for c in cs:

@@ -44,7 +44,7 @@ def _control():
     return control
 
 
-def default_omega(dt_s: float, n: int = 600, w_min_rad_s: float = 1e-3) -> np.ndarray:
+def default_omega(dt_s: float, n: int = 400, w_min_rad_s: float = 1e-3) -> np.ndarray:
     """Log-spaced frequencies from ``w_min_rad_s`` to just below the Nyquist frequency ``pi / dt``."""
     return np.geomspace(w_min_rad_s, 0.999 * math.pi / dt_s, n)
 
@@ -290,13 +290,14 @@ def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
     try:
         from slycot import ab13md  # noqa: F401, PLC0415 - optional, for the structured (mu) bound
         # the mu bound (ab13md) costs 4-80 ms per frequency: located first by the balanced bound over the whole
-        # grid, then computed by python-control on a fine grid about its two highest peaks
+        # grid, then computed by python-control on a fine grid about its highest peak (and a second within 10 %)
         L = mimo_return_ratio(loop)
         bal = _balanced_bound(S_w - 0.5 * I[None])
         peaks = [j for j in range(len(bal)) if bal[j] >= bal[max(j - 1, 0)] and bal[j] >= bal[min(j + 1, len(bal) - 1)]]
         peaks = sorted(peaks, key=lambda j: -bal[j])[:2]
+        peaks = [j for j in peaks if bal[j] >= 0.9 * bal[peaks[0]]]  # a second peak only if it is close
         omega_d = np.unique(np.concatenate(
-            [np.geomspace(omega[max(j - 3, 0)], omega[min(j + 3, len(omega) - 1)], 9) for j in peaks]))
+            [np.geomspace(omega[max(j - 2, 0)], omega[min(j + 2, len(omega) - 1)], 7) for j in peaks]))
         dm, dgm, dpm = ct.disk_margins(L, omega_d, skew=0.0, returnall=True)
         method = "python-control disk_margins (mu upper bound, slycot)"
     except ImportError:

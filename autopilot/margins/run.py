@@ -101,22 +101,34 @@ def condition_plan(aircraft: str, altitude_ft: float | None = None, speed_kcas: 
                         name=f"margins-{aircraft}")
 
 
-def margins_at(plan, inner_loop: str = "auto", fdm=None, omega=None) -> MarginPoint:
-    """The host for ``plan`` (:func:`autopilot.host.wiring.prepare`, as ``autopilot fly``), its loop at trim and
-    its margins."""
+def margins_at(plan, inner_loop: str = "auto", fdm=None, omega=None, robust: bool = False) -> MarginPoint:
+    """The host for ``plan`` (:func:`autopilot.host.wiring.prepare`, as ``autopilot fly``; ``robust``: the laws'
+    robust configurations, as a campaign in turbulence flies them), its loop at trim and its margins."""
     from autopilot.host import wiring
 
     t0 = time.perf_counter()
-    host = wiring.prepare(plan, fdm=fdm, inner_loop=inner_loop)
+    host = wiring.prepare(plan, fdm=fdm, inner_loop=inner_loop, **law_configs(plan, robust))
     loop = loop_at_trim(host)
     m = margins(loop, omega)
     return MarginPoint(aircraft=plan.aircraft, altitude_ft=plan.altitude_ft, speed_kcas=plan.speed_kcas,
                        law=loop.law_name, margins=m, loop=loop, elapsed_s=time.perf_counter() - t0,
-                       extra={"derivatives": host.derivatives_source, "fdm": host.fdm})
+                       extra={"derivatives": host.derivatives_source, "robust": robust, "fdm": host.fdm})
+
+
+def law_configs(plan, robust: bool) -> dict:
+    """``config`` / ``direct_config`` of :func:`autopilot.host.wiring.prepare`: none (the flight file's, as
+    ``autopilot fly``), or the robust ones on top of the flight file's ``[autopilot]`` table (as a campaign)."""
+    if not robust:
+        return {}
+    from autopilot.host.flight import host_config
+    from autopilot.laws.direct.six_dof import DirectHostConfig
+    from autopilot.laws.paper.six_dof import HostConfig
+
+    return {"config": host_config(plan, base=HostConfig.robust()), "direct_config": DirectHostConfig.robust()}
 
 
 def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str = "auto", controller_every: int = 1,
-                 progress=None) -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
+                 progress=None, robust: bool = False) -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
     """:func:`margins_at` over ``altitudes_ft x speeds_kcas`` on one loaded aircraft; points that do not trim
     (or whose closed loop is unstable at trim) are returned as ``(altitude, speed, reason)``."""
     from autopilot.host.jsbsim_adapter import FDM
@@ -130,7 +142,7 @@ def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str = "au
             k += 1
             plan = replace(base, altitude_ft=float(h), speed_kcas=float(v), name=f"margins-{aircraft}")
             try:
-                pt = margins_at(plan, inner_loop, fdm=fdm)
+                pt = margins_at(plan, inner_loop, fdm=fdm, robust=robust)
                 pt.extra.pop("fdm", None)
                 points.append(pt)
             except (TrimError, UserInputError) as exc:

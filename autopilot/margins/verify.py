@@ -103,14 +103,16 @@ def _plan_for_check(plan, duration_s: float, t_exc_s: float, gamma_step_deg: flo
 def fly_check(plan, *, delay_frames: int = 0, gains: tuple[float, ...] | None = None, duration_s: float = 30.0,
               t_exc_s: float = 1.0, window_s: float = 5.0, gamma_step_deg: float = 0.5, psi_step_deg: float = 2.0,
               floor_rad_s: float = 1e-3, reference_late_rad_s: float | None = None, inner_loop: str = "auto",
-              fdm=None) -> dict:
+              fdm=None, robust: bool = False) -> dict:
     """Fly ``plan``'s trim with the change in place (module docstring); returns the flown result's scores."""
     from autopilot.campaign.sensors import SensedLaw
     from autopilot.host import flight
     from autopilot.host import wiring
 
     p = _plan_for_check(plan, duration_s, t_exc_s, gamma_step_deg, psi_step_deg)
-    host = wiring.prepare(p, fdm=fdm, inner_loop=inner_loop)
+    from autopilot.margins.run import law_configs
+
+    host = wiring.prepare(p, fdm=fdm, inner_loop=inner_loop, **law_configs(p, robust))
     dt = host.fdm.dt_s * p.controller_every
     if gains is not None:
         s0 = _trim_snapshot(host)
@@ -164,7 +166,7 @@ def _oscillatory_rate(loop: LoopAtTrim, A: np.ndarray, w_min_rad_s: float = 0.5)
 
 def checks(plan, loop: LoopAtTrim, m: Margins, *, delay_factors=(0.7, 1.5), gain_fraction_in: float = 0.7,
            gain_fraction_out: float = 1.3, actuators=("elevator", "aileron", "rudder"), inner_loop: str = "auto",
-           fdm=None) -> list[FlightCheck]:
+           fdm=None, robust: bool = False) -> list[FlightCheck]:
     """The delay checks (``delay_factors`` x the simultaneous delay margin) and, per surface loop, the gain
     checks at ``gain_fraction_in`` and ``gain_fraction_out`` of its gain margins in dB (the upper one, and the
     gain-reduction one where the loop has it); each flown and predicted. A change whose predicted divergence is
@@ -199,10 +201,11 @@ def checks(plan, loop: LoopAtTrim, m: Margins, *, delay_factors=(0.7, 1.5), gain
             continue  # a divergence this slow does not show within a flight (e.g. the 737 at 1/20000 elevator)
         dur = _duration(osc)
         if dur not in nominal:
-            r0 = fly_check(plan, duration_s=dur, inner_loop=inner_loop, fdm=fdm)
+            r0 = fly_check(plan, duration_s=dur, inner_loop=inner_loop, fdm=fdm, robust=robust)
             fdm = r0.pop("fdm")
             nominal[dur] = r0["late_peak_rad_s"]
-        r = fly_check(plan, duration_s=dur, inner_loop=inner_loop, fdm=fdm, reference_late_rad_s=nominal[dur], **kw)
+        r = fly_check(plan, duration_s=dur, inner_loop=inner_loop, fdm=fdm, reference_late_rad_s=nominal[dur],
+                      robust=robust, **kw)
         fdm = r.pop("fdm")
         out.append(FlightCheck(kind=kind, actuator=act, value=float(value), relative_to_margin=float(rel),
                                predicted_growth_1_s=float(g), predicted_holds=bool(pred), flown_holds=r["holds"],
