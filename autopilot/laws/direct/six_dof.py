@@ -27,6 +27,7 @@ from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDir
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
 from autopilot.models.derivatives import Derivatives
+from autopilot.models.real_aircraft import alpha_dot_a1b
 
 OUTPUT_NAMES: tuple[str, ...] = (
     "elevator_cmd_rad", "aileron_cmd_rad", "rudder_cmd_rad", "throttle_cmd_norm", "n_rad_s", "saturated",
@@ -49,11 +50,14 @@ class DirectHostConfig:
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
+    gamma_reference_poles: tuple[complex, ...] | None = None
+    psi_reference_poles: tuple[complex, ...] | None = None
+    """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
     """``q_w = q - alpha_dot`` with JSBSim's ``aero/alphadot-rad_sec`` (``measured``), or with A1b's alpha_dot
-    (including the aileron's direct lift Z_da) corrected by the measured alpha through a complementary filter of
+    (surface perturbations left out: their lift is what the filter corrects) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
     det_floor_g: float = 0.0
@@ -104,8 +108,7 @@ class HostDirectAutopilot:
     state_names = STATE_NAMES
     output_names = OUTPUT_NAMES
 
-    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None,
-                 Z_da: float = 0.0):
+    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None):
         self.nominal = nominal
         self.trim = trim
         self.limits = limits
@@ -115,15 +118,15 @@ class HostDirectAutopilot:
         la = limits[1]
         travel = min(la.max_rad - trim.aileron_rad, trim.aileron_rad - la.min_rad)
         form = choose_rudder(nominal, cfg.rudder).form
-        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment", "none") else "A4").Lbar_da) \
+        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
-        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel)
+        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
+                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
             self.law = DirectAutopilot(nominal, **kw)
         self.config = replace(cfg, gains=self.law.gains)
-        self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
         self._n_law = len(DIRECT_STATES)
         self._blend = cfg.alpha_dot == "blend"
@@ -156,7 +159,7 @@ class HostDirectAutopilot:
             # the surfaces the aircraft flies with now are the previous frame's: the filter's model at the current
             # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
             # alpha_blend_tau_s)
-            alpha_dot = (q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - cos_phi)
+            alpha_dot = (alpha_dot_a1b(q, alpha - t.alpha_rad, phi, 0.0, c.Z_alpha, 0.0, c.g_over_V)
                          + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
         gV = law.gV
