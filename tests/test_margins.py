@@ -139,8 +139,9 @@ def test_linear_loop_reproduces_the_flown_response(aircraft, f16):
     separately, a 0.5 deg psi step at t = 1 s, each less the same flight without a command (which removes the
     trim's own small transient): the linear loop at trim predicts gamma, psi, phi, p, q, r and alpha within 1 %
     of each signal's peak over 10 s, the airspeed within 3 % (737: 1.4 % after 10 s; the jets' engines follow
-    the throttle at once in the model, JSBSim's spool seeks its target at a rate). (Both steps at once differ by up to 7 % in p on the f16: the
-    decoupling law's products of the two channels' deviations; beta stays below 1e-5 rad in both.)"""
+    the throttle at once in the model, JSBSim's spool seeks its target at a rate). (Both steps at once differ by
+    up to 7 % in p on the f16: the decoupling law's products of the two channels' deviations; beta stays below
+    1e-5 rad in both.)"""
     from dataclasses import replace
 
     from autopilot.host import flight, wiring

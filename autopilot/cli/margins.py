@@ -43,8 +43,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--speed-kcas", help="calibrated airspeed(s), kt: 400 | 240,300 | 240:360:60")
     p.add_argument("--grid", help="N or NxM: N altitudes from 0.5 to 1.5 x the reference altitude and M speeds "
                                   "from 0.8 to 1.2 x the reference speed")
-    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
-                   help="which law (default: the selection autopilot fly makes)")
+    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default=None,
+                   help="which law (default: the flight file's, else the selection autopilot fly makes)")
     p.add_argument("--robust", action="store_true",
                    help="the laws' robust configurations (what campaigns in turbulence fly) instead of the default")
     p.add_argument("--verify", action="store_true", help="fly the delay and gain checks (first condition per aircraft)")

@@ -46,7 +46,8 @@ class MarginPoint:
                 out.append(f"{a}: delay margin {lm.delay_margin_s:.3f} s < 0.1 s")
         sm = self.margins.simultaneous
         if sm.delay_margin_s < REQUIREMENTS["delay_margin_s"]:
-            out.append(f"all loops: delay margin {sm.delay_margin_s:.3f} s < 0.1 s at {sm.delay_crossover_rad_s:.3g} rad/s")
+            out.append(f"all loops: delay margin {sm.delay_margin_s:.3f} s < 0.1 s "
+                       f"at {sm.delay_crossover_rad_s:.3g} rad/s")
         return out
 
     def as_dict(self) -> dict:
@@ -101,7 +102,7 @@ def condition_plan(aircraft: str, altitude_ft: float | None = None, speed_kcas: 
                         name=f"margins-{aircraft}")
 
 
-def margins_at(plan, inner_loop: str = "auto", fdm=None, omega=None, robust: bool = False) -> MarginPoint:
+def margins_at(plan, inner_loop: str | None = None, fdm=None, omega=None, robust: bool = False) -> MarginPoint:
     """The host for ``plan`` (:func:`autopilot.host.wiring.prepare`, as ``autopilot fly``; ``robust``: the laws'
     robust configurations, as a campaign in turbulence flies them), its loop at trim and its margins."""
     from autopilot.host import wiring
@@ -116,19 +117,19 @@ def margins_at(plan, inner_loop: str = "auto", fdm=None, omega=None, robust: boo
 
 
 def law_configs(plan, robust: bool) -> dict:
-    """``config`` / ``direct_config`` of :func:`autopilot.host.wiring.prepare`: none (the flight file's, as
-    ``autopilot fly``), or the robust ones on top of the flight file's ``[autopilot]`` table (as a campaign)."""
+    """``config`` / ``direct_config`` of :func:`autopilot.host.wiring.prepare` (the bases the flight file's
+    ``[autopilot]`` table goes on): the defaults (as ``autopilot fly``), or the robust ones (as a campaign)."""
     if not robust:
         return {}
-    from autopilot.host.flight import host_config
     from autopilot.laws.direct.six_dof import DirectHostConfig
     from autopilot.laws.paper.six_dof import HostConfig
 
-    return {"config": host_config(plan, base=HostConfig.robust()), "direct_config": DirectHostConfig.robust()}
+    return {"config": HostConfig.robust(), "direct_config": DirectHostConfig.robust()}
 
 
-def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str = "auto", controller_every: int = 1,
-                 progress=None, robust: bool = False) -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
+def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str | None = None,
+                 controller_every: int = 1, progress=None,
+                 robust: bool = False) -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
     """:func:`margins_at` over ``altitudes_ft x speeds_kcas`` on one loaded aircraft; points that do not trim
     (or whose closed loop is unstable at trim) are returned as ``(altitude, speed, reason)``."""
     from autopilot.host.jsbsim_adapter import FDM

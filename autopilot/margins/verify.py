@@ -102,7 +102,7 @@ def _plan_for_check(plan, duration_s: float, t_exc_s: float, gamma_step_deg: flo
 
 def fly_check(plan, *, delay_frames: int = 0, gains: tuple[float, ...] | None = None, duration_s: float = 30.0,
               t_exc_s: float = 1.0, window_s: float = 5.0, gamma_step_deg: float = 0.5, psi_step_deg: float = 2.0,
-              floor_rad_s: float = 1e-3, reference_late_rad_s: float | None = None, inner_loop: str = "auto",
+              floor_rad_s: float = 1e-3, reference_late_rad_s: float | None = None, inner_loop: str | None = None,
               fdm=None, robust: bool = False) -> dict:
     """Fly ``plan``'s trim with the change in place (module docstring); returns the flown result's scores."""
     from autopilot.campaign.sensors import SensedLaw
@@ -165,13 +165,14 @@ def _oscillatory_rate(loop: LoopAtTrim, A: np.ndarray, w_min_rad_s: float = 0.5)
 
 
 def checks(plan, loop: LoopAtTrim, m: Margins, *, delay_factors=(0.7, 1.5), gain_fraction_in: float = 0.7,
-           gain_fraction_out: float = 1.3, actuators=("elevator", "aileron", "rudder"), inner_loop: str = "auto",
+           gain_fraction_out: float = 1.3, actuators=("elevator", "aileron", "rudder"), inner_loop: str | None = None,
            fdm=None, robust: bool = False) -> list[FlightCheck]:
     """The delay checks (``delay_factors`` x the simultaneous delay margin) and, per surface loop, the gain
     checks at ``gain_fraction_in`` and ``gain_fraction_out`` of its gain margins in dB (the upper one, and the
     gain-reduction one where the loop has it); each flown and predicted. A change whose predicted divergence is
-    slower than :data:`SLOWEST_FLOWN_1_S` is left out (a flight cannot decide it). The throttle loop is left out by default: its 40-55 dB margins are gains of 100-500, which put the
-    throttle against its stops at once (a bang-bang limit cycle, not the small-signal test)."""
+    slower than :data:`SLOWEST_FLOWN_1_S` is left out (a flight cannot decide it). The throttle loop is left out
+    by default: its 40-55 dB margins are gains of 100-500, which put the throttle against its stops at once (a
+    bang-bang limit cycle, not the small-signal test)."""
     out: list[FlightCheck] = []
     dt = loop.dt_s
     dm = m.simultaneous.delay_margin_s
