@@ -27,8 +27,12 @@ def plot_bode(curves: list[dict], loop: str, path: str | Path) -> Path:
         for w in c.get("gain_crossover_rad_s", []):
             a1.axvline(w, color=line.get_color(), ls=":", lw=0.8)
     a1.axhline(0.0, color="k", lw=0.8)
-    for k in range(-3, 2):
-        a2.axhline(-180.0 + 360.0 * k, color="k", lw=0.6, ls="--")
+    lo = min(float(np.min(c["phase_deg"])) for c in curves) - 30.0
+    hi = max(float(np.max(c["phase_deg"])) for c in curves) + 30.0
+    for k in range(-6, 3):
+        if lo <= -180.0 + 360.0 * k <= hi:
+            a2.axhline(-180.0 + 360.0 * k, color="k", lw=0.6, ls="--")
+    a2.set_ylim(lo, hi)
     a1.set_ylabel("|L| [dB]")
     a2.set_ylabel("arg L [deg]")
     a2.set_xlabel("frequency [rad/s]")
@@ -43,8 +47,11 @@ def plot_nichols(curves: list[dict], loop: str, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 7))
     for c in curves:
         ax.plot(c["phase_deg"], c["magnitude_db"], lw=1.1, label=_label(c))
-    for k in range(-3, 2):
-        ax.plot(-180.0 + 360.0 * k, 0.0, "r+", ms=12, mew=2)
+    lo = min(float(np.min(c["phase_deg"])) for c in curves) - 30.0
+    hi = max(float(np.max(c["phase_deg"])) for c in curves) + 30.0
+    for k in range(-6, 3):
+        if lo <= -180.0 + 360.0 * k <= hi:
+            ax.plot(-180.0 + 360.0 * k, 0.0, "r+", ms=12, mew=2)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("arg L [deg]")
     ax.set_ylabel("|L| [dB]")
