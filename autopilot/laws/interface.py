@@ -77,11 +77,12 @@ class Snapshot:
 
 def clip(value: float, lo: float, hi: float) -> tuple[float, bool]:
     """``(value clipped to [lo, hi], whether it was clipped)``: a surface at its throw."""
+    clipped = False
     if value > hi:
-        return hi, True
-    if value < lo:
-        return lo, True
-    return value, False
+        value, clipped = hi, True
+    elif value < lo:
+        value, clipped = lo, True
+    return value, clipped
 
 
 def polynomial_from_poles(poles, what: str = "poles") -> tuple[float, ...]:

@@ -23,6 +23,7 @@ derivative out.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -61,6 +62,11 @@ class SpeedProtection:
             if getattr(self, name) <= 0:
                 raise UserInputError(f"speed protection {name} = {getattr(self, name)!r}: must be > 0")
 
+    @functools.cached_property
+    def _constants(self) -> tuple[float, float, float]:
+        """(margin ft/s, clearance rad, rate rad/s), computed once."""
+        return self.margin_kt * KT_TO_FPS, math.radians(self.clearance_deg), math.radians(self.rate_deg_s)
+
     def initial_state(self, vt_fps: float, gamma_rad: float) -> tuple[float, float, float]:
         c = math.radians(self.clearance_deg)
         return (vt_fps, gamma_rad + c, gamma_rad - c)
@@ -70,8 +76,7 @@ class SpeedProtection:
         """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``."""
         vt_filt, g_hi, g_lo = state
         vt_dot = (vt_fps - vt_filt) / self.tau_s
-        margin = self.margin_kt * KT_TO_FPS
-        clear = math.radians(self.clearance_deg)
+        margin, clear, rate = self._constants
         climb_lim = throttle_norm >= self.throttle_max_norm and vt_fps < vt_ref_fps - 0.5 * margin
         descent_lim = throttle_norm <= self.throttle_min_norm and vt_fps > vt_ref_fps + 0.5 * margin
         target_hi = max(gamma_rad, gamma_cmd_rad) + clear
@@ -82,7 +87,6 @@ class SpeedProtection:
         if descent_lim:
             s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps + margin))) / G_FTPS2
             target_lo = math.asin(max(-1.0, min(1.0, s)))
-        rate = math.radians(self.rate_deg_s)
         # tightening is rate limited, relaxing is not
         hi_dot = (target_hi - g_hi) / self.tau_s
         if hi_dot < -rate:

@@ -162,9 +162,8 @@ class SideslipRudder:
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
-        v = self.k_int / self.k0 * beta_int_rad_s
-        (dr,) = self.fn((beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad), (v,))
-        return float(dr), -beta_rad
+        (dr,) = self.fn.raw(beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad, self.k_int / self.k0 * beta_int_rad_s)
+        return dr, -beta_rad
 
 
 @functools.lru_cache(maxsize=16)

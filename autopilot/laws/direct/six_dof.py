@@ -14,12 +14,15 @@ The host builds it through :mod:`autopilot.host.wiring` (the one place that choo
 
 from __future__ import annotations
 
+import functools
 import math
+from types import MethodType
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 
+from autopilot.laws.fuse import fuse
 from autopilot.laws.interface import clip
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
@@ -133,6 +136,7 @@ class HostDirectAutopilot:
         self._n_floor = cfg.det_floor_g * self.law.gV
         # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
         self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
+        self.step = MethodType(_fused_step(self), self)  # the fused form of HostDirectAutopilot.step (same floats)
 
     def describe(self) -> str:
         return self.law.describe()
@@ -191,3 +195,16 @@ class HostDirectAutopilot:
             xd = xd[:3] + (0.0,) + xd[4:7] + (0.0, 0.0)
         outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else n, sat, gm, pm, gc, limited)
         return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
+
+
+def _fused_step(law: HostDirectAutopilot):
+    """:meth:`HostDirectAutopilot.step` with its pieces inlined and specialized for ``law``
+    (:func:`autopilot.laws.fuse.fuse`)."""
+    from autopilot.conventions import wrap_pi
+    from autopilot.laws.direct.sideslip_rudder import SideslipRudder
+    from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
+
+    return fuse(HostDirectAutopilot.step, {
+        "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
+        "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
+        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4}, instance=law)

@@ -9,8 +9,8 @@ so that, on Eq. 18, ``q_w_dot = w1`` and ``p_dot = w2`` (Eq. 22). The constants 
 (:class:`~autopilot.models.derivatives.IdealConstants`).
 
 The law is derived by the theory engine from :func:`autopilot.models.ideal_aircraft.inner_loop_system` with
-``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); :func:`eq21` is the same
-law typed by hand, kept as the check the tests compare the derived one against (STYLE habit 3).
+``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); ``tests/hand_forms.py`` types it out
+from the corrected paper text, the check the derived law is compared with (STYLE habit 3).
 
 Internal (zero) dynamics: holding q_w and phi leaves q and delta_e, with characteristic polynomial
 ``s^2 - (Mbar_q + Mbar_de k_q) s - Mbar_de Z_alpha / Z_de`` (k_q: the q feedback below). It is stable when

@@ -211,8 +211,9 @@ class ZeroGGuard:
         bound = gV * p * p * c - om * om * (n - self.n_min_g * gV) - 2.0 * om * n_dot
         a2, a3 = -gV * s, 1.0
         lhs = a2 * w2 + a3 * w3
-        if lhs >= bound:
-            return w2, w3, False
-        wa2, wa3 = self.weight_w2 * a2, a3
-        lam = (bound - lhs) / (a2 * wa2 + a3 * wa3)
-        return w2 + lam * wa2, w3 + lam * wa3, True
+        active = lhs < bound
+        if active:
+            wa2, wa3 = self.weight_w2 * a2, a3
+            lam = (bound - lhs) / (a2 * wa2 + a3 * wa3)
+            w2, w3 = w2 + lam * wa2, w3 + lam * wa3
+        return w2, w3, active

@@ -47,6 +47,7 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
 from __future__ import annotations
 
 import math
+from types import MethodType
 from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
 
@@ -56,6 +57,7 @@ from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.paper.inner_loop import QFeedback
 from autopilot.laws.common.reference import reference_jerk
+from autopilot.laws.fuse import fuse
 from autopilot.laws.interface import clip, polynomial_from_poles
 from autopilot.laws.paper.inner_loop import inner_law
 from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard, error_form_law, flight_path_rates
@@ -279,6 +281,7 @@ class HostAutopilot:
         self._qdot = (1.0 - kaq, nominal.M_q, nominal.M_alpha, nominal.M_de)
         self._eg, self._ep = cfg.error_gains()
         self._pack()
+        self.step = MethodType(_fused_step(self), self)  # the fused form of HostAutopilot.step (same floats)
 
     def initial_state(self) -> tuple[float, ...]:
         """Controller state at trim: the trim elevator in its integrator, the trim throttle in the autothrottle's,
@@ -308,7 +311,7 @@ class HostAutopilot:
             self._qdot, t.alpha_rad, t.elevator_rad, t.aileron_rad, t.rudder_rad, rud, self._yaw, rc,
             cfg.k_beta_1_s, cfg.limits, (le.min_rad, le.max_rad, le.rate_rad_s, la.min_rad, la.max_rad, lr.min_rad,
                                          lr.max_rad),
-            self.autothrottle.step if self.autothrottle is not None else None,
+            self.autothrottle,
             0.0 if cfg.outer_alpha_blend_tau_s is None else 1.0 / cfg.outer_alpha_blend_tau_s,
             cfg.det_floor_g * c.g_over_V)
 
@@ -325,7 +328,7 @@ class HostAutopilot:
         phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
         (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref, za_o) = x
         (Za, Zde, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, eq17, outer, ref, guard, kt, inner, qdot_k,
-         alpha_t, de_t, da_t, dr_t, rud, yaw, rc, k_beta, lim, lims, autothrottle, itau_o, n_floor) = self._packed
+         alpha_t, de_t, da_t, dr_t, rud, yaw, rc, k_beta, lim, lims, at, itau_o, n_floor) = self._packed
         sp, cp = _sin(phi), _cos(phi)
         de = de_int + kq * q
         alpha_dot_o = 0.0
@@ -403,8 +406,8 @@ class HostAutopilot:
             da, sat_a = clip(da, da_min, da_max)
             dr, sat_r = clip(dr, dr_min, dr_max)
             sat = sat or sat_a or sat_r
-        if autothrottle is not None:
-            thr, thr_dot = autothrottle(vt, thr_int)
+        if at is not None:
+            thr, thr_dot = at.step(vt, thr_int)
         else:
             thr, thr_dot = thr_int, 0.0
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
@@ -412,3 +415,12 @@ class HostAutopilot:
                  0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w_inner - qwr) if sat_e else w1,
                  w2 + 10.0 * (p - pref) if sat_a else w2, alpha_dot_o if itau_o != 0.0 else alpha_dot)
         return out, x_dot
+
+
+def _fused_step(law: HostAutopilot):
+    """:meth:`HostAutopilot.step` with its pieces inlined and specialized for ``law``
+    (:func:`autopilot.laws.fuse.fuse`)."""
+    return fuse(HostAutopilot.step, {
+        "alpha_dot_a1b": alpha_dot_a1b, "reference_jerk": reference_jerk, "guard.limit": ZeroGGuard.limit,
+        "rudder_a4": rudder_a4, "rudder_beta_hold": rudder_beta_hold, "clip": clip, "at.step": Autothrottle.step},
+        instance=law)

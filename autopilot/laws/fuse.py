@@ -1,0 +1,418 @@
+"""Fused per-step forms of the laws, generated at load time from their one source (never typed a second time).
+
+A law's step is written once as a composition of small pure pieces (the autothrottle's PI, the speed
+protection, the reference model, the surface clip, the direct law's core, ...), each the single source of its
+equation. Calling them costs a Python function call each (about 0.1-0.2 us, a dozen per step). :func:`fuse`
+rewrites the step's syntax tree so that the calls named in ``inline`` are replaced by the callee's own body
+(parameters bound to the arguments, locals renamed apart), recursively, and compiles the result: the same
+operations in the same order, so the fused step gives the same floats to the bit (``tests/test_fuse.py`` checks it
+against the composed step on random inputs, and the hosts' flight logs are unchanged).
+
+What can be inlined: a function or method whose body is statements followed by one final ``return`` (no other
+``return``; ``raise`` is fine), called either as the whole right-hand side of an assignment or inside a simple
+statement's expression (hoisted into a temporary just before that statement; not inside ``a if c else b``,
+``and``/``or``, comprehensions or lambdas, where hoisting would change what is evaluated). The names a callee
+reads from its own module are added to the fused function's globals (a clash with a different object there is an
+error).
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+import inspect
+import itertools
+import math
+import textwrap
+from collections.abc import Callable, Mapping
+from typing import Any
+
+__all__ = ["fuse", "FuseError"]
+
+
+class FuseError(ValueError):
+    """A call cannot be inlined as asked (the message names the function and the reason)."""
+
+
+def _parse_function(fn: Callable) -> ast.FunctionDef:
+    src = textwrap.dedent(inspect.getsource(fn))
+    node = ast.parse(src).body[0]
+    if not isinstance(node, ast.FunctionDef):
+        raise FuseError(f"{fn.__qualname__}: not a plain function definition")
+    return node
+
+
+def _call_key(func: ast.expr) -> str:
+    return ast.unparse(func)
+
+
+class _Renamer(ast.NodeTransformer):
+    def __init__(self, mapping: Mapping[str, str]):
+        self.mapping = mapping
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in self.mapping:
+            return ast.copy_location(ast.Name(id=self.mapping[node.id], ctx=node.ctx), node)
+        return node
+
+
+class _Constants(ast.NodeTransformer):
+    def __init__(self, mapping: Mapping[str, ast.Constant]):
+        self.mapping = mapping
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if node.id in self.mapping and isinstance(node.ctx, ast.Load):
+            return ast.copy_location(ast.Constant(value=self.mapping[node.id].value), node)
+        return node
+
+
+def _locals_of(fn_node: ast.FunctionDef) -> set[str]:
+    names = {a.arg for a in fn_node.args.args + fn_node.args.kwonlyargs}
+    for node in ast.walk(fn_node):
+        if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.add(node.id)
+    return names
+
+
+class _Fuser:
+    def __init__(self, inline: Mapping[str, Callable], globals_: dict[str, Any]):
+        self.inline = dict(inline)
+        self.globals = globals_
+        self.counter = itertools.count()
+        self.parsed: dict[str, ast.FunctionDef] = {}
+
+    # ----------------------------------------------------------------------------------------------- callees
+    def _callee(self, key: str) -> tuple[Callable, ast.FunctionDef]:
+        fn = self.inline[key]
+        if key not in self.parsed:
+            node = _parse_function(fn)
+            body = list(node.body)
+            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                body = body[1:]  # docstring
+            if not body or not isinstance(body[-1], ast.Return) or body[-1].value is None:
+                raise FuseError(f"{fn.__qualname__}: needs a final 'return <value>'")
+            if any(isinstance(n, ast.Return) for stmt in body[:-1] for n in ast.walk(stmt)):
+                raise FuseError(f"{fn.__qualname__}: a 'return' before the last statement cannot be inlined")
+            node.body = body
+            node.body = self._block(node.body)  # inline what the callee calls, first
+            self.parsed[key] = node
+            self._import_globals(fn, node)
+        return fn, self.parsed[key]
+
+    def _import_globals(self, fn: Callable, node: ast.FunctionDef) -> None:
+        local = _locals_of(node)
+        g = getattr(inspect.unwrap(fn), "__globals__", {})
+        for n in ast.walk(node):
+            if isinstance(n, ast.Name) and n.id not in local and n.id in g:
+                if n.id in self.globals and self.globals[n.id] is not g[n.id]:
+                    raise FuseError(f"{fn.__qualname__}: global {n.id!r} differs from the caller's")
+                self.globals[n.id] = g[n.id]
+
+    def _expand(self, call: ast.Call, target: ast.expr) -> list[ast.stmt]:
+        """Statements that compute ``call`` into ``target`` with the callee's body."""
+        key = _call_key(call.func)
+        fn, node = self._callee(key)
+        if any(isinstance(a, ast.Starred) for a in call.args) or any(k.arg is None for k in call.keywords):
+            raise FuseError(f"{key}: *args / **kwargs calls cannot be inlined")
+        params = [a.arg for a in node.args.args]
+        defaults = node.args.defaults
+        bound: dict[str, ast.expr] = {}
+        args = list(call.args)
+        if isinstance(call.func, ast.Attribute) and params and params[0] == "self":
+            # a method called on an object: self is the receiver
+            bound["self"] = call.func.value
+            params_rest = params[1:]
+        else:
+            params_rest = params
+        if len(args) > len(params_rest):
+            raise FuseError(f"{key}: too many arguments")
+        for p, a in zip(params_rest, args):
+            bound[p] = a
+        for k in call.keywords:
+            if k.arg in bound or k.arg not in params:
+                raise FuseError(f"{key}: bad keyword {k.arg!r}")
+            bound[k.arg] = k.value
+        first_default = len(params) - len(defaults)
+        for i, p in enumerate(params):
+            if p not in bound:
+                if i < first_default:
+                    raise FuseError(f"{key}: parameter {p!r} not given")
+                bound[p] = defaults[i - first_default]
+        tag = f"_f{next(self.counter)}_"
+        rename = {name: tag + name for name in _locals_of(node)}
+        stored = {n.id for n in ast.walk(node) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+        out: list[ast.stmt] = []
+        constants: dict[str, ast.Constant] = {}
+        for p in params:
+            arg = bound[p]
+            if p not in stored and isinstance(arg, ast.Name):
+                rename[p] = arg.id  # a caller's local passed straight in: no copy (the callee never assigns it)
+            elif p not in stored and isinstance(arg, ast.Constant):
+                constants[rename[p]] = arg
+            else:
+                out.append(ast.Assign(targets=[ast.Name(id=rename[p], ctx=ast.Store())], value=arg))
+        body = [_Constants(constants).visit(_Renamer(rename).visit(copy.deepcopy(s))) for s in node.body]
+        out.extend(body[:-1])
+        out.append(ast.Assign(targets=[target], value=body[-1].value))
+        return out
+
+    # ------------------------------------------------------------------------------------------------ caller
+    def _hoist(self, stmt: ast.stmt) -> list[ast.stmt]:
+        """Inline the calls inside a simple statement: each becomes a temporary computed just before it."""
+        pre: list[ast.stmt] = []
+        fuser = self
+
+        class Hoist(ast.NodeTransformer):
+            def visit_Call(self, node: ast.Call) -> ast.AST:
+                self.generic_visit(node)
+                if _call_key(node.func) not in fuser.inline:
+                    return node
+                tmp = f"_t{next(fuser.counter)}"
+                pre.extend(fuser._expand(node, ast.Name(id=tmp, ctx=ast.Store())))
+                return ast.copy_location(ast.Name(id=tmp, ctx=ast.Load()), node)
+
+            def _guard(self, node):
+                for n in ast.walk(node):
+                    if isinstance(n, ast.Call) and _call_key(n.func) in fuser.inline:
+                        raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(node).__name__} "
+                                        "(conditional evaluation)")
+                return node
+
+            visit_IfExp = visit_BoolOp = visit_Lambda = visit_ListComp = visit_GeneratorExp = _guard
+            visit_DictComp = visit_SetComp = _guard
+
+        if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1 and isinstance(stmt.value, ast.Call) \
+                and _call_key(stmt.value.func) in self.inline:
+            call = stmt.value
+            new_args = []
+            for a in call.args:
+                new_args.append(Hoist().visit(a))
+            call.args = new_args
+            return pre + self._expand(call, stmt.targets[0])
+        new = Hoist().visit(stmt)
+        return pre + [new]
+
+    def _block(self, stmts: list[ast.stmt]) -> list[ast.stmt]:
+        out: list[ast.stmt] = []
+        for s in stmts:
+            if isinstance(s, ast.If):
+                test_pre = self._hoist(ast.Expr(value=s.test))
+                s.test = test_pre[-1].value
+                out.extend(test_pre[:-1])
+                s.body = self._block(s.body)
+                s.orelse = self._block(s.orelse)
+                out.append(s)
+            elif isinstance(s, (ast.For, ast.While, ast.With, ast.Try, ast.FunctionDef, ast.ClassDef)):
+                for n in ast.walk(s):
+                    if isinstance(n, ast.Call) and _call_key(n.func) in self.inline:
+                        raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(s).__name__}")
+                out.append(s)
+            else:
+                out.extend(self._hoist(s))
+        return out
+
+
+_SCALARS = (bool, int, float, str, type(None))
+
+
+def _is_constant(v: Any) -> bool:
+    return isinstance(v, _SCALARS) or (isinstance(v, tuple) and all(_is_constant(e) for e in v))
+
+
+def _stored_counts(node: ast.AST) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for n in ast.walk(node):
+        if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del)):
+            counts[n.id] = counts.get(n.id, 0) + 1
+    for a in node.args.args + node.args.kwonlyargs:
+        counts[a.arg] = counts.get(a.arg, 0) + 1
+    return counts
+
+
+def _pure(node: ast.expr) -> bool:
+    return all(isinstance(n, (ast.Name, ast.Attribute, ast.Constant, ast.Tuple, ast.Load)) for n in ast.walk(node))
+
+
+def _drop_dead(fn_node: ast.FunctionDef) -> None:
+    """Remove assignments to names never read whose value reads only names, attributes and constants (no call)."""
+    while True:
+        loads = {n.id for n in ast.walk(fn_node) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+        removed = False
+
+        def keep(stmt: ast.stmt) -> bool:
+            nonlocal removed
+            if isinstance(stmt, ast.Assign) and _pure(stmt.value) and all(
+                    isinstance(tn, ast.Name) and tn.id not in loads
+                    for tg in stmt.targets for tn in (tg.elts if isinstance(tg, ast.Tuple) else [tg])):
+                removed = True
+                return False
+            return True
+
+        for n in ast.walk(fn_node):
+            for field in ("body", "orelse"):
+                block = getattr(n, field, None)
+                if isinstance(block, list) and block and isinstance(block[0], ast.stmt):
+                    kept = [s for s in block if keep(s)]
+                    setattr(n, field, kept or [ast.Pass()])
+        if not removed:
+            return
+
+
+class _Specializer(ast.NodeTransformer):
+    """Partial evaluation against one instance: names bound once to attribute chains of ``self`` are known, and
+    every load of a known scalar (or tuple of scalars) becomes a constant in the code."""
+
+    _MISSING = object()
+
+    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any]):
+        self.env = env
+        self.single = single
+        self.globals = globals_
+        self.injected: dict[int, str] = {}
+
+    def _global_for(self, v: Any) -> str:
+        """A global name holding the known object ``v`` (one dict lookup at run time instead of a chain)."""
+        name = self.injected.get(id(v))
+        if name is None:
+            name = self.injected[id(v)] = f"_known{len(self.injected)}"
+            self.globals[name] = v
+            self.env[name] = v
+        return name
+
+    def value_of(self, node: ast.expr) -> Any:
+        if isinstance(node, ast.Name) and node.id in self.env:
+            return self.env[node.id]
+        if isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Load):
+            base = self.value_of(node.value)
+            if base is self._MISSING:
+                return base
+            try:
+                return getattr(base, node.attr)
+            except AttributeError:
+                return self._MISSING
+        if isinstance(node, ast.Constant):
+            return node.value
+        return self._MISSING
+
+    def bind(self, target: ast.expr, value: ast.expr) -> None:
+        if isinstance(target, ast.Tuple) and isinstance(value, ast.Tuple) and len(target.elts) == len(value.elts):
+            for t_, v_ in zip(target.elts, value.elts):
+                self.bind(t_, v_)
+            return
+        v = self.value_of(value)
+        if v is self._MISSING:
+            return
+        self._bind_value(target, v)
+
+    def _bind_value(self, target: ast.expr, v: Any) -> None:
+        if isinstance(target, ast.Tuple):
+            if isinstance(v, tuple) and len(v) == len(target.elts):
+                for t_, v_ in zip(target.elts, v):
+                    self._bind_value(t_, v_)
+        elif isinstance(target, ast.Name) and target.id in self.single:
+            self.env[target.id] = v
+
+    def visit_Assign(self, node: ast.Assign) -> ast.AST:
+        node.value = self.visit(node.value)
+        if len(node.targets) == 1:
+            self.bind(node.targets[0], node.value)
+        return node
+
+    def visit_Compare(self, node: ast.Compare) -> ast.AST:
+        # `x is None` / `x is not None` on a known object: a constant (the branch it guards folds away)
+        if len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot)):
+            left, right = self.value_of(node.left), self.value_of(node.comparators[0])
+            if left is not self._MISSING and right is not self._MISSING:
+                res = (left is right) if isinstance(node.ops[0], ast.Is) else (left is not right)
+                return ast.copy_location(ast.Constant(value=res), node)
+        self.generic_visit(node)
+        if all(isinstance(e, ast.Constant) for e in [node.left, *node.comparators]):
+            # every operand known: evaluate it now (constants only, no names)
+            expr = ast.fix_missing_locations(ast.Expression(body=node))
+            return ast.copy_location(ast.Constant(value=eval(compile(expr, "<fold>", "eval"), {})), node)  # noqa: S307
+        return node
+
+    def visit_If(self, node: ast.If) -> Any:
+        node.test = self.visit(node.test)
+        if isinstance(node.test, ast.Constant):
+            kept = node.body if node.test.value else node.orelse
+            out = []
+            for s in kept:
+                r = self.visit(s)
+                out.extend(r if isinstance(r, list) else [r])
+            return out or [ast.Pass()]
+        node.body = [r for s in node.body for r in ((lambda v: v if isinstance(v, list) else [v])(self.visit(s)))]
+        node.orelse = [r for s in node.orelse for r in ((lambda v: v if isinstance(v, list) else [v])(self.visit(s)))]
+        if not node.body:
+            node.body = [ast.Pass()]
+        return node
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id in self.env and _is_constant(self.env[node.id]):
+            return ast.copy_location(ast.Constant(value=self.env[node.id]), node)
+        return node
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        if isinstance(node.ctx, ast.Load):
+            v = self.value_of(node)
+            if v is not self._MISSING:
+                if _is_constant(v):
+                    return ast.copy_location(ast.Constant(value=v), node)
+                return ast.copy_location(ast.Name(id=self._global_for(v), ctx=ast.Load()), node)
+        self.generic_visit(node)
+        return node
+
+    def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
+        node.test = self.visit(node.test)
+        if isinstance(node.test, ast.Constant):
+            return self.visit(node.body if node.test.value else node.orelse)
+        node.body, node.orelse = self.visit(node.body), self.visit(node.orelse)
+        return node
+
+
+def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, instance: Any = None) -> Callable:
+    """``fn`` with the calls named in ``inline`` replaced by their callees' bodies, compiled.
+
+    Parameters
+    ----------
+    fn : function
+        The one source (e.g. a law's ``step``, as the plain function ``Class.step``).
+    inline : mapping of str to function
+        Call expressions as written in the source (``"at.step"``, ``"clip"``, ``"self._rudder.rudder"``) to the
+        functions they call (``Autothrottle.step``, ``clip``, ``SideslipRudder.rudder``); the mapping applies in
+        the callees' bodies too.
+    instance : object, optional
+        Specialize for this instance (``self`` of a method): every name bound once to an attribute chain of
+        ``self`` is known, and its scalar values (and tuples of them) are written into the code as constants, so
+        the fused step reads no configuration at run time. Valid for objects that do not change after
+        construction, as the laws (pure; configuration in frozen dataclasses).
+
+    Returns
+    -------
+    function
+        The fused function (same signature); its source is in ``fused.__fused_source__``.
+    """
+    node = _parse_function(fn)
+    node.decorator_list = []
+    g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
+    fuser = _Fuser(inline, g)
+    node.body = fuser._block(node.body)
+    if instance is not None:
+        counts = _stored_counts(node)
+        single = {n for n, k in counts.items() if k == 1}
+        self_name = node.args.args[0].arg
+        known = {self_name: instance}
+        # the math module's constants (pi) are known too
+        known.update({k: v for k, v in g.items() if v is math and k not in counts})
+        node = _Specializer(known, single - {self_name}, g).visit(node)
+        _drop_dead(node)
+    node.name = name or f"{fn.__name__}_fused"
+    module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))
+    source = ast.unparse(module)
+    ns: dict[str, Any] = {}
+    exec(compile(source, f"<fused {fn.__qualname__}>", "exec"), g, ns)  # noqa: S102 - our own source, rewritten
+    out = ns[node.name]
+    out.__fused_source__ = source
+    out.__doc__ = fn.__doc__
+    return out

@@ -1,0 +1,109 @@
+"""The generated fused steps (autopilot.laws.fuse) against their one source, to the bit, on random inputs that reach
+the throws, the throttle stops, the speed protection, the zero-g guard and the singularity; and the generator's
+refusals."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
+from autopilot.laws.fuse import FuseError, fuse
+from autopilot.laws.interface import SingularityReached, SurfaceLimits, TrimCommands
+from autopilot.laws.paper.six_dof import HostAutopilot, HostConfig
+from autopilot.models.derivatives import Derivatives
+
+MODELS = Path(__file__).resolve().parents[1] / "jsbsim_models"
+TRIM = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, throttle_norm=0.6, vt_fps=400.0,
+                    gamma_rad=0.0, psi_rad=0.3, alpha_rad=0.05)
+LIMITS = (SurfaceLimits(-0.3, 0.2, 1.0), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
+
+
+def _cases(law, n, seed):
+    rng = np.random.default_rng(seed)
+    x0 = law.initial_state()
+    for _ in range(n):
+        k = 10.0 ** rng.uniform(-5.0, 0.0)  # from near trim to far beyond the throws
+        s = (k * rng.normal(0.0, 0.5), k * rng.normal(0.0, 0.3), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.1),
+             0.05 + k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.02),
+             k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), rng.uniform(-7.0, 7.0),
+             400.0 + rng.normal(0.0, 20.0), 10000.0)
+        x = tuple(v + k * rng.normal(0.0, 0.05) for v in x0)
+        gc, pc = k * rng.normal(0.0, 0.1), s[9] + k * rng.normal(0.0, 0.1) + 2.0 * math.pi * rng.integers(-1, 2)
+        yield tuple(map(float, s)), tuple(map(float, x)), float(gc), float(pc)
+
+
+def _same(law, composed, n=2000, seed=1):
+    singular = 0
+    for s, x, gc, pc in _cases(law, n, seed):
+        try:
+            ref = composed(law, s, x, gc, pc)
+        except SingularityReached as exc:
+            with pytest.raises(SingularityReached) as got:
+                law.step(s, x, gc, pc)
+            assert str(got.value) == str(exc)
+            singular += 1
+            continue
+        assert repr(law.step(s, x, gc, pc)) == repr(ref)
+    return singular
+
+
+@pytest.mark.parametrize("ac, cfg", [
+    ("c172p", DirectHostConfig()), ("737", DirectHostConfig()), ("T38", DirectHostConfig()),
+    ("c172p", DirectHostConfig(alpha_dot="blend")), ("c172p", DirectHostConfig(rudder="beta-hold")),
+    ("737", DirectHostConfig(rudder="none", limits=False)), ("737", DirectHostConfig(autothrottle=False)),
+    ("c172p", DirectHostConfig(speed_protection=None)), ("737", DirectHostConfig(det_floor_g=0.5)),
+    ("c172p", DirectHostConfig.robust()),
+])
+def test_fused_direct_step_is_the_composed_step_to_the_bit(ac, cfg):
+    d = Derivatives.load(MODELS / ac / "derivatives.toml")
+    law = HostDirectAutopilot(d, TRIM, LIMITS, cfg)
+    assert law.step.__func__ is not HostDirectAutopilot.step  # the instance flies the generated form
+    _same(law, HostDirectAutopilot.step)
+
+
+@pytest.mark.parametrize("cfg", [
+    HostConfig(), HostConfig.robust(), HostConfig(rudder="beta-hold"), HostConfig(rudder="A4"),
+    HostConfig(rates="model", alpha_dot="measured", integral=False), HostConfig(rates="kinematic-blend"),
+    HostConfig(limits=False, autothrottle=False, guard=None), HostConfig(alpha_q_correction=True),
+], ids=lambda c: "cfg")
+def test_fused_two_loop_step_is_the_composed_step_to_the_bit(cfg):
+    d = Derivatives.load(MODELS / "f16" / "derivatives.toml")
+    law = HostAutopilot(d, TRIM, LIMITS, cfg)
+    assert law.step.__func__ is not HostAutopilot.step
+    _same(law, HostAutopilot.step)
+
+
+def test_the_generated_source_inlines_and_specializes():
+    d = Derivatives.load(MODELS / "c172p" / "derivatives.toml")
+    law = HostDirectAutopilot(d, TRIM, LIMITS)
+    src = law.step.__func__.__fused_source__
+    # no call left to the pieces it inlines, no configuration read at run time
+    for call in ("at.step(", "sp.limit(", "law.core(", "clip(", "wrap_pi(", "self.config", "cfg."):
+        assert call not in src, call
+
+
+def _early_return(a):
+    if a > 0:
+        return a
+    return -a
+
+
+def _uses(a):
+    b = _early_return(a)
+    return b
+
+
+def test_fuse_refuses_what_it_cannot_inline():
+    with pytest.raises(FuseError, match="'return' before the last statement"):
+        fuse(_uses, {"_early_return": _early_return})
+
+    def cond(a):
+        b = a if a > 0 else _uses(a)
+        return b
+
+    with pytest.raises(FuseError, match="IfExp"):
+        fuse(cond, {"_uses": _uses})
