@@ -35,6 +35,7 @@ import math  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+import random_inputs  # noqa: E402
 
 from autopilot.laws.interface import Snapshot  # noqa: E402
 from autopilot.models.real_aircraft import alpha_dot_a1b  # noqa: E402
@@ -189,20 +190,8 @@ def test_host_direct_step_adds_only_trim_limits_and_antiwindup_to_the_law(ac, ov
     cfg = DirectHostConfig.robust() if overrides == "robust" else DirectHostConfig(**overrides)
     overrides = {} if overrides == "robust" else overrides
     law = HostDirectAutopilot(d, tc, limits, cfg)
-    rng = np.random.default_rng(5)
-    x0 = law.initial_state()
     seen = set()
-    for _ in range(3000):
-        k = 10.0 ** rng.uniform(-5.0, 0.0)  # from near trim to far beyond the throws
-        s = (k * rng.normal(0.0, 0.5), k * rng.normal(0.0, 0.3), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.1),
-             0.05 + k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.02),
-             k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), rng.uniform(-7.0, 7.0),
-             400.0 + rng.normal(0.0, 20.0), 10000.0)
-        x = tuple(v + k * rng.normal(0.0, 0.05) for v in x0)
-        x = x[:4] + (s[9] + k * rng.normal(0.0, 0.05),) + x[5:9] + (rng.uniform(-0.2, 1.3),
-                                                                     400.0 + rng.normal(0.0, 20.0)) + x[11:]
-        gc, pc = k * rng.normal(0.0, 0.1), s[9] + k * rng.normal(0.0, 0.1) + 2.0 * math.pi * rng.integers(-1, 2)
-        s, x, gc, pc = tuple(map(float, s)), tuple(map(float, x)), float(gc), float(pc)  # as the host passes them
+    for s, x, gc, pc in random_inputs.host_inputs(law, 3000, 5, direct_layout=True):
         phi, p_, q, r, alpha, alpha_dot, beta, _bd, gamma, psi, vt, _h = s
         if cfg.alpha_dot == "blend":
             c = law.law.constants

@@ -4,11 +4,10 @@ refusals."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
-import numpy as np
 import pytest
+import random_inputs
 
 from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
 from autopilot.laws.fuse import FuseError, fuse
@@ -22,23 +21,9 @@ TRIM = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, thr
 LIMITS = (SurfaceLimits(-0.3, 0.2, 1.0), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
 
 
-def _cases(law, n, seed):
-    rng = np.random.default_rng(seed)
-    x0 = law.initial_state()
-    for _ in range(n):
-        k = 10.0 ** rng.uniform(-5.0, 0.0)  # from near trim to far beyond the throws
-        s = (k * rng.normal(0.0, 0.5), k * rng.normal(0.0, 0.3), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.1),
-             0.05 + k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), k * rng.normal(0.0, 0.02),
-             k * rng.normal(0.0, 0.05), k * rng.normal(0.0, 0.1), rng.uniform(-7.0, 7.0),
-             400.0 + rng.normal(0.0, 20.0), 10000.0)
-        x = tuple(v + k * rng.normal(0.0, 0.05) for v in x0)
-        gc, pc = k * rng.normal(0.0, 0.1), s[9] + k * rng.normal(0.0, 0.1) + 2.0 * math.pi * rng.integers(-1, 2)
-        yield tuple(map(float, s)), tuple(map(float, x)), float(gc), float(pc)
-
-
 def _same(law, composed, n=2000, seed=1):
     singular = 0
-    for s, x, gc, pc in _cases(law, n, seed):
+    for s, x, gc, pc in random_inputs.host_inputs(law, n, seed):
         try:
             ref = composed(law, s, x, gc, pc)
         except SingularityReached as exc:
