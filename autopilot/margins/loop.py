@@ -9,23 +9,25 @@ the host reads, :data:`autopilot.host.flight.SIGNAL_PATHS`): ``x_dot = A x + B u
 states :data:`PLANT_STATES` and inputs :data:`ACTUATORS` in the law's units (surface rad, or normalized position
 on the T38, through the host's surface gains at trim; throttle 0..1 to every engine). Actuators: the configured
 aircraft's surface paths have no lag; the f16's rate limiters pass a small signal in one frame (their small-signal
-gain is 1), which is what the trim-flagged control columns measure. Engine states are frozen (the c172p's
-propeller RPM: the autothrottle's loop is the slowest by far, see the README).
+gain is 1), which is what the trim-flagged control columns measure. Where the throttle moves nothing with the
+engine held at trim (the c172p: its propeller RPM is a state of its own), the engine's lag is measured by a flown
+throttle step and carried as a plant state (:func:`engine_lag`); the jets' thrust follows the throttle within a
+frame.
 
 **Law.** The host's law (built by :func:`autopilot.host.wiring.prepare`, exactly as ``autopilot fly`` does)
 is a pure ``step(snapshot, state, gamma_cmd, psi_cmd) -> (outputs, state_dot)``; its Jacobians with respect to
 snapshot, controller state and commands come from central differences about the trim snapshot and
 ``law.initial_state()``.
 
-**Sampling as flown** (:func:`autopilot.host.flight.fly`): at frame k the host reads the snapshot, evaluates the
-law, writes the commands, integrates the controller state by forward Euler (``x_c += dt x_c_dot``) and runs the
-FDM ``controller_every`` steps with the commands held (zero-order hold). The snapshot of frame k is the state
-after those steps (measured: theta = gamma + alpha to 1e-15 in one frame, no stale signal), except the two
-derivative signals ``alpha_dot``, ``beta_dot``, which JSBSim computes from the accelerations of the last FDM step
-(measured: JSBSim's alpha_dot matches the backward difference of alpha, not the forward one). So the model is
-discrete at the controller frame ``dt``: the plant by exact ZOH discretization, the two derivative signals as
-states ``d_{k+1} = C_d x(t_{k+1} - dt_fdm) + D_d u_k``, and the controller's Euler step. No further delay: the FCS
-runs before the aerodynamics inside ``fdm.run()``.
+**Sampling as flown** (:func:`autopilot.host.flight.fly`; modelled, not approximated by a continuous loop): at
+frame k the host reads the snapshot, evaluates the law, writes the commands, integrates the controller state by
+forward Euler (``x_c += dt x_c_dot``) and runs the FDM ``controller_every`` steps with the commands held. Each
+FDM step is JSBSim's own, linearized (:func:`fdm_step_matrices`): the state is integrated first, with the
+derivatives of the previous run (so a command acts one FDM step later), by the integrators JSBSim is set to
+(rectangular Euler for body rates and attitude, Adams-Bashforth 2 for the velocity, 3 for the position); the
+snapshot after a step is that state (measured: theta = gamma + alpha to 1e-15 in one frame), except JSBSim's
+``alpha_dot`` and ``beta_dot``, which are the previous step's derivatives. So the loop is discrete at the
+controller frame ``dt`` with the frame's delays as flown.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from autopilot.errors import UserInputError
 from autopilot.host.flight import SIGNAL_PATHS, Host
 from autopilot.identification.fast import _Evaluator
