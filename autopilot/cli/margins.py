@@ -15,7 +15,7 @@ up and down in dB, phase margin, crossovers, delay margin) and all loops at once
 with the same delay in every loop); see :mod:`autopilot.margins`. Writes ``margins.json`` (``points``: each
 condition; ``loops``/``simultaneous``: the smallest over all of them), ``grid.csv``, Bode and Nichols plots per
 loop (``bode_<loop>.png``, ``nichols_<loop>.png``, every condition of an aircraft in one plot) and, over a grid,
-``margin_map_<aircraft>.png``. ``--verify`` flies each aircraft's first condition with a pure delay of 0.7 and
+``margin_map_<aircraft>.png``; over several aircraft ``margin_map_fleet.png``. ``--verify`` flies each aircraft's first condition with a pure delay of 0.7 and
 1.5 x the delay margin and each surface's gain at 0.7 and 1.3 x its gain margins (dB), and reports whether each
 flight held or departed as predicted (exit code 1 if one disagrees). Exit code 2 on bad input.
 """
@@ -151,8 +151,9 @@ def run(args: argparse.Namespace) -> int:
         name = "-".join(names) if len(names) <= 4 else f"{len(names)}-aircraft"
     else:
         raise UserInputError("a flight file or --aircraft NAME is required")
-    out = logs.make_run_dir(args.out or (Path(mrun.__file__).resolve().parents[2] / "runs" / "out"
-                                         / f"margins-{name}-{_stamp()}"))
+    from autopilot.host.output import default_out_dir
+
+    out = logs.make_run_dir(args.out or default_out_dir(f"margins-{name}"))
     from autopilot.host.jsbsim_adapter import FDM
 
     points, failed, checks, disagree = [], [], {}, 0
@@ -222,11 +223,8 @@ def run(args: argparse.Namespace) -> int:
                 plots.plot_margin_map([p.row() for p in mine],
                                       [(h, v, r) for ac, h, v, r in failed if ac == aircraft],
                                       out / f"margin_map_{aircraft}.png", f"{aircraft}: margins over the grid")
+        if len(plans) > 1:
+            plots.plot_fleet_map(rows, mrun.ACTUATORS, out / "margin_map_fleet.png",
+                                 "margins over the fleet (all: disk gain / phase margin, common delay margin)")
     print(f"{'run folder':22s} {out}")
     return 1 if disagree else 0
-
-
-def _stamp() -> str:
-    import datetime as _dt
-
-    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")

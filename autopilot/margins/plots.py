@@ -100,6 +100,49 @@ def plot_margin_map(rows: list[dict], failed: list[tuple[float, float, str]], pa
     return _save(fig, path)
 
 
+FLEET_FIELDS: tuple[tuple[str, str, float], ...] = (
+    ("gm", "gain margin, min of up and |down| [dB]", 6.0),
+    ("pm_deg", "phase margin [deg]", 45.0),
+    ("dm_s", "delay margin [s]", 0.1),
+)
+"""Panels of the fleet map: row-key suffix per loop, title, requirement."""
+
+
+def plot_fleet_map(rows: list[dict], loops: tuple[str, ...], path: str | Path, title: str) -> Path:
+    """Per condition (rows: aircraft, altitude, speed) and loop (columns, plus ``all`` for the simultaneous
+    margins: disk gain and phase margins, the common delay margin) the margins of :data:`FLEET_FIELDS`; cells
+    below the requirement hatched."""
+    labels = [f"{r['aircraft']} {r['altitude_ft']:g}/{r['speed_kcas']:g} ({r['law']})" for r in rows]
+    cols = list(loops) + ["all"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 1.2 + 0.55 * len(rows)))
+    for ax, (key, name, req) in zip(axes, FLEET_FIELDS):
+        Z = np.full((len(rows), len(cols)), np.nan)
+        for i, r in enumerate(rows):
+            for j, a in enumerate(cols):
+                if a == "all":
+                    v = {"gm": r["disk_gm_db"], "pm_deg": r["disk_pm_deg"], "dm_s": r["delay_margin_s"]}[key]
+                elif key == "gm":
+                    v = min(r[f"{a}_gm_db"], -r[f"{a}_gm_low_db"])
+                else:
+                    v = r[f"{a}_{key}"]
+                Z[i, j] = v if math.isfinite(v) else np.nan
+        im = ax.imshow(np.minimum(Z, 3 * req), aspect="auto", cmap="RdYlGn", vmin=0, vmax=3 * req)
+        fig.colorbar(im, ax=ax)
+        for i in range(len(rows)):
+            for j in range(len(cols)):
+                z = Z[i, j]
+                if np.isfinite(z):
+                    ax.text(j, i, f"{z:.3g}", ha="center", va="center", fontsize=8,
+                            fontweight="bold" if z < req else "normal")
+                    if z < req:
+                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", lw=0))
+        ax.set_xticks(range(len(cols)), cols)
+        ax.set_yticks(range(len(rows)), labels if ax is axes[0] else [""] * len(rows))
+        ax.set_title(f"{name} (hatched < {req:g})", fontsize=9)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
 def _save(fig, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
