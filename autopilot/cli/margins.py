@@ -153,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError("a flight file or --aircraft NAME is required")
     from autopilot.host.output import default_out_dir
 
-    out = logs.make_run_dir(args.out or default_out_dir(f"margins-{name}"))
+    out_path = args.out or default_out_dir(f"margins-{name}")
     from autopilot.host.jsbsim_adapter import FDM
 
     points, failed, checks, disagree = [], [], {}, 0
@@ -197,6 +197,7 @@ def run(args: argparse.Namespace) -> int:
             "requirements": mrun.REQUIREMENTS}
     if checks:
         data["flight_checks"] = checks
+    out = logs.make_run_dir(out_path)  # only once there is something to write
     logs.write_json(data, out, "margins.json")
     rows = [p.row() for p in points]
     import pandas as pd
