@@ -205,6 +205,18 @@ def test_cli_writes_margins(tmp_path, capsys):
     assert "run folder" in capsys.readouterr().out
 
 
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_cli_fleet_robust(tmp_path):
+    """Two aircraft in their robust configurations: one point each, plots per aircraft and the fleet map."""
+    out = tmp_path / "f"
+    assert main(["margins", "--aircraft", "737,T38", "--robust", "--out", str(out)]) == 0
+    d = json.loads((out / "margins.json").read_text())
+    assert [p["aircraft"] for p in d["points"]] == ["737", "T38"]
+    assert all(p["robust"] for p in d["points"])
+    assert (out / "margin_map_fleet.png").is_file() and (out / "bode_rudder_T38.png").is_file()
+
+
 @pytest.mark.parametrize("argv, text", [
     (["margins", "--aircraft", "f16", "--grid", "0"], "--grid '0'"),
     (["margins", "--aircraft", "f16", "--grid", "3", "--altitude-ft", "5000"], "either --grid"),
