@@ -1,15 +1,18 @@
 """``autopilot fly``: fly a scripted flight (TOML flight file) on JSBSim with the decoupling autopilot.
 
 ``autopilot fly FLIGHT.toml [--out DIR]`` or ``autopilot fly --aircraft NAME --scenario NAME [--out DIR]``.
-Writes ``log.csv``, ``summary.json``, ``flight.toml`` (the resolved flight) and PNG plots to DIR (default
-``runs/out/<flight>-<timestamp>/``) and prints the headline figures. Exit code 0 when the flight completed, 1 when
-it stopped early (the reason is printed; the log up to that moment is written), 2 for bad input, 130 on Ctrl-C
-(the log is written too).
+Writes ``log.parquet`` (``--log-format csv``: ``log.csv``; read it with ``pd.read_parquet(DIR / "log.parquet")``),
+``summary.json``, ``flight.toml`` (the resolved flight) and PNG plots to DIR (default
+``runs/out/<flight>-<timestamp>/``) and prints the headline figures. The log streams to DIR during the flight.
+Exit code 0 when the flight completed, 1 when it stopped early (the reason is printed; the log up to that moment is
+written), 2 for bad input, 130 on Ctrl-C and 143 on SIGTERM (the flight stops, its log and summary are written;
+a second interrupt while they are written is held until they are on disk, then the plots are skipped).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from dataclasses import replace
@@ -33,6 +36,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--flightgear", action="store_true",
                    help="stream to FlightGear (UDP, JSBSim's FLIGHTGEAR output directive; port from the file)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--log-format", choices=("parquet", "csv"), default=None,
+                   help="run-folder log format (default: the flight file's [output] log_format, parquet)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
                    help="inner-loop representation: auto (zero-dynamics check of Eq. 21 at trim: the paper's loops "
@@ -63,24 +68,44 @@ def run(args: argparse.Namespace) -> int:
         plan = plan.with_duration(args.duration)
     if args.flightgear:
         plan = replace(plan, flightgear=True)
-    from autopilot.host import flight, output
+    if args.log_format is not None:
+        plan = replace(plan, log_format=args.log_format)
+    from autopilot.host import flight, interrupts, output
     from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.output import logs
 
     resolve_config(plan.aircraft)  # unknown aircraft: one-line error with close names, before anything loads
+    out_dir = Path(args.out or output.default_out_dir(plan.name))
+    created = not out_dir.exists()
+    out_dir = logs.make_run_dir(out_dir)  # a bad --out: found before flying
     progress = None if args.quiet or plan.duration_s < 20.0 else flight.stderr_progress
     from autopilot.host import wiring
 
-    host = wiring.prepare(plan, inner_loop=args.inner_loop, report=lambda text: print(text, file=sys.stderr))
-    if plan.flightgear:
-        host.fdm.stream_flightgear(plan.flightgear_port, plan.flightgear_rate_hz)
-    result = flight.fly(host, progress=progress)
-    if progress is not None:
-        print(file=sys.stderr)
-    out = output.write_flight(result, args.out or output.default_out_dir(plan.name), not args.no_plots)
+    with interrupts.handling():
+        try:
+            host = wiring.prepare(plan, inner_loop=args.inner_loop,
+                                  report=lambda text: print(text, file=sys.stderr))
+            if plan.flightgear:
+                host.fdm.stream_flightgear(plan.flightgear_port, plan.flightgear_rate_hz)
+        except BaseException:  # nothing flown (bad input, untrimmable, Ctrl-C): leave no empty folder behind
+            if created:
+                with contextlib.suppress(OSError):
+                    out_dir.rmdir()
+            raise
+        result = flight.fly(host, progress=progress, spill=out_dir / output.STREAM_FILE, hold_after=True)
+        if progress is not None:
+            print(file=sys.stderr)
+        try:
+            out = output.write_flight(result, out_dir, not args.no_plots)
+        except interrupts.Interrupted as exc:  # held during the write: log, summary and flight file are written
+            print(f"autopilot fly: interrupted ({exc.label}); plots skipped", file=sys.stderr)
+            result.interrupted, out = True, out_dir
+            result.signal_name = result.signal_name or exc.label
+            result.extra["signum"] = exc.signum
     for key in HEADLINE:
         if key in result.summary:
             print(f"{key:22s} {_fmt(result.summary[key])}")
     print(f"{'run folder':22s} {out}")
     if result.interrupted:
-        return 130
+        return 143 if "SIGTERM" in (result.signal_name or "") else 130
     return 0 if result.completed else 1

@@ -9,7 +9,9 @@ its state. :func:`fly` runs the loop, per frame of ``dt_s``:
 2. evaluate the law (pure: snapshot, controller state and commands in; commands, signals, state derivative out);
 3. write ``fcs/*-cmd-norm`` (surface rad / the surface gain at trim; trim commands are zeroed, the law's
    outputs are total positions) and the throttle;
-4. append the log row; integrate the controller state (forward Euler); check for divergence; ``fdm.run()``
+4. append the log row (every ``log_every``-th frame: the flight file's ``[output] log_rate_hz``) to the
+   :class:`~autopilot.output.recorder.LogRecorder` (typed float64 chunks, streamed to a file when ``spill`` is
+   given); integrate the controller state (forward Euler); check for divergence; ``fdm.run()``
    (``controller_every`` times: the controller and the log may run at a fraction of the FDM rate).
 
 A law is any object with ``state_names``, ``output_names`` (starting with ``elevator_cmd_rad, aileron_cmd_rad,
@@ -22,7 +24,8 @@ properties every frame, after the surface commands (the stock-autopilot driver s
 A flight stops early (``completed = False``, the reason in ``stop_reason``) on a non-finite signal, alpha above
 the stall limit, the altitude above ground below its limit, ``|det D|`` below the law's singular tolerance (for longer than
 the law's ``config.zero_g_persist_s``, default 0: at once), or
-Ctrl-C; the log up to that moment is kept.
+Ctrl-C (or SIGTERM under :func:`autopilot.host.interrupts.handling`, as ``autopilot fly`` runs); the log up to
+that moment is kept, and so is the frame where the flight stopped (also between two logged frames).
 """
 
 from __future__ import annotations
@@ -45,12 +48,14 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
+from autopilot.host import interrupts
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
 from autopilot.host.variants import MODELS_DIR
 from autopilot.laws.paper.six_dof import HostConfig
 from autopilot.laws.interface import SurfaceLimits, TrimCommands
 from autopilot.laws.paper.outer_loop import ZeroGGuard
 from autopilot.models.derivatives import Derivatives
+from autopilot.output.recorder import DEFAULT_CHUNK_ROWS, LogRecorder, RecordedLog
 from autopilot.scenarios.flight_file import FlightPlan
 
 _AXES = ("elevator", "aileron", "rudder")
@@ -83,15 +88,25 @@ class Host:
 
 @dataclass
 class FlightResult:
-    """A flown flight: the log (with references), summary, and whether it ran to the end."""
+    """A flown flight: the log (with references), summary, and whether it ran to the end.
+
+    ``log`` is a DataFrame. A flight flown with ``fly(..., spill=PATH)`` (``autopilot fly``) streamed its log to
+    disk and kept only the columns its summary needs (:attr:`recorded`); ``log`` then reads the whole log back on
+    first use (a one-hour flight at 120 Hz: ~250 MB), so code that does not touch it never holds it.
+    """
 
     plan: FlightPlan
-    log: pd.DataFrame
+    recorded: RecordedLog
     summary: dict[str, Any]
     completed: bool
     stop_reason: str
     interrupted: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
+    signal_name: str = ""
+
+    @property
+    def log(self) -> pd.DataFrame:
+        return self.recorded.dataframe()
 
 
 # ------------------------------------------------------------------------------------------------ setup
@@ -264,31 +279,39 @@ def _euler(n: int) -> Callable[[tuple, tuple, float], tuple]:
 
 
 _MISC = ("vc_kts", "theta_rad", "elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm",
-         "rudder_cmd_norm", "throttle_pos_norm")
-"""Columns of the loop's fourth row tuple (time, q_w and the commands are filled in by :func:`_assemble_log`)."""
+         "rudder_cmd_norm", "throttle_pos_norm", "_frame")
+"""Columns of the loop's fourth row tuple (``_frame``, the controller frame index, is not logged: time, q_w and the
+commands are derived from it per chunk, :func:`_derived`)."""
+
+_DERIVED = ("time_s", "q_w_rad_s", "gamma_cmd_rad", "psi_cmd_rad")
+
+SUMMARY_COLUMNS = ("time_s", "gamma_rad", "psi_rad", "phi_rad", "beta_rad", "alpha_rad", "vt_fps", "h_ft",
+                   "gamma_cmd_rad", "psi_cmd_rad", "gamma_guidance_cmd_rad", "psi_guidance_cmd_rad", "n_rad_s",
+                   "guard_active", "saturated")
+"""The log columns :func:`summarize_flight` reads: all a streamed flight keeps in memory."""
+
+_FLAGS = ("guard_active", "saturated")
 
 
-def _assemble_log(law: Any, rows_s, rows_o, rows_x, rows_m, dt: float, gcmd, pcmd) -> pd.DataFrame:
-    n = len(rows_m)  # appended last in a step: a Ctrl-C inside a step leaves the others one row longer
-    parts = {}
-    for names, rows in ((_MISC, rows_m), (LOG_SIGNALS, rows_s), (tuple(law.output_names), rows_o),
-                        (tuple(f"ctl_{c}" for c in law.state_names), rows_x)):
-        arr = np.array(rows[:n], dtype=float).reshape(n, len(names))
-        for i, c in enumerate(names):
-            parts[c] = arr[:, i]
-    # the same operations as `k * dt` and `q - alpha_dot` per step in the loop, so the same floats
-    parts["time_s"] = np.arange(n) * dt
-    parts["q_w_rad_s"] = parts["q_rad_s"] - parts["alpha_dot_rad_s"]
-    parts["gamma_cmd_rad"] = np.array(gcmd[:n], dtype=float)
-    parts["psi_cmd_rad"] = np.array(pcmd[:n], dtype=float)
-    return pd.DataFrame({c: parts[c] for c in log_columns(law)})
+def _derived(dt: float, gcmd: np.ndarray, pcmd: np.ndarray) -> Callable[[dict, int], dict]:
+    """Per chunk: ``time_s = k * dt``, ``q_w = q - alpha_dot`` and the commands at frame ``k`` (the same operations
+    as ``k * dt`` and ``q - alpha_dot`` per step in the loop, so the same floats)."""
+    def derive(cols: dict, _row0: int) -> dict:
+        k = cols["_frame"].astype(np.int64)
+        return {"time_s": k * dt, "q_w_rad_s": cols["q_rad_s"] - cols["alpha_dot_rad_s"],
+                "gamma_cmd_rad": gcmd[k], "psi_cmd_rad": pcmd[k]}
+    return derive
 
 
 def fly(host: Host, progress: Callable[[float, float], None] | None = None,
-        progress_every_s: float = 2.0) -> FlightResult:
+        progress_every_s: float = 2.0, *, spill: str | Path | None = None, hold_after: bool = False,
+        chunk_rows: int = DEFAULT_CHUNK_ROWS) -> FlightResult:
     """Fly ``host.plan`` from the trim of :func:`prepare`; returns the log, summary and stop reason.
 
-    ``progress(t_s, duration_s)`` is called at most every ``progress_every_s`` of wall time.
+    ``progress(t_s, duration_s)`` is called at the first frame, then at most every ``progress_every_s`` of wall
+    time. ``spill``: stream the log to this file (raw float64 rows, see :mod:`autopilot.output.recorder`) and keep
+    only :data:`SUMMARY_COLUMNS` in memory. ``hold_after``: once the loop has ended, hold SIGINT/SIGTERM until
+    :func:`autopilot.host.interrupts.release` (``autopilot fly``, after writing the log and summary).
     """
     plan, fdm, law = host.plan, host.fdm, host.law
     every = plan.controller_every
@@ -296,8 +319,10 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     steps = int(round(plan.duration_s / dt))
     t_grid = np.arange(steps + 1) * dt
     gprof, pprof = plan.gamma_profile_rad(), plan.psi_profile_rad()
-    gcmd = np.interp(t_grid, gprof.times_s, gprof.values).tolist()
-    pcmd = np.interp(t_grid, pprof.times_s, pprof.values).tolist()
+    gcmd_arr = np.interp(t_grid, gprof.times_s, gprof.values)
+    pcmd_arr = np.interp(t_grid, pprof.times_s, pprof.values)
+    gcmd, pcmd = gcmd_arr.tolist(), pcmd_arr.tolist()
+    log_every = plan.log_every
     rd = {k: fdm.node(p).get_double_value for k, p in SIGNAL_PATHS.items()}
     (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
      r_thr) = (rd[k] for k in SIGNAL_PATHS)
@@ -329,11 +354,18 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     psi_raw_prev = r_psi()
     psi = plan.heading_deg * RAD_PER_DEG
     psi += (psi_raw_prev - psi + pi) % two_pi - pi
-    rows_s: list[tuple] = []      # snapshot, outputs, controller state, the rest: four appends per step are
-    rows_o: list[tuple] = []      # cheaper than one concatenated row (0.33 us against 0.87 us)
-    rows_x: list[tuple] = []
-    rows_m: list[tuple] = []
-    app_s, app_o, app_x, app_m = rows_s.append, rows_o.append, rows_x.append, rows_m.append
+    # snapshot, outputs, controller state, the rest: four appends per step are cheaper than one concatenated row
+    # (0.33 us against 0.87 us); the recorder moves them into float64 chunks every chunk_rows rows
+    columns = log_columns(law)
+    rec = LogRecorder((LOG_SIGNALS, tuple(outn), tuple(f"ctl_{n}" for n in law.state_names), _MISC),
+                      derived=_DERIVED, derive=_derived(dt, gcmd_arr, pcmd_arr), order=columns,
+                      max_rows=steps // log_every + 2, chunk_rows=chunk_rows, spill=spill,
+                      keep=[c for c in SUMMARY_COLUMNS if c in columns])
+    app_s, app_o, app_x, app_m = rec.appends
+    flush, chunk, n_buf = rec.flush, rec.chunk_rows, 0
+    critical = interrupts.critical
+    next_log = 0                 # the next frame logged
+    logged = False               # whether frame k is logged
     reason, completed, interrupted = "completed", True, False
     # the loop makes no reference cycles, but its ~4 new tuples per step set off the cyclic GC every ~175 steps
     # (and its older generations walk every logged row): off for the loop (~0.6 us per step), restored after
@@ -342,7 +374,8 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     gc.disable()
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
-    next_progress = wall0 + progress_every_s
+    next_progress = wall0        # a first progress call at t = 0: the flight has started
+    signal_name = ""
     k = 0
     try:
         for k in range(steps + 1):
@@ -370,10 +403,20 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             if prop_w:
                 for i_o, w in prop_w:
                     w(out[i_o])
-            app_s(snap)
-            app_o(out)
-            app_x(x)
-            app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr()))
+            if k == next_log:
+                app_s(snap)
+                app_o(out)
+                app_x(x)
+                app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k))
+                next_log += log_every
+                n_buf += 1
+                logged = True
+                if n_buf == chunk:
+                    with critical():
+                        flush()
+                    n_buf = 0
+            else:
+                logged = False
             if not alpha < alpha_max:
                 reason = ("non-finite state" if alpha != alpha else
                           f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
@@ -406,32 +449,50 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                     next_progress = now + progress_every_s
         else:
             pass
-    except KeyboardInterrupt:
-        reason, interrupted = f"interrupted (Ctrl-C) at t = {k * dt:.3f} s", True
+        if not logged and k > 0:  # the frame the flight stopped at, between two logged frames
+            with critical():
+                app_s(snap)
+                app_o(out)
+                app_x(x)
+                app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k))
+    except KeyboardInterrupt as exc:
+        signal_name = getattr(exc, "label", "Ctrl-C")
+        reason, interrupted = f"interrupted ({signal_name}) at t = {k * dt:.3f} s", True
     except FlightStopped as exc:  # a law that refuses to go on (e.g. its own zero-g check): a stop, log kept
         reason = exc.reason
     finally:
         if gc_was_enabled:
             gc.enable()
+        if hold_after:
+            interrupts.hold()
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
     if reason != "completed":
         completed = False
         if not interrupted:
             reason = f"{reason} at t = {k * dt:.3f} s"
-    log = _assemble_log(law, rows_s, rows_o, rows_x, rows_m, dt, gcmd, pcmd)
-    for col in ("guard_active", "saturated"):
+    try:
+        recorded = rec.finish()
+    except BaseException:
+        rec.close()
+        raise
+    log = recorded.frame
+    for col in _FLAGS:
         if col in log.columns:
             log[col] = log[col].astype(int)
+    frames = len(log) if log_every == 1 else (k + 1 if len(log) else 0)
     summary = summarize_flight(log, host, completed, reason)
-    summary["steps"] = len(log)
+    summary["steps"] = frames
+    summary["log_rows"] = len(log)
+    summary["log_every"] = log_every
     summary["wall_s"] = wall
-    summary["wall_us_per_step"] = 1e6 * wall / max(1, len(log))
-    summary["cpu_us_per_step"] = 1e6 * cpu / max(1, len(log))
-    summary["fdm_steps"] = max(0, len(log) - 1) * every + 1 if len(log) else 0
+    summary["wall_us_per_step"] = 1e6 * wall / max(1, frames)
+    summary["cpu_us_per_step"] = 1e6 * cpu / max(1, frames)
+    summary["fdm_steps"] = max(0, frames - 1) * every + 1 if frames else 0
     summary["cpu_us_per_fdm_step"] = 1e6 * cpu / max(1, summary["fdm_steps"])
     summary["controller_dt_s"] = dt
-    return FlightResult(plan, log, summary, completed, reason, interrupted)
+    return FlightResult(plan, recorded, summary, completed, reason, interrupted,
+                        signal_name=signal_name if interrupted else "")
 
 
 def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str) -> dict[str, Any]:

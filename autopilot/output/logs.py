@@ -1,13 +1,18 @@
-"""Run-folder files: ``log.csv`` (``time_s`` plus unit-suffixed columns), ``summary.json``, ``config.json``.
+"""Run-folder files: the log (``log.parquet``, or ``log.csv`` on request: ``time_s`` plus unit-suffixed columns),
+``summary.json``, ``config.json``; every file written under a temporary name and renamed when complete.
 
 :func:`with_degrees` adds a ``*_deg`` (or ``*_deg_s``) column for every ``*_rad`` (``*_rad_s``) column so that the
-plots only read columns; the csv keeps both.
+plots only read columns; the log file keeps both. Read a log with ``pd.read_parquet(run / "log.parquet")`` (or
+:func:`read_log`, which also reads the CSV form).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +22,9 @@ import pandas as pd
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
 
-LOG_FILE = "log.csv"
+LOG_FILES = {"parquet": "log.parquet", "csv": "log.csv"}
+"""The run-folder log by format (``[output] log_format``; Parquet by default, see the README for the measurement)."""
+LOG_FILE = LOG_FILES["parquet"]
 SUMMARY_FILE = "summary.json"
 CONFIG_FILE = "config.json"
 
@@ -57,24 +64,118 @@ def make_run_dir(path: str | Path) -> Path:
     return out
 
 
-def write_log(log: pd.DataFrame, folder: str | Path) -> Path:
-    """Write ``log.csv`` (degree columns added) into ``folder``."""
-    if "time_s" not in log.columns:
-        raise UserInputError("a log needs a time_s column")
-    path = Path(folder) / LOG_FILE
-    with_degrees(log).to_csv(path, index=False, float_format="%.10g")
+def _tmp_name(path: Path) -> Path:
+    """A temporary name beside ``path`` (same folder, so the final rename is atomic)."""
+    return path.with_name(f".{path.name}.{os.getpid()}.partial")
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Write to a temporary name beside ``path``; rename it to ``path`` when the block ends without an exception
+    (an interrupted write leaves the earlier file, or none, never a truncated one)."""
+    path = Path(path)
+    tmp = _tmp_name(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _with_degrees_inplace(df: pd.DataFrame) -> pd.DataFrame:
+    for col in list(df.columns):
+        for suffix, new in (("_rad", "_deg"), ("_rad_s", "_deg_s")):
+            if col.endswith(suffix):
+                df[col[: -len(suffix)] + new] = df[col].to_numpy() * DEG_PER_RAD
+    return df
+
+
+def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: str = "parquet",
+                     degrees: bool = True) -> Path:
+    """Write a log given chunk by chunk (same columns in each) into ``folder`` as ``LOG_FILES[fmt]``, atomically.
+
+    Parquet: one row group per chunk, float64 columns as flown, int flags as int64 (pyarrow, snappy). CSV: a
+    header, then every chunk (``%.10g``, the layout of earlier versions). ``degrees`` adds a ``*_deg`` column
+    beside every ``*_rad`` one (as :func:`with_degrees`). Only one chunk is in memory at a time.
+    """
+    if fmt not in LOG_FILES:
+        raise UserInputError(f"log format {fmt!r}; allowed: {', '.join(LOG_FILES)}")
+    path = Path(folder) / LOG_FILES[fmt]
+    with atomic_path(path) as tmp:
+        if fmt == "parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            writer = None
+            try:
+                for df in chunks:
+                    if "time_s" not in df.columns:
+                        raise UserInputError("a log needs a time_s column")
+                    if degrees:
+                        df = _with_degrees_inplace(df.copy(deep=False))
+                    table = pa.Table.from_pandas(df, preserve_index=False)
+                    if writer is None:
+                        writer = pq.ParquetWriter(tmp, table.schema, compression="snappy")
+                    writer.write_table(table)
+            finally:
+                if writer is not None:
+                    writer.close()
+            if writer is None:
+                raise UserInputError("a log needs a time_s column")
+        else:
+            with open(tmp, "w", newline="") as fh:
+                first = True
+                for df in chunks:
+                    if "time_s" not in df.columns:
+                        raise UserInputError("a log needs a time_s column")
+                    if degrees:
+                        df = _with_degrees_inplace(df.copy(deep=False))
+                    df.to_csv(fh, index=False, header=first, float_format="%.10g")
+                    first = False
     return path
 
 
-def read_log(folder_or_file: str | Path) -> pd.DataFrame:
+def write_log(log: pd.DataFrame, folder: str | Path, fmt: str = "parquet") -> Path:
+    """Write ``log`` (degree columns added) into ``folder`` as ``LOG_FILES[fmt]`` (atomically)."""
+    if "time_s" not in log.columns:
+        raise UserInputError("a log needs a time_s column")
+    return write_log_chunks([log], folder, fmt)
+
+
+def find_log(folder_or_file: str | Path) -> Path:
+    """The log file of a run folder (``log.parquet``, else ``log.csv``), or the file itself."""
     p = Path(folder_or_file)
-    p = p / LOG_FILE if p.is_dir() else p
+    if p.is_dir():
+        for name in LOG_FILES.values():
+            if (p / name).is_file():
+                return p / name
+        raise UserInputError(f"run folder {str(p)!r} has no {' or '.join(LOG_FILES.values())}")
     if not p.is_file():
         raise UserInputError(f"log file {str(p)!r} does not exist")
-    return pd.read_csv(p)
+    return p
+
+
+def read_log(folder_or_file: str | Path, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """A run's log as a DataFrame: ``pd.read_parquet(run / "log.parquet")`` (or ``pd.read_csv(run / "log.csv")``),
+    optionally only ``columns``."""
+    p = find_log(folder_or_file)
+    if p.suffix == ".parquet":
+        return pd.read_parquet(p, columns=list(columns) if columns is not None else None)
+    return pd.read_csv(p, usecols=list(columns) if columns is not None else None)
 
 
 def write_json(data: dict, folder: str | Path, name: str) -> Path:
+    """``folder/name`` as JSON, atomically."""
     path = Path(folder) / name
-    path.write_text(json.dumps(_jsonable(data), indent=2, sort_keys=False) + "\n")
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(_jsonable(data), indent=2, sort_keys=False) + "\n")
     return path
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """``path`` with ``text``, atomically."""
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(text)
+    return Path(path)

@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from autopilot.output.logs import atomic_path  # noqa: E402
+
 PANELS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("gamma", ("gamma_deg", "gamma_cmd_deg", "gamma_ref_deg"), "deg"),
     ("psi", ("psi_deg", "psi_cmd_deg", "psi_ref_deg"), "deg"),
@@ -50,8 +52,11 @@ def _save(fig, path: str | Path, title: str) -> Path:
     fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:  # an interrupted save leaves no truncated PNG
+            fig.savefig(tmp, dpi=90, format="png")
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -52,6 +52,8 @@ A flight file (``runs/*.toml``)::
     flightgear = false            # stream to FlightGear through JSBSim's own output directive
     flightgear_port = 5550
     flightgear_rate_hz = 30
+    log_rate_hz = 120             # log every k-th controller frame (default: every frame; must divide its rate)
+    log_format = "parquet"        # run-folder log: "parquet" (log.parquet) or "csv" (log.csv)
 
 Each ``[[command]]`` sets one channel (``psi_deg`` or ``gamma_deg``; both in one entry ramp both at the same rate).
 A new command starts from the channel's commanded value at ``t_s``, so overlapping ramps chain. Every key is
@@ -97,7 +99,9 @@ _AUTOPILOT = {"rudder": str, "integral": bool, "rates": str, "alpha_dot": str, "
               "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
               "psi_integral_pole_rad_s": (int, float)}
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
-_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float)}
+_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float),
+           "log_rate_hz": (int, float), "log_format": str}
+LOG_FORMATS = ("parquet", "csv")
 _REQUIRED_TOP = ("aircraft", "duration_s", "initial")
 _REQUIRED_INITIAL = ("altitude_ft", "speed_kcas")
 
@@ -136,6 +140,15 @@ class FlightPlan:
     flightgear_rate_hz: float = 30.0
     guidance: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    log_rate_hz: float | None = None
+    log_format: str = "parquet"
+
+    @property
+    def log_every(self) -> int:
+        """Controller frames per logged row (``[output] log_rate_hz``; 1 without it)."""
+        if self.log_rate_hz is None:
+            return 1
+        return max(1, int(round(1.0 / (self.dt_s * self.controller_every * self.log_rate_hz))))
 
     # ------------------------------------------------------------ profiles
     def gamma_profile_rad(self) -> Ramp:
@@ -172,7 +185,9 @@ class FlightPlan:
             d["guidance"] = dict(self.guidance)
         d["stop"] = {"alpha_max_deg": self.alpha_max_deg, "min_altitude_agl_ft": self.min_altitude_agl_ft}
         d["output"] = {"flightgear": self.flightgear, "flightgear_port": self.flightgear_port,
-                       "flightgear_rate_hz": self.flightgear_rate_hz}
+                       "flightgear_rate_hz": self.flightgear_rate_hz, "log_format": self.log_format}
+        if self.log_rate_hz is not None:
+            d["output"]["log_rate_hz"] = self.log_rate_hz
         return d
 
     def dumps(self) -> str:
@@ -312,6 +327,10 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     port = out.get("flightgear_port", 5550)
     if not 1 <= port <= 65535:
         raise UserInputError(f"{where} [output]: flightgear_port = {port}; allowed: 1..65535")
+    log_rate = _log_rate(where, out.get("log_rate_hz"), 1.0 / (dt * every))
+    log_format = out.get("log_format", "parquet")
+    if log_format not in LOG_FORMATS:
+        raise UserInputError(f"{where} [output]: log_format = {log_format!r}; allowed: {', '.join(LOG_FORMATS)}")
     return FlightPlan(
         name=data.get("name", name), aircraft=aircraft, duration_s=duration, altitude_ft=alt, speed_kcas=kcas,
         heading_deg=heading, gamma_deg=gamma0, commands=tuple(cmds), description=data.get("description", ""),
@@ -321,7 +340,20 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
                                    0.0, 50000.0),
         flightgear=out.get("flightgear", False), flightgear_port=port,
         flightgear_rate_hz=_range(where, "output.flightgear_rate_hz", out.get("flightgear_rate_hz", 30.0), 1.0, 120.0),
-        guidance=guid, source=source)
+        guidance=guid, source=source, log_rate_hz=log_rate, log_format=log_format)
+
+
+def _log_rate(where: str, value: Any, controller_hz: float) -> float | None:
+    """``[output] log_rate_hz``: the controller rate divided by a whole number of frames (None: every frame)."""
+    if value is None:
+        return None
+    v = float(value)
+    k = controller_hz / v if math.isfinite(v) and v > 0.0 else math.nan
+    if not (math.isfinite(k) and k >= 1.0 - 1e-9 and abs(k - round(k)) <= 1e-6 * k):
+        raise UserInputError(f"{where} [output]: log_rate_hz = {value!r}; allowed: the controller rate "
+                             f"{controller_hz:g} Hz divided by a whole number (e.g. {controller_hz:g}, "
+                             f"{controller_hz / 2:g}, {controller_hz / 4:g}, {controller_hz / 12:g} Hz)")
+    return v
 
 
 def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
