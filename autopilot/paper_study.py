@@ -1,7 +1,7 @@
 """The paper's own study (issue 4): its ideal aircraft, two-loop law and Fig. 2-3 runs on the 5-DOF real aircraft.
 
 :func:`run_figure` flies one figure and returns its log (with the Eq. 31 reference responses), its summary metrics
-and the configuration; :func:`write_run` writes the run folder (``log.csv``, ``summary.json``, ``config.json``, PNG
+and the configuration; :func:`write_run` writes the run folder (``log.parquet``, ``summary.json``, ``config.json``, PNG
 plots). The law is designed on the *nominal* derivatives (ideal constants of A6/A7); the real aircraft flies with
 every stability and control derivative offset (:class:`Offsets`).
 
@@ -218,7 +218,7 @@ FIGURE_TITLES = {
 
 def write_run(run: FigureRun, out_dir: str | Path, derivatives_source: str,
               design: dict[str, Any] | None = None) -> Path:
-    """Write ``log.csv``, ``summary.json``, ``config.json`` and the plots of ``run`` into ``out_dir``."""
+    """Write ``log.parquet``, ``summary.json``, ``config.json`` and the plots of ``run`` into ``out_dir``."""
     out = logs.make_run_dir(out_dir)
     logs.write_log(run.log, out)
     summary = dict(run.summary)

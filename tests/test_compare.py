@@ -40,7 +40,7 @@ def test_compare_c172x_turn90_bare(bare_rows):
     assert a["altitude_dev_ft"] <= 3.0                                  # the altitude target
     assert all(0.0 <= r["altitude_dev_ft"] < 200.0 for r in rows.values())
     assert c["max_abs_bank_deg"] == pytest.approx(30.0, abs=1.0)  # the stock heading error clip: 30 deg of bank
-    for f in ("compare.png", "compare.csv", "log_stock.csv", "flight.toml"):
+    for f in ("compare.png", "compare.csv", "log_stock.parquet", "flight.toml"):
         assert (out / f).stat().st_size > 100
 
 
@@ -87,7 +87,7 @@ def test_overlay_plots_log_columns_only(tmp_path, bare_rows):
     from autopilot.compare.plots import PANELS, plot_overlay
 
     out, _rows = bare_rows
-    log = pd.read_csv(out / "log_decoupling.csv")
+    log = pd.read_parquet(out / "log_decoupling.parquet")
     assert np.allclose(log.h_dev_ft, log.h_ft - log.h_ref_ft, rtol=0, atol=1e-9)
     cols = ["time_s", "psi_cmd_rad"] + [c for c, _, _ in PANELS]
     path = plot_overlay({"a": log[cols]}, tmp_path / "o.png", "t")

@@ -125,7 +125,7 @@ def test_ctrl_c_writes_the_log(tmp_path):
     from autopilot.host.output import write_flight
     out = write_flight(res, tmp_path / "run", plots_on=False)
     assert json.loads((out / "summary.json").read_text())["completed"] is False
-    assert len(pd.read_csv(out / "log.csv")) == len(res.log)
+    assert len(pd.read_parquet(out / "log.parquet")) == len(res.log)
 
 
 def test_cli_run_folder(tmp_path, capsys):
@@ -134,11 +134,12 @@ def test_cli_run_folder(tmp_path, capsys):
     out = capsys.readouterr().out
     assert rc == 0 and "gamma_dev_deg" in out
     folder = tmp_path / "r"
-    for f in ("log.csv", "summary.json", "flight.toml", "fig3-layout.png", "deviation.png", "flight.png"):
+    for f in ("log.parquet", "summary.json", "flight.toml", "fig3-layout.png", "deviation.png", "flight.png"):
         assert (folder / f).is_file(), f
     assert load_flight(folder / "flight.toml").duration_s == 6.0
-    log = pd.read_csv(folder / "log.csv")
+    log = pd.read_parquet(folder / "log.parquet")
     assert log.columns[0] == "time_s" and "gamma_deg" in log.columns
+    assert not any(p.name.startswith(".") for p in folder.iterdir())  # no stream or partial file left
 
 
 def _reference_log() -> pd.DataFrame:

@@ -22,11 +22,11 @@ def test_fig3c_run_folder(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert KEYS <= set(summary) and set(summary["superposition_dev_deg"]) == {"gamma", "psi"}
     assert summary["completed"] is True and summary["design"]["a4_max_real_eigenvalue_1_s"] > 5.0
-    log = pd.read_csv(out / "log.csv")
+    log = pd.read_parquet(out / "log.parquet")
     assert {"time_s", "gamma_rad", "gamma_deg", "psi_ref_rad", "beta_rad", "elevator_rad", "q_deg_s"} <= set(log)
     assert all(c == "time_s" or c == "guard_active" or "_" in c for c in log.columns)
     assert log.time_s.iloc[-1] == pytest.approx(14.0)
-    assert (out / "fig3c.png").stat().st_size > 10_000 and (out / "part-3a" / "log.csv").is_file()
+    assert (out / "fig3c.png").stat().st_size > 10_000 and (out / "part-3a" / "log.parquet").is_file()
     config = json.loads((out / "config.json").read_text())
     assert config["figure"] == "3c" and config["offsets"] == {"fraction": 0.1, "sign": "plus", "seed": 0}
     assert "superposition_dev_deg" in capsys.readouterr().out

@@ -6,7 +6,7 @@ Example::
     autopilot compare runs/compare/c172x_turn90.toml --out runs/out/compare-c172x
 
 Writes ``compare.json`` (a list of rows, each with ``autopilot`` and the summary metrics), ``compare.csv``,
-``compare.png``, one ``log_<autopilot>.csv`` per row and the resolved ``flight.toml``. Exit 0 when every row
+``compare.png``, one ``log_<autopilot>.parquet`` per row and the resolved ``flight.toml``. Exit 0 when every row
 completed its flight, 1 otherwise, 2 on bad input.
 """
 

@@ -1,6 +1,6 @@
 """``autopilot paper``: the paper's own study on its 5-DOF real aircraft (Figs. 2, 3a, 3b, 3c).
 
-Writes a run folder: ``log.csv`` (units in column names), ``summary.json``, ``config.json`` and PNG plots laid out
+Writes a run folder: ``log.parquet`` (units in column names; ``pd.read_parquet``), ``summary.json``, ``config.json`` and PNG plots laid out
 like the paper's figures. Prints the summary's headline figures.
 """
 

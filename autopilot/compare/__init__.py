@@ -27,6 +27,7 @@ from typing import Any
 import pandas as pd
 
 from autopilot.errors import UserInputError
+from autopilot.output import logs
 
 AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
 TABLE_KEYS: tuple[str, ...] = (
@@ -135,8 +136,8 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
     paths = {"json": out / "compare.json", "csv": out / "compare.csv", "plot": out / "compare.png"}
     paths["json"].write_text(json.dumps(result.rows, indent=1, default=float))
     pd.DataFrame(result.rows).to_csv(paths["csv"], index=False)
-    for kind, log in result.logs.items():
-        log.to_csv(out / f"log_{kind}.csv", index=False)
+    for kind, log in result.logs.items():  # read with pd.read_parquet(out / f"log_{kind}.parquet")
+        logs.write_log(log, out, degrees=False, stem=f"log_{kind}")
     (out / "flight.toml").write_text(plan.dumps())
     if result.skipped:
         (out / "skipped.json").write_text(json.dumps(result.skipped, indent=1))

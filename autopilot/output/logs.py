@@ -93,8 +93,9 @@ def _with_degrees_inplace(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: str = "parquet",
-                     degrees: bool = True) -> Path:
-    """Write a log given chunk by chunk (same columns in each) into ``folder`` as ``LOG_FILES[fmt]``, atomically.
+                     degrees: bool = True, stem: str = "log") -> Path:
+    """Write a log given chunk by chunk (same columns in each) into ``folder`` as ``<stem>.<fmt>`` (default
+    ``LOG_FILES[fmt]``), atomically.
 
     Parquet: one row group per chunk, float64 columns as flown, int flags as int64 (pyarrow, snappy). CSV: a
     header, then every chunk (``%.10g``, the layout of earlier versions). ``degrees`` adds a ``*_deg`` column
@@ -102,7 +103,7 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
     """
     if fmt not in LOG_FILES:
         raise UserInputError(f"log format {fmt!r}; allowed: {', '.join(LOG_FILES)}")
-    path = Path(folder) / LOG_FILES[fmt]
+    path = Path(folder) / f"{stem}.{fmt}"
     with atomic_path(path) as tmp:
         if fmt == "parquet":
             import pyarrow as pa
@@ -137,11 +138,13 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
     return path
 
 
-def write_log(log: pd.DataFrame, folder: str | Path, fmt: str = "parquet") -> Path:
-    """Write ``log`` (degree columns added) into ``folder`` as ``LOG_FILES[fmt]`` (atomically)."""
+def write_log(log: pd.DataFrame, folder: str | Path, fmt: str = "parquet", degrees: bool = True,
+              stem: str = "log") -> Path:
+    """Write ``log`` (degree columns added unless ``degrees`` is false) into ``folder`` as ``<stem>.<fmt>``
+    (default ``LOG_FILES[fmt]``), atomically."""
     if "time_s" not in log.columns:
         raise UserInputError("a log needs a time_s column")
-    return write_log_chunks([log], folder, fmt)
+    return write_log_chunks([log], folder, fmt, degrees, stem)
 
 
 def find_log(folder_or_file: str | Path) -> Path:
