@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import signal
+from scipy import linalg, signal
 
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
@@ -47,9 +47,49 @@ def reference_response(time_s: Sequence[float], command: Sequence[float], coeffi
         raise UserInputError(f"reference coefficients {coefficients!r} need a nonzero last entry (DC gain)")
     if len(t) < 2:
         return np.full(len(t), y0)
-    sys = signal.lti([k[-1]], [1.0] + k)
-    _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
+    y = _modal_foh(t, u, k)
+    if y is None:  # uneven samples or repeated poles: scipy's lsim (the same discretization, a Python loop)
+        sys = signal.lti([k[-1]], [1.0] + k)
+        _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
     return np.asarray(y) + y0
+
+
+def _modal_foh(t: np.ndarray, u: np.ndarray, k: list[float]) -> np.ndarray | None:
+    """``lsim(..., interp=True)`` of ``k0 / (s^n + k_{n-1} s^{n-1} + ... + k0)`` from rest, computed mode by mode.
+
+    The same first-order-hold discretization as scipy's ``lsim`` (``expm`` of the augmented matrix, so the same
+    ``Ad``, ``Bd0``, ``Bd1``), but the recurrence ``x[i] = Ad x[i-1] + Bd0 u[i-1] + Bd1 u[i]`` runs in the modal
+    coordinates of ``Ad``, one complex first-order ``lfilter`` per pole, instead of a Python loop over samples
+    (a one-hour flight at 120 Hz: 0.3 s against 5 s; agrees with ``lsim`` to ~1e-13, checked in the tests).
+    None where it does not apply: unevenly spaced samples, or poles too close for a well-conditioned eigenbasis.
+    """
+    if len(t) < 3:
+        return None
+    dt = t[1] - t[0]
+    if not (dt > 0.0 and np.allclose(np.diff(t), dt)):
+        return None
+    ss = signal.lti([k[-1]], [1.0] + k).to_ss()
+    a_c, b_c, c_c, d_c = ss.A, ss.B, ss.C, ss.D
+    n = a_c.shape[0]
+    m = np.zeros((n + 2, n + 2))
+    m[:n, :n] = a_c * dt
+    m[:n, n:n + 1] = b_c * dt
+    m[n, n + 1] = 1.0
+    e = linalg.expm(m.T)  # lsim's row-vector form: x[i] = x[i-1] @ Ad + u[i-1] Bd0 + u[i] Bd1
+    ad = e[:n, :n]
+    bd1 = e[n + 1, :n]
+    bd0 = e[n, :n] - bd1
+    lam, v = np.linalg.eig(ad.T)
+    if np.linalg.cond(v) > 1e6:
+        return None
+    vi = np.linalg.inv(v)
+    c0, c1, cv = vi @ bd0, vi @ bd1, c_c[0] @ v
+    y = u * d_c[0, 0]
+    q = np.zeros(len(u), dtype=complex)
+    for j in range(n):
+        q[1:] = u[:-1] * c0[j] + u[1:] * c1[j]
+        y = y + (cv[j] * signal.lfilter([1.0], [1.0, -lam[j]], q)).real
+    return y
 
 
 def max_abs_deg(values) -> float:

@@ -6,12 +6,20 @@ User errors (:class:`autopilot.errors.UserInputError`, bad flags) print one line
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import sys
-from collections.abc import Sequence
+import os
 
-from autopilot.errors import UserInputError
+# Every matrix the commands factor or multiply is tiny (<= 14 states): a multi-threaded BLAS only adds thread
+# wake-ups, and on a loaded machine those dominate (a 5x5 expm measured 25 ms against 0.03 ms single-threaded).
+# Before numpy loads; a user's own setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+
+from autopilot.errors import UserInputError  # noqa: E402
 
 COMMANDS: tuple[str, ...] = (
     "analyze",

@@ -84,12 +84,20 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
-def _with_degrees_inplace(df: pd.DataFrame) -> pd.DataFrame:
-    for col in list(df.columns):
+def _degree_columns(columns: Iterable[str]) -> list[tuple[str, str]]:
+    """(radian column, degree column) pairs, as :func:`with_degrees` names them."""
+    out = []
+    for col in columns:
         for suffix, new in (("_rad", "_deg"), ("_rad_s", "_deg_s")):
             if col.endswith(suffix):
-                df[col[: -len(suffix)] + new] = df[col].to_numpy() * DEG_PER_RAD
-    return df
+                out.append((col, col[: -len(suffix)] + new))
+    return out
+
+
+PARQUET_OPTIONS = {"compression": "lz4", "use_dictionary": False}
+"""Parquet writer settings, chosen by measurement (``benchmarks/bench_log.py``, f16 turn90, 6001 rows x 101
+columns): float columns byte-stream-split then lz4, no dictionary (flight data has no repeated values): 1/4 of
+the default's write time, 60 % of its size."""
 
 
 def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: str = "parquet",
@@ -97,9 +105,9 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
     """Write a log given chunk by chunk (same columns in each) into ``folder`` as ``<stem>.<fmt>`` (default
     ``LOG_FILES[fmt]``), atomically.
 
-    Parquet: one row group per chunk, float64 columns as flown, int flags as int64 (pyarrow, snappy). CSV: a
-    header, then every chunk (``%.10g``, the layout of earlier versions). ``degrees`` adds a ``*_deg`` column
-    beside every ``*_rad`` one (as :func:`with_degrees`). Only one chunk is in memory at a time.
+    Parquet: one row group per chunk, float64 columns as flown, int flags as int64 (:data:`PARQUET_OPTIONS`).
+    CSV: a header, then every chunk (``%.10g``, the layout of earlier versions). ``degrees`` adds a ``*_deg``
+    column beside every ``*_rad`` one (as :func:`with_degrees`). Only one chunk is in memory at a time.
     """
     if fmt not in LOG_FILES:
         raise UserInputError(f"log format {fmt!r}; allowed: {', '.join(LOG_FILES)}")
@@ -114,11 +122,15 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
                 for df in chunks:
                     if "time_s" not in df.columns:
                         raise UserInputError("a log needs a time_s column")
+                    cols = {c: df[c].to_numpy() for c in df.columns}
                     if degrees:
-                        df = _with_degrees_inplace(df.copy(deep=False))
-                    table = pa.Table.from_pandas(df, preserve_index=False)
+                        for rad, deg in _degree_columns(df.columns):
+                            cols[deg] = cols[rad] * DEG_PER_RAD
+                    table = pa.table({c: pa.array(v) for c, v in cols.items()})
                     if writer is None:
-                        writer = pq.ParquetWriter(tmp, table.schema, compression="snappy")
+                        floats = [c for c, v in cols.items() if v.dtype.kind == "f"]
+                        writer = pq.ParquetWriter(tmp, table.schema, use_byte_stream_split=floats,
+                                                  **PARQUET_OPTIONS)
                     writer.write_table(table)
             finally:
                 if writer is not None:
@@ -132,7 +144,8 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
                     if "time_s" not in df.columns:
                         raise UserInputError("a log needs a time_s column")
                     if degrees:
-                        df = _with_degrees_inplace(df.copy(deep=False))
+                        df = df.assign(**{deg: df[rad].to_numpy() * DEG_PER_RAD
+                                          for rad, deg in _degree_columns(df.columns)})
                     df.to_csv(fh, index=False, header=first, float_format="%.10g")
                     first = False
     return path

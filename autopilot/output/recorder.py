@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterator, Sequence
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +101,8 @@ class LogRecorder:
         block = self._chunk[:n] if self._chunk is not None else np.empty((n, self._width))
         cols: dict[str, np.ndarray] = {}
         for names, idx, lst in zip(self.groups, self._slices, self.lists):
-            arr = np.array(lst[:n], dtype=np.float64).reshape(n, len(names))
+            w = len(names)
+            arr = np.fromiter(chain.from_iterable(lst[:n]), np.float64, n * w).reshape(n, w)
             block[:, idx] = arr          # (a fancy-index store: one pass over the chunk per group)
             lst.clear()
         if self.derived:

@@ -1,0 +1,157 @@
+"""The flight log's cost: loop and end-to-end time over bare JSBSim, the log formats, and a long flight's memory.
+
+Three measurements, each against bare ``fdm.run()`` in the same process (CPU time, ``time.process_time``):
+
+1. ``ratios``: per aircraft at 120 Hz, a level flight at its reference condition, interleaved ``--repeats`` times
+   (minimum kept): bare ``run()`` per step; the loop (:func:`autopilot.host.flight.fly`: law, commands, log rows
+   into the recorder, divergence checks); end to end (what ``autopilot fly`` does after the trim: the loop with the
+   log streamed to the run folder, the summary with its Eq. 31 references, ``log.parquet``, ``summary.json`` and
+   ``flight.toml`` written; no plots). The loop's share spent in ``law.step`` is timed on the flown rows.
+   Targets (issue 11): loop <= 1.5, end to end <= 3.
+2. ``formats``: the f16's turn90 flown for 50 s and 600 s, its log written as Parquet (the default) and as CSV
+   (``%.10g``, the layout before Parquet), with and without the degree columns: write time, size, read time.
+3. ``memory``: ``autopilot fly`` of a one-hour flight (``--duration 3600``, the flight file's maximum) in a child
+   process: its peak RSS (target < 500 MB), wall time, loop time per step.
+
+    python benchmarks/bench_log.py [--aircraft f16 c172p 737] [--steps 6000] [--repeats 5] [--skip formats memory]
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (autopilot.cli)
+
+from autopilot.host import flight, output, wiring  # noqa: E402
+from autopilot.host.jsbsim_adapter import FDM  # noqa: E402
+from autopilot.host.variants import load_config  # noqa: E402
+from autopilot.output import logs  # noqa: E402
+from autopilot.scenarios.flight_file import load_scenario, parse_flight  # noqa: E402
+
+LOOP_TARGET, E2E_TARGET, MEMORY_TARGET_MB = 1.5, 3.0, 500.0
+
+
+def _law_step_us(res, host) -> float:
+    """CPU us per ``law.step`` on the snapshots and controller states the flight logged (GC off, as in the loop)."""
+    law = host.law
+    log = res.log
+    snaps = [tuple(r) for r in log[list(flight.LOG_SIGNALS)].to_numpy()]
+    states = [tuple(r) for r in log[[f"ctl_{n}" for n in law.state_names]].to_numpy()]
+    g, p = log.gamma_cmd_rad.to_list(), log.psi_cmd_rad.to_list()
+    step = law.step
+    gc.disable()
+    t0 = time.process_time()
+    for s, x, gc_, pc in zip(snaps, states, g, p):
+        step(s, x, gc_, pc)
+    dt = time.process_time() - t0
+    gc.enable()
+    return 1e6 * dt / max(1, len(snaps))
+
+
+def ratios(aircraft: str, steps: int, repeats: int) -> dict:
+    ref = load_config(aircraft).reference
+    dt = 1.0 / 120.0
+    plan = parse_flight({"aircraft": aircraft, "duration_s": steps * dt, "dt_s": dt,
+                         "initial": {"altitude_ft": ref["altitude_ft"], "speed_kcas": ref["speed_kcas"]}},
+                        name=f"bench-{aircraft}")
+    fdm = FDM(aircraft, dt_s=dt)
+    wiring.prepare(plan, fdm=fdm)
+    bare, loop, e2e, law_us = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            fdm.trim(plan.altitude_ft, plan.speed_kcas)
+            run = fdm.raw.run
+            t0 = time.process_time()
+            for _ in range(steps):
+                run()
+            bare.append((time.process_time() - t0) / steps)
+            host = wiring.prepare(plan, fdm=fdm)
+            folder = logs.make_run_dir(Path(tmp) / f"run{i}")
+            t0 = time.process_time()
+            res = flight.fly(host, spill=folder / output.STREAM_FILE)
+            output.write_flight(res, folder, plots_on=False)
+            e2e.append((time.process_time() - t0) / res.summary["fdm_steps"])
+            loop.append(res.summary["cpu_us_per_fdm_step"] * 1e-6)
+            if i == 0:
+                law_us.append(_law_step_us(res, host))
+    return {"bare": min(bare), "loop": min(loop), "e2e": min(e2e), "law_us": law_us[0], "reason": res.stop_reason}
+
+
+def formats(durations=(50.0, 600.0)) -> None:
+    base = load_scenario("turn90")
+    print(f"\nlog formats, f16 turn90 (write = the whole log incl. degree columns unless noted; read = one call)")
+    print(f"{'flight':>7s} {'format':28s} {'write s':>8s} {'MB':>7s} {'read s':>7s}")
+    for dur in durations:
+        res, _ = wiring.fly_plan(base.with_duration(dur))
+        log = res.log
+        with tempfile.TemporaryDirectory() as tmp:
+            cases = (("parquet (default)", "parquet", True), ("parquet, no degree columns", "parquet", False),
+                     ("csv %.10g (earlier layout)", "csv", True))
+            for label, fmt, deg in cases:
+                t0 = time.perf_counter()
+                path = logs.write_log_chunks([log], tmp, fmt, degrees=deg)
+                w = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                back = logs.read_log(path)
+                r = time.perf_counter() - t0
+                print(f"{dur:6.0f}s {label:28s} {w:8.3f} {path.stat().st_size / 1e6:7.2f} {r:7.3f}"
+                      f"   ({len(back)} rows x {back.shape[1]} columns)", flush=True)
+                path.unlink()
+
+
+def memory(duration_s: float = 3600.0) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "autopilot", "fly", "runs/turn90.toml", "--duration", f"{duration_s:g}",
+               "--out", str(Path(tmp) / "long"), "--quiet", "--no-plots"]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+        wall = time.perf_counter() - t0
+        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+        summary = {}
+        for line in proc.stdout.splitlines():
+            parts = line.split(None, 1)
+            if len(parts) == 2:
+                summary[parts[0]] = parts[1]
+        size = (Path(tmp) / "long" / "log.parquet").stat().st_size / 1e6 if proc.returncode == 0 else float("nan")
+        flag = "ok" if peak_mb < MEMORY_TARGET_MB and before / 1024.0 < MEMORY_TARGET_MB else "OVER"
+        print(f"\nmemory: autopilot fly --duration {duration_s:g} (no plots): exit {proc.returncode}, "
+              f"{summary.get('steps', '?')} steps, peak RSS {peak_mb:.0f} MB (target < {MEMORY_TARGET_MB:g}) {flag}, "
+              f"wall {wall:.1f} s (loop {summary.get('wall_s', '?')} s), log.parquet {size:.1f} MB")
+        if proc.returncode != 0:
+            print(proc.stderr[-2000:])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--aircraft", nargs="+", default=["f16", "c172p", "737"])
+    ap.add_argument("--steps", type=int, default=6000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--duration", type=float, default=3600.0, help="the memory flight's duration, s")
+    ap.add_argument("--skip", nargs="*", default=[], choices=("ratios", "formats", "memory"))
+    args = ap.parse_args()
+    if "ratios" not in args.skip:
+        print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'e2e us':>8s} {'ratio':>6s} "
+              f"{'law.step us':>11s}  targets: loop <= {LOOP_TARGET}, end to end <= {E2E_TARGET}")
+        for a in args.aircraft:
+            r = ratios(a, args.steps, args.repeats)
+            lr, er = r["loop"] / r["bare"], r["e2e"] / r["bare"]
+            print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
+                  f"{r['law_us']:11.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
+                  f"end to end {'ok' if er <= E2E_TARGET else 'OVER'}  ({r['reason']})", flush=True)
+    if "formats" not in args.skip:
+        formats()
+    if "memory" not in args.skip:
+        memory(args.duration)
+
+
+if __name__ == "__main__":
+    main()
