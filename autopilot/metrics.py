@@ -47,11 +47,34 @@ def reference_response(time_s: Sequence[float], command: Sequence[float], coeffi
         raise UserInputError(f"reference coefficients {coefficients!r} need a nonzero last entry (DC gain)")
     if len(t) < 2:
         return np.full(len(t), y0)
+    fine = _common_grid(t)
+    if fine is not None:  # samples on a grid of a finer step (a log at a fraction of the rate, plus its last frame)
+        grid, idx = fine
+        return reference_response(grid, np.interp(grid, t, u + y0), k, y0)[idx]
     y = _modal_foh(t, u, k)
-    if y is None:  # uneven samples or repeated poles: scipy's lsim (the same discretization, a Python loop)
+    if y is None:  # repeated poles: scipy's lsim (the same discretization, a Python loop)
         sys = signal.lti([k[-1]], [1.0] + k)
         _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
     return np.asarray(y) + y0
+
+
+def _common_grid(t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """For unevenly spaced ``t`` whose steps are whole multiples of one step ``h`` (a log every k-th frame that
+    also holds the frame where the flight stopped): the grid of step ``h`` and the indices of ``t`` in it. The
+    command is piecewise linear between samples either way, so the response at the samples is the same."""
+    if len(t) < 3:
+        return None
+    d = np.diff(t)
+    if np.allclose(d, d[0]) or not np.all(d > 0.0):
+        return None
+    levels = np.unique(np.round(d / d.min(), 6))
+    for j in range(1, 1001):
+        r = levels * j
+        if np.all(np.abs(r - np.round(r)) < 1e-6 * r.max()):
+            h = d.min() / j
+            steps = np.round((t - t[0]) / h).astype(np.int64)
+            return t[0] + np.arange(steps[-1] + 1) * h, steps
+    return None
 
 
 def _modal_foh(t: np.ndarray, u: np.ndarray, k: list[float]) -> np.ndarray | None:

@@ -66,3 +66,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"autopilot {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if argv is None:  # the program (not a call from Python): its output is written, only the exit is left
+            _ignore_interrupts()
+
+
+def _ignore_interrupts() -> None:
+    """SIGINT/SIGTERM are moot once a command has returned: interpreter teardown takes ~1-2 s (module
+    finalization), and a second Ctrl-C there would only replace the command's exit code by a signal death."""
+    import signal
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)

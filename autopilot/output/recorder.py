@@ -188,7 +188,7 @@ class RecordedLog:
             return self.frame[self.column_order()]
         if self.file is not None and self.reader is not None and self.file.is_file():
             return self.reader(self.file)
-        return pd.concat(list(self.chunks()), copy=False)
+        return pd.concat(list(self.chunks()))
 
     def discard_spill(self) -> None:
         if self.spill is not None:
