@@ -39,7 +39,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--log-format", choices=("parquet", "csv"), default=None,
                    help="run-folder log format (default: the flight file's [output] log_format, parquet)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
+    p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default=None,
                    help="inner-loop representation: auto (zero-dynamics check of Eq. 21 at trim: the paper's loops "
                         "where stable, else the direct law), paper (Eq. 21 + Eq. 29, warns where unstable), direct "
                         "(Z_de out of the inversion, autopilot.laws.direct.law)")
