@@ -59,7 +59,8 @@ def test_recorder_chunks_in_memory_and_streamed_are_the_same_rows(tmp_path):
         assert _record(1000, chunk).dataframe().equals(whole), chunk
     streamed = _record(1000, 64, spill=tmp_path / "s.bin", keep=("t", "c"), partial_last=True)
     assert list(streamed.frame.columns) == ["t", "c"] and not streamed.complete
-    assert (tmp_path / "s.bin").stat().st_size == 1000 * 5 * 8  # the internal _frame column is not written
+    # complete chunks only (the last, partial one stays in memory); the internal _frame column is not written
+    assert (tmp_path / "s.bin").stat().st_size == (1000 // 64) * 64 * 5 * 8
     back = pd.concat(list(streamed.chunks(rows=300)))
     assert back.reset_index(drop=True).equals(whole)
     assert streamed.dataframe().reset_index(drop=True).equals(whole)

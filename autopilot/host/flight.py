@@ -333,14 +333,14 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     psi = plan.heading_deg * RAD_PER_DEG
     psi += (psi_raw_prev - psi + pi) % two_pi - pi
     # snapshot, outputs, controller state, the rest: four appends per step are cheaper than one concatenated row
-    # (0.33 us against 0.87 us); the recorder moves them into float64 chunks every chunk_rows rows
+    # (0.33 us against 0.87 us); the recorder moves them into float64 chunks every batch_rows rows
     columns = log_columns(law)
     rec = LogRecorder((LOG_SIGNALS, tuple(outn), tuple(f"ctl_{n}" for n in law.state_names), _MISC),
                       derived=_DERIVED, derive=_derived(dt, gcmd_arr, pcmd_arr), order=columns,
                       max_rows=steps // log_every + 2, chunk_rows=chunk_rows, spill=spill,
                       keep=[c for c in SUMMARY_COLUMNS if c in columns])
     app_s, app_o, app_x, app_m = rec.appends
-    flush, chunk, n_buf = rec.flush, rec.chunk_rows, 0
+    flush, chunk, n_buf = rec.flush, rec.batch_rows, 0
     critical = interrupts.critical
     next_log = 0                 # the next frame logged
     logged = False               # whether frame k is logged

@@ -55,7 +55,7 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
             if other != fmt:
                 with contextlib.suppress(FileNotFoundError):
                     (out / name).unlink()
-        path = logs.write_log_chunks(rec.chunks(), out, fmt)
+        path = logs.write_log_chunks(rec.column_chunks(), out, fmt)
         rec.file, rec.reader = path, logs.read_log
         logs.write_json(result.summary, out, logs.SUMMARY_FILE)
         logs.write_text(out / FLIGHT_FILE, result.plan.dumps())

@@ -12,7 +12,7 @@ import contextlib
 import json
 import math
 import os
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -100,10 +100,10 @@ columns): float columns byte-stream-split then lz4, no dictionary (flight data h
 the default's write time, 60 % of its size."""
 
 
-def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: str = "parquet",
-                     degrees: bool = True, stem: str = "log") -> Path:
-    """Write a log given chunk by chunk (same columns in each) into ``folder`` as ``<stem>.<fmt>`` (default
-    ``LOG_FILES[fmt]``), atomically.
+def write_log_chunks(chunks: Iterable[pd.DataFrame | Mapping[str, np.ndarray]], folder: str | Path,
+                     fmt: str = "parquet", degrees: bool = True, stem: str = "log") -> Path:
+    """Write a log given chunk by chunk (DataFrames or ``{column: array}``, same columns in each) into ``folder``
+    as ``<stem>.<fmt>`` (default ``LOG_FILES[fmt]``), atomically.
 
     Parquet: one row group per chunk, float64 columns as flown, int flags as int64 (:data:`PARQUET_OPTIONS`).
     CSV: a header, then every chunk (``%.10g``, the layout of earlier versions). ``degrees`` adds a ``*_deg``
@@ -120,11 +120,12 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
             writer = None
             try:
                 for df in chunks:
-                    if "time_s" not in df.columns:
+                    names = list(df.columns) if isinstance(df, pd.DataFrame) else list(df)
+                    if "time_s" not in names:
                         raise UserInputError("a log needs a time_s column")
-                    cols = {c: df[c].to_numpy() for c in df.columns}
+                    cols = {c: np.asarray(df[c]) for c in names}
                     if degrees:
-                        for rad, deg in _degree_columns(df.columns):
+                        for rad, deg in _degree_columns(names):
                             cols[deg] = cols[rad] * DEG_PER_RAD
                     table = pa.table({c: pa.array(v) for c, v in cols.items()})
                     if writer is None:
@@ -141,6 +142,7 @@ def write_log_chunks(chunks: Iterable[pd.DataFrame], folder: str | Path, fmt: st
             with open(tmp, "w", newline="") as fh:
                 first = True
                 for df in chunks:
+                    df = df if isinstance(df, pd.DataFrame) else pd.DataFrame(df)
                     if "time_s" not in df.columns:
                         raise UserInputError("a log needs a time_s column")
                     if degrees:

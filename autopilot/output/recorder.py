@@ -1,15 +1,17 @@
 """Flight-log recorder: rows in typed float64 chunks (columns named once), optionally streamed to disk as they fill.
 
 The per-step loop appends one tuple per column group (e.g. snapshot, law outputs, controller state, the rest) to
-plain lists (an append is ~0.08 us; a numpy row assignment is ~1 us); every ``chunk_rows`` rows :meth:`flush`
-moves them into a preallocated float64 array and empties the lists, so a flight never holds more than one chunk of
-Python tuples (a one-hour flight at 120 Hz would hold ~1.4 GB of them). Where the chunk goes:
+plain lists (an append is ~0.08 us; a numpy row assignment is ~1 us); every ``batch_rows`` rows :meth:`flush`
+moves them into a preallocated float64 chunk buffer and empties the lists, so a flight never holds more than a few
+hundred rows of Python tuples (a one-hour flight at 120 Hz would hold ~1.4 GB of them). A full chunk buffer
+(``chunk_rows``) is committed:
 
 * in memory (``spill=None``): into one preallocated column-major array of ``max_rows`` rows (``np.empty``: the
   pages of rows never flown are never touched), read as a DataFrame without a copy at the end;
-* streamed (``spill=PATH``): the whole chunk is appended to ``PATH`` as raw float64 rows (``ndarray.tofile``; a
-  killed process leaves every complete chunk readable), and only the ``keep`` columns (those the summary needs)
-  stay in memory. :meth:`RecordedLog.chunks` reads the file back chunk by chunk, so writing the final log file
+* streamed (``spill=PATH``): every full chunk is appended to ``PATH`` as raw float64 rows (``ndarray.tofile``; a
+  killed process leaves every complete chunk readable), the last partial chunk stays in memory (a flight shorter
+  than a chunk writes no stream), and only the ``keep`` columns (those the summary needs) are kept for the whole
+  flight. :meth:`RecordedLog.column_chunks` reads the stream back chunk by chunk, so writing the final log file
   never holds the whole log.
 
 ``derive(columns, row0) -> {name: array}`` adds the columns computed from others per chunk (e.g. ``time_s``).
@@ -27,7 +29,9 @@ import numpy as np
 import pandas as pd
 
 DEFAULT_CHUNK_ROWS = 8192
-"""Rows per chunk: 8192 rows of 60 columns is 3.9 MB of float64 and ~20 MB of tuples before a flush."""
+"""Rows per chunk (streamed, and handed to the log writer, as one block): 8192 rows of 60 columns is 3.9 MB."""
+DEFAULT_BATCH_ROWS = 256
+"""Rows of tuples held before they move into the chunk buffer (~0.4 MB of tuples)."""
 
 
 class LogRecorder:
@@ -48,6 +52,8 @@ class LogRecorder:
         Upper bound on rows (the flight's frames); memory is reserved lazily.
     chunk_rows : int
         Rows per chunk.
+    batch_rows : int
+        Rows of tuples the loop buffers before calling :meth:`flush` (it checks ``len(lists[-1])`` or counts).
     spill : path, optional
         Stream every chunk to this file (raw float64 rows, ``len(order)`` columns).
     keep : iterable of str, optional
@@ -56,8 +62,8 @@ class LogRecorder:
 
     def __init__(self, groups: Sequence[tuple[str, ...]], *, derived: tuple[str, ...] = (),
                  derive: Callable[[dict, int], dict] | None = None, order: Sequence[str] | None = None,
-                 max_rows: int, chunk_rows: int = DEFAULT_CHUNK_ROWS, spill: str | Path | None = None,
-                 keep: Sequence[str] | None = None) -> None:
+                 max_rows: int, chunk_rows: int = DEFAULT_CHUNK_ROWS, batch_rows: int = DEFAULT_BATCH_ROWS,
+                 spill: str | Path | None = None, keep: Sequence[str] | None = None) -> None:
         self.groups = tuple(tuple(g) for g in groups)
         self.derived = tuple(derived)
         self._derive = derive
@@ -68,64 +74,94 @@ class LogRecorder:
         if (sorted(self.columns + internal) != sorted(self.derived + group_cols)
                 or not all(c.startswith("_") for c in internal)):
             raise ValueError("order must name every group and derived column once (internal ones start with _)")
-        self.index = {c: i for i, c in enumerate(self.columns + internal)}
-        self._width = len(self.columns) + len(internal)
+        # the chunk buffer holds the groups side by side (a batch is one slice store per group), then the derived
+        layout = group_cols + self.derived
+        self._col = {c: i for i, c in enumerate(layout)}
+        self._spans = []
+        i = 0
+        for g in self.groups:
+            self._spans.append((i, i + len(g), len(g)))
+            i += len(g)
+        self._order_idx = np.array([self._col[c] for c in self.columns], dtype=np.intp)
         self.chunk_rows = max(1, int(chunk_rows))
+        self.batch_rows = max(1, min(int(batch_rows), self.chunk_rows))
         self.max_rows = max(1, int(max_rows))
         self.lists: tuple[list, ...] = tuple([] for _ in self.groups)
         self.appends = tuple(lst.append for lst in self.lists)
-        self.rows = 0
+        self.rows = 0            # rows committed (derived, streamed, kept)
+        self._fill = 0           # rows in the chunk buffer, not yet committed
         self.spill = Path(spill) if spill is not None else None
         self.keep = tuple(self.columns if keep is None or self.spill is None else
                           [c for c in self.columns if c in set(keep)])
-        self._keep_idx = np.array([self.index[c] for c in self.keep], dtype=np.intp)
-        # column-major: each kept column is one contiguous run of max_rows floats
+        self._keep_idx = np.array([self._col[c] for c in self.keep], dtype=np.intp)
+        # column-major: each kept column is one contiguous run of max_rows floats (pages touched as rows come)
         self._kept = np.empty((self.max_rows, len(self.keep)), dtype=np.float64, order="F")
-        self._chunk = np.empty((self.chunk_rows, self._width), dtype=np.float64) if self.spill else None
+        self._chunk = np.empty((self.chunk_rows, len(layout)), dtype=np.float64)
         self._fh = open(self.spill, "wb") if self.spill is not None else None
-        self._slices = [[self.index[c] for c in g] for g in self.groups]
+        self._streamed = 0       # rows written to the stream
+        self._tail: np.ndarray | None = None
 
     # ---------------------------------------------------------------------------------------------- filling
     def flush(self) -> int:
-        """Move the buffered rows into the typed store (and to disk); returns the number of rows moved.
+        """Move the buffered rows into the chunk buffer (committing it when full); returns the rows moved.
 
-        The last group is appended last in a step: an interrupt inside a step leaves the earlier groups one row
-        longer, so the row count is that of the last group.
+        The loop calls it every :attr:`batch_rows` rows: converting a few hundred rows while their tuples are
+        still in the CPU cache, and freeing them there, costs a third of doing it for a whole flight at the end
+        (measured: 1.5 against 4.5 us per row). The last group is appended last in a step: an interrupt inside a
+        step leaves the earlier groups one row longer, so the row count is that of the last group.
         """
         n = len(self.lists[-1])
-        if n == 0:
-            for lst in self.lists:
-                lst.clear()
-            return 0
-        n = min(n, self.max_rows - self.rows)
-        block = self._chunk[:n] if self._chunk is not None else np.empty((n, self._width))
-        cols: dict[str, np.ndarray] = {}
-        for names, idx, lst in zip(self.groups, self._slices, self.lists):
-            w = len(names)
-            arr = np.fromiter(chain.from_iterable(lst[:n]), np.float64, n * w).reshape(n, w)
-            block[:, idx] = arr          # (a fancy-index store: one pass over the chunk per group)
+        moved = 0
+        while n > 0:
+            m = min(n, self.chunk_rows - self._fill, self.max_rows - self.rows - self._fill)
+            if m <= 0:
+                break
+            f = self._fill
+            for (a, b, w), lst in zip(self._spans, self.lists):
+                self._chunk[f:f + m, a:b] = np.fromiter(chain.from_iterable(lst[:m]), np.float64,
+                                                        m * w).reshape(m, w)
+                del lst[:m]
+            self._fill += m
+            moved += m
+            n -= m
+            if self._fill == self.chunk_rows:
+                self._commit()
+        for lst in self.lists:
             lst.clear()
+        return moved
+
+    def _commit(self, last: bool = False) -> None:
+        """The chunk buffer is complete: derived columns, then to the stream and the kept columns. The ``last``
+        (partial) chunk of a streamed flight stays in memory as the log's tail (a flight shorter than a chunk
+        writes no stream at all)."""
+        n = self._fill
+        if n == 0:
+            return
+        block = self._chunk[:n]
         if self.derived:
-            for c, j in self.index.items():
-                if c not in self.derived:
-                    cols[c] = block[:, j]
+            cols = {c: block[:, j] for c, j in self._col.items() if c not in self.derived}
             extra = self._derive(cols, self.rows)
             for c in self.derived:
-                block[:, self.index[c]] = extra[c]
+                block[:, self._col[c]] = extra[c]
         if self._fh is not None:
-            np.ascontiguousarray(block[:, :len(self.columns)]).tofile(self._fh)
+            if last:
+                self._tail = block[:, self._order_idx]
+            else:
+                block[:, self._order_idx].tofile(self._fh)
+                self._streamed += n
         self._kept[self.rows:self.rows + n] = block[:, self._keep_idx]
         self.rows += n
-        return n
+        self._fill = 0
 
     def finish(self) -> RecordedLog:
-        """Flush the last rows, close the stream; the recorded log."""
+        """Flush and commit the last rows, close the stream; the recorded log."""
         self.flush()
+        self._commit(last=True)
         if self._fh is not None:
             self._fh.close()
             self._fh = None
         frame = pd.DataFrame(self._kept[:self.rows], columns=list(self.keep), copy=False)
-        return RecordedLog(self.columns, frame, self.rows, self.spill)
+        return RecordedLog(self.columns, frame, self.rows, self.spill, self._streamed, self._tail)
 
     def close(self) -> None:
         """Close the stream without flushing (an error path)."""
@@ -141,11 +177,14 @@ class RecordedLog:
     log, chunk by chunk, with those columns too, in :attr:`columns` order followed by the added ones.
     """
 
-    def __init__(self, columns: tuple[str, ...], frame: pd.DataFrame, rows: int, spill: Path | None) -> None:
+    def __init__(self, columns: tuple[str, ...], frame: pd.DataFrame, rows: int, spill: Path | None,
+                 streamed: int = 0, tail: np.ndarray | None = None) -> None:
         self.recorded_columns = columns
         self.frame = frame
         self.rows = rows
         self.spill = spill
+        self.streamed = streamed          # rows 0..streamed-1 are in the spill file
+        self.tail = tail                  # the rows after them (every recorded column), in memory
         self.file: Path | None = None      # the written log file, once there is one (the spill is then removed)
         self.reader: Callable[[Path], pd.DataFrame] | None = None
 
@@ -158,29 +197,44 @@ class RecordedLog:
         added = [c for c in self.frame.columns if c not in set(self.recorded_columns)]
         return list(self.recorded_columns) + added
 
-    def chunks(self, rows: int = 65536) -> Iterator[pd.DataFrame]:
-        """The whole log as DataFrames of at most ``rows`` rows (index continuing across chunks)."""
+    def column_chunks(self, rows: int = 65536) -> Iterator[dict[str, np.ndarray]]:
+        """The whole log as ``{column: array}`` blocks of at most ``rows`` rows, in :meth:`column_order`."""
         order = self.column_order()
         if self.complete:
+            cols = {c: self.frame[c].to_numpy() for c in order}
             for r0 in range(0, self.rows, rows) or [0]:
-                yield self.frame.iloc[r0:r0 + rows][order]
+                yield {c: v[r0:r0 + rows] for c, v in cols.items()}
             return
-        if self.spill is None or not self.spill.is_file():
-            raise FileNotFoundError(f"the streamed log {self.spill} is gone")
         ncol = len(self.recorded_columns)
-        data = np.memmap(self.spill, dtype=np.float64, mode="r", shape=(self.rows, ncol)) if self.rows else \
-            np.empty((0, ncol))
-        extra = [c for c in order if c not in set(self.recorded_columns)]
+        if self.streamed:
+            if self.spill is None or not self.spill.is_file():
+                raise FileNotFoundError(f"the streamed log {self.spill} is gone")
+            data = np.memmap(self.spill, dtype=np.float64, mode="r", shape=(self.streamed, ncol))
+        else:
+            data = np.empty((0, ncol))
+        tail = self.tail if self.tail is not None else np.empty((0, ncol))
+        kept = {c: self.frame[c].to_numpy() for c in self.frame.columns}
+        index = {c: j for j, c in enumerate(self.recorded_columns)}
         for r0 in range(0, self.rows, rows) or [0]:
-            block = np.array(data[r0:r0 + rows])
-            df = pd.DataFrame(block, columns=list(self.recorded_columns), index=range(r0, r0 + len(block)))
-            for c in extra:
-                df[c] = self.frame[c].to_numpy()[r0:r0 + len(block)]
-            for c in self.frame.columns:  # a kept column may have been retyped after the flight (int flags)
-                if c in df.columns and self.frame[c].dtype != df[c].dtype:
-                    df[c] = df[c].astype(self.frame[c].dtype)
-            yield df[order]
+            r1 = min(self.rows, r0 + rows)
+            parts = []
+            if r0 < self.streamed:
+                parts.append(np.array(data[r0:min(r1, self.streamed)]))
+            if r1 > self.streamed:
+                parts.append(tail[max(0, r0 - self.streamed):r1 - self.streamed])
+            block = (parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else tail[:0]).T
+            n = block.shape[1]
+            # a kept column (possibly retyped after the flight: int flags) or one added after it, else the file's
+            yield {c: kept[c][r0:r0 + n] if c in kept else np.ascontiguousarray(block[index[c]]) for c in order}
         del data
+
+    def chunks(self, rows: int = 65536) -> Iterator[pd.DataFrame]:
+        """The whole log as DataFrames of at most ``rows`` rows (index continuing across chunks)."""
+        r0 = 0
+        for cols in self.column_chunks(rows):
+            n = len(next(iter(cols.values())))
+            yield pd.DataFrame(cols, index=range(r0, r0 + n))
+            r0 += n
 
     def dataframe(self) -> pd.DataFrame:
         """The whole log in memory (read back from the written file or the stream when not kept)."""
