@@ -4,14 +4,14 @@ Three measurements, each against bare ``fdm.run()`` in the same process (CPU tim
 
 1. ``ratios``: per aircraft at 120 Hz, a level flight at its reference condition, interleaved ``--repeats`` times
    (minimum kept): bare ``run()`` per step; the loop (:func:`autopilot.host.flight.fly`: law, commands, log rows
-   into the recorder, divergence checks); end to end (what ``autopilot fly`` does after the trim: the loop with the
+   into the recorder, divergence checks; ``log rows us``: of which moving rows into typed chunks); end to end (what ``autopilot fly`` does after the trim: the loop with the
    log streamed to the run folder, the summary with its Eq. 31 references, ``log.parquet``, ``summary.json`` and
    ``flight.toml`` written; no plots). The loop's share spent in ``law.step`` is timed on the flown rows.
    Targets (issue 11): loop <= 1.5, end to end <= 3.
 2. ``formats``: the f16's turn90 flown for 50 s and 600 s, its log written as Parquet (the default) and as CSV
    (``%.10g``, the layout before Parquet), with and without the degree columns: write time, size, read time.
 3. ``memory``: ``autopilot fly`` of a one-hour flight (``--duration 3600``, the flight file's maximum) in a child
-   process: its peak RSS (target < 500 MB), wall time, loop time per step.
+   process, with plots and without: its peak RSS (target < 500 MB), wall time, loop time.
 
     python benchmarks/bench_log.py [--aircraft f16 c172p 737] [--steps 6000] [--repeats 5] [--skip formats memory]
 """
@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -64,7 +63,7 @@ def ratios(aircraft: str, steps: int, repeats: int) -> dict:
                         name=f"bench-{aircraft}")
     fdm = FDM(aircraft, dt_s=dt)
     wiring.prepare(plan, fdm=fdm)
-    bare, loop, e2e, law_us = [], [], [], []
+    bare, loop, e2e, law_us, log_us = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
             fdm.trim(plan.altitude_ft, plan.speed_kcas)
@@ -80,9 +79,11 @@ def ratios(aircraft: str, steps: int, repeats: int) -> dict:
             output.write_flight(res, folder, plots_on=False)
             e2e.append((time.process_time() - t0) / res.summary["fdm_steps"])
             loop.append(res.summary["cpu_us_per_fdm_step"] * 1e-6)
+            log_us.append(res.summary["log_cpu_us_per_step"] * 1e-6)
             if i == 0:
                 law_us.append(_law_step_us(res, host))
-    return {"bare": min(bare), "loop": min(loop), "e2e": min(e2e), "law_us": law_us[0], "reason": res.stop_reason}
+    return {"bare": min(bare), "loop": min(loop), "e2e": min(e2e), "law_us": law_us[0], "log": min(log_us),
+            "reason": res.stop_reason}
 
 
 def formats(durations=(50.0, 600.0)) -> None:
@@ -108,26 +109,31 @@ def formats(durations=(50.0, 600.0)) -> None:
 
 
 def memory(duration_s: float = 3600.0) -> None:
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "autopilot", "fly", "runs/turn90.toml", "--duration", f"{duration_s:g}",
-               "--out", str(Path(tmp) / "long"), "--quiet", "--no-plots"]
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
-        wall = time.perf_counter() - t0
-        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
-        summary = {}
-        for line in proc.stdout.splitlines():
-            parts = line.split(None, 1)
-            if len(parts) == 2:
-                summary[parts[0]] = parts[1]
-        size = (Path(tmp) / "long" / "log.parquet").stat().st_size / 1e6 if proc.returncode == 0 else float("nan")
-        flag = "ok" if peak_mb < MEMORY_TARGET_MB and before / 1024.0 < MEMORY_TARGET_MB else "OVER"
-        print(f"\nmemory: autopilot fly --duration {duration_s:g} (no plots): exit {proc.returncode}, "
-              f"{summary.get('steps', '?')} steps, peak RSS {peak_mb:.0f} MB (target < {MEMORY_TARGET_MB:g}) {flag}, "
-              f"wall {wall:.1f} s (loop {summary.get('wall_s', '?')} s), log.parquet {size:.1f} MB")
-        if proc.returncode != 0:
-            print(proc.stderr[-2000:])
+    """``autopilot fly`` of a long flight in a child process, with and without plots: peak RSS of the child."""
+    print()
+    for extra in ((), ("--no-plots",)):
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [sys.executable, "-m", "autopilot", "fly", "runs/turn90.toml", "--duration", f"{duration_s:g}",
+                   "--out", str(Path(tmp) / "long"), "--quiet", *extra]
+            script = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:]); "
+                      "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, p.returncode)")
+            t0 = time.perf_counter()  # a fresh parent per run: RUSAGE_CHILDREN is the peak of this child alone
+            proc = subprocess.run([sys.executable, "-c", script, *cmd], capture_output=True, text=True,
+                                  cwd=Path(__file__).resolve().parents[1])
+            wall = time.perf_counter() - t0
+            lines = proc.stdout.strip().splitlines()
+            peak_kb, rc = (int(v) for v in lines[-1].split())
+            summary = dict(line.split(None, 1) for line in lines[:-1] if len(line.split(None, 1)) == 2)
+            log = Path(tmp) / "long" / "log.parquet"
+            size = log.stat().st_size / 1e6 if log.is_file() else float("nan")
+            peak_mb = peak_kb / 1024.0
+            flag = "ok" if peak_mb < MEMORY_TARGET_MB else "OVER"
+            print(f"memory: autopilot fly --duration {duration_s:g} {' '.join(extra) or '(with plots)'}: exit {rc}, "
+                  f"{summary.get('steps', '?')} steps, peak RSS {peak_mb:.0f} MB (target < {MEMORY_TARGET_MB:g}) "
+                  f"{flag}, wall {wall:.1f} s (loop {float(summary.get('wall_s', 'nan')):.1f} s), "
+                  f"log.parquet {size:.1f} MB", flush=True)
+            if rc != 0:
+                print(proc.stderr[-2000:])
 
 
 def main() -> None:
@@ -140,12 +146,12 @@ def main() -> None:
     args = ap.parse_args()
     if "ratios" not in args.skip:
         print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'e2e us':>8s} {'ratio':>6s} "
-              f"{'law.step us':>11s}  targets: loop <= {LOOP_TARGET}, end to end <= {E2E_TARGET}")
+              f"{'law.step us':>11s} {'log rows us':>11s}  targets: loop <= {LOOP_TARGET}, end to end <= {E2E_TARGET}")
         for a in args.aircraft:
             r = ratios(a, args.steps, args.repeats)
             lr, er = r["loop"] / r["bare"], r["e2e"] / r["bare"]
             print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
-                  f"{r['law_us']:11.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
+                  f"{r['law_us']:11.2f} {r['log'] * 1e6:11.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
                   f"end to end {'ok' if er <= E2E_TARGET else 'OVER'}  ({r['reason']})", flush=True)
     if "formats" not in args.skip:
         formats()

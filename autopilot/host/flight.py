@@ -38,6 +38,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from itertools import chain
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -299,7 +300,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     gprof, pprof = plan.gamma_profile_rad(), plan.psi_profile_rad()
     gcmd_arr = np.interp(t_grid, gprof.times_s, gprof.values)
     pcmd_arr = np.interp(t_grid, pprof.times_s, pprof.values)
-    gcmd, pcmd = gcmd_arr.tolist(), pcmd_arr.tolist()
+    # the commands as floats, one per frame, converted 4096 at a time (a one-hour flight's lists: 28 MB)
+    next_gcmd, next_pcmd = (chain.from_iterable(map(np.ndarray.tolist, np.split(a, range(4096, a.size, 4096))))
+                            .__next__ for a in (gcmd_arr, pcmd_arr))
     log_every = plan.log_every
     rd = {k: fdm.node(p).get_double_value for k, p in SIGNAL_PATHS.items()}
     (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
@@ -368,7 +371,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             psi += d
             psi_raw_prev = psi_raw
             snap = (r_phi(), r_p(), r_q(), r_r(), alpha, r_ald(), r_be(), r_bed(), r_ga(), psi, r_vt(), h)
-            out, xd = step(snap, x, gcmd[k], pcmd[k])
+            out, xd = step(snap, x, next_gcmd(), next_pcmd())
             ce, ca, cr = out[0] * ge, out[1] * ga, out[2] * gr
             w_e(ce)
             w_a(ca)
@@ -445,6 +448,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
             interrupts.hold()
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
+    log_cpu = rec.cpu_s           # of which moving log rows into typed chunks (and streaming them)
     if reason != "completed":
         completed = False
         if not interrupted:
@@ -468,6 +472,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     summary["cpu_us_per_step"] = 1e6 * cpu / max(1, frames)
     summary["fdm_steps"] = max(0, frames - 1) * every + 1 if frames else 0
     summary["cpu_us_per_fdm_step"] = 1e6 * cpu / max(1, summary["fdm_steps"])
+    summary["log_cpu_us_per_step"] = 1e6 * log_cpu / max(1, frames)
     summary["controller_dt_s"] = dt
     return FlightResult(plan, recorded, summary, completed, reason, interrupted,
                         signal_name=signal_name if interrupted else "")

@@ -17,12 +17,14 @@ from pathlib import Path
 from autopilot.conventions import KT_TO_FPS
 from autopilot.host import interrupts
 from autopilot.host.flight import FlightResult
-from autopilot.output import logs, plots
+from autopilot.output import logs
 from autopilot.scenarios.flight_file import RUNS_DIR
 
 FLIGHT_FILE = "flight.toml"
 STREAM_FILE = ".log.stream"
 """The log streamed during the flight (raw float64 rows), removed once the log file is written."""
+WRITE_ROWS = 8192
+"""Rows per block (and Parquet row group) when writing the log: a one-hour flight is written ~7 MB at a time."""
 PLOT_MAX_ROWS = 100_000
 """Longer logs are plotted every k-th row (a one-hour flight at 120 Hz has 432,001 rows)."""
 
@@ -35,6 +37,8 @@ def default_out_dir(name: str) -> Path:
 
 def _plot_columns() -> list[str]:
     """The log columns (radian names) the plots draw from."""
+    from autopilot.output import plots
+
     cols = {"time_s", "vt_fps", "det_d_rad_s"}
     for _, names, _ in plots.PANELS + plots.FLIGHT_PANELS:
         for c in names:
@@ -55,7 +59,7 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
             if other != fmt:
                 with contextlib.suppress(FileNotFoundError):
                     (out / name).unlink()
-        path = logs.write_log_chunks(rec.column_chunks(), out, fmt)
+        path = logs.write_log_chunks(rec.column_chunks(WRITE_ROWS), out, fmt)
         rec.file, rec.reader = path, logs.read_log
         logs.write_json(result.summary, out, logs.SUMMARY_FILE)
         logs.write_text(out / FLIGHT_FILE, result.plan.dumps())
@@ -64,12 +68,13 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
     finally:
         interrupts.release(raise_held=written)  # a held Ctrl-C/SIGTERM: raised here, the plots are skipped
     if plots_on and rec.rows > 1:
+        from autopilot.output import plots  # matplotlib: only when plotting
+
+        every = math.ceil(rec.rows / PLOT_MAX_ROWS)
         if rec.complete:
-            frame = rec.dataframe()
-        else:
-            frame = logs.read_log(path, [c for c in _plot_columns() if c in set(rec.column_order())])
-        if len(frame) > PLOT_MAX_ROWS:
-            frame = frame.iloc[::math.ceil(len(frame) / PLOT_MAX_ROWS)]
+            frame = rec.dataframe().iloc[::every]
+        else:  # read back only what is drawn, every k-th row, a row group at a time
+            frame = logs.read_log(path, [c for c in _plot_columns() if c in set(rec.column_order())], every=every)
         deg = logs.with_degrees(frame)
         deg["vt_kt"] = deg["vt_fps"] / KT_TO_FPS
         if "det_d_rad_s" in deg.columns:

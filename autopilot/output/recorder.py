@@ -24,6 +24,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from itertools import chain
 from pathlib import Path
+from time import process_time
 
 import numpy as np
 import pandas as pd
@@ -99,6 +100,7 @@ class LogRecorder:
         self._chunk = np.empty((self.chunk_rows, len(layout)), dtype=np.float64)
         self._fh = open(self.spill, "wb") if self.spill is not None else None
         self._streamed = 0       # rows written to the stream
+        self.cpu_s = 0.0         # CPU time spent in flush (moving rows, committing chunks)
         self._tail: np.ndarray | None = None
 
     # ---------------------------------------------------------------------------------------------- filling
@@ -110,6 +112,7 @@ class LogRecorder:
         (measured: 1.5 against 4.5 us per row). The last group is appended last in a step: an interrupt inside a
         step leaves the earlier groups one row longer, so the row count is that of the last group.
         """
+        t0 = process_time()
         n = len(self.lists[-1])
         moved = 0
         while n > 0:
@@ -128,6 +131,7 @@ class LogRecorder:
                 self._commit()
         for lst in self.lists:
             lst.clear()
+        self.cpu_s += process_time() - t0
         return moved
 
     def _commit(self, last: bool = False) -> None:
@@ -206,12 +210,10 @@ class RecordedLog:
                 yield {c: v[r0:r0 + rows] for c, v in cols.items()}
             return
         ncol = len(self.recorded_columns)
-        if self.streamed:
-            if self.spill is None or not self.spill.is_file():
-                raise FileNotFoundError(f"the streamed log {self.spill} is gone")
-            data = np.memmap(self.spill, dtype=np.float64, mode="r", shape=(self.streamed, ncol))
-        else:
-            data = np.empty((0, ncol))
+        if self.streamed and (self.spill is None or not self.spill.is_file()):
+            raise FileNotFoundError(f"the streamed log {self.spill} is gone")
+        # read, not memory-mapped: mapped pages of the file would count in the process's memory as they are read
+        fh = open(self.spill, "rb") if self.streamed else None
         tail = self.tail if self.tail is not None else np.empty((0, ncol))
         kept = {c: self.frame[c].to_numpy() for c in self.frame.columns}
         index = {c: j for j, c in enumerate(self.recorded_columns)}
@@ -219,14 +221,17 @@ class RecordedLog:
             r1 = min(self.rows, r0 + rows)
             parts = []
             if r0 < self.streamed:
-                parts.append(np.array(data[r0:min(r1, self.streamed)]))
+                m = min(r1, self.streamed) - r0
+                fh.seek(r0 * ncol * 8)
+                parts.append(np.fromfile(fh, dtype=np.float64, count=m * ncol).reshape(m, ncol))
             if r1 > self.streamed:
                 parts.append(tail[max(0, r0 - self.streamed):r1 - self.streamed])
             block = (parts[0] if len(parts) == 1 else np.concatenate(parts) if parts else tail[:0]).T
             n = block.shape[1]
             # a kept column (possibly retyped after the flight: int flags) or one added after it, else the file's
             yield {c: kept[c][r0:r0 + n] if c in kept else np.ascontiguousarray(block[index[c]]) for c in order}
-        del data
+        if fh is not None:
+            fh.close()
 
     def chunks(self, rows: int = 65536) -> Iterator[pd.DataFrame]:
         """The whole log as DataFrames of at most ``rows`` rows (index continuing across chunks)."""
