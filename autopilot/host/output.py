@@ -14,6 +14,9 @@ import datetime as _dt
 import math
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from autopilot.conventions import KT_TO_FPS
 from autopilot.host import interrupts
 from autopilot.host.flight import FlightResult
@@ -25,8 +28,11 @@ STREAM_FILE = ".log.stream"
 """The log streamed during the flight (raw float64 rows), removed once the log file is written."""
 WRITE_ROWS = 8192
 """Rows per block (and Parquet row group) when writing the log: a one-hour flight is written ~7 MB at a time."""
-PLOT_MAX_ROWS = 100_000
-"""Longer logs are plotted every k-th row (a one-hour flight at 120 Hz has 432,001 rows)."""
+PLOT_MAX_ROWS = 20_000
+"""Longer logs (a 600-s flight at 120 Hz has 72,001 rows, a one-hour one 432,001) are plotted as their envelope:
+the minimum and maximum of each column over :data:`PLOT_BINS` bins of consecutive rows (:func:`envelope`; a panel
+is ~450 pixels wide). Measured: matplotlib holds ~60 MB more for 20,000 points a line than for 100."""
+PLOT_BINS = 4000
 
 
 def default_out_dir(name: str) -> Path:
@@ -47,6 +53,33 @@ def _plot_columns() -> list[str]:
     return sorted(cols)
 
 
+def envelope(block, k: int) -> dict[str, np.ndarray]:
+    """Per bin of ``k`` consecutive rows of ``block`` (``{column: array}`` with ``time_s``; the last bin may be
+    shorter), two rows: the minimum of every column at the bin's first time, the maximum at its last time. Drawn
+    as a line, that is what drawing every row shows at a figure's resolution (every peak kept; plain decimation
+    would alias an oscillation faster than the kept rate). ``k = 1``: the block itself."""
+    cols = {c: np.asarray(block[c]) for c in block}
+    if k <= 1:
+        return cols
+    t = cols.pop("time_s")
+    n = len(t)
+    if n == 0:
+        return {"time_s": t, **cols}
+    edges = np.arange(0, n, k)
+    last = np.minimum(edges + k, n) - 1
+    out = {"time_s": np.column_stack([t[edges], t[last]]).ravel()}
+    for c, v in cols.items():
+        v = v.astype(float, copy=False)
+        out[c] = np.column_stack([np.minimum.reduceat(v, edges), np.maximum.reduceat(v, edges)]).ravel()
+    return out
+
+
+def _tee(chunks, see):
+    for block in chunks:
+        see(block)
+        yield block
+
+
 def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = True, fmt: str | None = None) -> Path:
     """Write the run folder of ``result`` and return its path (``fmt``: the log format, default the flight
     file's ``[output] log_format``)."""
@@ -59,7 +92,14 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
             if other != fmt:
                 with contextlib.suppress(FileNotFoundError):
                     (out / name).unlink()
-        path = logs.write_log_chunks(rec.column_chunks(WRITE_ROWS), out, fmt)
+        chunks = rec.column_chunks(WRITE_ROWS)
+        plot_parts: list[dict] = []
+        if plots_on and rec.rows > 1 and not (rec.complete and rec.rows <= PLOT_MAX_ROWS):
+            # the plotted columns (their envelope past PLOT_MAX_ROWS) taken from the blocks on their way to the file
+            k = 1 if rec.rows <= PLOT_MAX_ROWS else math.ceil(rec.rows / PLOT_BINS)
+            cols = [c for c in _plot_columns() if c in set(rec.column_order())]
+            chunks = _tee(chunks, lambda block: plot_parts.append(envelope({c: block[c] for c in cols}, k)))
+        path = logs.write_log_chunks(chunks, out, fmt)
         rec.file, rec.reader = path, logs.read_log
         logs.write_json(result.summary, out, logs.SUMMARY_FILE)
         logs.write_text(out / FLIGHT_FILE, result.plan.dumps())
@@ -70,11 +110,10 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
     if plots_on and rec.rows > 1:
         from autopilot.output import plots  # matplotlib: only when plotting
 
-        every = math.ceil(rec.rows / PLOT_MAX_ROWS)
-        if rec.complete:
-            frame = rec.dataframe().iloc[::every]
-        else:  # read back only what is drawn, every k-th row, a row group at a time
-            frame = logs.read_log(path, [c for c in _plot_columns() if c in set(rec.column_order())], every=every)
+        if plot_parts:
+            frame = pd.DataFrame({c: np.concatenate([p[c] for p in plot_parts]) for c in plot_parts[0]})
+        else:
+            frame = rec.dataframe()
         deg = logs.with_degrees(frame)
         deg["vt_kt"] = deg["vt_fps"] / KT_TO_FPS
         if "det_d_rad_s" in deg.columns:

@@ -175,25 +175,28 @@ def find_log(folder_or_file: str | Path) -> Path:
     return p
 
 
-def read_log(folder_or_file: str | Path, columns: Sequence[str] | None = None, every: int = 1) -> pd.DataFrame:
+def read_log(folder_or_file: str | Path, columns: Sequence[str] | None = None) -> pd.DataFrame:
     """A run's log as a DataFrame: ``pd.read_parquet(run / "log.parquet")`` (or ``pd.read_csv(run / "log.csv")``),
-    optionally only ``columns`` and every ``every``-th row (read a row group at a time: a long log is never whole
-    in memory)."""
+    optionally only ``columns``."""
     p = find_log(folder_or_file)
     cols = list(columns) if columns is not None else None
-    every = max(1, int(every))
     if p.suffix == ".parquet":
-        if every == 1:
-            return pd.read_parquet(p, columns=cols)
+        return pd.read_parquet(p, columns=cols)
+    return pd.read_csv(p, usecols=cols)
+
+
+def iter_log(folder_or_file: str | Path, columns: Sequence[str] | None = None,
+             rows: int = 65536) -> Iterator[pd.DataFrame]:
+    """A run's log in blocks of ``rows`` rows (the last may be shorter): a long log never whole in memory."""
+    p = find_log(folder_or_file)
+    cols = list(columns) if columns is not None else None
+    if p.suffix == ".parquet":
         import pyarrow.parquet as pq
 
-        parts, row0 = [], 0
-        for batch in pq.ParquetFile(p).iter_batches(batch_size=65536, columns=cols):
-            first = (-row0) % every
-            parts.append(batch.to_pandas().iloc[first::every])
-            row0 += batch.num_rows
-        return pd.concat(parts, ignore_index=True) if parts else pd.read_parquet(p, columns=cols)
-    return pd.read_csv(p, usecols=cols, skiprows=(lambda i: i > 0 and (i - 1) % every != 0) if every > 1 else None)
+        for batch in pq.ParquetFile(p).iter_batches(batch_size=rows, columns=cols):
+            yield batch.to_pandas()
+    else:
+        yield from pd.read_csv(p, usecols=cols, chunksize=rows)
 
 
 def write_json(data: dict, folder: str | Path, name: str) -> Path:
