@@ -111,6 +111,22 @@ def test_an_interrupted_write_leaves_the_earlier_log_and_no_partial_file(tmp_pat
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.parquet"]
 
 
+def test_plot_envelope_keeps_every_peak():
+    """Long logs are plotted as the min/max envelope of bins: a 3 Hz oscillation sampled at 120 Hz keeps its
+    amplitude (plain decimation to the same number of points would not), and time runs forward."""
+    from autopilot.host.output import envelope
+
+    t = np.arange(432_001) / 120.0
+    v = np.sin(2 * np.pi * 3.0 * t) + 0.001 * t
+    env = envelope({"time_s": t, "v": v}, k=108)
+    assert len(env["v"]) == 2 * 4001 and np.all(np.diff(env["time_s"]) >= 0)
+    assert env["v"].max() == v.max() and env["v"].min() == v.min()
+    lo, hi = env["v"][0::2], env["v"][1::2]
+    assert np.all(hi[:-1] - lo[:-1] > 1.9)  # every full bin spans the whole swing (the last holds one row)
+    assert np.ptp(v[::216][:50]) < 0.1  # what decimation to the same point count would draw: a flat line
+    assert envelope({"time_s": t[:5], "v": v[:5]}, k=1)["v"] is not None
+
+
 def test_log_rate_and_format_errors_are_one_line():
     for value, text in ((7, "log_rate_hz = 7"), (0, "log_rate_hz = 0"), (240, "log_rate_hz = 240"),
                         (float("nan"), "log_rate_hz = nan")):
@@ -158,6 +174,7 @@ def test_streamed_and_rate_limited_logs_are_rows_of_the_full_log(tmp_path):
         assert back[c].equals(expected[c]), c
     assert spilled.summary["psi_dev_deg"] == full.summary["psi_dev_deg"]
     assert not (tmp_path / "stream.bin").exists()
+    assert spilled.log.equals(full.log) and spilled.log is spilled.log  # read back once, without degree columns
 
     slow = flight.fly(wiring.prepare(replace(plan, log_rate_hz=30.0)))
     assert slow.summary["log_every"] == 4 and slow.summary["steps"] == 362

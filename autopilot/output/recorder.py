@@ -190,7 +190,8 @@ class RecordedLog:
         self.streamed = streamed          # rows 0..streamed-1 are in the spill file
         self.tail = tail                  # the rows after them (every recorded column), in memory
         self.file: Path | None = None      # the written log file, once there is one (the spill is then removed)
-        self.reader: Callable[[Path], pd.DataFrame] | None = None
+        self.reader: Callable[[Path, list[str]], pd.DataFrame] | None = None
+        self._full: pd.DataFrame | None = None
 
     @property
     def complete(self) -> bool:
@@ -242,12 +243,16 @@ class RecordedLog:
             r0 += n
 
     def dataframe(self) -> pd.DataFrame:
-        """The whole log in memory (read back from the written file or the stream when not kept)."""
+        """The whole log in memory: :attr:`frame` when it holds every column, else read back (from the written log
+        file, or the stream) on the first call and kept."""
         if self.complete:
-            return self.frame[self.column_order()]
-        if self.file is not None and self.reader is not None and self.file.is_file():
-            return self.reader(self.file)
-        return pd.concat(list(self.chunks()))
+            return self.frame[self.column_order()] if list(self.frame.columns) != self.column_order() else self.frame
+        if self._full is None:
+            if self.file is not None and self.reader is not None and self.file.is_file():
+                self._full = self.reader(self.file, self.column_order())  # without the degree columns
+            else:
+                self._full = pd.concat(list(self.chunks()))
+        return self._full
 
     def discard_spill(self) -> None:
         if self.spill is not None:
