@@ -112,18 +112,19 @@ def test_an_interrupted_write_leaves_the_earlier_log_and_no_partial_file(tmp_pat
 
 
 def test_plot_envelope_keeps_every_peak():
-    """Long logs are plotted as the min/max envelope of bins: a 3 Hz oscillation sampled at 120 Hz keeps its
-    amplitude (plain decimation to the same number of points would not), and time runs forward."""
+    """Long logs are plotted as the min/max envelope of bins: an oscillation of 5 times the rate plain decimation
+    to the same number of points would keep (every 216th row of a one-hour log at 120 Hz: 2.78 Hz) keeps its
+    amplitude (decimation draws a flat line), and time runs forward."""
     from autopilot.host.output import envelope
 
     t = np.arange(432_001) / 120.0
-    v = np.sin(2 * np.pi * 3.0 * t) + 0.001 * t
+    v = np.sin(2 * np.pi * (5 * 120.0 / 216) * t + 0.3) + 0.001 * t
     env = envelope({"time_s": t, "v": v}, k=108)
     assert len(env["v"]) == 2 * 4001 and np.all(np.diff(env["time_s"]) >= 0)
     assert env["v"].max() == v.max() and env["v"].min() == v.min()
     lo, hi = env["v"][0::2], env["v"][1::2]
     assert np.all(hi[:-1] - lo[:-1] > 1.9)  # every full bin spans the whole swing (the last holds one row)
-    assert np.ptp(v[::216][:50]) < 0.1  # what decimation to the same point count would draw: a flat line
+    assert np.ptp(v[::216][:50] - 0.001 * t[::216][:50]) < 1e-6  # decimation: a flat line
     assert envelope({"time_s": t[:5], "v": v[:5]}, k=1)["v"] is not None
 
 
