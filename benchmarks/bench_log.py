@@ -4,7 +4,8 @@ Three measurements, each against bare ``fdm.run()`` in the same process (CPU tim
 
 1. ``ratios``: per aircraft at 120 Hz, a level flight at its reference condition, interleaved ``--repeats`` times
    (minimum kept): bare ``run()`` per step; the loop (:func:`autopilot.host.flight.fly`: law, commands, log rows
-   into the recorder, divergence checks; ``log rows us``: of which moving rows into typed chunks); end to end (what ``autopilot fly`` does after the trim: the loop with the
+   into the recorder, divergence checks; ``log rows us``: of which moving rows into typed chunks, ``w/o rows``
+   the ratio without it, as the loop was timed before the recorder, when rows were converted after the loop); end to end (what ``autopilot fly`` does after the trim: the loop with the
    log streamed to the run folder, the summary with its Eq. 31 references, ``log.parquet``, ``summary.json`` and
    ``flight.toml`` written; no plots). The loop's share spent in ``law.step`` is timed on the flown rows.
    Targets (issue 11): loop <= 1.5, end to end <= 3.
@@ -88,7 +89,8 @@ def ratios(aircraft: str, steps: int, repeats: int) -> dict:
 
 def formats(durations=(50.0, 600.0)) -> None:
     base = load_scenario("turn90")
-    print(f"\nlog formats, f16 turn90 (write = the whole log incl. degree columns unless noted; read = one call)")
+    print("\nlog formats, f16 turn90 (CPU s; write = the whole log in blocks of 8192 rows, degree columns included "
+          "unless noted; read = one pandas call)")
     print(f"{'flight':>7s} {'format':28s} {'write s':>8s} {'MB':>7s} {'read s':>7s}")
     for dur in durations:
         res, _ = wiring.fly_plan(base.with_duration(dur))
@@ -97,12 +99,16 @@ def formats(durations=(50.0, 600.0)) -> None:
             cases = (("parquet (default)", "parquet", True), ("parquet, no degree columns", "parquet", False),
                      ("csv %.10g (earlier layout)", "csv", True))
             for label, fmt, deg in cases:
-                t0 = time.perf_counter()
-                path = logs.write_log_chunks([log], tmp, fmt, degrees=deg)
-                w = time.perf_counter() - t0
-                t0 = time.perf_counter()
-                back = logs.read_log(path)
-                r = time.perf_counter() - t0
+                w, r = [], []
+                for _ in range(3 if dur < 100 or fmt == "parquet" else 1):  # CPU s, min of repeats
+                    t0 = time.process_time()
+                    path = logs.write_log_chunks((log.iloc[i:i + 8192] for i in range(0, len(log), 8192)), tmp,
+                                                 fmt, degrees=deg)
+                    w.append(time.process_time() - t0)
+                    t0 = time.process_time()
+                    back = logs.read_log(path)
+                    r.append(time.process_time() - t0)
+                w, r = min(w), min(r)
                 print(f"{dur:6.0f}s {label:28s} {w:8.3f} {path.stat().st_size / 1e6:7.2f} {r:7.3f}"
                       f"   ({len(back)} rows x {back.shape[1]} columns)", flush=True)
                 path.unlink()
@@ -145,12 +151,14 @@ def main() -> None:
     ap.add_argument("--skip", nargs="*", default=[], choices=("ratios", "formats", "memory"))
     args = ap.parse_args()
     if "ratios" not in args.skip:
-        print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'e2e us':>8s} {'ratio':>6s} "
-              f"{'law.step us':>11s} {'log rows us':>11s}  targets: loop <= {LOOP_TARGET}, end to end <= {E2E_TARGET}")
+        print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'w/o rows':>8s} {'e2e us':>8s} "
+              f"{'ratio':>6s} {'law.step us':>11s} {'log rows us':>11s}  targets: loop <= {LOOP_TARGET}, "
+              f"end to end <= {E2E_TARGET}")
         for a in args.aircraft:
             r = ratios(a, args.steps, args.repeats)
             lr, er = r["loop"] / r["bare"], r["e2e"] / r["bare"]
-            print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
+            wo = (r["loop"] - r["log"]) / r["bare"]
+            print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {wo:8.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
                   f"{r['law_us']:11.2f} {r['log'] * 1e6:11.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
                   f"end to end {'ok' if er <= E2E_TARGET else 'OVER'}  ({r['reason']})", flush=True)
     if "formats" not in args.skip:
