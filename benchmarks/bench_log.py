@@ -43,8 +43,9 @@ def _law_step_us(res, host) -> float:
     """CPU us per ``law.step`` on the snapshots and controller states the flight logged (GC off, as in the loop)."""
     law = host.law
     log = res.log
-    snaps = [tuple(r) for r in log[list(flight.LOG_SIGNALS)].to_numpy()]
-    states = [tuple(r) for r in log[[f"ctl_{n}" for n in law.state_names]].to_numpy()]
+    # Python floats, as the loop passes them (numpy scalars would make the law's arithmetic 3x slower)
+    snaps = [tuple(r) for r in log[list(flight.LOG_SIGNALS)].to_numpy().tolist()]
+    states = [tuple(r) for r in log[[f"ctl_{n}" for n in law.state_names]].to_numpy().tolist()]
     g, p = log.gamma_cmd_rad.to_list(), log.psi_cmd_rad.to_list()
     step = law.step
     gc.disable()
