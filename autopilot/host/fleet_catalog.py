@@ -35,12 +35,13 @@ from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 
 CRUISE_RULE = """\
-Cruise condition of a fleet aircraft (documented rule, version 1):
+Cruise condition of a fleet aircraft (documented rule, version 2):
 1. Start altitude by kind: piston-single 5000 ft, piston-twin 8000, piston-multi 10000, turboprop 12000,
    jet-light 15000, fighter 20000, jet-transport 30000, elevon-delta 35000 ft.
 2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
-   trim, else our least-squares trim). The trimmable band is [v_min, v_max] of the speeds that trim with
-   alpha <= 12 deg. If fewer than three speeds trim, try 0.6 times the altitude (down to 2000 ft).
+   trim, else our least-squares trim; ours only for constant-speed propellers). The trimmable band is [v_min, v_max] of the speeds that trim with
+   alpha <= 12 deg. If fewer than three speeds trim, or none with a throttle at or below 0.85 (no power margin
+   there), try 0.6 times the altitude (down to 2000 ft).
 3. Cruise speed: the speed where the trimmed throttle reaches 0.75 (linear between scan speeds), capped at the
    top of the band and at Mach 0.85 (jets), 0.6 (turboprops) or 0.45 (pistons), floored at 1.3 v_min; rounded to
    5 KCAS and checked to trim (else the nearest band speed).
@@ -51,7 +52,8 @@ _START_ALT_FT = {"piston-single": 5000.0, "piston-twin": 8000.0, "piston-multi":
 _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "turboprop": 0.6}
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
-_RULE_VERSION = 1
+_ALT_THROTTLE_MAX = 0.85
+_RULE_VERSION = 2
 
 
 def _root() -> Path:
@@ -118,7 +120,7 @@ def envelope(name: str, altitude_ft: float, fdm=None) -> list[dict]:
     for v in _variants.FLEET_TRIM_SCAN_KCAS:
         if out and misses >= 2:  # two speeds above the band failed: the band has ended
             break
-        p = fdm._trim_any(altitude_ft, v, 0.0)
+        p = fdm._trim_any(altitude_ft, v, 0.0, jsbsim_trim=not fdm._governed_propeller())
         if p is None or math.degrees(p.alpha_rad) > _ALPHA_MAX_DEG:
             misses += 1 if out else 0
             continue
@@ -157,7 +159,7 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
     while True:
         band = envelope(name, h, fdm)
         tried.append((h, len(band)))
-        if len(band) >= 3 or h <= 2000.0:
+        if (len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX) or h <= 2000.0:
             break
         h = max(2000.0, round(0.6 * h, -2))
     if not band:
@@ -180,7 +182,7 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
             break
     v = max(min(v, v_max), min(1.3 * v_min, v_max))
     v = 5.0 * round(v / 5.0)
-    if fdm._trim_any(h, v, 0.0) is None:
+    if fdm._trim_any(h, v, 0.0, jsbsim_trim=not fdm._governed_propeller()) is None:
         v = min((p["speed_kcas"] for p in band), key=lambda s: abs(s - v))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"aircraft": name, "kind": kind, "altitude_ft": h, "speed_kcas": v,

@@ -383,6 +383,8 @@ class FDM:
                 out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
             if k in ("turbine", "turboprop"):
                 out[f"propulsion/engine[{i}]/cutoff_cmd"] = 0.0
+                if t == "propeller":  # turboprop: propeller lever forward (the highest governed rpm, full power)
+                    out[f"fcs/advance-cmd-norm[{i}]"] = 1.0
         if "piston" in kinds:
             out["propulsion/magneto_cmd"] = 3.0
         return {p: v for p, v in out.items() if self._pm.hasNode(p)}
@@ -579,6 +581,9 @@ class FDM:
             self.set(p, 0.0)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
 
+    CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
+    """Commands set to 0 before every trim of a discovered aircraft (gear: ``gear/gear-cmd-norm`` = 0, always)."""
+
     def _ic_raw(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
                 phi_deg: float) -> None:
         """Initial condition, engines started (with what they need to run), gear up, ``run_ic``."""
@@ -589,6 +594,10 @@ class FDM:
             f[path] = value
         for path, value in self.engine_setup.items():
             f[path] = value
+        if self.config.discovered:  # clean for cruise: flaps, speed brakes and spoilers in (gear below)
+            for path in self.CRUISE_CONFIGURATION:
+                if self.has_property(path):
+                    f[path] = 0.0
         f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
@@ -652,12 +661,14 @@ class FDM:
             n.set_double_value(v)
         self._run_ic()
 
-    def _skip_jsbsim_trim(self) -> bool:
-        """A discovered aircraft with a constant-speed propeller goes straight to :meth:`trim_least_squares`.
+    def _governed_propeller(self) -> bool:
+        """A discovered aircraft with a constant-speed propeller: :meth:`trim_least_squares` is tried first.
 
         JSBSim's trim puts the engines to steady state with 0.5 s steps, which throws a propeller governor
-        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it fails, and a failing attempt took up to 38 s
-        (c310 at 6000 ft / 150 KCAS) and left the engine states at NaN."""
+        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it mostly fails, and a failing attempt took
+        38 s on the c310 (6000 ft / 150 KCAS) and 42 s on the pc7 (8000 ft / 150 KCAS), leaving NaN engine states
+        on the c310. It still trims the DHC6 where ours finds too little thrust (8000 ft / 130 KCAS), so it stays
+        the fallback of :meth:`trim`."""
         return self.config.discovered and any(e.thruster == "propeller" and e.rpm is not None and e.pitch_deg
                                               for e in self._xml.engines[: self.n_engines])
 
@@ -723,23 +734,32 @@ class FDM:
         return point
 
     def _trim_any(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
-                  phi_deg: float | None = None) -> TrimPoint | None:
-        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight."""
+                  phi_deg: float | None = None, jsbsim_trim: bool = True) -> TrimPoint | None:
+        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight.
+
+        On a discovered aircraft with a governed (constant-speed) propeller the order is reversed
+        (:meth:`_governed_propeller`), and ``jsbsim_trim=False`` leaves JSBSim's trim out (an envelope scan)."""
         mode = 1 if phi_deg is None else 5
-        if mode == 5 or not self._skip_jsbsim_trim():
-            self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
-            if self._try_trim(mode):
-                self.set_dt(self.dt_s)
-                point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
-                if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
-                    return point
-            thrust = [self.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(self.n_engines)
-                      if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
-            if not all(math.isfinite(t) for t in thrust):  # a failed JSBSim trim can leave the engines at NaN
-                with quiet_stdout():
-                    self._fdm.reset_to_initial_conditions(0)
+        ours_first = mode == 1 and self._governed_propeller()
+        if ours_first:
+            point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+            if point is not None or not jsbsim_trim:
+                return point
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        thrust = [self.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(self.n_engines)
+                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+        if not all(math.isfinite(t) for t in thrust):  # a failed JSBSim trim can leave the engines at NaN
+            with quiet_stdout():
+                self._fdm.reset_to_initial_conditions(0)
         if mode != 1:
             self.last_trim_note = "not tried for a steady turn"
+            return None
+        if ours_first:
             return None
         return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
 
@@ -785,15 +805,36 @@ class FDM:
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
 
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
-        """March the engines (rpm, governor, spool) in real time at a frozen airframe: each step initializes the
-        airframe at the condition and runs one ``dt_s`` step, so only the engine states evolve."""
+        """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
+        back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
+        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
+        over a chunk (a turbine spooling up takes seconds)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
         run = self._fdm.run
-        for _ in range(max(1, int(round(seconds / self.dt_s)))):
-            self._run_ic()
-            run()
+        thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
+                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+
+        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
+
+        def march(t_s: float) -> float:
+            for k in range(max(1, int(round(t_s / self.dt_s)))):
+                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
+                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
+                if k % 15 == 0 and not turboprop:
+                    self._run_ic()
+                run()
+            return sum(self._fdm[p] for p in thrust)
+
+        last = march(seconds)
+        elapsed = seconds
+        while elapsed < (3.0 if turboprop else 8.0):
+            now = march(0.25)
+            elapsed += 0.25
+            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+                break
+            last = now
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
@@ -804,7 +845,7 @@ class FDM:
         The engines are not put to steady state by JSBSim's ``GetSteadyState`` (with its 0.5 s step a propeller
         governor, ``Pitch -= dRPM * dt``, throws the blade to a stop, and a piston engine may settle on a low-rpm
         branch): between throttle iterations they are marched in real time at the frozen airframe
-        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight, and the
+        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight; the
         airframe unknowns are solved with the engines frozen. Unlike JSBSim's trim (one control per axis, in turn,
         the elevator through the pitch-trim command only), the airframe unknowns move together.
 
