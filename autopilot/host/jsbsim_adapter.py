@@ -751,10 +751,8 @@ class FDM:
             point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
             if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
                 return point
-        thrust = [self.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(self.n_engines)
-                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
-        if not all(math.isfinite(t) for t in thrust):  # a failed JSBSim trim can leave the engines at NaN
-            with quiet_stdout():
+        if self.config.discovered:  # a failed JSBSim trim can leave the engines stopped (Concorde: every later
+            with quiet_stdout():  # trim then fails) or at NaN (c310): start again from the initial conditions
                 self._fdm.reset_to_initial_conditions(0)
         if mode != 1:
             self.last_trim_note = "not tried for a steady turn"
