@@ -130,7 +130,10 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
             return d, str(stored)
     from autopilot.identification.identify import identify
 
-    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg)
+    # FGLinearization settles the engines with JSBSim's steady state, which never settles a propeller governor (it
+    # ran for minutes on the Boeing314): discovered aircraft with constant-speed propellers use central differences
+    method = "central" if fdm._governed_propeller() else "fglinearization"
+    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
 
@@ -311,7 +314,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     r_pos = [fdm.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES]
     r_pe, r_pa, r_pr = r_pos
     w_e, w_a, w_r = (fdm.node(surf[a].command).set_double_value for a in _AXES)
-    w_thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(fdm.n_engines)]
+    w_thr = [fdm.node(p).set_double_value for p in fdm.throttle_paths]
     w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
@@ -501,6 +504,9 @@ def summarize_flight(log: pd.DataFrame, host: Host, completed: bool, reason: str
     s.update(metrics.flight_extras(log, host.trim.vt_fps / KT_TO_FPS) if len(log) else {})
     s = {"flight": host.plan.name, "aircraft": host.plan.aircraft, "variant": host.fdm.variant, **s}
     s["derivatives"] = host.derivatives_source
+    s["trim_method"] = host.trim.method
+    s["trim_residual"] = host.trim.residual
+    s.update(host.fdm.discovery_summary())
     return s
 
 

@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import io
 import math
 import os
+import re
 import sys
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -30,8 +32,9 @@ from typing import Any
 import jsbsim
 import numpy as np
 
-from autopilot.conventions import DEG_PER_RAD, RAD_PER_DEG
+from autopilot.conventions import DEG_PER_RAD, G_FTPS2, RAD_PER_DEG
 from autopilot.errors import TrimError, UserInputError
+from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 from autopilot.host.variants import AircraftConfig, VariantInfo
 
@@ -40,6 +43,10 @@ JSBSIM_VERSION: str = jsbsim.__version__
 
 DEFAULT_DT_S: float = 1.0 / 120.0
 """Integration step used by the project (120 Hz)."""
+
+
+_PROPERTY_NAME = re.compile(r"^/?[a-z][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-]+(\[[0-9]+\])?)+$")
+_MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
 
 
 def jsbsim_root_dir() -> Path:
@@ -111,7 +118,11 @@ def resolve_config(aircraft: str) -> AircraftConfig:
     if cfg is not None:
         return cfg
     if (jsbsim_root_dir() / "aircraft" / aircraft / f"{aircraft}.xml").is_file():
-        return _variants.default_config(aircraft)
+        kind, reason = _xml.classify_xml(_xml.read(aircraft, jsbsim_root_dir()))
+        if kind not in _xml.FIXED_WING_KINDS:
+            raise UserInputError(f"aircraft {aircraft!r} is not a powered fixed-wing airplane ({kind}: {reason}); "
+                                 "the autopilot flies the fleet of `autopilot.host.fleet_catalog.fleet_aircraft()`")
+        return _variants.fleet_config(aircraft, kind)
     raise _variants.unknown_aircraft_error(aircraft, jsbsim_root_dir())
 
 
@@ -209,6 +220,10 @@ class TrimPoint:
     throttle_norm: float
     commands_norm: Mapping[str, float] = field(default_factory=dict)
     surfaces: Mapping[str, float] = field(default_factory=dict)
+    method: str = "jsbsim"
+    """``jsbsim`` (JSBSim's own trim) or ``least-squares`` (:meth:`FDM.trim_least_squares`)."""
+    residual: float = math.nan
+    """Largest scaled body acceleration left by the trim (:meth:`FDM.trim_residuals`), when it was computed."""
 
     def describe(self) -> str:
         return (f"{self.aircraft} at {self.altitude_ft:.0f} ft, {self.speed_kcas:.1f} KCAS, "
@@ -270,6 +285,9 @@ class FDM:
         if not ok:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
+        self.dt_s: float = float(dt_s)
+        self.last_trim_note: str = ""
+        """Why the last :meth:`trim_least_squares` did not trim (or its residual when it did)."""
         self._fdm = fdm
         self._pm = fdm.get_property_manager()
         self._nodes: dict[str, Any] = {}
@@ -278,8 +296,25 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
+        self._xml = _xml.read(self.variant_info.model_name, root,
+                              Path(self.variant_info.aircraft_dir) / self.variant_info.model_name)
+        self.created_properties: tuple[str, ...] = self._create_external_properties()
+        """Properties the model reads that nothing defines (FlightGear-side names), created with value 0."""
+        self.throttle_paths: tuple[str, ...] = tuple(f"fcs/throttle-cmd-norm[{i}]" for i in range(self.n_engines))
+        """Per engine, the property the throttle command is written to."""
+        self.engine_setup: dict[str, float] = {}
+        """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
+        self.effectors: dict[str, dict[str, float]] = {}
+        """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
         for path, value in self.config.properties.items():
             self.node(path).set_double_value(value)
+        if self.config.discovered:
+            self.throttle_paths = tuple(_xml.throttle_inputs(self._xml, self.n_engines))
+            for p in self.throttle_paths:
+                if not self._pm.hasNode(p):
+                    fdm[p] = 0.0
+            self.engine_setup = self._engine_setup()
+            self.config = self._discover_surfaces()
         s = self.config.surfaces
         self._cmd_paths = {axis: s[axis].command for axis in ("elevator", "aileron", "rudder")}
         self._trim_paths = {axis: s[axis].trim for axis in ("elevator", "aileron", "rudder") if s[axis].trim}
@@ -291,11 +326,154 @@ class FDM:
         # bound getters, NaN where the model lacks the signal: one pass of calls per snapshot
         self._state_getters = tuple(n.get_double_value if n is not None else _nan for n in self._state_nodes)
         self._cmd_nodes = {axis: self.node(p) for axis, p in self._cmd_paths.items()}
-        self._throttle_nodes = tuple(self.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(self.n_engines))
+        self._throttle_nodes = tuple(self.node(p) for p in self.throttle_paths)
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
         fdm.set_dt(self.dt_s)
+
+    # -------------------------------------------------------------- discovery (any aircraft)
+    def _create_external_properties(self) -> tuple[str, ...]:
+        """Create, with value 0, every property the model's XML reads that the loaded model does not define.
+
+        These are FlightGear-side names (``/sim/model/pushback/position-norm``, ``/controls/engines/engine/throttle``,
+        ``systems/radar/range`` ...) that JSBSim resolves late and would otherwise raise on at ``run_ic``.
+        """
+        created = []
+        for p in sorted(_xml.referenced_properties(self._xml)):
+            if not _PROPERTY_NAME.match(p) or self._pm.hasNode(p):
+                continue
+            try:
+                self._fdm[p] = 0.0
+            except Exception:  # noqa: BLE001 - a token that is not a property name after all
+                continue
+            created.append(p)
+        return tuple(created)
+
+    def _run_ic(self) -> None:
+        """``run_ic``, creating any further missing property it names (value 0) and trying again."""
+        for _ in range(20):
+            try:
+                with quiet_stdout():
+                    self._fdm.run_ic()
+                return
+            except Exception as exc:  # noqa: BLE001 - JSBSim raises its own types; only this message is handled
+                m = _MISSING.search(str(exc))
+                if not m:
+                    raise UserInputError(f"aircraft {self.name!r}: JSBSim run_ic failed: "
+                                         f"{' '.join(str(exc).split())[:200]}") from None
+                self._fdm[m.group(1)] = 0.0
+                self.created_properties = self.created_properties + (m.group(1),)
+        raise UserInputError(f"aircraft {self.name!r}: run_ic keeps naming missing properties "
+                             f"({', '.join(self.created_properties[-3:])})")
+
+    def _engine_setup(self) -> dict[str, float]:
+        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston; leaned in
+        :meth:`_spin_up`), propellers not feathered, cutoff off (turbines)."""
+        out: dict[str, float] = {}
+        kinds = [e.kind for e in self._xml.engines]
+        thrusters = [e.thruster for e in self._xml.engines]
+        for i in range(self.n_engines):
+            k = kinds[i] if i < len(kinds) else ""
+            t = thrusters[i] if i < len(thrusters) else ""
+            if k == "piston":
+                out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+                out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
+            if t == "propeller":  # the propeller lever is left where the model puts it (pa28: at 1 its
+                out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
+            if k in ("turbine", "turboprop"):
+                out[f"propulsion/engine[{i}]/cutoff_cmd"] = 0.0
+                if t == "propeller":  # turboprop: propeller lever forward (the highest governed rpm, full power)
+                    out[f"fcs/advance-cmd-norm[{i}]"] = 1.0
+        if "piston" in kinds:
+            out["propulsion/magneto_cmd"] = 3.0
+        return {p: v for p, v in out.items() if self._pm.hasNode(p)}
+
+    def _discover_surfaces(self) -> AircraftConfig:
+        """Find the pitch, roll and yaw effectors of a discovered aircraft from its property catalog.
+
+        At a benign initial condition, with the FCS in trim mode (actuators pass their input through) and
+        integration suspended, each command ``fcs/elevator|aileron|rudder-cmd-norm`` is set to +-0.1 and every
+        effector candidate is read: the ``fcs/`` properties the aerodynamics reads and every ``fcs/*-pos-rad|norm``
+        of the catalog. Those that move are the axis's effectors (:attr:`effectors`, elevons, flaperons, spoilers
+        and thrust vectoring included). The axis's position is the default one (``fcs/elevator-pos-rad``,
+        ``fcs/left-aileron-pos-rad``, ``fcs/rudder-pos-rad``) if it moves, else the aerodynamics-read ``*-rad``
+        effector with the largest gain, else a normalized one (the derivatives are then per normalized position).
+        Its throws (positions at commands -1 and +1) become the channel's ``range_rad``.
+        """
+        import dataclasses
+
+        f = self._fdm
+        aero = {p for p in _xml.aero_properties(self._xml) if p.startswith("fcs/") and self._pm.hasNode(p)}
+        catalog = [line.split(" (")[0] for line in f.query_property_catalog("fcs/").splitlines()]
+        cands = sorted(aero | {p for p in catalog if p.endswith(("-pos-rad", "-pos-norm"))})
+        nodes = {p: self._pm.get_node(p, False) for p in cands}
+        self._ic_raw(5000.0, 120.0, 0.0, 0.0, 0.0)
+        f.set_trim_status(True)
+        f.suspend_integration()
+        effectors: dict[str, dict[str, float]] = {}
+        throws: dict[str, dict[str, tuple[float, float]]] = {}
+        try:
+            for axis in ("elevator", "aileron", "rudder"):
+                cmd = self._pm.get_node(f"fcs/{axis}-cmd-norm", False)
+                vals = {}
+                for c in (0.1, -0.1, 1.0, -1.0, 0.0):
+                    cmd.set_double_value(c)
+                    f.run()
+                    vals[c] = {p: n.get_double_value() for p, n in nodes.items()}
+                gains = {p: (vals[0.1][p] - vals[-0.1][p]) / 0.2 for p in cands}
+                moved = {p: g for p, g in gains.items() if abs(g) > 1e-6 and math.isfinite(g)}
+                effectors[axis] = moved
+                throws[axis] = {p: tuple(sorted((vals[-1.0][p], vals[1.0][p]))) for p in moved}
+        finally:
+            f.set_trim_status(False)
+            self.set_dt(self.dt_s)
+        self.effectors = effectors
+        surfaces = dict(self.config.surfaces)
+        channels: dict[str, dict[str, Any]] = {}
+        for axis, chan in (("elevator", "Pitch"), ("aileron", "Roll"), ("rudder", "Yaw")):
+            moved = effectors[axis]
+            default = _variants.DEFAULT_SURFACES[axis]
+            if not moved:
+                raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm "
+                                     f"(candidates: {', '.join(cands[:8])})")
+            rad = [p for p in moved if p.endswith("-rad") and p in aero]
+            if default.position_rad in moved:
+                pos_rad = default.position_rad
+            elif rad:
+                pos_rad = max(rad, key=lambda p: abs(moved[p]))
+            else:
+                pos_rad = None
+            norms = [p for p in moved if p.endswith("-norm")]
+            if default.position_norm in moved:
+                pos_norm = default.position_norm
+            elif pos_rad is not None and pos_rad.replace("-rad", "-norm") in moved:
+                pos_norm = pos_rad.replace("-rad", "-norm")
+            elif norms:
+                pos_norm = max(norms, key=lambda p: (p in aero, abs(moved[p])))
+            else:
+                pos_norm = pos_rad
+            surfaces[axis] = _variants.SurfaceConfig(command=default.command, trim=default.trim,
+                                                     position_rad=pos_rad, position_norm=pos_norm)
+            if pos_rad is not None:
+                channels[chan] = {"range_rad": list(throws[axis][pos_rad])}
+        return dataclasses.replace(self.config, surfaces=surfaces, channels=channels)
+
+    def discovery_summary(self) -> dict[str, Any]:
+        """What was discovered or changed to fly this aircraft, for a run's ``summary.json``: its kind, the FCS
+        elements the bare variant bypassed (and why it could not, for a fly-by-wire law), the external properties
+        created, the effectors of each axis, the throttle inputs and the engine set-up."""
+        meta = self.variant_info.meta
+        return {"aircraft_kind": self.config.kind or ("configured" if self.config.path else ""),
+                "configured": self.config.path is not None,
+                "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
+                "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
+                "fbw_kept": list(meta.get("fbw", [])),
+                "created_properties": list(self.created_properties),
+                "effectors": {a: sorted(e) for a, e in self.effectors.items()},
+                "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
+                "throttle_inputs": list(self.throttle_paths) if self.config.discovered else [],
+                "engine_setup": dict(self.engine_setup)}
 
     # -------------------------------------------------------------- properties
     @property
@@ -397,15 +575,29 @@ class FDM:
     # -------------------------------------------------------------- trim
     def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
                 phi_deg: float) -> None:
+        for axis in ("elevator", "aileron", "rudder"):
+            self._cmd_nodes[axis].set_double_value(0.0)
+        for p in self._trim_paths.values():
+            self.set(p, 0.0)
+        self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
+
+    CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
+    """Commands set to 0 before every trim of a discovered aircraft (gear: ``gear/gear-cmd-norm`` = 0, always)."""
+
+    def _ic_raw(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
+                phi_deg: float) -> None:
+        """Initial condition, engines started (with what they need to run), gear up, ``run_ic``."""
         f = self._fdm
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-deg", gamma_deg),
                             ("ic/psi-true-deg", heading_deg), ("ic/phi-deg", phi_deg), ("ic/beta-deg", 0.0),
                             ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0), ("ic/r-rad_sec", 0.0)):
             f[path] = value
-        for axis in ("elevator", "aileron", "rudder"):
-            self._cmd_nodes[axis].set_double_value(0.0)
-        for p in self._trim_paths.values():
-            self.set(p, 0.0)
+        for path, value in self.engine_setup.items():
+            f[path] = value
+        if self.config.discovered:  # clean for cruise: flaps, speed brakes and spoilers in (gear below)
+            for path in self.CRUISE_CONFIGURATION:
+                if self.has_property(path):
+                    f[path] = 0.0
         f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
@@ -413,8 +605,72 @@ class FDM:
         f.set_dt(self.dt_s)
         if f.integration_suspended():
             f.resume_integration()
-        with quiet_stdout():
-            f.run_ic()
+        self._run_ic()
+        if self.config.discovered:
+            # run_ic re-initializes the engines: start them again on the initialized state (c310, c182, Boeing314
+            # are not running otherwise), with what they need to run
+            for path, value in self.engine_setup.items():
+                f[path] = value
+            self._spin_up()
+
+    BEST_POWER_AFR: float = 12.5
+    """Air-fuel ratio a piston engine's mixture is leaned to in :meth:`_spin_up` (best power)."""
+
+    SPIN_UP_S: float = 2.0
+    """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
+
+    def _spin_up(self) -> None:
+        """Run the engines at full throttle for :attr:`SPIN_UP_S`, then put the airframe back to the IC.
+
+        JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
+        a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
+        on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
+        Piston mixtures are leaned to :attr:`BEST_POWER_AFR` on the way (kept in :attr:`engine_setup`).
+        """
+        f = self._fdm
+        nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
+        saved = [n.get_double_value() for n in nodes]
+        for n in nodes:
+            n.set_double_value(1.0)
+        f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
+        f["propulsion/set-running"] = -1
+        starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
+        if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
+            f["propulsion/magneto_cmd"] = 3.0
+            f["propulsion/starter_cmd"] = 1.0
+        mixtures = [(i, f"fcs/mixture-cmd-norm[{i}]", f"propulsion/engine[{i}]/AFR")
+                    for i, e in enumerate(self._xml.engines[: self.n_engines]) if e.kind == "piston"]
+        mixtures = [m for m in mixtures if self.has_property(m[1]) and self.has_property(m[2])]
+        rounds = 4 if mixtures else 1
+        for _ in range(rounds):
+            for _ in range(int(round(self.SPIN_UP_S / rounds / self.dt_s))):
+                f.run()
+            # full rich drowns a piston engine at altitude (B17 at 10000 ft: air-fuel ratio 7.8, no power): lean
+            # each toward the best-power ratio, as a pilot does, and restart any engine that quit
+            for i, cmd, afr in mixtures:
+                ratio = f[afr]
+                if ratio > 0.0 and math.isfinite(ratio):
+                    mix = min(1.0, max(0.2, f[cmd] * ratio / self.BEST_POWER_AFR))
+                    f[cmd] = mix
+                    self.engine_setup[cmd] = mix
+            if mixtures:
+                f["propulsion/set-running"] = -1
+        if starter:
+            f["propulsion/starter_cmd"] = 0.0
+        for n, v in zip(nodes, saved):
+            n.set_double_value(v)
+        self._run_ic()
+
+    def _governed_propeller(self) -> bool:
+        """A discovered aircraft with a constant-speed propeller: :meth:`trim_least_squares` is tried first.
+
+        JSBSim's trim puts the engines to steady state with 0.5 s steps, which throws a propeller governor
+        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it mostly fails, and a failing attempt took
+        38 s on the c310 (6000 ft / 150 KCAS) and 42 s on the pc7 (8000 ft / 150 KCAS), leaving NaN engine states
+        on the c310. It still trims the DHC6 where ours finds too little thrust (8000 ft / 130 KCAS), so it stays
+        the fallback of :meth:`trim`."""
+        return self.config.discovered and any(e.thruster == "propeller" and e.rpm is not None and e.pitch_deg
+                                              for e in self._xml.engines[: self.n_engines])
 
     def _try_trim(self, mode: int) -> bool:
         with quiet_stdout():
@@ -457,31 +713,246 @@ class FDM:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise UserInputError(f"{label} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
         mode = 1 if phi_deg is None else 5
-        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
-        if not self._try_trim(mode):
+        point = self._trim_any(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
+        if point is None:
             cond = (f"{self.name} at {altitude_ft:g} ft, {speed_kcas:g} KCAS, gamma {gamma_deg:g} deg"
                     + ("" if phi_deg is None else f", phi {phi_deg:g} deg"))
-            msg = f"JSBSim {'full' if mode == 1 else 'steady-turn'} trim failed for {cond}"
+            msg = (f"JSBSim {'full' if mode == 1 else 'steady-turn'} trim failed for {cond}"
+                   + ("" if mode != 1 else f" (and the least-squares trim: {self.last_trim_note})"))
             if hint:
                 good = self.trimmable_speeds(altitude_ft, gamma_deg)
                 scan = ", ".join(f"{v:g}" for v in self.config.trim_scan_kcas)
                 if good:
-                    msg += f"; speeds that trim at {altitude_ft:g} ft: {', '.join(f'{v:g}' for v in good)} KCAS"
+                    msg += (f"; trimmable band at {altitude_ft:g} ft: {min(good):g}-{max(good):g} KCAS "
+                            f"(of {', '.join(f'{v:g}' for v in good)} KCAS)")
                 else:
                     lower = self.trimmable_altitudes(speed_kcas, altitude_ft, gamma_deg)
                     msg += (f"; none of {scan} KCAS trims at {altitude_ft:g} ft"
                             + (f"; {speed_kcas:g} KCAS trims at {', '.join(f'{h:g}' for h in lower)} ft"
                                if lower else ""))
             raise TrimError(msg)
-        self.set_dt(self.dt_s)
-        return self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+        return point
+
+    def _trim_any(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
+                  phi_deg: float | None = None, jsbsim_trim: bool = True) -> TrimPoint | None:
+        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight.
+
+        On a discovered aircraft with a governed (constant-speed) propeller the order is reversed
+        (:meth:`_governed_propeller`), and ``jsbsim_trim=False`` leaves JSBSim's trim out (an envelope scan)."""
+        mode = 1 if phi_deg is None else 5
+        ours_first = mode == 1 and self._governed_propeller()
+        if ours_first:
+            point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+            if point is not None or not jsbsim_trim:
+                return point
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if self.config.discovered:  # a failed JSBSim trim can leave the engines stopped (Concorde: every later
+            with quiet_stdout():  # trim then fails) or at NaN (c310): start again from the initial conditions
+                self._fdm.reset_to_initial_conditions(0)
+        if mode != 1:
+            self.last_trim_note = "not tried for a steady turn"
+            return None
+        if ours_first:
+            return None
+        return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+
+    # -------------------------------------------------------------- our own trim
+    TRIM_TOL: float = 5e-4
+    """Acceptance of :meth:`trim_least_squares`: the largest body acceleration left, u/v/w dot in g and p/q/r dot in
+    rad/s^2 (5e-4 g = 0.016 ft/s^2; 5e-4 rad/s^2 = 0.03 deg/s^2), after a last second of engine marching."""
+
+    TRIM_ALPHA_DEG: tuple[float, float] = (-10.0, 20.0)
+    """Alpha range searched by :meth:`trim_least_squares` (deg)."""
+
+    def _set_condition(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
+                       heading_rad: float) -> None:
+        """Write a wings-level condition ``x = (alpha_rad, beta_rad, elevator, aileron, rudder)`` (commands in
+        ``fcs/*-cmd-norm``) into the IC and the command properties."""
+        f = self._fdm
+        alpha, beta, de, da, dr = (float(v) for v in x)
+        for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
+                            ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
+                            ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
+                            ("ic/r-rad_sec", 0.0)):
+            f[path] = value
+        self._cmd_nodes["elevator"].set_double_value(de)
+        self._cmd_nodes["aileron"].set_double_value(da)
+        self._cmd_nodes["rudder"].set_double_value(dr)
+
+    def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
+                       heading_rad: float) -> np.ndarray:
+        """Body accelerations at a wings-level condition with the engines as they are (:meth:`_set_condition`):
+        the IC is initialized and the models run once with integration suspended and the FCS in trim mode
+        (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
+
+        Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+        """
+        f = self._fdm
+        self._set_condition(x, altitude_ft, speed_kcas, gamma_rad, heading_rad)
+        self._run_ic()
+        return np.array([f["accelerations/udot-ft_sec2"] / G_FTPS2, f["accelerations/vdot-ft_sec2"] / G_FTPS2,
+                         f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
+                         f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
+
+    ENGINE_RELAX_S: float = 0.75
+    """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
+
+    def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
+        """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
+        back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
+        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
+        over a chunk (a turbine spooling up takes seconds)."""
+        for n in self._throttle_nodes:
+            n.set_double_value(throttle)
+        self._set_condition(x, *cond)
+        run = self._fdm.run
+        thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
+                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+
+        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
+
+        def march(t_s: float) -> float:
+            for k in range(max(1, int(round(t_s / self.dt_s)))):
+                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
+                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
+                if k % 15 == 0 and not turboprop:
+                    self._run_ic()
+                run()
+            return sum(self._fdm[p] for p in thrust)
+
+        last = march(seconds)
+        elapsed = seconds
+        while elapsed < (3.0 if turboprop else 8.0):
+            now = march(0.25)
+            elapsed += 0.25
+            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+                break
+            last = now
+
+    def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
+                           heading_deg: float = 0.0) -> TrimPoint | None:
+        """Our own wings-level trim, where JSBSim's fails: least squares over alpha, beta and the three commands
+        (``scipy.optimize.least_squares``, bounded trust region) with the body accelerations v/w/p/q/r dot as
+        residuals (:meth:`trim_residuals`), inside a secant iteration of the throttle on u dot.
+
+        The engines are not put to steady state by JSBSim's ``GetSteadyState`` (with its 0.5 s step a propeller
+        governor, ``Pitch -= dRPM * dt``, throws the blade to a stop, and a piston engine may settle on a low-rpm
+        branch): between throttle iterations they are marched in real time at the frozen airframe
+        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight; the
+        airframe unknowns are solved with the engines frozen. Unlike JSBSim's trim (one control per axis, in turn,
+        the elevator through the pitch-trim command only), the airframe unknowns move together.
+
+        Accepted when every residual, after a final second of engine marching, is below :attr:`TRIM_TOL`; the
+        condition is then left as the FDM's initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0) and
+        returned, else None with the reason in :attr:`last_trim_note`. Bounds: alpha :attr:`TRIM_ALPHA_DEG`,
+        |beta| <= 15 deg, commands -1..1, throttle 0..1.
+        """
+        from scipy.optimize import least_squares
+
+        f = self._fdm
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0)
+        cond = (altitude_ft, speed_kcas, gamma_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG)
+        lo = np.array([self.TRIM_ALPHA_DEG[0] * RAD_PER_DEG, -0.26, -1.0, -1.0, -1.0])
+        hi = np.array([self.TRIM_ALPHA_DEG[1] * RAD_PER_DEG, 0.26, 1.0, 1.0, 1.0])
+        x = np.array([0.05, 0.0, 0.0, 0.0, 0.0])
+
+        def fun(z):
+            return self.trim_residuals(z, *cond)[1:]
+
+        def jac(z):  # forward differences with absolute steps (scipy's relative steps are 1e-8 at 0)
+            f0 = fun(z)
+            out = np.empty((5, 5))
+            for j in range(5):
+                h = 1e-4 if z[j] + 1e-4 <= hi[j] else -1e-4
+                zj = z.copy()
+                zj[j] += h
+                out[:, j] = (fun(zj) - f0) / h
+            return out
+
+        def airframe(x0):
+            fun(x0)  # the first evaluation after engine marching settles the FCS and engines at dt = 0
+            sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
+                                x_scale=np.array([0.05, 0.05, 0.3, 0.3, 0.3]), xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                                max_nfev=40)
+            return sol.x
+
+        hist: list[tuple[float, float]] = []
+        thr = 0.6
+        res = np.full(6, np.inf)
+        f.set_trim_status(True)
+        try:
+            for it in range(20):
+                self._relax_engines(x, thr, cond, self.ENGINE_RELAX_S * (2.0 if it == 0 else 1.0))
+                x = airframe(x)
+                res = self.trim_residuals(x, *cond)
+                hist.append((thr, float(res[0])))
+                if np.max(np.abs(res[1:])) > 40.0 * self.TRIM_TOL:
+                    break  # no alpha and surfaces hold the airframe (below its stall speed, beyond an authority)
+                if it == 0 and res[0] < -10.0 * self.TRIM_TOL and thr < 1.0:
+                    thr = 1.0  # is there thrust enough at all? one look at full throttle before the secant
+                    continue
+                if it == 1 and hist[0][1] < 0.0 and res[0] < -10.0 * self.TRIM_TOL and thr == 1.0:
+                    break  # not enough thrust at full throttle
+                if np.max(np.abs(res)) < self.TRIM_TOL:
+                    self._relax_engines(x, thr, cond, 1.0)
+                    res = self.trim_residuals(x, *cond)
+                    if np.max(np.abs(res)) < self.TRIM_TOL:
+                        break
+                    continue
+                # u dot rises with throttle: keep the bracket, take the secant step inside it, else bisect
+                below = [t for t, u in hist if u < 0.0]
+                above = [t for t, u in hist if u > 0.0]
+                a_thr = max(below) if below else 0.0
+                b_thr = min(above) if above else 1.0
+                if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
+                    (t0, u0), (t1, u1) = hist[-2], hist[-1]
+                    new = t1 - u1 * (t1 - t0) / (u1 - u0)
+                else:
+                    new = thr + (0.15 if res[0] < 0.0 else -0.15)
+                if not a_thr <= new <= b_thr:
+                    new = 0.5 * (a_thr + b_thr)
+                new = min(1.0, max(0.0, new))
+                if abs(new - thr) < 1e-12:  # at a throttle stop and still accelerating the wrong way
+                    break
+                thr = new
+        except UserInputError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a model raising inside JSBSim at a trial state
+            self.last_trim_note = f"raised {type(exc).__name__}: {' '.join(str(exc).split())[:80]}"
+            return None
+        finally:
+            f.set_trim_status(False)
+            self.set_dt(self.dt_s)
+        r = float(np.max(np.abs(res)))
+        names = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
+        if not r < self.TRIM_TOL:
+            worst = int(np.argmax(np.abs(res)))
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
+                                                                   "rudder"), x))
+                  if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
+            if hist and all(u < 0.0 for _, u in hist) and thr > 0.95:
+                at.append("throttle (not enough thrust at full throttle)")
+            elif hist and all(u > 0.0 for _, u in hist) and thr < 0.05:
+                at.append("throttle (too much thrust at idle)")
+            self.last_trim_note = (f"{names[worst]} = {res[worst]:.3g} left"
+                                   + (f", at its limit: {', '.join(at)}" if at else ""))
+            return None
+        self.last_trim_note = f"residual {r:.2g}"
+        self._set_condition(x, *cond)
+        self._run_ic()
+        point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
+        return dataclasses.replace(point, method="least-squares", residual=r)
 
     def trimmable_speeds(self, altitude_ft: float, gamma_deg: float = 0.0) -> tuple[float, ...]:
         """Speeds of ``config.trim_scan_kcas`` (KCAS) at which a full trim succeeds at ``altitude_ft``."""
         good = []
         for v in self.config.trim_scan_kcas:
-            self._set_ic(altitude_ft, v, gamma_deg, 0.0, 0.0)
-            if self._try_trim(1):
+            if self._trim_any(altitude_ft, v, gamma_deg) is not None:
                 good.append(v)
         return tuple(good)
 
@@ -491,8 +962,7 @@ class FDM:
         for h in sorted({round(altitude_ft * f, -2) for f in (0.75, 0.5, 0.25)} | {1000.0}, reverse=True):
             if h >= altitude_ft:
                 continue
-            self._set_ic(h, speed_kcas, gamma_deg, 0.0, 0.0)
-            if self._try_trim(1):
+            if self._trim_any(h, speed_kcas, gamma_deg) is not None:
                 good.append(h)
         return tuple(good)
 
