@@ -53,6 +53,8 @@ A flight file (``runs/*.toml``)::
     flightgear = false            # stream to FlightGear through JSBSim's own output directive
     flightgear_port = 5550
     flightgear_rate_hz = 30
+    log_rate_hz = 120             # log every k-th controller frame (default: every frame; must divide its rate)
+    log_format = "parquet"        # run-folder log: "parquet" (log.parquet) or "csv" (log.csv)
 
 Each ``[[command]]`` sets one channel (``psi_deg`` or ``gamma_deg``; both in one entry ramp both at the same rate).
 A new command starts from the channel's commanded value at ``t_s``, so overlapping ramps chain. Every key is
@@ -101,7 +103,9 @@ _AUTOPILOT = {"inner_loop": str, "rudder": str, "integral": bool, "rates": str, 
 """Every key of the [autopilot] table; which of them the law that flies takes is checked when it is built
 (:data:`autopilot.host.wiring.LAW_KEYS`: a key of the other law is a one-line error)."""
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
-_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float)}
+_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float),
+           "log_rate_hz": (int, float), "log_format": str}
+LOG_FORMATS = ("parquet", "csv")
 _REQUIRED_TOP = ("aircraft", "duration_s", "initial")
 _REQUIRED_INITIAL = ("altitude_ft", "speed_kcas")
 
@@ -140,6 +144,15 @@ class FlightPlan:
     flightgear_rate_hz: float = 30.0
     guidance: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    log_rate_hz: float | None = None
+    log_format: str = "parquet"
+
+    @property
+    def log_every(self) -> int:
+        """Controller frames per logged row (``[output] log_rate_hz``; 1 without it)."""
+        if self.log_rate_hz is None:
+            return 1
+        return max(1, int(round(1.0 / (self.dt_s * self.controller_every * self.log_rate_hz))))
 
     # ------------------------------------------------------------ profiles
     def gamma_profile_rad(self) -> Ramp:
@@ -176,7 +189,9 @@ class FlightPlan:
             d["guidance"] = dict(self.guidance)
         d["stop"] = {"alpha_max_deg": self.alpha_max_deg, "min_altitude_agl_ft": self.min_altitude_agl_ft}
         d["output"] = {"flightgear": self.flightgear, "flightgear_port": self.flightgear_port,
-                       "flightgear_rate_hz": self.flightgear_rate_hz}
+                       "flightgear_rate_hz": self.flightgear_rate_hz, "log_format": self.log_format}
+        if self.log_rate_hz is not None:
+            d["output"]["log_rate_hz"] = self.log_rate_hz
         return d
 
     def dumps(self) -> str:
@@ -318,6 +333,10 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     port = out.get("flightgear_port", 5550)
     if not 1 <= port <= 65535:
         raise UserInputError(f"{where} [output]: flightgear_port = {port}; allowed: 1..65535")
+    log_rate = _log_rate(where, out.get("log_rate_hz"), 1.0 / (dt * every))
+    log_format = out.get("log_format", "parquet")
+    if log_format not in LOG_FORMATS:
+        raise UserInputError(f"{where} [output]: log_format = {log_format!r}; allowed: {', '.join(LOG_FORMATS)}")
     return FlightPlan(
         name=data.get("name", name), aircraft=aircraft, duration_s=duration, altitude_ft=alt, speed_kcas=kcas,
         heading_deg=heading, gamma_deg=gamma0, commands=tuple(cmds), description=data.get("description", ""),
@@ -327,7 +346,20 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
                                    0.0, 50000.0),
         flightgear=out.get("flightgear", False), flightgear_port=port,
         flightgear_rate_hz=_range(where, "output.flightgear_rate_hz", out.get("flightgear_rate_hz", 30.0), 1.0, 120.0),
-        guidance=guid, source=source)
+        guidance=guid, source=source, log_rate_hz=log_rate, log_format=log_format)
+
+
+def _log_rate(where: str, value: Any, controller_hz: float) -> float | None:
+    """``[output] log_rate_hz``: the controller rate divided by a whole number of frames (None: every frame)."""
+    if value is None:
+        return None
+    v = float(value)
+    k = controller_hz / v if math.isfinite(v) and v > 0.0 else math.nan
+    if not (math.isfinite(k) and k >= 1.0 - 1e-9 and abs(k - round(k)) <= 1e-6 * k):
+        raise UserInputError(f"{where} [output]: log_rate_hz = {value!r}; allowed: the controller rate "
+                             f"{controller_hz:g} Hz divided by a whole number (e.g. {controller_hz:g}, "
+                             f"{controller_hz / 2:g}, {controller_hz / 4:g}, {controller_hz / 12:g} Hz)")
+    return v
 
 
 def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
@@ -350,6 +382,20 @@ def load_flight(path: str | Path) -> FlightPlan:
 def scenario_names() -> tuple[str, ...]:
     """Names of the shipped flight files in ``runs/``."""
     return tuple(sorted(p.stem for p in RUNS_DIR.glob("*.toml")))
+
+
+def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_rate_deg_s: float) -> FlightPlan:
+    """``plan`` flown from another trim condition, every ground-track ramp at ``psi_rate_deg_s`` (the fleet's
+    cruise: :func:`autopilot.host.fleet_catalog.cruise_condition`, with the rate for about 30 deg of bank).
+
+    Gamma commands, their rates and the timing of every command are kept; a psi ramp that now lasts longer
+    ends later (``duration_s`` grows to keep the time the original left after the last ramp ended)."""
+    cmds = tuple(replace(c, rate_deg_s=psi_rate_deg_s) if c.psi_deg is not None and c.gamma_deg is None else c
+                 for c in plan.commands)
+    old_end = max(plan.psi_profile_rad().times_s[-1], plan.gamma_profile_rad().times_s[-1])
+    new = replace(plan, altitude_ft=float(altitude_ft), speed_kcas=float(speed_kcas), commands=cmds)
+    new_end = max(new.psi_profile_rad().times_s[-1], new.gamma_profile_rad().times_s[-1])
+    return replace(new, duration_s=float(min(3600.0, plan.duration_s + max(0.0, new_end - old_end))))
 
 
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
