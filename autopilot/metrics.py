@@ -17,7 +17,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
@@ -47,9 +46,48 @@ def reference_response(time_s: Sequence[float], command: Sequence[float], coeffi
         raise UserInputError(f"reference coefficients {coefficients!r} need a nonzero last entry (DC gain)")
     if len(t) < 2:
         return np.full(len(t), y0)
-    sys = signal.lti([k[-1]], [1.0] + k)
-    _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
-    return np.asarray(y) + y0
+    # controllable canonical form of k_0 / (s^n + k_{n-1} s^(n-1) + ... + k_0): x = (y, y', ..., y^(n-1)) / ...,
+    # y = k_0 x_1; the command is first-order held (linear between samples), as scipy.signal.lsim(interp=True)
+    # does, discretized exactly with the augmented-matrix exponential (Van Loan) once per distinct step.
+    n = len(k)
+    a = np.zeros((n, n))
+    a[:-1, 1:] = np.eye(n - 1)
+    a[-1, :] = [-c for c in reversed(k)]
+    steps = np.diff(t)
+    cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    x = np.zeros(n)
+    out = np.empty(len(t))
+    out[0] = 0.0
+    for i, h in enumerate(steps.tolist()):
+        key = round(h, 12)
+        if key not in cache:
+            m = np.zeros((n + 2, n + 2))
+            m[:n, :n] = a * h
+            m[n - 1, n] = h
+            m[n, n + 1] = 1.0
+            e = _expm(m)
+            bd1 = e[:n, n + 1].copy()
+            cache[key] = (e[:n, :n].copy(), e[:n, n] - bd1, bd1)
+        ad, bd0, bd1 = cache[key]
+        x = ad @ x + bd0 * u[i] + bd1 * u[i + 1]
+        out[i + 1] = x[0]
+    return k[-1] * out + y0
+
+
+def _expm(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring with a 20-term Taylor series (exact to rounding for the small
+    matrices of :func:`reference_response`; numpy only, so a flight does not import scipy.signal, ~1 s)."""
+    norm = float(np.max(np.sum(np.abs(m), axis=1)))
+    s = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    ms = m / 2.0 ** s
+    term = np.eye(len(m))
+    e = term.copy()
+    for j in range(1, 21):
+        term = term @ ms / j
+        e = e + term
+    for _ in range(s):
+        e = e @ e
+    return e
 
 
 def max_abs_deg(values) -> float:
@@ -117,6 +155,8 @@ def damping_from_peaks(time_s: Sequence[float], y: Sequence[float], min_peaks: i
     t = np.asarray(time_s, dtype=float)
     v = np.asarray(y, dtype=float)
     scale = float(np.ptp(v)) or 1.0
+    from scipy import signal  # only here: a flight's summary does not need scipy.signal (~1 s to import)
+
     hi, _ = signal.find_peaks(v, prominence=1e-4 * scale)
     lo, _ = signal.find_peaks(-v, prominence=1e-4 * scale)
     if len(hi) < min_peaks:

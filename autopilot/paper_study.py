@@ -55,6 +55,9 @@ class Offsets:
             raise UserInputError(f"offset {self.fraction!r} out of range; allowed: 0 <= offset < 1")
         if self.sign not in OFFSET_SIGNS:
             raise UserInputError(f"offset sign {self.sign!r} unknown; allowed: {', '.join(OFFSET_SIGNS)}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            # numpy.random.default_rng takes non-negative integers only (a negative one is numpy's traceback)
+            raise UserInputError(f"--seed {self.seed!r}; allowed: an integer >= 0")
 
     def factors(self, d: Derivatives) -> dict[str, float]:
         names = [n for n in d.field_names() if n not in NOT_OFFSET]

@@ -230,8 +230,7 @@ def test_statespace_export_without_control_is_a_user_error(points, monkeypatch):
 # ------------------------------------------------------------------------------------------------ CLI
 @pytest.fixture()
 def cli(monkeypatch):
-    import autopilot.cli as frame
-    monkeypatch.setattr(frame, "COMMANDS", ("identify",))  # only this command's module is under test here
+    import autopilot.cli as frame  # the CLI imports only the command it runs (the identify module here)
     return frame.main
 
 

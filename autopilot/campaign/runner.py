@@ -55,7 +55,7 @@ def read_results(path: Path) -> dict[int, dict[str, Any]]:
     rows: dict[int, dict[str, Any]] = {}
     if not path.is_file():
         return rows
-    for line in path.read_text().splitlines():
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():  # a torn last line: any bytes
         try:
             row = json.loads(line)
         except json.JSONDecodeError:

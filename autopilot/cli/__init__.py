@@ -13,15 +13,17 @@ from collections.abc import Sequence
 
 from autopilot.errors import UserInputError
 
-COMMANDS: tuple[str, ...] = (
-    "analyze",
-    "paper",
-    "identify",
-    "fly",
-    "compare",
-    "campaign",
-)
-"""Modules of :mod:`autopilot.cli`, one per command, in the order ``--help`` lists them."""
+COMMANDS: dict[str, str] = {
+    "analyze": "decoupling analysis of the paper's ideal aircraft (Theorem 1, zero dynamics)",
+    "paper": "reproduce the paper's Fig. 2-3 study on its 5-DOF real aircraft",
+    "identify": "identify the paper's stability derivatives from JSBSim trim linearizations",
+    "fly": "fly a scripted flight on JSBSim with the decoupling autopilot",
+    "compare": "the same flight with this autopilot, a classical baseline and the stock JSBSim autopilot",
+    "campaign": "fly a campaign of seeded, perturbed flights in parallel; table, percentiles, histograms",
+}
+"""Command -> one-line help, in the order ``--help`` lists them; the command's code is ``autopilot.cli.<command>``
+(``add_parser(subparsers)``, ``run(args) -> int``), imported only when that command is asked for (start-up time:
+``paper`` pulls scipy.signal, ``analyze`` sympy; ``autopilot --help`` and ``fly`` need neither)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -31,20 +33,36 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _chosen(argv: Sequence[str]) -> str | None:
+    """The command named in ``argv`` (the top-level parser takes no option with a value, so: the first word)."""
+    for word in argv:
+        if word == "--":
+            return None
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; only the command named in ``argv`` is imported (``None``: every command, e.g. for docs)."""
     parser = _Parser(prog="autopilot",
                      description="Asseo flight-path decoupling autopilot hosted on JSBSim.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMANDS:
-        module = importlib.import_module(f"autopilot.cli.{name}")
-        sp = module.add_parser(sub)
-        sp.set_defaults(_run=module.run)
+    chosen = _chosen(argv) if argv is not None else None
+    for name, help_text in COMMANDS.items():
+        if argv is None or name == chosen:
+            module = importlib.import_module(f"autopilot.cli.{name}")
+            sp = module.add_parser(sub)
+            sp.set_defaults(_run=module.run)
+        else:
+            sub.add_parser(name, help=help_text)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)

@@ -17,6 +17,7 @@ import argparse
 import sys
 
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -99,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
     spec = load_campaign(args.campaign)
+    check_output_dir(args.out)  # before the first flight (a campaign's results are written as they arrive)
     backend = "dask" if args.scheduler else args.backend
     res = run_campaign(spec, args.out, workers=args.workers, backend=backend, scheduler=args.scheduler,
                        resume=args.resume, progress=not args.no_progress, limit=args.limit)

@@ -16,6 +16,7 @@ import argparse
 from pathlib import Path
 
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -49,9 +50,7 @@ def run(args: argparse.Namespace) -> int:
             raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
     plan = load_flight(args.flight)
     if args.duration is not None:
-        if not 0.0 < args.duration <= 3600.0:
-            raise UserInputError(f"--duration {args.duration!r} out of range; allowed: (0, 3600] s")
-        plan = plan.with_duration(args.duration)
+        plan = plan.override_duration(args.duration)  # the file's checks: range, commands within the flight
     from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
 
     cfg = resolve_config(plan.aircraft)
@@ -60,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     if set(kinds) == {"stock"} and stock_autopilot_for(cfg.base) is None:
         raise UserInputError(f"--autopilots stock: nothing to fly: aircraft {plan.aircraft!r} (JSBSim {cfg.base!r}) "
                              f"has no stock autopilot (stock autopilots: {', '.join(sorted(STOCK_AUTOPILOTS))})")
+    check_output_dir(args.out)  # a file, /proc/x, a path under a file: before anything flies
     with quiet_stdout():
         result = compare(plan, kinds, args.variant)
     print(format_table(result.rows))

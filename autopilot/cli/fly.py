@@ -16,9 +16,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 from autopilot.scenarios.flight_file import load_flight, load_scenario, scenario_names
 
-HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg",
+HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "psi_lag_s", "gamma_per_bank", "max_abs_beta_deg",
             "altitude_dev_ft", "airspeed_dev_kt", "completed", "stop_reason", "steps", "wall_s")
 
 
@@ -32,7 +33,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, help="override duration_s of the flight")
     p.add_argument("--flightgear", action="store_true",
                    help="stream to FlightGear (UDP, JSBSim's FLIGHTGEAR output directive; port from the file)")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--realtime", action="store_true",
+                   help="pace the flight to the wall clock (to watch it in FlightGear); missed frames are reported")
+    p.add_argument("--rate-factor", type=float, default=None, metavar="X",
+                   help="with --realtime: simulated seconds per wall second (default 1; 0.5 = slow motion)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="skip the PNG plots (plots of an earlier run in the same folder are removed)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--inner-loop", choices=("auto", "paper", "direct"), default="auto",
                    help="inner-loop representation: auto (zero-dynamics check of Eq. 21 at trim: the paper's loops "
@@ -58,14 +64,20 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError("a flight file or --scenario NAME is required; scenarios: "
                              + ", ".join(scenario_names()))
     if args.duration is not None:
-        if not 0.0 < args.duration <= 3600.0:
-            raise UserInputError(f"--duration {args.duration!r} out of range; allowed: (0, 3600] s")
-        plan = plan.with_duration(args.duration)
+        plan = plan.override_duration(args.duration)  # the file's checks: range, commands within the flight
     if args.flightgear:
         plan = replace(plan, flightgear=True)
+    if args.rate_factor is not None and not args.realtime:
+        raise UserInputError(f"--rate-factor {args.rate_factor:g} needs --realtime")
     from autopilot.host import flight, output
     from autopilot.host.jsbsim_adapter import resolve_config
 
+    pacer = None
+    if args.realtime:
+        from autopilot.host.pacing import Pacer
+
+        pacer = Pacer(plan.dt_s, 1.0 if args.rate_factor is None else args.rate_factor)  # checks the factor
+    out_dir = check_output_dir(args.out or output.default_out_dir(plan.name))  # before anything flies
     resolve_config(plan.aircraft)  # unknown aircraft: one-line error with close names, before anything loads
     progress = None if args.quiet or plan.duration_s < 20.0 else flight.stderr_progress
     from autopilot.laws import host_direct
@@ -73,10 +85,13 @@ def run(args: argparse.Namespace) -> int:
     host = host_direct.prepare(plan, inner_loop=args.inner_loop, report=lambda text: print(text, file=sys.stderr))
     if plan.flightgear:
         host.fdm.stream_flightgear(plan.flightgear_port, plan.flightgear_rate_hz)
-    result = flight.fly(host, progress=progress)
+    result = flight.fly(host, progress=progress, pacer=pacer)
     if progress is not None:
         print(file=sys.stderr)
-    out = output.write_flight(result, args.out or output.default_out_dir(plan.name), not args.no_plots)
+    if pacer is not None:
+        result.summary.update(pacer.report())
+        print(pacer.describe(), file=sys.stderr)
+    out = output.write_flight(result, out_dir, not args.no_plots)
     for key in HEADLINE:
         if key in result.summary:
             print(f"{key:22s} {_fmt(result.summary[key])}")

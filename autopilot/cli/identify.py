@@ -13,28 +13,41 @@ import math
 import sys
 
 from autopilot.errors import TrimError, UserInputError
+from autopilot.files import check_output_file
 
 
 def parse_values(text: str, flag: str) -> list[float]:
-    """``"5000"``, ``"5000,15000"`` or ``"240:360:60"`` (start:stop:step, stop included) -> floats."""
+    """``"5000"``, ``"5000,15000"`` or ``"240:360:60"`` (start:stop:step, stop included) -> floats.
+
+    Raises
+    ------
+    UserInputError
+        Not a number/list/range, or a range that is empty, has step <= 0, or more than 1000 values (each its own
+        message: the specific one is not replaced by the generic one).
+    """
+    generic = f"{flag} {text!r} is not a number, a list a,b,c or a range start:stop:step"
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise UserInputError(generic)
+        try:
+            start, stop, step = (float(x) for x in parts)
+        except ValueError:
+            raise UserInputError(generic) from None
+        if not all(math.isfinite(v) for v in (start, stop, step)):
+            raise UserInputError(f"{flag} {text!r}: a range needs finite start, stop and step")
+        if step <= 0 or stop < start:
+            raise UserInputError(f"{flag} {text!r}: a range start:stop:step needs step > 0 and stop >= start")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > 1000:
+            raise UserInputError(f"{flag} {text!r}: {n} values; at most 1000 allowed")
+        return [start + k * step for k in range(n)]
     try:
-        if ":" in text:
-            parts = [float(x) for x in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-            if step <= 0 or stop < start:
-                raise UserInputError(f"{flag} {text!r}: a range start:stop:step needs step > 0 and stop >= start")
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if n > 1000:
-                raise UserInputError(f"{flag} {text!r}: {n} values; at most 1000 allowed")
-            values = [start + k * step for k in range(n)]
-        else:
-            values = [float(x) for x in text.split(",") if x.strip()]
+        values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise UserInputError(f"{flag} {text!r} is not a number, a list a,b,c or a range start:stop:step") from None
+        raise UserInputError(generic) from None
     if not values or not all(math.isfinite(v) for v in values):
-        raise UserInputError(f"{flag} {text!r} is not a number, a list a,b,c or a range start:stop:step")
+        raise UserInputError(generic)
     return values
 
 
@@ -68,16 +81,18 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError(f"--gamma-deg {args.gamma_deg!r} is not finite")
     if args.out and not args.out.lower().endswith(SUFFIXES):
         raise UserInputError(f"--out {args.out!r}: extension must be one of {', '.join(SUFFIXES)}")
+    if args.out:
+        check_output_file(args.out)  # a folder named x.toml, /proc/x, a path under a file: before any trim
     n = len(altitudes) * len(speeds)
     progress = stderr_progress if n > 1 and sys.stderr.isatty() else None
     result = identify_grid(args.aircraft, altitudes, speeds, args.gamma_deg, method=args.method,
                            variant=args.variant, progress=progress, alphadot=args.alphadot)
     if n == 1 and result.failed:
         raise TrimError(result.failed[0][2])
+    if not result.points:  # one error line, not a skip line per point before it
+        raise TrimError(f"no grid point trimmed ({len(result.failed)} tried); first: {result.failed[0][2]}")
     for h, v, msg in result.failed:
         print(f"autopilot identify: skipped {h:g} ft {v:g} KCAS: {msg}", file=sys.stderr)
-    if not result.points:
-        raise TrimError(f"no grid point trimmed ({len(result.failed)} tried); first: {result.failed[0][2]}")
     p0 = result.points[0]
     print(f"{p0.aircraft} ({p0.variant}, jsbsim {p0.jsbsim_version}, {p0.method}, M_alphadot {args.alphadot}); derivatives in the paper's signs "
           f"(Eqs. A1), control per {'rad' if p0.control_unit == 'rad' else 'unit command'}; "

@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 from autopilot.laws.autopilot import OUTER_LOOPS, AutopilotConfig
 from autopilot.laws.rudder import RUDDER_LAWS
 from autopilot.models.derivatives import Derivatives
@@ -56,19 +57,19 @@ def _fmt(v) -> str:
 
 def run(args: argparse.Namespace) -> int:
     path = args.derivatives or DEFAULT_DERIVATIVES
-    if not Path(path).is_file():
-        raise UserInputError(f"--derivatives {str(path)!r} does not exist; allowed: a derivative file written by "
-                             "`autopilot identify` or by hand (TOML/JSON)")
     if not 0.0 < args.duration <= 600.0:
         raise UserInputError(f"--duration {args.duration!r} out of range; allowed: 0 < duration <= 600 s")
-    nominal = Derivatives.load(path)
+    if args.seed < 0:
+        raise UserInputError(f"--seed {args.seed}; allowed: an integer >= 0")
+    out_dir = check_output_dir(args.out or Path(f"paper-fig{args.figure}"))
+    nominal = Derivatives.load(path)  # a missing file, a folder, not UTF-8, bad values: one line each
     ap = AutopilotConfig(q_feedback=not args.no_q_feedback, rudder=args.rudder, outer=args.outer,
                          **({"guard": None} if args.no_guard else {}))
     cfg = StudyConfig(figure=args.figure, offsets=Offsets(args.offset, args.offset_sign, args.seed), autopilot=ap,
                       drag=DragModel() if args.drag else None, duration_s=args.duration)
     result = run_figure(nominal, cfg)
     design = design_figures(nominal, ap, cfg.offsets.apply(nominal)) if args.rudder != "none" else None
-    out = write_run(result, args.out or Path(f"paper-fig{args.figure}"), str(path), design)
+    out = write_run(result, out_dir, str(path), design)
     for key in HEADLINE:
         if key in result.summary:
             print(f"{key:24s} {_fmt(result.summary[key])}")

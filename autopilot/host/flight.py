@@ -283,10 +283,11 @@ def _assemble_log(law: Any, rows_s, rows_o, rows_x, rows_m, dt: float, gcmd, pcm
 
 
 def fly(host: Host, progress: Callable[[float, float], None] | None = None,
-        progress_every_s: float = 2.0) -> FlightResult:
+        progress_every_s: float = 2.0, pacer=None) -> FlightResult:
     """Fly ``host.plan`` from the trim of :func:`prepare`; returns the log, summary and stop reason.
 
-    ``progress(t_s, duration_s)`` is called at most every ``progress_every_s`` of wall time.
+    ``progress(t_s, duration_s)`` is called at most every ``progress_every_s`` of wall time. ``pacer``
+    (:class:`autopilot.host.pacing.Pacer`, step = the FDM step) paces every FDM step to the wall clock.
     """
     plan, fdm, law = host.plan, host.fdm, host.law
     every = plan.controller_every
@@ -307,7 +308,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
-    run = fdm.raw.run
+    run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
     step = law.step
     outn = law.output_names
     i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1

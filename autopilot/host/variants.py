@@ -32,13 +32,13 @@ import hashlib
 import json
 import os
 import shutil
-import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from autopilot.errors import UserInputError
+from autopilot.files import read_toml_file
 
 MODELS_DIR: Path = Path(__file__).resolve().parents[2] / "jsbsim_models"
 """The project's aircraft configurations: ``jsbsim_models/<name>/config.toml``."""
@@ -150,10 +150,7 @@ def load_config(name: str, models_dir: Path = MODELS_DIR) -> AircraftConfig | No
     path = models_dir / name / "config.toml"
     if not path.is_file():
         return None
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise UserInputError(f"{path}: invalid TOML: {exc}") from None
+    data = read_toml_file(path, "aircraft configuration")
     variant_tbl = data.get("variant", {})
     kind = variant_tbl.get("kind", "original")
     if kind not in VARIANTS:

@@ -321,10 +321,9 @@ class Schedule:
     @classmethod
     def from_file(cls, path, rudder_form: str, law_param_names: Sequence[str]) -> Schedule:
         """From an identification file with several ``points`` (``autopilot identify`` on a grid)."""
-        import tomllib
-        from pathlib import Path
+        from autopilot.files import read_data_file
 
-        data = tomllib.loads(Path(path).read_text())
+        data = read_data_file(path, "derivative file")
         pts = [(float(p["altitude_ft"]), Derivatives.load(path, point=i)) for i, p in enumerate(data["points"])]
         return cls(pts, rudder_form, law_param_names)
 

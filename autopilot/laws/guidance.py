@@ -26,6 +26,10 @@ from typing import Any
 from autopilot.conventions import G_FTPS2, RAD_PER_DEG, wrap_pi
 from autopilot.errors import UserInputError
 
+ALTITUDE_SELECT_FT: tuple[float, float] = (100.0, 60000.0)
+"""Selectable altitudes, ft: the flight file's range of initial altitudes (a NaN, an infinite or a negative
+selection would command the zero-g dive or climb of a saturated altitude error)."""
+
 
 @dataclass(frozen=True)
 class AltitudeHold:
@@ -46,7 +50,10 @@ class AltitudeHold:
     gamma_max_rad: float = 5.0 * RAD_PER_DEG
 
     def __post_init__(self):
-        if not self.time_constant_s > 0:
+        if self.altitude_ft is not None and not ALTITUDE_SELECT_FT[0] <= self.altitude_ft <= ALTITUDE_SELECT_FT[1]:
+            raise UserInputError(f"altitude select altitude_ft = {self.altitude_ft!r}; allowed: "
+                                 f"[{ALTITUDE_SELECT_FT[0]:g}, {ALTITUDE_SELECT_FT[1]:g}] ft")
+        if not 0 < self.time_constant_s < math.inf:
             raise UserInputError(f"altitude hold time_constant_s = {self.time_constant_s!r}; allowed: > 0")
         if not 0 < self.gamma_max_rad <= 20.0 * RAD_PER_DEG:
             raise UserInputError(f"altitude hold gamma_max_deg = {self.gamma_max_rad / RAD_PER_DEG:g}; "
@@ -72,7 +79,7 @@ class HeadingSelect:
         if not 0 < self.bank_max_rad <= 60.0 * RAD_PER_DEG:
             raise UserInputError(f"heading select bank_max_deg = {self.bank_max_rad / RAD_PER_DEG:g}; "
                                  "allowed: (0, 60]")
-        if not self.capture_s > 0:
+        if not 0 < self.capture_s < math.inf:
             raise UserInputError(f"heading select capture_s = {self.capture_s!r}; allowed: > 0")
 
 
@@ -139,8 +146,11 @@ def from_table(table: dict[str, Any], where: str = "[guidance]") -> tuple[Altitu
         if k in ("altitude_hold", "heading_select"):
             if not isinstance(v, bool):
                 raise UserInputError(f"{where}: {k} = {v!r}; allowed: true, false")
-        elif isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise UserInputError(f"{where}: {k} = {v!r}; allowed: a number")
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise UserInputError(f"{where}: {k} = {v!r}; allowed: a finite number")  # NaN passes min/max
+    if "altitude_ft" in table and not ALTITUDE_SELECT_FT[0] <= table["altitude_ft"] <= ALTITUDE_SELECT_FT[1]:
+        raise UserInputError(f"{where}: altitude_ft = {table['altitude_ft']!r}; allowed: "
+                             f"[{ALTITUDE_SELECT_FT[0]:g}, {ALTITUDE_SELECT_FT[1]:g}] ft")
     alt = None
     if table.get("altitude_hold", False) or "altitude_ft" in table:
         alt = AltitudeHold(altitude_ft=float(table["altitude_ft"]) if "altitude_ft" in table else None,

@@ -16,15 +16,14 @@ rad, surfaces in rad of deflection, V0 in ft/s, g in ft/s^2.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from autopilot.conventions import G_FTPS2
 from autopilot.errors import UserInputError
+from autopilot.files import read_data_file
 
 UNITS: dict[str, str] = {
     "Z_alpha": "1/s", "Z_de": "1/s", "M_q": "1/s", "M_alpha": "1/s^2", "M_alphadot": "1/s", "M_de": "1/s^2",
@@ -36,6 +35,18 @@ UNITS: dict[str, str] = {
     "alpha0_rad": "rad", "V0_fps": "ft/s", "g_ftps2": "ft/s^2",
 }
 """Unit of each field: per rad of surface deflection for control derivatives."""
+
+MAX_ABS_BY_UNIT: dict[str, float] = {"1/s": 1e2, "1/s^2": 1e4, "-": 10.0, "rad": math.pi / 2, "ft/s": 5000.0,
+                                     "ft/s^2": 100.0}
+"""Largest magnitude a derivative file may hold, by unit (:meth:`Derivatives.from_mapping` refuses more).
+
+The bounds are about 10x beyond any rigid-body aircraft and below what the 120 Hz integration can represent:
+a 1/s derivative of 100 is a first-order mode of 10 ms (about one JSBSim step; the largest committed one is the
+c172p's L_p, 6.7 1/s); a 1/s^2 derivative of 1e4 is a natural frequency of 100 rad/s (16 Hz; the largest committed
+is the c172p's M_alpha, 40 1/s^2, 6.3 rad/s), below the 377 rad/s Nyquist rate of 120 Hz. Dimensionless ratios
+(Y_p, Y_r, L_rdot = I_xz/I_xx, N_pdot) stay below 10 (I_xz^2 < I_xx I_zz); |alpha0| <= 90 deg; V0 <= 5000 ft/s
+(Mach 4.5); g <= 100 ft/s^2. A value past these is a typo or a unit error (``M_de = -1e300`` gives
+eigenvalues of 1e150 1/s), not an aircraft."""
 
 
 @dataclass(frozen=True)
@@ -101,6 +112,10 @@ class Derivatives:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
                 raise UserInputError(f"{source}: derivative {k!r} = {v!r} is not a finite number")
             out[k] = float(v)
+            bound = MAX_ABS_BY_UNIT[UNITS[k]]
+            if abs(out[k]) > bound:
+                raise UserInputError(f"{source}: derivative {k!r} = {v!r} is physically absurd; allowed: "
+                                     f"|{k}| <= {bound:g} {UNITS[k]} (see MAX_ABS_BY_UNIT)")
         if out["V0_fps"] <= 0:
             raise UserInputError(f"{source}: V0_fps = {out['V0_fps']!r} must be > 0")
         return cls(**out, meta=dict(values.get("meta", {})))
@@ -113,13 +128,7 @@ class Derivatives:
         with a list ``points`` whose entries each hold ``derivatives``; ``point`` picks one (default: the first).
         """
         path = Path(path)
-        if not path.is_file():
-            raise UserInputError(f"derivative file {str(path)!r} does not exist")
-        text = path.read_text()
-        try:
-            data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
-        except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise UserInputError(f"derivative file {str(path)!r} is not valid {path.suffix[1:]}: {exc}") from None
+        data = read_data_file(path, "derivative file")  # missing, folder, device, not UTF-8, bad syntax: one line
         if "points" in data:
             points = data["points"]
             idx = 0 if point is None else point

@@ -63,7 +63,6 @@ above 5 deg/s) is refused before anything flies.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -73,7 +72,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.host_autopilot import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
+from autopilot.laws.host_autopilot import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS, _poly_gains
 from autopilot.scenarios.paper_profiles import Ramp
 
 RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
@@ -179,7 +178,17 @@ class FlightPlan:
         return tomli_w.dumps(self.as_dict())
 
     def with_duration(self, duration_s: float) -> FlightPlan:
+        """A copy with another duration, unchecked (tests and harnesses that cut a flight short on purpose);
+        a user's override goes through :meth:`override_duration`."""
         return replace(self, duration_s=duration_s)
+
+    def override_duration(self, duration_s: float, flag: str = "--duration") -> FlightPlan:
+        """A copy with ``duration_s`` from the command line, validated exactly as ``duration_s`` in the file is
+        (its range, and every ``[[command]]`` must start within the flight: a duration that ends before a command
+        would report a flight that never flew it as completed)."""
+        where = f"{self.source or self.name} with {flag} {duration_s:g}"
+        data = {**self.as_dict(), "duration_s": duration_s}
+        return replace(parse_flight(data, name=self.name, source=where), source=self.source)
 
 
 def _profile(initial_deg: float, entries: list[tuple[float, float, float]]) -> Ramp:
@@ -228,8 +237,15 @@ def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
                       for p in value)
     except (TypeError, ValueError, IndexError):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: a list of 3 [re, im] pairs (rad/s)") from None
+    if any(not (math.isfinite(p.real) and math.isfinite(p.imag)) for p in poles):
+        raise UserInputError(f"{where}: {key} = {value!r} holds a non-finite number; allowed: 3 finite [re, im] "
+                             "pairs (rad/s)")
     if len(poles) != 3 or any(p.real >= 0 for p in poles):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: 3 poles with negative real parts")
+    try:
+        _poly_gains(poles)  # the law's own check: a complex pole needs its conjugate
+    except UserInputError as exc:
+        raise UserInputError(f"{where}: {key} = {value!r}: {exc}; allowed: real poles and conjugate pairs") from None
     return poles
 
 
@@ -325,14 +341,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
 
 
 def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
-    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong."""
-    p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"{kind} {str(p)!r} does not exist")
-    try:
-        return tomllib.loads(p.read_text()), p
-    except tomllib.TOMLDecodeError as exc:
-        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong
+    (:func:`autopilot.files.read_toml_file`: missing, a folder, a device, not UTF-8, not TOML)."""
+    from autopilot.files import read_toml_file as _read
+
+    return _read(path, kind), Path(path)
 
 
 def load_flight(path: str | Path) -> FlightPlan:

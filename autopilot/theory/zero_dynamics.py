@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 import sympy as sp
 
 from autopilot.theory.control_law import resolve_params
@@ -121,7 +120,7 @@ def zero_dynamics(analysis: DecouplingAnalysis, x0: Any, u0: Any = None,
     x = sp.Matrix(sysm.states)
     A_F = np.array(F.jacobian(x).xreplace(subs).evalf(), dtype=float)
     T = np.array(analysis.Q.jacobian(x).xreplace(subs).evalf(), dtype=float)
-    N = scipy.linalg.null_space(T)
+    N = _null_space(T)
     if N.shape[1] != n_free:
         raise ValueError(f"the output chain has rank {sysm.n - N.shape[1]} at x0, expected {analysis.order}: "
                          "x0 is a singular point of the chain")
@@ -130,3 +129,12 @@ def zero_dynamics(analysis: DecouplingAnalysis, x0: Any, u0: Any = None,
     worst = float(np.max(eig.real))
     verdict = "unstable" if worst > tol else ("marginal" if worst > -tol else "stable")
     return ZeroDynamics(eig, Z, N, verdict, names)
+
+
+def _null_space(a: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the null space of ``a`` (columns), by SVD with scipy.linalg.null_space's rank rule
+    (``s > max(shape) * eps * s_max``); numpy only, so a flight does not import scipy.linalg."""
+    u, s, vh = np.linalg.svd(a, full_matrices=True)
+    tol = max(a.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)
+    rank = int(np.sum(s > tol))
+    return vh[rank:, :].T.conj()
