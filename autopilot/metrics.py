@@ -6,8 +6,10 @@ channel to its own command alone (:func:`reference_response`); the decoupling fi
 
 Summary keys (:func:`summarize`): ``max_abs_bank_deg``, ``gamma_dev_deg`` (max |gamma - gamma_ref|), ``psi_dev_deg``,
 ``gamma_per_bank`` (gamma_dev_deg / max_abs_bank_deg, the paper's gamma/phi), ``max_abs_beta_deg``,
-``max_abs_alpha_deg``, ``guard_active_s``, ``duration_s``, ``completed``, ``stop_reason``; and
-:func:`superposition_dev_deg` for Fig. 3c.
+``max_abs_alpha_deg``, ``guard_active_s``, ``duration_s``, ``completed``, ``stop_reason``, ``psi_lag_s`` and
+``gamma_lag_s`` (the track's lag behind the command itself, :func:`command_lag_s`: ``psi_dev_deg`` is measured
+against the law's own reference model, which lags the command by seconds, so laws with different poles are
+compared on the lag); and :func:`superposition_dev_deg` for Fig. 3c.
 """
 
 from __future__ import annotations
@@ -121,12 +123,65 @@ def summarize(log: pd.DataFrame, gamma_ref_rad: Sequence[float] | None = None,
         "completed": bool(completed),
         "stop_reason": str(stop_reason),
     }
+    for ch in ("psi", "gamma"):  # the command the law flies: a [guidance] law's replaces the file's
+        cmd = log[f"{ch}_guidance_cmd_rad"] if f"{ch}_guidance_cmd_rad" in log.columns else log.get(f"{ch}_cmd_rad")
+        out[f"{ch}_lag_s"] = (command_lag_s(log.time_s, cmd, log[f"{ch}_rad"]) if cmd is not None
+                              else float("nan"))
     if "guard_active" in log.columns and len(log) > 1:
         dt = float(np.median(np.diff(log.time_s)))
         out["guard_active_s"] = float(log.guard_active.astype(bool).sum() * dt)
     if "vt_fps" in log.columns:
         out["max_abs_airspeed_dev_fps"] = float(np.max(np.abs(log.vt_fps - log.vt_fps.iloc[0])))
     return out
+
+
+LAG_BAND: float = 0.01
+"""Settling band of :func:`command_lag_s`: 1 % of the command's last step."""
+
+
+def command_lag_s(time_s: Sequence[float], command: Sequence[float], track: Sequence[float],
+                  band: float = LAG_BAND) -> float:
+    """Lag of ``track`` behind ``command``: the time from the command reaching its final value to the track being
+    within ``band`` (1 %) of the command's last step of that value, and staying there to the end of the log.
+
+    The command's last step is its last stretch of change (a ramp, or chained ramps without a pause): from the
+    value where it started to move to the final value. For a ramp command this is the settling time after the ramp
+    ends (the Eq. 31 reference with poles -1 and -1 +- 1j rad/s alone settles 2.2 s after a 3 deg/s ramp to 90 deg
+    ends), so it compares laws with different poles on what a pilot sees: how long after the command stops the
+    track is there.
+
+    Returns
+    -------
+    float
+        Seconds (0 if the track is already within the band when the command stops); NaN when the command never
+        moves, or the track is not settled by the end of the log (the flight is too short or the track diverged).
+    """
+    t = np.asarray(time_s, dtype=float)
+    c = np.asarray(command, dtype=float)
+    y = np.asarray(track, dtype=float)
+    if len(t) < 2:
+        return float("nan")
+    dc = np.abs(np.diff(c))
+    moving = dc > 1e-12 * max(1.0, float(np.max(np.abs(c))))
+    idx = np.flatnonzero(moving)
+    if idx.size == 0:
+        return float("nan")
+    end = int(idx[-1]) + 1                       # first sample at the final value
+    if end >= len(t) - 1:                        # still moving at the end of the log: no final value yet
+        return float("nan")
+    start = int(idx[-1])
+    while start > 0 and moving[start - 1]:
+        start -= 1
+    step = c[end] - c[start]
+    if abs(step) <= 1e-12:
+        return float("nan")
+    outside = np.flatnonzero(np.abs(y[end:] - c[end]) > band * abs(step))
+    if outside.size == 0:
+        return 0.0
+    last_out = end + int(outside[-1])
+    if last_out >= len(t) - 1:
+        return float("nan")
+    return float(t[last_out + 1] - t[end])
 
 
 def superposition_dev_deg(combined: pd.DataFrame, parts: Sequence[pd.DataFrame],

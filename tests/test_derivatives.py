@@ -72,7 +72,7 @@ def test_from_mapping_names_bad_items(tmp_path):
         Derivatives.from_mapping({**VALUES, "V0_fps": -1.0})
     bad = tmp_path / "d.toml"
     bad.write_text("Z_alpha = [")
-    with pytest.raises(UserInputError, match="not valid toml"):
+    with pytest.raises(UserInputError, match="not valid TOML"):
         Derivatives.load(bad)
     with pytest.raises(UserInputError, match="does not exist"):
         Derivatives.load(tmp_path / "none.toml")
