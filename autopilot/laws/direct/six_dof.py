@@ -1,0 +1,190 @@
+"""The direct law (:mod:`autopilot.laws.direct.law`) in the JSBSim host's law interface (:mod:`autopilot.host.flight`).
+
+Glue only: the snapshot tuple of :data:`autopilot.laws.paper.six_dof.SNAPSHOT_NAMES` is mapped onto a
+:class:`~autopilot.laws.paper.two_loop.Snapshot` (``q_w = q - alpha_dot`` with JSBSim's measured
+``aero/alphadot-rad_sec``), :class:`~autopilot.laws.direct.law.DirectAutopilot` computes the surface perturbations, and
+this wrapper adds the trim surfaces, the throws (with the integrators frozen while a surface is saturated: anti-windup),
+the teammates' autothrottle (PI on true airspeed, :mod:`autopilot.laws.common.autothrottle`) and the speed protection
+(:mod:`autopilot.laws.common.speed_protection`: at full throttle the gamma command is limited to what the excess thrust
+sustains; the limited command and the flag are logged as ``gamma_cmd_limited_rad``, ``speed_limit_active``).
+Pure like the law.
+
+The host builds it through :mod:`autopilot.host.wiring` (the one place that chooses which law flies).
+"""
+
+from __future__ import annotations
+
+import math
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+
+from autopilot.laws.interface import clip
+from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
+from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
+from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
+from autopilot.laws.direct.sideslip_rudder import choose_rudder
+from autopilot.laws.common.speed_protection import SpeedProtection
+from autopilot.models.derivatives import Derivatives
+
+OUTPUT_NAMES: tuple[str, ...] = (
+    "elevator_cmd_rad", "aileron_cmd_rad", "rudder_cmd_rad", "throttle_cmd_norm", "n_rad_s", "saturated",
+    "gamma_law_ref_rad", "psi_law_ref_rad", "gamma_cmd_limited_rad", "speed_limit_active",
+)
+STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad",
+                                                  "alpha_filt_rad")
+ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
+
+
+
+@dataclass(frozen=True)
+class DirectHostConfig:
+    """Choices of the host wrapper (the host reads ``singular_tol_g`` and ``reference_coefficients()``)."""
+
+    gains: DirectGains | None = None
+    rudder: str = "auto"
+    autothrottle: bool = True
+    autothrottle_gains: AutothrottleGains = AutothrottleGains()
+    limits: bool = True
+    singular_tol_g: float = 0.1
+    speed_protection: SpeedProtection | None = SpeedProtection()
+    schedule: tuple | None = None
+    """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
+    alpha_dot: str = "measured"
+    """``q_w = q - alpha_dot`` with JSBSim's ``aero/alphadot-rad_sec`` (``measured``), or with A1b's alpha_dot
+    (including the aileron's direct lift Z_da) corrected by the measured alpha through a complementary filter of
+    ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
+    alpha_blend_tau_s: float = 0.1
+    det_floor_g: float = 0.0
+    """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
+    sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
+    zero_g_persist_s: float = 0.0
+    """The host's zero-g stop needs ``|n| < singular_tol_g g/V0`` for longer than this (0: at once)."""
+
+    @classmethod
+    def robust(cls, **changes) -> DirectHostConfig:
+        """The configuration for turbulence, wind and sensor noise (the campaigns fly it; the README's calm figures
+        are for the default). q_w is the flight path's inertial rotation, which the lift drives: A1b's model on the
+        measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
+        derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
+        the zero-g stop only after 0.5 s below 0.1 g."""
+        kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5)
+        kw.update(changes)
+        return cls(**kw)
+
+    def __post_init__(self):
+        from autopilot.errors import UserInputError
+
+        if self.alpha_dot not in ALPHA_DOT_SOURCES:
+            raise UserInputError(f"alpha_dot = {self.alpha_dot!r} unknown; allowed: {', '.join(ALPHA_DOT_SOURCES)}")
+        if not self.alpha_blend_tau_s > 0:
+            raise UserInputError(f"alpha_blend_tau_s = {self.alpha_blend_tau_s!r} must be > 0")
+        if not 0.0 <= self.det_floor_g < 1.0:
+            raise UserInputError(f"det_floor_g = {self.det_floor_g!r} must be in [0, 1)")
+        if not 0.0 <= self.zero_g_persist_s <= 10.0:
+            raise UserInputError(f"zero_g_persist_s = {self.zero_g_persist_s!r} must be in [0, 10]")
+
+    def reference_coefficients(self):
+        return (self.gains or DirectGains()).reference_coefficients
+
+
+class HostDirectAutopilot:
+    """:class:`DirectAutopilot` with trim, throws, anti-windup and autothrottle, in the host's tuple interface.
+
+    Parameters
+    ----------
+    nominal : Derivatives
+    trim : autopilot.laws.paper.six_dof.TrimCommands
+    limits : tuple of autopilot.laws.paper.six_dof.SurfaceLimits
+        Elevator, aileron, rudder throws (rad).
+    config : DirectHostConfig
+    """
+
+    state_names = STATE_NAMES
+    output_names = OUTPUT_NAMES
+
+    def __init__(self, nominal: Derivatives, trim, limits, config: DirectHostConfig | None = None,
+                 Z_da: float = 0.0):
+        self.nominal = nominal
+        self.trim = trim
+        self.limits = limits
+        cfg = config or DirectHostConfig()
+        # the host stops the flight itself on |n| < singular_tol_g g/V0 (output n_rad_s); the law only guards 0
+        # roll acceleration the ailerons have left from trim (it sets the default psi reference's radius)
+        la = limits[1]
+        travel = min(la.max_rad - trim.aileron_rad, trim.aileron_rad - la.min_rad)
+        form = choose_rudder(nominal, cfg.rudder).form
+        roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment", "none") else "A4").Lbar_da) \
+            * travel if travel > 0 else None
+        kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel)
+        if cfg.schedule:
+            self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
+        else:
+            self.law = DirectAutopilot(nominal, **kw)
+        self.config = replace(cfg, gains=self.law.gains)
+        self.Z_da = float(Z_da)
+        self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
+        self._n_law = len(DIRECT_STATES)
+        self._blend = cfg.alpha_dot == "blend"
+        self._n_floor = cfg.det_floor_g * self.law.gV
+        # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
+        self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
+
+    def describe(self) -> str:
+        return self.law.describe()
+
+    def initial_state(self) -> tuple[float, ...]:
+        t = self.trim
+        sp = self.config.speed_protection or SpeedProtection()
+        return self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
+            t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
+
+    def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
+             psi_cmd_rad: float) -> tuple[tuple, tuple]:
+        """Evaluate (pure): host snapshot tuple, controller state, commands -> (outputs, state_dot).
+
+        The autothrottle (:meth:`Autothrottle.step`), the speed protection (:meth:`SpeedProtection.limit`) and the
+        law (:meth:`DirectAutopilot.core`) are called, not restated; this wrapper adds the alpha_dot source, the
+        |det D| floor, trim, throws and anti-windup."""
+        phi, p, q, r, alpha, alpha_dot, beta, _beta_dot, gamma, psi, vt, h_ft = s
+        law, t, cfg = self.law, self.trim, self.config
+        n_law = self._n_law
+        cos_phi = math.cos(phi)
+        if self._blend:
+            c = law.constants
+            # the surfaces the aircraft flies with now are the previous frame's: the filter's model at the current
+            # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
+            # alpha_blend_tau_s)
+            alpha_dot = (q - c.Z_alpha * (alpha - t.alpha_rad) - c.g_over_V * (1.0 - cos_phi)
+                         + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
+        q_w = q - alpha_dot
+        gV = law.gV
+        n_meas = q_w + gV * cos_phi
+        n_floor = self._n_floor
+        if abs(n_meas) < n_floor:  # |det D| saturated from below for the inversion (sign kept)
+            q_w = (n_floor if n_meas >= 0.0 else -n_floor) - gV * cos_phi
+        at = self.autothrottle
+        thr_int = x[n_law]
+        if at is not None:
+            thr, thr_dot = at.step(vt, thr_int)
+        else:
+            thr, thr_dot = thr_int, 0.0
+        gc, limited, sp_dot = gamma_cmd_rad, False, (0.0, 0.0, 0.0)
+        sp = self._speed_protection
+        if sp is not None:
+            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4])
+        params = law.schedule.at(h_ft) if cfg.schedule else None
+        de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
+        de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
+        sat = False
+        if cfg.limits:
+            le, la, lr = self.limits
+            de, sat_e = clip(de, le.min_rad, le.max_rad)
+            da, sat_a = clip(da, la.min_rad, la.max_rad)
+            dr, sat_r = clip(dr, lr.min_rad, lr.max_rad)
+            sat = sat_e or sat_a or sat_r
+        if sat:  # anti-windup: hold the integrators (reference models keep running)
+            xd = xd[:3] + (0.0,) + xd[4:7] + (0.0, 0.0)
+        outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else n, sat, gm, pm, gc, limited)
+        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
