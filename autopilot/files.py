@@ -57,6 +57,12 @@ def _what_is(p: Path) -> str | None:
     return None
 
 
+def path_problem(path: str | Path) -> str | None:
+    """Why ``path`` is not a readable regular file, in words ("does not exist", "is a folder, not a file",
+    "is a device, not a file", "is a symlink loop", ...), or None when it is one."""
+    return _what_is(Path(path))
+
+
 def read_text_file(path: str | Path, kind: str) -> str:
     """The UTF-8 text of the regular file ``path``.
 

@@ -80,6 +80,9 @@ def test_folder_device_and_symlink_loop_are_named_as_what_they_are(tmp_path, cap
                         (dangling, "dangling symlink"), (tmp_path / "none.toml", "does not exist")):
         one_line_exit_2(capsys, ["fly", path], str(path), words)
         one_line_exit_2(capsys, ["analyze", "--derivatives", path], str(path), words)
+        spec = tmp_path / "c.toml"
+        spec.write_text(f'flights = ["{path}"]\nn_per_flight = 1\n')
+        one_line_exit_2(capsys, ["campaign", spec, "--out", tmp_path / "o", "--no-progress"], str(path), words)
 
 
 # ------------------------------------------------------------------ values

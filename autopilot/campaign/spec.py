@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.errors import UserInputError
+from autopilot.files import path_problem
 
 AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical")
 TURBULENCE: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
@@ -133,8 +134,9 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
     for f in flights:
         p = Path(f)
         p = p if p.is_absolute() else (base / p)
-        if not p.is_file():
-            raise UserInputError(f"{where}: flight file {f!r} does not exist (looked at {p})")
+        why = path_problem(p)
+        if why is not None:  # a folder, a device, a symlink loop are named as what they are
+            raise UserInputError(f"{where}: flight file {f!r} {why} (looked at {p})")
         _check_flight_file(where, f, p)
         resolved.append(str(p.resolve()))
     n = data.get("n_per_flight", 10)

@@ -132,6 +132,8 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    for stale in [f"log_{kind}.csv" for kind in AUTOPILOTS] + ["skipped.json"]:  # an earlier run's rows: replaced
+        (out / stale).unlink(missing_ok=True)
     paths = {"json": out / "compare.json", "csv": out / "compare.csv", "plot": out / "compare.png"}
     paths["json"].write_text(json.dumps(result.rows, indent=1, default=float))
     pd.DataFrame(result.rows).to_csv(paths["csv"], index=False)
