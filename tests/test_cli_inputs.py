@@ -115,7 +115,7 @@ def test_guidance_time_constants_must_be_finite(tmp_path, capsys, key):
 
 @pytest.mark.parametrize("poles, words", [
     ("[nan, -1, -2]", ("non-finite",)),
-    ("[[-1, 1], [-1, 2], [-2, 0]]", ("conjugation",)),
+    ("[[-1, 1], [-1, 2], [-2, 0]]", ("conjugate",)),
 ])
 def test_bad_poles_name_the_key_and_the_file(tmp_path, capsys, poles, words):
     """Root cause: NaN passed `real >= 0` and the law's own check ("not closed under conjugation") spoke later,

@@ -72,7 +72,8 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS, _poly_gains
+from autopilot.laws.interface import polynomial_from_poles
+from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
 RUNS_DIR: Path = Path(__file__).resolve().parents[2] / "runs"
@@ -243,9 +244,9 @@ def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
     if len(poles) != 3 or any(p.real >= 0 for p in poles):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: 3 poles with negative real parts")
     try:
-        _poly_gains(poles)  # the law's own check: a complex pole needs its conjugate
+        polynomial_from_poles(poles, what=key)  # the laws' own check: a complex pole needs its conjugate
     except UserInputError as exc:
-        raise UserInputError(f"{where}: {key} = {value!r}: {exc}; allowed: real poles and conjugate pairs") from None
+        raise UserInputError(f"{where}: {exc}; allowed: real poles and conjugate pairs") from None
     return poles
 
 
