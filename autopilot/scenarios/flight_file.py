@@ -73,7 +73,6 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
 from autopilot.laws.interface import polynomial_from_poles
 from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
@@ -323,7 +322,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
             _poles(f"{where} [autopilot]", k, ap[k])
-    rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
+    rudders = RUDDER_FORMS
+    if "rudder" in ap:  # the direct law's forms too; imported only here (the module imports sympy, ~1 s)
+        from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
+
+        rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
     for key, choices in (("inner_loop", ("auto", "paper", "direct")), ("rudder", rudders), ("rates", RATE_SOURCES),
                          ("alpha_dot", ALPHA_DOT_SOURCES)):
         if key in ap and ap[key] not in choices:
