@@ -245,3 +245,12 @@ def test_grid_with_no_trimmable_point_is_one_error_line(capfd):
     err = cap.err.strip()
     assert rc == 2, (rc, cap.out, err)
     assert len(err.splitlines()) == 1 and "no grid point trimmed (4 tried)" in err and "skipped" not in err, err
+
+
+def test_campaign_duration_that_ends_before_a_command_is_refused(tmp_path, capsys):
+    """Same root cause in campaigns: `duration_s` of a campaign shortened every flight without the file's check."""
+    spec = tmp_path / "c.toml"
+    spec.write_text(f'flights = ["{TURN90}"]\nn_per_flight = 1\nduration_s = 3\n')
+    one_line_exit_2(capsys, ["campaign", spec, "--out", tmp_path / "o", "--no-progress"], str(spec),
+                    "duration_s = 3", "t_s = 5", "[0, 3]")
+    assert not (tmp_path / "o").exists()

@@ -107,13 +107,19 @@ def _keys(where: str, table: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
     return table
 
 
-def _check_flight_file(where: str, name: str, path: Path) -> None:
+def _check_flight_file(where: str, name: str, path: Path, duration_s: float | None = None) -> None:
     """The flight file validates and names an aircraft the adapter knows (a one-line error here, not one failed
-    flight per draw later)."""
+    flight per draw later); a campaign ``duration_s`` that shortens it is checked as the file's own would be (it
+    must not end before one of its commands starts: such flights would complete without flying the command)."""
     from autopilot.host.jsbsim_adapter import resolve_config
     from autopilot.scenarios.flight_file import load_flight
 
     plan = load_flight(path)
+    if duration_s is not None and duration_s < plan.duration_s:
+        try:
+            plan.override_duration(duration_s, flag="the campaign's duration_s =")
+        except UserInputError as exc:
+            raise UserInputError(f"{where}: {exc}") from None
     try:
         resolve_config(plan.aircraft)
     except UserInputError as exc:
@@ -129,6 +135,9 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
         flights = [flights]
     if not flights or not isinstance(flights, list) or not all(isinstance(f, str) for f in flights):
         raise UserInputError(f"{where}: flights = {flights!r}; allowed: a list of flight-file paths")
+    dur = data.get("duration_s")
+    if dur is not None:
+        dur = _num(where, "duration_s", dur, 1.0, 3600.0)
     base = Path(source).parent if source else Path.cwd()
     resolved = []
     for f in flights:
@@ -137,7 +146,7 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
         why = path_problem(p)
         if why is not None:  # a folder, a device, a symlink loop are named as what they are
             raise UserInputError(f"{where}: flight file {f!r} {why} (looked at {p})")
-        _check_flight_file(where, f, p)
+        _check_flight_file(where, f, p, dur)
         resolved.append(str(p.resolve()))
     n = data.get("n_per_flight", 10)
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100000:
@@ -148,9 +157,6 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
     ap = data.get("autopilot", "decoupling")
     if ap not in AUTOPILOTS:
         raise UserInputError(f"{where}: autopilot = {ap!r}; allowed: {', '.join(AUTOPILOTS)}")
-    dur = data.get("duration_s")
-    if dur is not None:
-        dur = _num(where, "duration_s", dur, 1.0, 3600.0)
     pt = _keys(f"{where} [perturbations]", data.get("perturbations", {}), _PERT)
     w = f"{where} [perturbations]"
     turb = pt.get("turbulence", "none")
