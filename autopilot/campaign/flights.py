@@ -38,8 +38,8 @@ _TANKS: dict[str, list[tuple[str, float]]] = {}
 _NOMINAL: dict[str, tuple[Any, str]] = {}
 
 METRIC_KEYS: tuple[str, ...] = (
-    "gamma_per_bank", "gamma_dev_deg", "psi_dev_deg", "altitude_dev_ft", "max_abs_bank_deg", "max_abs_beta_deg",
-    "max_abs_alpha_deg", "airspeed_dev_kt", "saturated_s", "duration_s",
+    "gamma_per_bank", "gamma_dev_deg", "psi_dev_deg", "psi_lag_s", "altitude_dev_ft", "max_abs_bank_deg",
+    "max_abs_beta_deg", "max_abs_alpha_deg", "airspeed_dev_kt", "saturated_s", "duration_s",
 )
 """Summary metrics copied into each result row (those the host's summary has)."""
 

@@ -30,7 +30,7 @@ from autopilot.errors import UserInputError
 
 AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
 TABLE_KEYS: tuple[str, ...] = (
-    "altitude_dev_ft", "gamma_dev_deg", "gamma_per_bank", "psi_dev_deg", "max_abs_bank_deg", "max_abs_beta_deg",
+    "altitude_dev_ft", "gamma_dev_deg", "gamma_per_bank", "psi_dev_deg", "psi_lag_s", "max_abs_bank_deg", "max_abs_beta_deg",
     "airspeed_dev_kt", "saturated_s", "completed", "stop_reason",
 )
 """Columns of the printed table (``compare.json`` rows carry the whole summary)."""
