@@ -4,7 +4,9 @@
 Writes ``log.csv``, ``summary.json``, ``flight.toml`` (the resolved flight) and PNG plots to DIR (default
 ``runs/out/<flight>-<timestamp>/``) and prints the headline figures. Exit code 0 when the flight completed, 1 when
 it stopped early (the reason is printed; the log up to that moment is written), 2 for bad input, 130 on Ctrl-C
-(the log is written too).
+(the log is written too). ``--realtime [--rate-factor X]`` paces the flight to the wall clock (to watch it with
+``--flightgear``) and reports missed frames (:mod:`autopilot.host.pacing`). ``--out`` is checked before anything
+flies; a rerun into the same folder removes that folder's earlier plots.
 """
 
 from __future__ import annotations
