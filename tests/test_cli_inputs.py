@@ -183,7 +183,7 @@ def test_bad_out_folder_is_found_before_flying(tmp_path, capsys, which, command)
     assert len(err.splitlines()) == 1 and "--out" in err and words in err, err
 
 
-@pytest.mark.parametrize("which", ["file-is-folder", "proc", "under-file"])
+@pytest.mark.parametrize("which", ["file-is-folder", "proc", "under-file", "empty"])
 def test_identify_out_file_is_checked_before_trimming(tmp_path, capsys, which):
     """Root cause: ``identify --out DIR.toml`` (a folder) was written after the trims, and in some states the
     error was lost (exit 0, nothing written)."""
@@ -192,7 +192,8 @@ def test_identify_out_file_is_checked_before_trimming(tmp_path, capsys, which):
     a_file = tmp_path / "file.txt"
     a_file.write_text("x")
     out, words = {"file-is-folder": (folder, "is a folder"), "proc": (Path("/proc/x.toml"), "cannot write"),
-                  "under-file": (a_file / "x.toml", "is a file, not a folder")}[which]
+                  "under-file": (a_file / "x.toml", "is a file, not a folder"),
+                  "empty": ("", "extension must be one of")}[which]  # `--out ""` wrote nothing, exit 0
     rc = main(["identify", "--aircraft", "f16", "--altitude-ft", "10000", "--speed-kcas", "400", "--out", str(out)])
     cap = capsys.readouterr()
     assert rc == 2 and cap.out == "", (rc, cap.out)

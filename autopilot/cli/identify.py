@@ -79,9 +79,9 @@ def run(args: argparse.Namespace) -> int:
     speeds = parse_values(args.speed_kcas, "--speed-kcas")
     if not math.isfinite(args.gamma_deg):
         raise UserInputError(f"--gamma-deg {args.gamma_deg!r} is not finite")
-    if args.out and not args.out.lower().endswith(SUFFIXES):
+    if args.out is not None and not args.out.lower().endswith(SUFFIXES):
         raise UserInputError(f"--out {args.out!r}: extension must be one of {', '.join(SUFFIXES)}")
-    if args.out:
+    if args.out is not None:
         check_output_file(args.out)  # a folder named x.toml, /proc/x, a path under a file: before any trim
     n = len(altitudes) * len(speeds)
     progress = stderr_progress if n > 1 and sys.stderr.isatty() else None
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     for p in result.points:
         for w in p.warnings:
             print(f"warning {p.trim.altitude_ft:g} ft {p.trim.speed_kcas:.0f} KCAS: {w}")
-    if args.out:
+    if args.out is not None:
         cmd = (f"autopilot identify --aircraft {args.aircraft} --altitude-ft {args.altitude_ft} "
                f"--speed-kcas {args.speed_kcas} --gamma-deg {args.gamma_deg:g} --method {args.method} "
                f"--alphadot {args.alphadot}"
