@@ -162,10 +162,11 @@ def _bad_outs(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     a_file = tmp_path / "file.txt"
     a_file.write_text("x")
     return {"file": (a_file, "is a file"), "proc": (Path("/proc/x"), "cannot write"),
-            "under-file": (a_file / "sub", "is a file, not a folder")}
+            "under-file": (a_file / "sub", "is a file, not a folder"),
+            "empty": ("", "is empty")}  # `--out "$UNSET"` was the current folder
 
 
-@pytest.mark.parametrize("which", ["file", "proc", "under-file"])
+@pytest.mark.parametrize("which", ["file", "proc", "under-file", "empty"])
 @pytest.mark.parametrize("command", ["fly", "compare", "campaign", "paper"])
 def test_bad_out_folder_is_found_before_flying(tmp_path, capsys, which, command):
     """Root cause: --out was first used when the results were written, after the flight or campaign (and after an
@@ -176,7 +177,10 @@ def test_bad_out_folder_is_found_before_flying(tmp_path, capsys, which, command)
     argv = {"fly": ["fly", TURN90, "--out", out], "compare": ["compare", C172P_TURN, "--out", out],
             "campaign": ["campaign", spec, "--out", out, "--no-progress"],
             "paper": ["paper", "--figure", "3a", "--out", out]}[command]
-    rc = main([str(a) for a in argv])
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:  # a flag's argparse error (one line, exit 2)
+        rc = exc.code
     cap = capsys.readouterr()
     assert rc == 2 and cap.out == "", (rc, cap.out)
     err = cap.err.strip()

@@ -10,6 +10,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from autopilot.errors import UserInputError
 
@@ -31,6 +32,14 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse API
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def out_folder(text: str) -> Path:
+    """argparse type of a command's ``--out`` folder: an empty string (an unset shell variable) is refused rather
+    than taken as the current folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is empty; allowed: a folder path")
+    return Path(text)
 
 
 def _chosen(argv: Sequence[str]) -> str | None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 from autopilot.files import check_output_dir
 
@@ -27,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "turbulence, steady wind, sensor noise and delay, initial-condition spread). Results are "
                     "written as they arrive; --resume flies only the missing ones.")
     p.add_argument("campaign", help="campaign file (TOML), e.g. runs/campaigns/robust_turn90.toml")
-    p.add_argument("--out", required=True, help="run folder (results.jsonl, flights.csv, campaign.json, plots)")
+    p.add_argument("--out", type=out_folder, required=True, help="run folder (results.jsonl, flights.csv, campaign.json, plots)")
     p.add_argument("--workers", type=int, default=2, help="local worker processes, or LocalCluster workers (2)")
     p.add_argument("--backend", choices=("local", "dask"), default="local",
                    help="local processes (default) or Dask distributed")

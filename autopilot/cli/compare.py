@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 from autopilot.files import check_output_dir
 
@@ -27,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "aircraft's own JSBSim autopilot where it ships one (c172x). Prints the table, writes "
                     "compare.json and an overlay plot in --out.")
     p.add_argument("flight", type=Path, help="flight file (TOML), e.g. runs/compare/c172x_turn90.toml")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", type=out_folder, required=True, help="output folder")
     p.add_argument("--autopilots", default="decoupling,classical,stock",
                    help="comma list of decoupling, classical, stock (default: all three)")
     p.add_argument("--variant", choices=("original", "bare"),

@@ -17,6 +17,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 from autopilot.files import check_output_dir
 from autopilot.scenarios.flight_file import load_flight, load_scenario, scenario_names
@@ -31,7 +32,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("flight", nargs="?", type=Path, help="flight file (TOML), e.g. runs/turn90.toml")
     p.add_argument("--aircraft", help="aircraft (with --scenario: fly a shipped scenario with this aircraft)")
     p.add_argument("--scenario", help=f"shipped scenario name ({', '.join(scenario_names())})")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/<flight>-<timestamp>/)")
+    p.add_argument("--out", type=out_folder, default=None, help="output folder (default runs/out/<flight>-<timestamp>/)")
     p.add_argument("--duration", type=float, default=None, help="override duration_s of the flight")
     p.add_argument("--flightgear", action="store_true",
                    help="stream to FlightGear (UDP, JSBSim's FLIGHTGEAR output directive; port from the file)")

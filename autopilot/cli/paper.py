@@ -10,6 +10,7 @@ import argparse
 import math
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 from autopilot.files import check_output_dir
 from autopilot.laws.paper.two_loop import OUTER_LOOPS, AutopilotConfig
@@ -43,7 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--derivatives", type=Path, default=None,
                    help=f"derivative file (TOML/JSON); default {DEFAULT_DERIVATIVES}")
     p.add_argument("--duration", type=float, default=40.0, help="run length, s (default 40)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default ./paper-fig<FIGURE>)")
+    p.add_argument("--out", type=out_folder, default=None, help="output folder (default ./paper-fig<FIGURE>)")
     return p
 
 
