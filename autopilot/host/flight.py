@@ -287,13 +287,14 @@ def _derived(dt: float, gcmd: np.ndarray, pcmd: np.ndarray) -> Callable[[dict, i
 
 def fly(host: Host, progress: Callable[[float, float], None] | None = None,
         progress_every_s: float = 2.0, *, spill: str | Path | None = None, hold_after: bool = False,
-        chunk_rows: int = DEFAULT_CHUNK_ROWS) -> FlightResult:
+        chunk_rows: int = DEFAULT_CHUNK_ROWS, pacer=None) -> FlightResult:
     """Fly ``host.plan`` from the trim of :func:`prepare`; returns the log, summary and stop reason.
 
     ``progress(t_s, duration_s)`` is called at the first frame, then at most every ``progress_every_s`` of wall
     time. ``spill``: stream the log to this file (raw float64 rows, see :mod:`autopilot.output.recorder`) and keep
     only :data:`SUMMARY_COLUMNS` in memory. ``hold_after``: once the loop has ended, hold SIGINT/SIGTERM until
-    :func:`autopilot.host.interrupts.release` (``autopilot fly``, after writing the log and summary).
+    :func:`autopilot.host.interrupts.release` (``autopilot fly``, after writing the log and summary). ``pacer``
+    (:class:`autopilot.host.pacing.Pacer`, step = the FDM step) paces every FDM step to the wall clock.
     """
     plan, fdm, law = host.plan, host.fdm, host.law
     every = plan.controller_every
@@ -318,7 +319,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
-    run = fdm.raw.run
+    run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
     step = law.step
     outn = law.output_names
     i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
