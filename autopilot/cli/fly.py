@@ -25,7 +25,9 @@ HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "gamma_per_bank"
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser("fly", help="fly a scripted flight on JSBSim with the decoupling autopilot",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("flight", nargs="?", type=Path, help="flight file (TOML), e.g. runs/turn90.toml")
+    p.add_argument("flight", nargs="?", type=Path,
+                   help="flight file (TOML), e.g. runs/turn90.toml, or a JSBSim script (XML) that engages the "
+                        "autopilot through its ap/decoupling/ properties, e.g. runs/c172p-reset01-leveloff-turn.xml")
     p.add_argument("--aircraft", help="aircraft (with --scenario: fly a shipped scenario with this aircraft)")
     p.add_argument("--scenario", help=f"shipped scenario name ({', '.join(scenario_names())})")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/<flight>-<timestamp>/)")
@@ -50,6 +52,8 @@ def _fmt(v) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.flight is not None and (args.scenario or args.aircraft):
         raise UserInputError("give either a flight file or --aircraft/--scenario, not both")
+    if args.flight is not None and args.flight.suffix.lower() == ".xml":
+        return run_script(args)
     if args.flight is not None:
         plan = load_flight(args.flight)
     elif args.scenario:
@@ -80,6 +84,35 @@ def run(args: argparse.Namespace) -> int:
     for key in HEADLINE:
         if key in result.summary:
             print(f"{key:22s} {_fmt(result.summary[key])}")
+    print(f"{'run folder':22s} {out}")
+    if result.interrupted:
+        return 130
+    return 0 if result.completed else 1
+
+
+SCRIPT_HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg",
+                   "altitude_dev_ft", "engage_gamma_dev_deg", "engage_bank_dev_deg", "completed", "stop_reason",
+                   "sim_time_s")
+
+
+def run_script(args: argparse.Namespace) -> int:
+    """``autopilot fly SCRIPT.xml``: the JSBSim script with the plugin attached (:mod:`autopilot.host.script`)."""
+    if args.scenario or args.aircraft or args.duration is not None or args.flightgear:
+        raise UserInputError("a JSBSim script sets its own aircraft and end time; --aircraft, --scenario, "
+                             "--duration and --flightgear apply to flight files only")
+    from autopilot.host import script
+    from autopilot.host.output import default_out_dir
+
+    result = script.fly_script(args.flight, inner_loop=args.inner_loop)
+    out = script.write_script_run(result, args.out or default_out_dir(result.script.stem), not args.no_plots)
+    for eng in result.summary["engagements"]:
+        if eng.get("selection"):
+            print(eng["selection"], file=sys.stderr)
+            break
+    for key in SCRIPT_HEADLINE:
+        if key in result.summary:
+            print(f"{key:22s} {_fmt(result.summary[key])}")
+    print(f"{'engagements':22s} {len(result.summary['engagements'])}")
     print(f"{'run folder':22s} {out}")
     if result.interrupted:
         return 130

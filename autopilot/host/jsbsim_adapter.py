@@ -270,6 +270,44 @@ class FDM:
         if not ok:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
+        self._bind(fdm, aircraft, dt_s, apply_properties=True)
+
+    @classmethod
+    def wrap(cls, fdm: Any, aircraft: str | None = None, apply_properties: bool = False) -> FDM:
+        """An :class:`FDM` around a ``jsbsim.FGFDMExec`` the user loaded (and initialized) themselves.
+
+        Nothing of the user's session is changed: no reload, no trim, no ``run_ic``, its dt kept; the project
+        configuration's ``[properties]`` (e.g. the f16's ``fcs/fbw-override``) are only written when
+        ``apply_properties`` (the plugin writes them at engagement, :mod:`autopilot.host.plugin`).
+
+        Parameters
+        ----------
+        fdm : jsbsim.FGFDMExec
+            A loaded model.
+        aircraft : str, optional
+            Project configuration or JSBSim aircraft name (default: the model's name, ``fdm.get_model_name()``).
+
+        Raises
+        ------
+        UserInputError
+            ``fdm`` is not an ``FGFDMExec`` with a loaded model, or the aircraft is unknown.
+        """
+        if not isinstance(fdm, jsbsim.FGFDMExec):
+            raise UserInputError(f"attach needs a jsbsim.FGFDMExec, got {type(fdm).__name__}")
+        name = aircraft or str(fdm.get_model_name() or "")
+        if not name:
+            raise UserInputError("the FGFDMExec has no model loaded (load_model or load_script first)")
+        self = cls.__new__(cls)
+        self.config = resolve_config(name)
+        self.variant_info = VariantInfo(self.config.base, jsbsim_root_dir() / "aircraft", {"variant": "original"})
+        self.name = self.config.name
+        self.variant = "original"
+        dt = float(fdm.get_delta_t())
+        self._bind(fdm, name, dt if 0.0 < dt <= 0.1 else DEFAULT_DT_S, apply_properties=apply_properties,
+                   set_dt=False)
+        return self
+
+    def _bind(self, fdm: Any, aircraft: str, dt_s: float, apply_properties: bool, set_dt: bool = True) -> None:
         self._fdm = fdm
         self._pm = fdm.get_property_manager()
         self._nodes: dict[str, Any] = {}
@@ -278,8 +316,9 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
-        for path, value in self.config.properties.items():
-            self.node(path).set_double_value(value)
+        if apply_properties:
+            for path, value in self.config.properties.items():
+                self.node(path).set_double_value(value)
         s = self.config.surfaces
         self._cmd_paths = {axis: s[axis].command for axis in ("elevator", "aileron", "rudder")}
         self._trim_paths = {axis: s[axis].trim for axis in ("elevator", "aileron", "rudder") if s[axis].trim}
@@ -295,7 +334,8 @@ class FDM:
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
-        fdm.set_dt(self.dt_s)
+        if set_dt:
+            fdm.set_dt(self.dt_s)
 
     # -------------------------------------------------------------- properties
     @property
@@ -321,6 +361,51 @@ class FDM:
             n = self._pm.get_node(path, False)
             self._nodes[path] = n
         return n
+
+    def create(self, path: str, value: float) -> Any:
+        """The node of ``path``, created with ``value`` if the model has no such property yet (an existing one keeps
+        its value: a script's ``<property value=...>`` or the user's setting wins)."""
+        if not self._pm.hasNode(path):
+            self._pm.get_node(path, True).set_double_value(float(value))
+        self._nodes.pop(path, None)
+        return self.node(path)
+
+    @classmethod
+    def from_script(cls, script: str | Path, properties: Mapping[str, float] = (),
+                    aircraft: str | None = None) -> FDM:
+        """A JSBSim XML script loaded into a new ``FGFDMExec`` (with its aircraft, initial condition and events),
+        wrapped as by :meth:`wrap`; ``properties`` (path -> value) are created *before* the script loads, so its
+        events and conditions find them. ``run_ic()`` is not called (the caller's loop does it).
+
+        Raises
+        ------
+        UserInputError
+            No such file, or JSBSim refused the script (one line).
+        """
+        path = Path(script)
+        if not path.is_file():
+            raise UserInputError(f"script {str(path)!r} does not exist")
+        root = jsbsim_root_dir()
+        with quiet_stdout():
+            fdm = jsbsim.FGFDMExec(str(root), None)
+            fdm.set_debug_level(0)
+            pm = fdm.get_property_manager()
+            for p, v in dict(properties).items():
+                pm.get_node(p, True).set_double_value(float(v))
+            try:
+                ok = fdm.load_script(str(path.resolve()))
+            except Exception as exc:  # jsbsim raises its own BaseError subclasses for a malformed script
+                raise UserInputError(f"JSBSim could not load script {str(path)!r}: {exc}") from None
+        if not ok:
+            raise UserInputError(f"JSBSim could not load script {str(path)!r} (not a JSBSim runscript, or its "
+                                 f"aircraft/initialization is missing)")
+        fdm.disable_output()
+        return cls.wrap(fdm, aircraft)
+
+    def run_ic(self) -> None:
+        """``FGFDMExec.run_ic()`` (quiet)."""
+        with quiet_stdout():
+            self._fdm.run_ic()
 
     def get(self, path: str) -> float:
         return self.node(path).get_double_value()

@@ -1,0 +1,636 @@
+"""The autopilot as a plugin of a user's own JSBSim session (issue 15): ``ap = autopilot.attach(fdm)``.
+
+The user owns the ``jsbsim.FGFDMExec``: they loaded it, set its initial condition, maybe trimmed it, and they run
+its loop. :class:`Autopilot` wraps it (:meth:`autopilot.host.jsbsim_adapter.FDM.wrap`: nothing reloaded, nothing
+trimmed) and adds, per frame, the law between the state and the ``fcs/*-cmd-norm`` inputs.
+
+**The per-frame hook.** JSBSim's Python API has no callback inside ``FGFDMExec.run()``, and an ``FGFDMExec`` is a
+Cython object whose ``run`` cannot be replaced. So the hook is :meth:`Autopilot.run`, a drop-in for
+``fdm.run()`` (same return value): the law, then ``fdm.run()``. A loop that called ``fdm.run()`` calls
+``ap.run()`` instead; nothing else changes. Everything a script or another system wants from the autopilot goes
+through properties (below), which :meth:`run` reads every frame, so a JSBSim XML script's ``<event>`` engages and
+commands it exactly as it does JSBSim's own autopilots (``autopilot fly SCRIPT.xml`` runs that loop).
+
+**Properties** (under :data:`PREFIX`, created when attaching; an existing value is kept):
+
+========================  ==============================================================================
+``engage``                1 engages (rising edge), 0 disengages
+``gamma-cmd-deg``         flight-path angle command, deg (set to the current gamma at engagement)
+``psi-cmd-deg``           ground-track command, deg 0..360 (the short way round from the current command)
+``gamma-rate-deg_sec``    ramp rate of the gamma command, deg/s (default 1)
+``psi-rate-deg_sec``      ramp rate of the track command, deg/s (default 3)
+``altitude-hold``         1: gamma follows the altitude select of ``altitude-cmd-ft``
+``altitude-cmd-ft``       selected altitude, ft (:func:`autopilot.laws.common.guidance.altitude_gamma_cmd_rad`)
+``active``                1 while the law flies (read-only for the user)
+``status``                :data:`STATUS` code (0 standby, 1 engaged, -1 engagement refused, -2 stopped)
+========================  ==============================================================================
+
+**Engagement** (:meth:`Autopilot.engage`): no trim of the user's state. The derivatives are identified on a second
+FDM of the same aircraft (the project's variant: the bare airframe where the FCS has feedback), trimmed at the
+measured altitude, airspeed and gamma (``identification = "trim-copy"``), or linearized with the user's exact state
+copied into it without a trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
+taken from the measured state (surface positions from the current commands and the measured surface gains,
+throttle, airspeed, gamma, track, alpha) and its reference models start from the measured gamma, track and their
+rates (a turn in progress goes on at its rate until a track is commanded). One law evaluation at the engagement
+state then gives the offsets that make the first commands equal the current ones exactly (bumpless); the
+offsets stay constant. Refused, with one line in :attr:`Autopilot.status_reason`: inverted, a bank beyond
+``bank_max_deg``, alpha above ``alpha_engage_max_deg`` (near stall), below ``min_altitude_agl_ft``, or a
+condition where the copy does not trim (outside the identified envelope).
+
+**Re-identification.** Every second while engaged, when the calibrated airspeed or the altitude has drifted more than
+``reidentify_kcas`` / ``reidentify_ft`` from the identified condition, the derivatives are identified again there and
+the law is rebuilt the same bumpless way (its reference states carried over by name).
+
+**Disengagement** leaves every command where it is (the surfaces stay put, the throttle too); a flight that loses
+control (stall, ground, zero-g singularity, non-finite state) disengages with status -2 and its reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from autopilot import metrics
+from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
+from autopilot.errors import FlightStopped, TrimError, UserInputError
+from autopilot.host import flight
+from autopilot.host.jsbsim_adapter import FDM
+from autopilot.laws.interface import TrimCommands
+
+PREFIX = "ap/decoupling"
+"""Property prefix of the plugin."""
+
+PROPERTY_DEFAULTS: dict[str, float] = {
+    "engage": 0.0, "gamma-cmd-deg": 0.0, "psi-cmd-deg": 0.0, "gamma-rate-deg_sec": 1.0, "psi-rate-deg_sec": 3.0,
+    "altitude-hold": 0.0, "altitude-cmd-ft": 0.0, "active": 0.0, "status": 0.0,
+}
+"""Every property under :data:`PREFIX` and the value it is created with."""
+
+STATUS: dict[int, str] = {0: "standby", 1: "engaged", -1: "engagement refused", -2: "stopped (loss of control)"}
+
+_AXES = ("elevator", "aileron", "rudder")
+_TWO_PI = 2.0 * math.pi
+
+
+def property_defaults(prefix: str = PREFIX) -> dict[str, float]:
+    """``{full path: default}`` of the plugin's properties (to create before a script loads its events)."""
+    return {f"{prefix}/{k}": v for k, v in PROPERTY_DEFAULTS.items()}
+
+
+class EngagementRefused(UserInputError):
+    """The law cannot take the aircraft in its current state; the message is the one-line reason."""
+
+
+@dataclass(frozen=True)
+class AttachConfig:
+    """What :func:`attach` accepts as keywords (units in the names).
+
+    ``inner_loop``: ``auto`` (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or
+    ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
+    linearization (``central`` or ``fglinearization``, :func:`autopilot.identification.identify.identify`).
+    """
+
+    inner_loop: str = "auto"
+    identification: str = "trim-copy"
+    method: str = "central"
+    host_config: Any = None
+    direct_config: Any = None
+    alpha_engage_max_deg: float = 15.0
+    bank_max_deg: float = 60.0
+    alpha_stop_deg: float = 25.0
+    min_altitude_agl_ft: float = 50.0
+    reidentify_kcas: float = 10.0
+    reidentify_ft: float = 2000.0
+    turn_rate_min_deg_s: float = 0.5
+    prefix: str = PREFIX
+
+    def __post_init__(self):
+        for name, allowed in (("inner_loop", ("auto", "paper", "direct")),
+                              ("identification", ("trim-copy", "state-copy")),
+                              ("method", ("central", "fglinearization"))):
+            if getattr(self, name) not in allowed:
+                raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(allowed)}")
+        for name in ("alpha_engage_max_deg", "bank_max_deg", "alpha_stop_deg", "reidentify_kcas", "reidentify_ft"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise UserInputError(f"{name} = {v!r}; allowed: a positive number")
+
+
+class Autopilot:
+    """The decoupling autopilot attached to a user's ``FGFDMExec`` (module docstring). Build it with :func:`attach`."""
+
+    def __init__(self, fdm: Any, aircraft: str | None = None, **config):
+        self.config = cfg = AttachConfig(**config)
+        self.fdm: FDM = fdm if isinstance(fdm, FDM) else FDM.wrap(fdm, aircraft)
+        f = self.fdm
+        for path in flight.SIGNAL_PATHS.values():
+            f.node(path)
+        self._p = {k: f.create(f"{cfg.prefix}/{k}", v) for k, v in PROPERTY_DEFAULTS.items()}
+        g = {k: n.get_double_value for k, n in self._p.items()}
+        (self._r_engage, self._r_gcmd, self._r_pcmd, self._r_grate, self._r_prate, self._r_ahold,
+         self._r_acmd) = (g[k] for k in ("engage", "gamma-cmd-deg", "psi-cmd-deg", "gamma-rate-deg_sec",
+                                         "psi-rate-deg_sec", "altitude-hold", "altitude-cmd-ft"))
+        self._reads = tuple(f.node(p).get_double_value for p in flight.SIGNAL_PATHS.values())
+        self._r_agl = f.node("position/h-agl-ft").get_double_value
+        self._r_time = f.node("simulation/sim-time-sec").get_double_value
+        surf = f.config.surfaces
+        self._cmd_nodes = tuple(f.node(surf[a].command) for a in _AXES)
+        self._trim_nodes = tuple(f.node(surf[a].trim) if surf[a].trim else None for a in _AXES)
+        self._pos_reads = tuple(f.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES)
+        self._thr_nodes = tuple(f.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(f.n_engines))
+        self._run = f.raw.run
+        self._copy: FDM | None = None
+        self._engage_prev = self._r_engage()
+        self.active = False
+        self.status = 0
+        self.status_reason = "standby"
+        self.law: Any = None
+        self.derivatives_source = ""
+        self.identified_at: dict[str, float] = {}
+        self.identify_s: list[float] = []
+        self._segments: list[dict[str, Any]] = []
+        self._seg: dict[str, Any] | None = None
+        self._engagements: list[dict[str, Any]] = []
+        self._prev = self._measure_prev()
+        self._frame = 0
+
+    # ------------------------------------------------------------------ properties
+    def _set(self, key: str, value: float) -> None:
+        self._p[key].set_double_value(float(value))
+
+    def _measure_prev(self) -> tuple[float, float, float, float]:
+        r = self._reads
+        return self._r_time(), r[8](), r[9](), r[0]()  # t, gamma, psi (raw), phi
+
+    # ------------------------------------------------------------------ identification
+    def _copy_fdm(self) -> FDM:
+        if self._copy is None:
+            self._copy = FDM(self.fdm.name, dt_s=self.fdm.dt_s)
+        return self._copy
+
+    def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float) -> tuple[Any, str, dict[str, float]]:
+        """Derivatives, their source line and the surface gains at the measured condition (module docstring)."""
+        from autopilot.identification.identify import identify
+
+        cfg = self.config
+        copy = self._copy_fdm()
+        t0 = time.perf_counter()
+        gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
+        try:
+            try:
+                point = identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
+            except TrimError:
+                point = identify(copy, h_ft, vc_kts, 0.0, method=cfg.method)  # the thrust may not give that gamma
+        except TrimError as exc:
+            raise EngagementRefused(f"outside the identified envelope: {exc}") from None
+        d, gains = point.derivatives, dict(point.surface_gains)
+        src = (f"identified at {point.trim.altitude_ft:.0f} ft, {point.trim.speed_kcas:.1f} KCAS, gamma "
+               f"{point.trim.gamma_rad * DEG_PER_RAD:.2f} deg on a copy ({cfg.method}, {copy.variant})")
+        if cfg.identification == "state-copy":
+            d, gains = self._identify_state_copy(copy, point)
+            src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
+                   f"({copy.variant})")
+        self.identify_s.append(time.perf_counter() - t0)
+        self.identified_at = {"h_ft": h_ft, "vc_kts": vc_kts}
+        return d, src, gains
+
+    def _identify_state_copy(self, copy: FDM, point: Any) -> tuple[Any, dict[str, float]]:
+        """The user's exact state and commands copied into ``copy`` (no trim) and linearized there."""
+        from autopilot.identification.fast import linearize_central
+        from autopilot.identification.mapping import derivatives_from_linearization
+
+        f = self.fdm
+        for src, dst in (("velocities/u-aero-fps", "ic/u-fps"), ("velocities/v-aero-fps", "ic/v-fps"),
+                         ("velocities/w-aero-fps", "ic/w-fps"), ("attitude/theta-rad", "ic/theta-rad"),
+                         ("attitude/phi-rad", "ic/phi-rad"), ("attitude/psi-rad", "ic/psi-true-rad"),
+                         ("velocities/p-rad_sec", "ic/p-rad_sec"), ("velocities/q-rad_sec", "ic/q-rad_sec"),
+                         ("velocities/r-rad_sec", "ic/r-rad_sec"), ("position/h-sl-ft", "ic/h-sl-ft")):
+            copy.set(dst, f.get(src))
+        for n_user, a in zip(self._cmd_nodes, _AXES):
+            copy.set(copy.config.surfaces[a].command, n_user.get_double_value())
+        for n_user, a in zip(self._trim_nodes, _AXES):
+            if n_user is not None and copy.config.surfaces[a].trim:
+                copy.set(copy.config.surfaces[a].trim, n_user.get_double_value())
+        copy.command(throttle_norm=self._thr_nodes[0].get_double_value())
+        copy.run_ic()
+        gains = copy.surface_gains()
+        lin = linearize_central(copy)
+        s = copy.state()
+        mapped = derivatives_from_linearization(lin.A, lin.B, lin.x_names, lin.u_names, gains, s.alpha_rad, s.vt_fps,
+                                                meta=dict(point.derivatives.meta, identification="state-copy"))
+        return mapped.derivatives, gains
+
+    # ------------------------------------------------------------------ engagement
+    def _refusal(self) -> str | None:
+        cfg = self.config
+        r = self._reads
+        phi, alpha, vc, h = r[0](), r[4](), r[12](), r[11]()
+        vals = (phi, alpha, vc, h, r[8](), r[10]())
+        if not all(math.isfinite(v) for v in vals):
+            return "non-finite state"
+        if abs(phi) > 0.5 * math.pi:
+            return f"inverted: bank {phi * DEG_PER_RAD:.1f} deg (|bank| must be < 90 deg)"
+        if abs(phi) > cfg.bank_max_deg * RAD_PER_DEG:
+            return f"bank {phi * DEG_PER_RAD:.1f} deg outside the envelope (|bank| <= {cfg.bank_max_deg:g} deg)"
+        if alpha > cfg.alpha_engage_max_deg * RAD_PER_DEG:
+            return (f"near stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {cfg.alpha_engage_max_deg:g} deg "
+                    f"(alpha_engage_max_deg)")
+        agl = self._r_agl()
+        if agl < cfg.min_altitude_agl_ft:
+            return f"too low: {agl:.0f} ft above ground < {cfg.min_altitude_agl_ft:g} ft"
+        return None
+
+    def _rates(self) -> tuple[float, float, float]:
+        """gamma_dot, psi_dot, phi_dot (rad/s) from the previous frame (finite differences of measured angles)."""
+        t0, g0, p0, f0 = self._prev
+        t, g, p, f = self._measure_prev()
+        dt = t - t0
+        if not dt > 0:
+            return 0.0, 0.0, 0.0
+        dpsi = (p - p0 + math.pi) % _TWO_PI - math.pi
+        return (g - g0) / dt, dpsi / dt, (f - f0) / dt
+
+    def engage(self) -> bool:
+        """Take over from the current state, holding the current gamma and ground track (a turn in progress goes on
+        at its rate until a track is commanded). Returns True when engaged; False when refused, with the one-line
+        reason in :attr:`status_reason` (also status -1)."""
+        if self.active:
+            return True
+        self._set("engage", 1.0)
+        self._engage_prev = 1.0
+        reason = self._refusal()
+        if reason is None:
+            try:
+                self._build(carry=None)
+            except EngagementRefused as exc:
+                reason = str(exc)
+        if reason is not None:
+            self.status, self.status_reason = -1, f"engagement refused: {reason}"
+            self._set("status", -1)
+            self._set("active", 0)
+            return False
+        self.active = True
+        self.status, self.status_reason = 1, "engaged"
+        self._set("active", 1)
+        self._set("status", 1)
+        return True
+
+    def _build(self, carry: dict[str, float] | None) -> None:
+        """Identify (or re-identify), build the law at the measured state, set its state and the command offsets
+        so the first commands equal the current ones; open a new log segment."""
+        from autopilot.host import wiring
+
+        f, cfg = self.fdm, self.config
+        r = self._reads
+        phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_raw, vt, h, vc, _th, _thr = (g() for g in r)
+        gamma_dot, psi_dot, _ = self._rates()
+        d, src, gains = self._identify(h, vc, gamma)
+        for a, g in gains.items():
+            if not (math.isfinite(g) and abs(g) > 1e-9):
+                raise EngagementRefused(f"{a} gain d(position)/d(command) = {g!r} at this condition")
+        unit = d.meta.get("control_unit", "rad")
+        if cfg.inner_loop == "direct":
+            make = wiring.factory(cfg.direct_config)
+        else:
+            make = wiring.selecting_factory(cfg.inner_loop, cfg.direct_config)
+        if unit != "rad" and cfg.inner_loop == "paper":
+            raise EngagementRefused(f"derivatives per normalized command (control_unit {unit!r}); the paper's law "
+                                    "needs them per rad")
+        limits = flight._limits(f, gains, unit)
+        trim_norm = tuple(n.get_double_value() if n is not None else 0.0 for n in self._trim_nodes)
+        cmd_now = tuple(n.get_double_value() for n in self._cmd_nodes)
+        thr_now = self._thr_nodes[0].get_double_value()
+        pos = {a: gains[a] * (c + t) for a, c, t in zip(_AXES, cmd_now, trim_norm)}
+        psi = carry["psi_rad"] if carry is not None else psi_raw
+        vt_hold = carry["vt_fps"] if carry is not None else vt  # the autothrottle holds the engagement's airspeed
+        tc = TrimCommands(elevator_rad=pos["elevator"], aileron_rad=pos["aileron"], rudder_rad=pos["rudder"],
+                          throttle_norm=thr_now, vt_fps=vt_hold, gamma_rad=gamma, psi_rad=psi, alpha_rad=alpha)
+        law = make(d, tc, limits, cfg.host_config)
+        names = tuple(law.state_names)
+        x = list(law.initial_state())
+        turn_rate = psi_dot if abs(psi_dot) > cfg.turn_rate_min_deg_s * RAD_PER_DEG else 0.0
+        if carry is None:
+            start = {"gamma_ref_rate_rad_s": gamma_dot, "psi_ref_rate_rad_s": turn_rate}
+            for k, v in start.items():
+                if k in names:
+                    x[names.index(k)] = v
+            self._gcmd = gamma
+            self._pcmd = psi
+            self._turn_rate = turn_rate
+            self._psi_cont = psi
+            self._psi_raw_prev = psi_raw
+            self._set("gamma-cmd-deg", gamma * DEG_PER_RAD)
+            self._write_pcmd()
+            self._set("altitude-cmd-ft", h)
+            self._engagements.append({"t_s": self._r_time(), "gamma_rad": gamma, "gamma_dot_rad_s": gamma_dot,
+                                      "phi_rad": phi, "phi_dot_rad_s": self._rates()[2], "psi_dot_rad_s": psi_dot,
+                                      "segment": len(self._segments)})
+        else:
+            for k, v in carry["state"].items():
+                if k in names and not k.startswith(("throttle", "elevator_int")):
+                    x[names.index(k)] = v
+        x = tuple(x)
+        snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
+        out, _ = law.step(snap, x, self._gcmd, self._pcmd)
+        self._offsets = tuple(c - (o / gains[a] - t) for c, o, a, t in zip(cmd_now, out[:3], _AXES, trim_norm))
+        self._thr_offset = thr_now - out[3]
+        self._inv_gains = tuple(1.0 / gains[a] for a in _AXES)
+        self._trim_norm = trim_norm
+        self.law = law
+        self._x = x
+        self._euler = flight._euler(len(x))
+        self._dt = f.dt_s
+        self._step = law.step
+        outn = law.output_names
+        self._i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
+        lc = getattr(law, "config", None)
+        self._n_tol = (getattr(lc, "singular_tol_g", 0.0) * law.nominal.g_over_V
+                       if self._i_n >= 0 and hasattr(law, "nominal") else 0.0)
+        self.derivatives_source = src
+        self._seg = {"law": law, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
+                     "selection": getattr(getattr(law, "selection", None), "report", "")}
+        self._segments.append(self._seg)
+        self._last_check_t = self._r_time()
+
+    def _write_pcmd(self) -> None:
+        self._pcmd_written = (self._pcmd * DEG_PER_RAD) % 360.0
+        self._set("psi-cmd-deg", self._pcmd_written)
+
+    def disengage(self, reason: str = "disengaged") -> None:
+        """Stop flying; every command stays where it is (surfaces and throttle hold their last values)."""
+        if self.active:
+            self.active = False
+        self._set("engage", 0.0)
+        self._engage_prev = 0.0
+        self._set("active", 0.0)
+        if self.status != -2:
+            self.status, self.status_reason = 0, reason
+        self._set("status", self.status)
+        self._seg = None
+
+    def _stop(self, reason: str) -> None:
+        self.status, self.status_reason = -2, f"stopped at t = {self._r_time():.3f} s: {reason}"
+        self._set("status", -2)
+        if self._seg is not None:
+            self._seg["stop_reason"] = reason
+        self.disengage(self.status_reason)
+
+    # ------------------------------------------------------------------ commands
+    def command(self, gamma_deg: float | None = None, psi_deg: float | None = None, rate_deg_s: float | None = None,
+                altitude_ft: float | None = None) -> None:
+        """Command gamma (deg), the ground track (deg, the short way round from the current command) and/or an
+        altitude select (ft; ``altitude_ft`` sets ``altitude-hold``), each ramped at ``rate_deg_s`` (deg/s, for the
+        channels given) -- the same as writing the properties."""
+        for name, v in (("gamma_deg", gamma_deg), ("psi_deg", psi_deg), ("rate_deg_s", rate_deg_s),
+                        ("altitude_ft", altitude_ft)):
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise UserInputError(f"{name} = {v!r}; allowed: a finite number")
+        if gamma_deg is not None and not -20.0 <= gamma_deg <= 20.0:
+            raise UserInputError(f"gamma_deg = {gamma_deg!r}; allowed: [-20, 20] deg")
+        if rate_deg_s is not None and not 0.0 < rate_deg_s <= 60.0:
+            raise UserInputError(f"rate_deg_s = {rate_deg_s!r}; allowed: (0, 60] deg/s")
+        if gamma_deg is not None:
+            self._set("altitude-hold", 0.0)
+            self._set("gamma-cmd-deg", gamma_deg)
+            if rate_deg_s is not None:
+                self._set("gamma-rate-deg_sec", rate_deg_s)
+        if psi_deg is not None:
+            self._set("psi-cmd-deg", psi_deg % 360.0)
+            if rate_deg_s is not None:
+                self._set("psi-rate-deg_sec", rate_deg_s)
+        if altitude_ft is not None:
+            self._set("altitude-cmd-ft", altitude_ft)
+            self._set("altitude-hold", 1.0)
+
+    # ------------------------------------------------------------------ the frame
+    def run(self) -> bool:
+        """One frame: the autopilot (when engaged), then ``fdm.run()``; returns what ``fdm.run()`` returns."""
+        e = self._r_engage()
+        if e != self._engage_prev:
+            if e >= 0.5 and not self.active:
+                self.engage()
+            elif e < 0.5 and self.active:
+                self.disengage()
+            self._engage_prev = e
+        if self.active:
+            xd = self._control()
+            ok = self._run()
+            if self.active:
+                self._x = self._euler(self._x, xd, self._dt)
+            return ok
+        self._prev = self._measure_prev()
+        return self._run()
+
+    step = run
+    """Alias of :meth:`run` (one frame: law, then ``fdm.run()``)."""
+
+    def _control(self) -> tuple:
+        r = self._reads
+        phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_raw, vt, h, vc, th, thr_pos = (g() for g in r)
+        dpsi = psi_raw - self._psi_raw_prev
+        if dpsi > math.pi:
+            dpsi -= _TWO_PI
+        elif dpsi < -math.pi:
+            dpsi += _TWO_PI
+        self._psi_cont += dpsi
+        self._psi_raw_prev = psi_raw
+        dt = self._dt
+        # commands: gamma (or the altitude select) and the track, ramped at their rates
+        if self._r_ahold() >= 0.5:
+            from autopilot.laws.common.guidance import altitude_gamma_cmd_rad
+
+            gt = altitude_gamma_cmd_rad(h, self._r_acmd(), vt, 8.0, 5.0 * RAD_PER_DEG)
+        else:
+            gt = self._r_gcmd() * RAD_PER_DEG
+        step_g = self._r_grate() * RAD_PER_DEG * dt
+        e_g = gt - self._gcmd
+        self._gcmd += e_g if abs(e_g) <= step_g else math.copysign(step_g, e_g)
+        pc = self._r_pcmd()
+        if pc != self._pcmd_written:
+            self._turn_rate = 0.0
+            target = self._pcmd + ((pc * RAD_PER_DEG - self._pcmd + math.pi) % _TWO_PI - math.pi)
+            step_p = self._r_prate() * RAD_PER_DEG * dt
+            e_p = target - self._pcmd
+            if abs(e_p) <= step_p:
+                self._pcmd = target
+                self._pcmd_written = pc
+            else:
+                self._pcmd += math.copysign(step_p, e_p)
+        elif self._turn_rate:
+            self._pcmd += self._turn_rate * dt
+            self._write_pcmd()
+        snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
+        try:
+            out, xd = self._step(snap, self._x, self._gcmd, self._pcmd)
+        except FlightStopped as exc:
+            self._stop(exc.reason)
+            return ()
+        oe, oa, orr = self._offsets
+        ge, ga, gr = self._inv_gains
+        te, ta, tr = self._trim_norm
+        ce, ca, cr = out[0] * ge - te + oe, out[1] * ga - ta + oa, out[2] * gr - tr + orr
+        n_e, n_a, n_r = self._cmd_nodes
+        n_e.set_double_value(ce)
+        n_a.set_double_value(ca)
+        n_r.set_double_value(cr)
+        thr = out[3] + self._thr_offset
+        for n in self._thr_nodes:
+            n.set_double_value(thr)
+        pe, pa, pr = (g() for g in self._pos_reads)
+        self._seg["rows"].append((self._r_time(), snap, out, self._x,
+                                  (vc, th, pe, pa, pr, ce, ca, cr, thr_pos, self._gcmd, self._pcmd)))
+        cfg = self.config
+        if not alpha < cfg.alpha_stop_deg * RAD_PER_DEG:
+            self._stop("non-finite state" if alpha != alpha else
+                       f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {cfg.alpha_stop_deg:g} deg")
+        elif not self._r_agl() > cfg.min_altitude_agl_ft:
+            self._stop(f"ground contact: below {cfg.min_altitude_agl_ft:g} ft above ground")
+        elif self._i_n >= 0 and abs(out[self._i_n]) < self._n_tol:
+            self._stop(f"zero-g singularity: |det D| = {abs(out[self._i_n]):.3g} rad/s < {self._n_tol:.3g} rad/s")
+        else:
+            t = self._r_time()
+            if t - self._last_check_t >= 1.0:
+                self._last_check_t = t
+                if (abs(vc - self.identified_at["vc_kts"]) > cfg.reidentify_kcas
+                        or abs(h - self.identified_at["h_ft"]) > cfg.reidentify_ft):
+                    self._reidentify()
+                    return tuple(0.0 for _ in self._x)
+        return xd
+
+    def _reidentify(self) -> None:
+        carry = {"psi_rad": self._psi_cont, "vt_fps": self.law.trim.vt_fps,
+                 "state": dict(zip(self.law.state_names, self._x))}
+        try:
+            self._build(carry)
+        except EngagementRefused as exc:
+            self.identified_at = {"h_ft": self._reads[11](), "vc_kts": self._reads[12]()}
+            self.status_reason = f"engaged (re-identification failed, old derivatives kept: {exc})"
+
+    # ------------------------------------------------------------------ results
+    def log(self) -> pd.DataFrame:
+        """Every engaged frame: ``time_s`` (simulation time), ``engagement`` (0, 1, ...), ``segment`` (a new one at
+        each re-identification), the snapshot, the law's outputs and state (``ctl_*``), surfaces, commands."""
+        frames = []
+        for i, seg in enumerate(self._segments):
+            if seg["rows"]:
+                frames.append(_segment_frame(seg, i))
+        if not frames:
+            return pd.DataFrame(columns=["time_s", "engagement", "segment"] + list(flight.LOG_SIGNALS))
+        log = pd.concat(frames, ignore_index=True)
+        h_ref = np.empty(len(log))
+        for _, idx in log.groupby("engagement").indices.items():
+            part = log.iloc[idx]
+            h_ref[idx] = metrics.altitude_reference_ft(part.time_s, part.gamma_ref_rad, part.vt_fps,
+                                                       float(part.h_ft.iloc[0]))
+        log["h_ref_ft"] = h_ref
+        return log
+
+    def summary(self) -> dict[str, Any]:
+        """Figures per engagement (``engagements``) and the worst over them at the top level: the flight-file
+        metrics (gamma/psi deviation from the law's own Eq. 31 references, gamma/bank, max beta, altitude and
+        airspeed deviation) and the engagement transient (:func:`engagement_transient`)."""
+        log = self.log()
+        per = []
+        for k, eng in enumerate(self._engagements):
+            part = log[log.engagement == k] if len(log) else log
+            per.append(summarize_engagement(part, eng, self, k))
+        out: dict[str, Any] = {"aircraft": self.fdm.name, "variant": self.fdm.variant, "status": self.status,
+                               "status_reason": self.status_reason, "engagements": per,
+                               "derivatives": self.derivatives_source,
+                               "identify_s": [float(v) for v in self.identify_s], "frames": int(len(log))}
+        for key in ("gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg", "max_abs_bank_deg",
+                    "altitude_dev_ft", "airspeed_dev_kt", "engage_gamma_dev_deg", "engage_bank_dev_deg"):
+            vals = [e[key] for e in per if key in e and e[key] == e[key]]
+            if vals:
+                out[key] = float(max(vals))
+        out["completed"] = bool(per) and all(e.get("completed", False) for e in per)
+        return out
+
+
+def _segment_frame(seg: dict[str, Any], index: int) -> pd.DataFrame:
+    law = seg["law"]
+    rows = seg["rows"]
+    n = len(rows)
+    t = np.array([r[0] for r in rows])
+    parts: dict[str, Any] = {"time_s": t, "engagement": np.full(n, seg["engagement"]), "segment": np.full(n, index)}
+    for j, names in ((1, flight.LOG_SIGNALS), (2, tuple(law.output_names)),
+                     (3, tuple(f"ctl_{c}" for c in law.state_names)),
+                     (4, ("vc_kts", "theta_rad", "elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm",
+                          "aileron_cmd_norm", "rudder_cmd_norm", "throttle_pos_norm", "gamma_cmd_rad",
+                          "psi_cmd_rad"))):
+        arr = np.array([r[j] for r in rows], dtype=float).reshape(n, len(names))
+        for i, c in enumerate(names):
+            parts[c] = arr[:, i]
+    parts["q_w_rad_s"] = parts["q_rad_s"] - parts["alpha_dot_rad_s"]
+    # the law's own Eq. 31 references (they start from the measured state at engagement)
+    parts["gamma_ref_rad"] = parts["ctl_gamma_ref_rad"]
+    parts["psi_ref_rad"] = parts["ctl_psi_ref_rad"]
+    parts["gamma_dev_rad"] = parts["gamma_rad"] - parts["gamma_ref_rad"]
+    parts["psi_dev_rad"] = parts["psi_rad"] - parts["psi_ref_rad"]
+    if "n_rad_s" in parts:
+        parts["det_d_rad_s"] = -parts["n_rad_s"]
+    df = pd.DataFrame(parts)
+    for col in ("guard_active", "saturated", "speed_limit_active"):
+        if col in df.columns:
+            df[col] = df[col].astype(int)
+    return df
+
+
+def engagement_transient(log: pd.DataFrame, eng: dict[str, Any], window_s: float = 3.0) -> dict[str, float]:
+    """How far gamma and bank move in the first ``window_s`` after engagement *beyond what the aircraft was already
+    doing*: at each moment, the distance of gamma(t) outside the band between gamma(0) (the motion stopped) and
+    gamma(0) + gamma_dot(0) t (the motion going on as it was), max over the window; the same for bank with
+    phi_dot(0). Degrees."""
+    if not len(log):
+        return {"engage_gamma_dev_deg": math.nan, "engage_bank_dev_deg": math.nan}
+    t = log.time_s.to_numpy() - float(eng["t_s"])
+    m = t <= window_s + 1e-9
+    out = {}
+    for key, col, y0, yd0 in (("engage_gamma_dev_deg", "gamma_rad", eng["gamma_rad"], eng["gamma_dot_rad_s"]),
+                              ("engage_bank_dev_deg", "phi_rad", eng["phi_rad"], eng["phi_dot_rad_s"])):
+        y = log[col].to_numpy()[m]
+        a = y0 + yd0 * t[m]
+        lo, hi = np.minimum(y0, a), np.maximum(y0, a)
+        dev = np.maximum(0.0, np.maximum(y - hi, lo - y))
+        out[key] = float(np.max(dev) * DEG_PER_RAD)
+        out[key.replace("_dev_", "_move_")] = float(np.max(np.abs(y - y0)) * DEG_PER_RAD)
+    return out
+
+
+def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, index: int) -> dict[str, Any]:
+    """The flight-file figures of one engagement, scored against the law's own Eq. 31 references
+    (``ctl_gamma_ref_rad``, ``ctl_psi_ref_rad``: they start from the measured state), plus the transient."""
+    segs = [s for s in ap._segments if s["engagement"] == index]
+    stop = next((s["stop_reason"] for s in segs if "stop_reason" in s), None)
+    completed = stop is None
+    reason = "completed" if completed else stop
+    if not len(log):
+        return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"])}
+    g_ref = log.ctl_gamma_ref_rad.to_numpy()
+    p_ref = log.ctl_psi_ref_rad.to_numpy()
+    s = metrics.summarize(log, g_ref, p_ref, completed, reason)
+    s["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft.to_numpy() - log.h_ref_ft.to_numpy())))
+    s["airspeed_dev_kt"] = float(np.max(np.abs(log.vt_fps.to_numpy() - segs[0]["vt_fps"])) / KT_TO_FPS)
+    s.update(engagement_transient(log, eng))
+    s["t_engage_s"] = float(eng["t_s"])
+    s["derivatives"] = [seg["src"] for seg in segs]
+    s["selection"] = segs[0]["selection"] if segs else ""
+    return s
+
+
+def attach(fdm: Any, aircraft: str | None = None, **config) -> Autopilot:
+    """Attach the decoupling autopilot to a loaded, initialized ``jsbsim.FGFDMExec`` (or an adapter
+    :class:`~autopilot.host.jsbsim_adapter.FDM`); ``config``: the fields of :class:`AttachConfig`.
+
+    Then ``ap.engage()``, ``ap.command(gamma_deg=..., psi_deg=..., rate_deg_s=...)``, ``ap.run()`` instead of
+    ``fdm.run()`` each frame, ``ap.disengage()``, ``ap.log()``, ``ap.summary()`` (module docstring)."""
+    return Autopilot(fdm, aircraft, **config)
+
+
+__all__ = ["attach", "Autopilot", "AttachConfig", "EngagementRefused", "PREFIX", "PROPERTY_DEFAULTS", "STATUS",
+           "property_defaults", "engagement_transient", "summarize_engagement"]
