@@ -31,7 +31,8 @@ measured altitude, airspeed and gamma (``identification = "trim-copy"``), or lin
 copied into it without a trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
 taken from the measured state (surface positions from the current commands and the measured surface gains,
 throttle, airspeed, gamma, track, alpha) and its reference models start from the measured gamma, track and their
-rates (a turn in progress goes on at its rate until a track is commanded). One law evaluation at the engagement
+rates (a bank beyond ``turn_bank_min_deg`` is a turn in progress: it goes on at the coordinated rate of that bank
+until a track is commanded). One law evaluation at the engagement
 state then gives the offsets that make the first commands equal the current ones exactly (bumpless); the
 offsets stay constant. Refused, with one line in :attr:`Autopilot.status_reason`: inverted, a bank beyond
 ``bank_max_deg``, alpha above ``alpha_engage_max_deg`` (near stall), below ``min_altitude_agl_ft``, or a
@@ -60,6 +61,7 @@ from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, TrimError, UserInputError
 from autopilot.host import flight
 from autopilot.host.jsbsim_adapter import FDM
+from autopilot.laws.common.guidance import altitude_gamma_cmd_rad, bank_limited_rate_rad_s
 from autopilot.laws.interface import TrimCommands
 
 PREFIX = "ap/decoupling"
@@ -106,7 +108,8 @@ class AttachConfig:
     min_altitude_agl_ft: float = 50.0
     reidentify_kcas: float = 10.0
     reidentify_ft: float = 2000.0
-    turn_rate_min_deg_s: float = 0.5
+    turn_bank_min_deg: float = 2.0
+    copy_variant: str | None = None
     prefix: str = PREFIX
 
     def __post_init__(self):
@@ -170,7 +173,7 @@ class Autopilot:
     # ------------------------------------------------------------------ identification
     def _copy_fdm(self) -> FDM:
         if self._copy is None:
-            self._copy = FDM(self.fdm.name, dt_s=self.fdm.dt_s)
+            self._copy = FDM(self.fdm.name, variant=self.config.copy_variant, dt_s=self.fdm.dt_s)
         return self._copy
 
     def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float) -> tuple[Any, str, dict[str, float]]:
@@ -256,8 +259,8 @@ class Autopilot:
         return (g - g0) / dt, dpsi / dt, (f - f0) / dt
 
     def engage(self) -> bool:
-        """Take over from the current state, holding the current gamma and ground track (a turn in progress goes on
-        at its rate until a track is commanded). Returns True when engaged; False when refused, with the one-line
+        """Take over from the current state, holding the current gamma and ground track (in a bank beyond
+        ``turn_bank_min_deg`` the turn goes on at the coordinated rate of that bank until a track is commanded). Returns True when engaged; False when refused, with the one-line
         reason in :attr:`status_reason` (also status -1)."""
         if self.active:
             return True
@@ -306,6 +309,17 @@ class Autopilot:
         cmd_now = tuple(n.get_double_value() for n in self._cmd_nodes)
         thr_now = self._thr_nodes[0].get_double_value()
         pos = {a: gains[a] * (c + t) for a, c, t in zip(_AXES, cmd_now, trim_norm)}
+        # the project configuration's [properties] (e.g. the f16's fcs/fbw-override = 1: *-cmd-norm drive the
+        # surfaces, not its fly-by-wire) change what a command means: then start from the measured surface positions
+        switch = {k: v for k, v in f.config.properties.items() if f.get(k) != v}
+        if switch and carry is None:
+            pos = {a: r_pos() for a, r_pos in zip(_AXES, self._pos_reads)}
+            if any(f.config.surfaces[a].position_rad is None for a in _AXES):
+                pos = {a: v * gains[a] for a, v in pos.items()}  # normalized positions on models without rad
+            for k, v in switch.items():
+                f.set(k, v)
+            cmd_now = tuple(pos[a] / gains[a] - t for a, t in zip(_AXES, trim_norm))
+            self.switched_properties = switch
         psi = carry["psi_rad"] if carry is not None else psi_raw
         vt_hold = carry["vt_fps"] if carry is not None else vt  # the autothrottle holds the engagement's airspeed
         tc = TrimCommands(elevator_rad=pos["elevator"], aileron_rad=pos["aileron"], rudder_rad=pos["rudder"],
@@ -313,7 +327,9 @@ class Autopilot:
         law = make(d, tc, limits, cfg.host_config)
         names = tuple(law.state_names)
         x = list(law.initial_state())
-        turn_rate = psi_dot if abs(psi_dot) > cfg.turn_rate_min_deg_s * RAD_PER_DEG else 0.0
+        # a bank beyond turn_bank_min_deg is a turn in progress: it goes on at the coordinated rate of that bank,
+        # g tan(phi) / V (the sideslip the rudder removes then changes neither the bank nor gamma)
+        turn_rate = bank_limited_rate_rad_s(vt, phi) if abs(phi) > cfg.turn_bank_min_deg * RAD_PER_DEG else 0.0
         if carry is None:
             start = {"gamma_ref_rate_rad_s": gamma_dot, "psi_ref_rate_rad_s": turn_rate}
             for k, v in start.items():
@@ -334,6 +350,12 @@ class Autopilot:
             for k, v in carry["state"].items():
                 if k in names and not k.startswith(("throttle", "elevator_int")):
                     x[names.index(k)] = v
+        if carry is None and turn_rate:
+            # a turn in progress goes on: the track command leads the reference by the steady ramp lag (b/a) rate,
+            # so the Eq. 31 reference (y''' + c y'' + b y' + a (y - y_c) = 0) keeps the measured rate exactly
+            _c, b_p, a_p = law.config.reference_coefficients()[1]
+            self._pcmd = psi + b_p / a_p * turn_rate
+            self._write_pcmd()
         x = tuple(x)
         snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
         out, _ = law.step(snap, x, self._gcmd, self._pcmd)
@@ -442,8 +464,6 @@ class Autopilot:
         dt = self._dt
         # commands: gamma (or the altitude select) and the track, ramped at their rates
         if self._r_ahold() >= 0.5:
-            from autopilot.laws.common.guidance import altitude_gamma_cmd_rad
-
             gt = altitude_gamma_cmd_rad(h, self._r_acmd(), vt, 8.0, 5.0 * RAD_PER_DEG)
         else:
             gt = self._r_gcmd() * RAD_PER_DEG

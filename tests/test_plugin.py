@@ -1,0 +1,253 @@
+"""The plugin (issue 15): ``autopilot.attach`` on a user's own ``FGFDMExec``, the ``ap/decoupling/`` properties,
+bumpless engagement from untrimmed states, refusals, disengage / re-engage, and a shipped JSBSim script end to end.
+
+Figures checked are the issue's: gamma/bank <= 0.002, max |beta| <= 0.5 deg, and in the first 3 s after engagement
+gamma within 0.1 deg and bank within 1 deg of what the aircraft was already doing
+(:func:`autopilot.host.plugin.engagement_transient`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from autopilot.testing import assert_bumpless, assert_decoupled, assert_held
+
+jsbsim = pytest.importorskip("jsbsim")
+
+pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
+
+HZ = 120
+
+
+def user_fdm(aircraft="c172p", h_ft=2000.0, vc_kts=90.0, gamma_deg=0.0, psi_deg=150.0, trim=True):
+    """What a JSBSim user does by hand: load, set the IC, start the engine, run_ic, trim."""
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    fdm.load_model(aircraft)
+    fdm["ic/h-sl-ft"] = h_ft
+    fdm["ic/vc-kts"] = vc_kts
+    fdm["ic/gamma-deg"] = gamma_deg
+    fdm["ic/psi-true-deg"] = psi_deg
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()
+    if trim:
+        fdm.do_trim(1)
+    return fdm
+
+
+def fly(ap, seconds):
+    for _ in range(int(round(seconds * HZ))):
+        ap.run()
+
+
+def user_state(fdm):
+    return tuple(fdm[p] for p in ("simulation/sim-time-sec", "velocities/u-fps", "velocities/v-fps",
+                                  "velocities/w-fps", "attitude/theta-rad", "attitude/phi-rad", "position/h-sl-ft",
+                                  "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/throttle-cmd-norm"))
+
+
+def test_api_on_users_trimmed_c172p_levels_off_and_turns():
+    """The issue's must-show on the Python API: the user's own c172p, trimmed by the user in a 3-deg climb at
+    2000 ft / 90 KCAS; engage, level off, turn 90 deg."""
+    import autopilot
+
+    fdm = user_fdm(gamma_deg=3.0)
+    before = user_state(fdm)
+    ap = autopilot.attach(fdm)
+    assert ap.engage(), ap.status_reason
+    assert user_state(fdm) == before  # attach + engage: the user's state is neither trimmed nor moved
+    assert fdm["ap/decoupling/active"] == 1 and fdm["ap/decoupling/status"] == 1
+    fly(ap, 6)
+    ap.command(gamma_deg=0.0, rate_deg_s=0.5)
+    fly(ap, 12)
+    ap.command(psi_deg=240.0, rate_deg_s=5.945)
+    fly(ap, 30)
+    s = ap.summary()
+    # measured 2026-12-15: gamma/bank 2.3e-4, beta 0.008 deg, transient 4e-5 / 8e-4 deg
+    assert_decoupled(ap, gamma_per_bank=0.002, max_beta_deg=0.5)
+    assert_bumpless(ap, gamma_deg=0.1, bank_deg=1.0)
+    assert_held(ap, psi_deg=0.1, altitude_ft=1.0)
+    assert s["max_abs_bank_deg"] > 20.0
+    assert math.degrees(fdm["flight-path/gamma-rad"]) == pytest.approx(0.0, abs=0.02)
+    assert math.degrees(fdm["flight-path/psi-gt-rad"]) == pytest.approx(240.0, abs=0.1)
+    log = ap.log()
+    assert log.time_s.iloc[0] == pytest.approx(before[0])  # simulation time of the user's session
+
+
+def test_api_on_users_f16():
+    """The user's stock f16 (its fly-by-wire on): the plugin switches fcs/fbw-override at engagement from the
+    measured surfaces. The stock yaw and roll loops stay in the loop (the project flies a bare airframe), so
+    beta is larger than on the flight-file f16; gamma/bank is held."""
+    import autopilot
+
+    fdm = user_fdm("f16", 10000.0, 400.0, psi_deg=0.0)
+    assert fdm["fcs/fbw-override"] == 0
+    ap = autopilot.attach(fdm)
+    assert ap.engage(), ap.status_reason
+    assert fdm["fcs/fbw-override"] == 1
+    fly(ap, 3)
+    ap.command(psi_deg=90.0, rate_deg_s=3.0)
+    fly(ap, 40)
+    # measured: gamma/bank 4.8e-4, max beta 1.9 deg, psi_dev 0.52 deg (stock yaw loop)
+    assert_decoupled(ap, gamma_per_bank=0.002, max_beta_deg=3.0)
+    assert_bumpless(ap)
+    assert math.degrees(fdm["flight-path/psi-gt-rad"]) == pytest.approx(90.0, abs=0.5)
+
+
+def test_engage_from_a_full_power_climb():
+    """Untrimmed: the user's trimmed c172p given full throttle and left alone for 15 s (climbing, rolling off
+    with the propeller's torque), then engaged."""
+    import autopilot
+
+    fdm = user_fdm(h_ft=4000.0)
+    ap = autopilot.attach(fdm)
+    fdm["fcs/throttle-cmd-norm"] = 1.0
+    fly(ap, 15)
+    assert abs(fdm["flight-path/gamma-deg"]) > 5.0  # really climbing, far from the trim
+    assert ap.engage(), ap.status_reason
+    fly(ap, 10)
+    s = ap.summary()
+    assert s["completed"]
+    # measured: 0.006 deg, 0.75 deg
+    assert_bumpless(ap, gamma_deg=0.1, bank_deg=1.0)
+
+
+def _hold_bank(fdm, ap, target_deg, seconds):
+    """The user's own bank hold on the aileron (a PD loop), as a pilot flying a turn by hand."""
+    a0 = fdm["fcs/aileron-cmd-norm"]
+    for _ in range(int(seconds * HZ)):
+        e = target_deg - fdm["attitude/phi-deg"]
+        fdm["fcs/aileron-cmd-norm"] = max(-1.0, min(1.0, a0 - 0.02 * e + 0.01 * fdm["velocities/p-rad_sec"] * 57.3))
+        ap.run()
+
+
+def test_engage_in_a_30_deg_bank_goes_on_turning():
+    """Untrimmed: a 30-deg bank flown by the user's own aileron loop (no rudder, descending), then engaged: the
+    turn goes on at the coordinated rate of that bank until a track is commanded."""
+    import autopilot
+
+    fdm = user_fdm(h_ft=4000.0)
+    ap = autopilot.attach(fdm)
+    _hold_bank(fdm, ap, 30.0, 12.0)
+    assert fdm["attitude/phi-deg"] == pytest.approx(30.0, abs=2.0)
+    assert ap.engage(), ap.status_reason
+    fly(ap, 8)
+    phi = fdm["attitude/phi-deg"]
+    assert phi == pytest.approx(30.0, abs=2.5)  # still turning
+    assert_bumpless(ap, gamma_deg=0.1, bank_deg=1.0)
+    ap.command(psi_deg=math.degrees(fdm["flight-path/psi-gt-rad"]) + 45.0, rate_deg_s=3.0)
+    fly(ap, 20)
+    assert_decoupled(ap, gamma_per_bank=0.005, max_beta_deg=0.8)
+
+
+@pytest.mark.parametrize("case, expect", [
+    ("inverted", "inverted"), ("steep", "outside the envelope"), ("stall", "near stall"), ("ground", "too low"),
+    ("envelope", "outside the identified envelope"),
+])
+def test_refusals(case, expect):
+    import autopilot
+
+    if case == "inverted":
+        fdm = user_fdm(h_ft=4000.0, trim=False)
+        fdm["ic/phi-deg"] = 170.0
+        fdm.run_ic()
+    elif case == "steep":
+        fdm = user_fdm(h_ft=4000.0, trim=False)
+        fdm["ic/phi-deg"] = 70.0
+        fdm.run_ic()
+    elif case == "stall":
+        fdm = user_fdm(h_ft=4000.0, vc_kts=40.0, trim=False)
+    elif case == "ground":
+        fdm = user_fdm(h_ft=4.7, vc_kts=0.0, trim=False)
+    else:
+        fdm = user_fdm(h_ft=12000.0, vc_kts=80.0, trim=False)
+    cmds = user_state(fdm)
+    ap = autopilot.attach(fdm)
+    assert not ap.engage()
+    assert ap.status == -1 and fdm["ap/decoupling/status"] == -1 and fdm["ap/decoupling/active"] == 0
+    assert expect in ap.status_reason and "\n" not in ap.status_reason, ap.status_reason
+    assert user_state(fdm) == cmds
+
+
+def test_disengage_holds_controls_and_reengage_is_bumpless():
+    import autopilot
+
+    fdm = user_fdm(h_ft=4000.0, vc_kts=100.0)
+    ap = autopilot.attach(fdm)
+    ap.engage()
+    ap.command(psi_deg=180.0, rate_deg_s=3.0)
+    fly(ap, 8)
+    cmds = tuple(fdm[p] for p in ("fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
+                                  "fcs/throttle-cmd-norm"))
+    ap.disengage()
+    assert fdm["ap/decoupling/active"] == 0 and ap.status == 0
+    fly(ap, 3)
+    assert tuple(fdm[p] for p in ("fcs/elevator-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm",
+                                  "fcs/throttle-cmd-norm")) == cmds
+    # re-engage through the property, as a script would
+    fdm["ap/decoupling/engage"] = 1
+    fly(ap, 6)
+    s = ap.summary()
+    assert len(s["engagements"]) == 2 and ap.active
+    assert_bumpless(ap, gamma_deg=0.1, bank_deg=1.0)
+    assert s["engagements"][1]["completed"]
+
+
+def test_properties_command_the_autopilot():
+    import autopilot
+
+    fdm = user_fdm(h_ft=4000.0, vc_kts=100.0, psi_deg=0.0)
+    ap = autopilot.attach(fdm)
+    for k in ("engage", "gamma-cmd-deg", "psi-cmd-deg", "gamma-rate-deg_sec", "psi-rate-deg_sec",
+              "altitude-cmd-ft", "altitude-hold", "active", "status"):
+        fdm[f"ap/decoupling/{k}"]  # exists
+    fdm["ap/decoupling/engage"] = 1
+    fly(ap, 1)
+    assert fdm["ap/decoupling/active"] == 1
+    assert fdm["ap/decoupling/psi-cmd-deg"] == pytest.approx(0.0, abs=0.01) or \
+        fdm["ap/decoupling/psi-cmd-deg"] == pytest.approx(360.0, abs=0.01)
+    fdm["ap/decoupling/psi-rate-deg_sec"] = 5.0
+    fdm["ap/decoupling/psi-cmd-deg"] = 330.0  # the short way: left 30 deg
+    fly(ap, 15)
+    assert math.degrees(fdm["flight-path/psi-gt-rad"]) == pytest.approx(330.0, abs=0.1)
+    h0 = fdm["position/h-sl-ft"]
+    fdm["ap/decoupling/altitude-cmd-ft"] = h0 + 100.0
+    fdm["ap/decoupling/altitude-hold"] = 1
+    fly(ap, 40)
+    assert fdm["position/h-sl-ft"] == pytest.approx(h0 + 100.0, abs=3.0)
+    fdm["ap/decoupling/engage"] = 0
+    fly(ap, 0.1)
+    assert fdm["ap/decoupling/active"] == 0
+
+
+def test_shipped_script_end_to_end(tmp_path, capsys):
+    """The issue's must-show as a JSBSim script: c172p from reset01 (2000 ft, 90 KCAS, climbing), JSBSim's trim,
+    engage through ap/decoupling/engage, level off, turn 90 deg (``autopilot fly``)."""
+    from autopilot.cli import main
+    from autopilot.scenarios.flight_file import RUNS_DIR
+
+    out = tmp_path / "run"
+    code = main(["fly", str(RUNS_DIR / "c172p-reset01-leveloff-turn.xml"), "--out", str(out)])
+    assert code == 0, capsys.readouterr()
+    for name in ("log.csv", "summary.json", "script.xml", "fig3-layout.png", "deviation.png", "flight.png"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    # measured: gamma/bank 2.3e-4, max beta 0.008 deg, transient 4e-5 / 8e-4 deg, bank 26.9 deg
+    assert s["completed"] and len(s["engagements"]) == 1
+    assert s["gamma_per_bank"] <= 0.002 and s["max_abs_beta_deg"] <= 0.5
+    assert s["engage_gamma_dev_deg"] <= 0.1 and s["engage_bank_dev_deg"] <= 1.0
+    assert s["max_abs_bank_deg"] > 20.0
+
+
+def test_script_errors_are_one_line(tmp_path, capsys):
+    from autopilot.cli import main
+
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<runscript><use aircraft='no-such-plane' initialize='reset01'/></runscript>")
+    assert main(["fly", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "bad.xml" in err
+    assert main(["fly", str(tmp_path / "missing.xml")]) == 2
