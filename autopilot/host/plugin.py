@@ -110,6 +110,8 @@ class AttachConfig:
     reidentify_ft: float = 2000.0
     turn_bank_min_deg: float = 2.0
     copy_variant: str | None = None
+    beta_fade_s: float = 2.0
+    turn_rate: str = "bank"
     prefix: str = PREFIX
 
     def __post_init__(self):
@@ -329,7 +331,9 @@ class Autopilot:
         x = list(law.initial_state())
         # a bank beyond turn_bank_min_deg is a turn in progress: it goes on at the coordinated rate of that bank,
         # g tan(phi) / V (the sideslip the rudder removes then changes neither the bank nor gamma)
-        turn_rate = bank_limited_rate_rad_s(vt, phi) if abs(phi) > cfg.turn_bank_min_deg * RAD_PER_DEG else 0.0
+        turn_rate = 0.0
+        if abs(phi) > cfg.turn_bank_min_deg * RAD_PER_DEG:
+            turn_rate = bank_limited_rate_rad_s(vt, phi) if cfg.turn_rate == "bank" else psi_dot
         if carry is None:
             start = {"gamma_ref_rate_rad_s": gamma_dot, "psi_ref_rate_rad_s": turn_rate}
             for k, v in start.items():
@@ -350,14 +354,27 @@ class Autopilot:
             for k, v in carry["state"].items():
                 if k in names and not k.startswith(("throttle", "elevator_int")):
                     x[names.index(k)] = v
+        if carry is None and gamma_dot:
+            # gamma moving at engagement: hold the gamma where the Eq. 31 reference started at (gamma, gamma_dot, 0)
+            # comes to rest without reversing, gamma + (c/b) gamma_dot (the constant term of its error's numerator
+            # vanishes), instead of pulling it back to the engagement value
+            c_g, b_g, _a = law.config.reference_coefficients()[0]
+            self._gcmd = gamma + c_g / b_g * gamma_dot
+            self._set("gamma-cmd-deg", self._gcmd * DEG_PER_RAD)
         if carry is None and turn_rate:
             # a turn in progress goes on: the track command leads the reference by the steady ramp lag (b/a) rate,
             # so the Eq. 31 reference (y''' + c y'' + b y' + a (y - y_c) = 0) keeps the measured rate exactly
             _c, b_p, a_p = law.config.reference_coefficients()[1]
             self._pcmd = psi + b_p / a_p * turn_rate
             self._write_pcmd()
+        if carry is None:
+            fade = cfg.beta_fade_s
+            self._beta_off = beta if fade > 0 else 0.0
+            self._beta_fade_k = 1.0 / fade if fade > 0 else 0.0
+            self._beta_decay = math.exp(-f.dt_s / fade) if fade > 0 else 0.0
         x = tuple(x)
-        snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
+        snap = (phi, p, q, rr, alpha, ad, beta - self._beta_off, bd + self._beta_off * self._beta_fade_k, gamma,
+                self._psi_cont, vt, h)
         out, _ = law.step(snap, x, self._gcmd, self._pcmd)
         self._offsets = tuple(c - (o / gains[a] - t) for c, o, a, t in zip(cmd_now, out[:3], _AXES, trim_norm))
         self._thr_offset = thr_now - out[3]
@@ -484,7 +501,16 @@ class Autopilot:
         elif self._turn_rate:
             self._pcmd += self._turn_rate * dt
             self._write_pcmd()
+        off = self._beta_off
+        if off:
+            # sideslip fade-in: the law sees beta - beta0 exp(-t / beta_fade_s), so an uncoordinated state at
+            # engagement is coordinated over beta_fade_s instead of by the rudder law's own (fast) dynamics
+            bd += off * self._beta_fade_k
+            beta -= off
+            off *= self._beta_decay
+            self._beta_off = off if abs(off) > 1e-7 else 0.0
         snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
+        logged = snap if not off else (phi, p, q, rr, alpha, ad, beta + off, bd, gamma, self._psi_cont, vt, h)
         try:
             out, xd = self._step(snap, self._x, self._gcmd, self._pcmd)
         except FlightStopped as exc:
@@ -502,7 +528,7 @@ class Autopilot:
         for n in self._thr_nodes:
             n.set_double_value(thr)
         pe, pa, pr = (g() for g in self._pos_reads)
-        self._seg["rows"].append((self._r_time(), snap, out, self._x,
+        self._seg["rows"].append((self._r_time(), logged, out, self._x,
                                   (vc, th, pe, pa, pr, ce, ca, cr, thr_pos, self._gcmd, self._pcmd)))
         cfg = self.config
         if not alpha < cfg.alpha_stop_deg * RAD_PER_DEG:
