@@ -176,7 +176,8 @@ def assert_superposes(combined: Any, parts: list, gamma_deg: float = 0.05, psi_d
 
 def assert_bumpless(result: Any, gamma_deg: float = 0.1, bank_deg: float = 1.0) -> None:
     """Every engagement moved gamma by at most ``gamma_deg`` and bank by at most ``bank_deg`` in its first 3 s
-    beyond what the aircraft was already doing (:func:`autopilot.host.plugin.engagement_transient`)."""
+    beyond what the aircraft was already doing (:func:`autopilot.host.plugin.engagement_transient`; the window
+    ends at the first command, so command a while after engaging to check the full 3 s)."""
     r = record(result)
     engs = r.summary.get("engagements")
     if not engs:

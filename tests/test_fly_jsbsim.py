@@ -19,6 +19,7 @@ from autopilot import metrics
 from autopilot.cli import main
 from autopilot.host import flight, wiring
 from autopilot.scenarios.flight_file import load_flight, load_scenario, parse_flight
+from autopilot.testing import assert_decoupled, assert_superposes
 
 pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
 
@@ -55,6 +56,7 @@ def test_turn90(flights):
     # measured 2026-12-13: bank 51.7 deg, gamma_dev 0.0009 deg, 0.03 ft, beta 0.005 deg, psi_dev 0.022 deg
     assert s["gamma_dev_deg"] <= 0.005 and s["altitude_dev_ft"] <= 0.3 and s["psi_dev_deg"] <= 0.1
     assert s["gamma_per_bank"] < 0.00125 / 10  # the paper's gamma/phi is 0.00125
+    assert_decoupled(flights["turn90"], gamma_per_bank=0.00125 / 10, max_beta_deg=0.3)  # the users' form
 
 
 def test_turn90_left_mirrors_right(flights):
@@ -80,6 +82,7 @@ def test_fig3c_superposition(flights):
         assert flights[n].completed, (n, flights[n].stop_reason)
     dev = metrics.superposition_dev_deg(flights["fig3c"].log, [flights["fig3a"].log, flights["fig3b"].log])
     assert dev["gamma"] <= 0.05 and dev["psi"] <= 0.05, dev     # issue (measured 0.011, 0.024)
+    assert_superposes(flights["fig3c"], [flights["fig3a"], flights["fig3b"]], gamma_deg=0.05, psi_deg=0.05)
     s = flights["fig3c"].summary
     assert s["max_abs_bank_deg"] > 30.0 and s["gamma_per_bank"] < 0.00125
 

@@ -103,7 +103,7 @@ def run_script(args: argparse.Namespace) -> int:
     from autopilot.host import script
     from autopilot.host.output import default_out_dir
 
-    result = script.fly_script(args.flight, inner_loop=args.inner_loop)
+    result = script.fly_script(args.flight, inner_loop=args.inner_loop or "auto")
     out = script.write_script_run(result, args.out or default_out_dir(result.script.stem), not args.no_plots)
     for eng in result.summary["engagements"]:
         if eng.get("selection"):

@@ -361,6 +361,9 @@ class Autopilot:
             c_g, b_g, _a = law.config.reference_coefficients()[0]
             self._gcmd = gamma + c_g / b_g * gamma_dot
             self._set("gamma-cmd-deg", self._gcmd * DEG_PER_RAD)
+        if carry is None:
+            self._uncommanded = True
+            self._gt0 = self._r_gcmd() * RAD_PER_DEG if self._r_ahold() < 0.5 else math.nan
         if carry is None and turn_rate:
             # a turn in progress goes on: the track command leads the reference by the steady ramp lag (b/a) rate,
             # so the Eq. 31 reference (y''' + c y'' + b y' + a (y - y_c) = 0) keeps the measured rate exactly
@@ -488,6 +491,9 @@ class Autopilot:
         e_g = gt - self._gcmd
         self._gcmd += e_g if abs(e_g) <= step_g else math.copysign(step_g, e_g)
         pc = self._r_pcmd()
+        if self._uncommanded and (gt != self._gt0 or pc != self._pcmd_written):
+            self._uncommanded = False  # the first command after engagement ends the transient's window
+            self._engagements[-1]["t_command_s"] = self._r_time()
         if pc != self._pcmd_written:
             self._turn_rate = 0.0
             target = self._pcmd + ((pc * RAD_PER_DEG - self._pcmd + math.pi) % _TWO_PI - math.pi)
@@ -631,10 +637,12 @@ def engagement_transient(log: pd.DataFrame, eng: dict[str, Any], window_s: float
     """How far gamma and bank move in the first ``window_s`` after engagement *beyond what the aircraft was already
     doing*: at each moment, the distance of gamma(t) outside the band between gamma(0) (the motion stopped) and
     gamma(0) + gamma_dot(0) t (the motion going on as it was), max over the window; the same for bank with
-    phi_dot(0). Degrees."""
+    phi_dot(0). Degrees. The window ends early at the first command after engagement (``engage_window_s``):
+    what a command does is not a transient of the engagement."""
     if not len(log):
         return {"engage_gamma_dev_deg": math.nan, "engage_bank_dev_deg": math.nan}
     t = log.time_s.to_numpy() - float(eng["t_s"])
+    window_s = min(window_s, float(eng.get("t_command_s", math.inf)) - float(eng["t_s"]))
     m = t <= window_s + 1e-9
     out = {}
     for key, col, y0, yd0 in (("engage_gamma_dev_deg", "gamma_rad", eng["gamma_rad"], eng["gamma_dot_rad_s"]),
@@ -645,6 +653,7 @@ def engagement_transient(log: pd.DataFrame, eng: dict[str, Any], window_s: float
         dev = np.maximum(0.0, np.maximum(y - hi, lo - y))
         out[key] = float(np.max(dev) * DEG_PER_RAD)
         out[key.replace("_dev_", "_move_")] = float(np.max(np.abs(y - y0)) * DEG_PER_RAD)
+    out["engage_window_s"] = float(max(0.0, window_s))
     return out
 
 
