@@ -266,3 +266,30 @@ def test_script_errors_are_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "bad.xml" in err
     assert main(["fly", str(tmp_path / "missing.xml")]) == 2
+
+
+def test_reidentification_as_the_condition_drifts_is_bumpless():
+    """A climb through the re-identification threshold (set to 150 ft here): the derivatives are identified again
+    at the new condition and the law rebuilt without a jump in the commands."""
+    import numpy as np
+
+    import autopilot
+
+    fdm = user_fdm(h_ft=4000.0, vc_kts=100.0)
+    ap = autopilot.attach(fdm, reidentify_ft=150.0)
+    ap.engage()
+    fly(ap, 2)
+    ap.command(gamma_deg=3.0, rate_deg_s=0.5)
+    fly(ap, 35)
+    log = ap.log()
+    assert log.segment.nunique() >= 2, ap.summary()["derivatives"]
+    s = ap.summary()
+    assert s["completed"] and len(s["engagements"]) == 1
+    assert len(s["engagements"][0]["derivatives"]) == log.segment.nunique()
+    assert_held(ap, gamma_deg=0.05, psi_deg=0.02)
+    # no jump at a rebuild: the command step there is no larger than the largest step elsewhere
+    for col in ("elevator_cmd_norm", "aileron_cmd_norm", "rudder_cmd_norm"):
+        step = np.abs(np.diff(log[col].to_numpy()))
+        at = np.flatnonzero(np.diff(log.segment.to_numpy()))
+        others = np.delete(step, at)
+        assert step[at].max() <= max(2.0 * others.max(), 1e-4), col

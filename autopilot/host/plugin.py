@@ -398,6 +398,7 @@ class Autopilot:
                      "selection": getattr(getattr(law, "selection", None), "report", "")}
         self._segments.append(self._seg)
         self._last_check_t = self._r_time()
+        self._frame_fn = self._compile_frame()
 
     def _write_pcmd(self) -> None:
         self._pcmd_written = (self._pcmd * DEG_PER_RAD) % 360.0
@@ -460,99 +461,149 @@ class Autopilot:
                 self.disengage()
             self._engage_prev = e
         if self.active:
-            xd = self._control()
-            ok = self._run()
-            if self.active:
-                self._x = self._euler(self._x, xd, self._dt)
-            return ok
+            return self._frame_fn()
         self._prev = self._measure_prev()
         return self._run()
 
     step = run
     """Alias of :meth:`run` (one frame: law, then ``fdm.run()``)."""
 
-    def _control(self) -> tuple:
-        r = self._reads
-        phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_raw, vt, h, vc, th, thr_pos = (g() for g in r)
-        dpsi = psi_raw - self._psi_raw_prev
-        if dpsi > math.pi:
-            dpsi -= _TWO_PI
-        elif dpsi < -math.pi:
-            dpsi += _TWO_PI
-        self._psi_cont += dpsi
-        self._psi_raw_prev = psi_raw
-        dt = self._dt
-        # commands: gamma (or the altitude select) and the track, ramped at their rates
-        if self._r_ahold() >= 0.5:
-            gt = altitude_gamma_cmd_rad(h, self._r_acmd(), vt, 8.0, 5.0 * RAD_PER_DEG)
-        else:
-            gt = self._r_gcmd() * RAD_PER_DEG
-        step_g = self._r_grate() * RAD_PER_DEG * dt
-        e_g = gt - self._gcmd
-        self._gcmd += e_g if abs(e_g) <= step_g else math.copysign(step_g, e_g)
-        pc = self._r_pcmd()
-        if self._uncommanded and (gt != self._gt0 or pc != self._pcmd_written):
-            self._uncommanded = False  # the first command after engagement ends the transient's window
-            self._engagements[-1]["t_command_s"] = self._r_time()
-        if pc != self._pcmd_written:
-            self._turn_rate = 0.0
-            target = self._pcmd + ((pc * RAD_PER_DEG - self._pcmd + math.pi) % _TWO_PI - math.pi)
-            step_p = self._r_prate() * RAD_PER_DEG * dt
-            e_p = target - self._pcmd
-            if abs(e_p) <= step_p:
-                self._pcmd = target
-                self._pcmd_written = pc
-            else:
-                self._pcmd += math.copysign(step_p, e_p)
-        elif self._turn_rate:
-            self._pcmd += self._turn_rate * dt
-            self._write_pcmd()
-        off = self._beta_off
-        if off:
-            # sideslip fade-in: the law sees beta - beta0 exp(-t / beta_fade_s), so an uncoordinated state at
-            # engagement is coordinated over beta_fade_s instead of by the rudder law's own (fast) dynamics
-            bd += off * self._beta_fade_k
-            beta -= off
-            off *= self._beta_decay
-            self._beta_off = off if abs(off) > 1e-7 else 0.0
-        snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, self._psi_cont, vt, h)
-        logged = snap if not off else (phi, p, q, rr, alpha, ad, beta + off, bd, gamma, self._psi_cont, vt, h)
-        try:
-            out, xd = self._step(snap, self._x, self._gcmd, self._pcmd)
-        except FlightStopped as exc:
-            self._stop(exc.reason)
-            return ()
+    def _sync(self, psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, beta_off, uncommanded, x) -> None:
+        """The frame's local state back onto the object (before a rebuild, a stop, or a read from outside)."""
+        (self._psi_cont, self._psi_raw_prev, self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate,
+         self._beta_off, self._uncommanded, self._x) = (psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate,
+                                                        beta_off, uncommanded, x)
+
+    def _compile_frame(self):
+        """The engaged frame as a closure over local names (the flight-file loop's technique: bound methods and
+        constants as locals, state as closure variables; about 2x cheaper than attribute lookups per frame)."""
+        cfg = self.config
+        (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
+         r_thr) = self._reads
+        r_time, r_agl = self._r_time, self._r_agl
+        r_gcmd, r_pcmd, r_grate, r_prate, r_ahold, r_acmd = (self._r_gcmd, self._r_pcmd, self._r_grate,
+                                                             self._r_prate, self._r_ahold, self._r_acmd)
+        w_pcmd = self._p["psi-cmd-deg"].set_double_value
+        w_e, w_a, w_r = (n.set_double_value for n in self._cmd_nodes)
+        w_thr = tuple(n.set_double_value for n in self._thr_nodes)
+        w_thr0, w_thr_rest = w_thr[0], w_thr[1:]
+        r_pe, r_pa, r_pr = self._pos_reads
         oe, oa, orr = self._offsets
         ge, ga, gr = self._inv_gains
         te, ta, tr = self._trim_norm
-        ce, ca, cr = out[0] * ge - te + oe, out[1] * ga - ta + oa, out[2] * gr - tr + orr
-        n_e, n_a, n_r = self._cmd_nodes
-        n_e.set_double_value(ce)
-        n_a.set_double_value(ca)
-        n_r.set_double_value(cr)
-        thr = out[3] + self._thr_offset
-        for n in self._thr_nodes:
-            n.set_double_value(thr)
-        pe, pa, pr = (g() for g in self._pos_reads)
-        self._seg["rows"].append((self._r_time(), logged, out, self._x,
-                                  (vc, th, pe, pa, pr, ce, ca, cr, thr_pos, self._gcmd, self._pcmd)))
-        cfg = self.config
-        if not alpha < cfg.alpha_stop_deg * RAD_PER_DEG:
-            self._stop("non-finite state" if alpha != alpha else
-                       f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {cfg.alpha_stop_deg:g} deg")
-        elif not self._r_agl() > cfg.min_altitude_agl_ft:
-            self._stop(f"ground contact: below {cfg.min_altitude_agl_ft:g} ft above ground")
-        elif self._i_n >= 0 and abs(out[self._i_n]) < self._n_tol:
-            self._stop(f"zero-g singularity: |det D| = {abs(out[self._i_n]):.3g} rad/s < {self._n_tol:.3g} rad/s")
-        else:
-            t = self._r_time()
-            if t - self._last_check_t >= 1.0:
-                self._last_check_t = t
-                if (abs(vc - self.identified_at["vc_kts"]) > cfg.reidentify_kcas
-                        or abs(h - self.identified_at["h_ft"]) > cfg.reidentify_ft):
-                    self._reidentify()
-                    return tuple(0.0 for _ in self._x)
-        return xd
+        thr_off = self._thr_offset
+        step, euler, dt, run = self._step, self._euler, self._dt, self._run
+        rows = self._seg["rows"]
+        app = rows.append
+        i_n, n_tol = self._i_n, self._n_tol
+        alpha_max = cfg.alpha_stop_deg * RAD_PER_DEG
+        agl_min = cfg.min_altitude_agl_ft
+        fade_k, decay = self._beta_fade_k, self._beta_decay
+        gt0 = self._gt0
+        pi, two_pi, d2r, r2d = math.pi, _TWO_PI, RAD_PER_DEG, DEG_PER_RAD
+        vc_id, h_id = self.identified_at["vc_kts"], self.identified_at["h_ft"]
+        dv_id, dh_id = cfg.reidentify_kcas, cfg.reidentify_ft
+        st = [self._psi_cont, self._psi_raw_prev, self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate,
+              self._beta_off, self._uncommanded, self._x, self._last_check_t]
+        me = self
+
+        def frame() -> bool:
+            psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check = st
+            alpha = r_al()
+            h = r_h()
+            vt = r_vt()
+            psi_raw = r_psi()
+            d = psi_raw - psi_raw_prev
+            if d > pi:
+                d -= two_pi
+            elif d < -pi:
+                d += two_pi
+            psi_cont += d
+            # commands: gamma (or the altitude select) and the track, ramped at their rates
+            if r_ahold() >= 0.5:
+                gt = altitude_gamma_cmd_rad(h, r_acmd(), vt, 8.0, 5.0 * d2r)
+            else:
+                gt = r_gcmd() * d2r
+            sg = r_grate() * d2r * dt
+            e = gt - gcmd
+            if e > sg:
+                gcmd += sg
+            elif e < -sg:
+                gcmd -= sg
+            else:
+                gcmd = gt
+            pc = r_pcmd()
+            if uncommanded and (gt != gt0 or pc != pcmd_written):
+                uncommanded = False  # the first command after engagement ends the transient's window
+                me._engagements[-1]["t_command_s"] = r_time()
+            if pc != pcmd_written:
+                turn_rate = 0.0
+                target = pcmd + ((pc * d2r - pcmd + pi) % two_pi - pi)
+                sp = r_prate() * d2r * dt
+                e = target - pcmd
+                if e > sp:
+                    pcmd += sp
+                elif e < -sp:
+                    pcmd -= sp
+                else:
+                    pcmd = target
+                    pcmd_written = pc
+            elif turn_rate:
+                pcmd += turn_rate * dt
+                pcmd_written = (pcmd * r2d) % 360.0
+                w_pcmd(pcmd_written)
+            beta = r_be()
+            bd = r_bed()
+            phi, p, q, rr, ad, gamma = r_phi(), r_p(), r_q(), r_r(), r_ald(), r_ga()
+            if off:
+                # sideslip fade-in: the law sees beta - beta0 exp(-t / beta_fade_s), so an uncoordinated state at
+                # engagement is coordinated over beta_fade_s instead of by the rudder law's own (fast) dynamics
+                logged = (phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_cont, vt, h)
+                snap = (phi, p, q, rr, alpha, ad, beta - off, bd + off * fade_k, gamma, psi_cont, vt, h)
+                off *= decay
+                if -1e-7 < off < 1e-7:
+                    off = 0.0
+            else:
+                logged = snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_cont, vt, h)
+            st[:] = psi_cont, psi_raw, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
+            try:
+                out, xd = step(snap, x, gcmd, pcmd)
+            except FlightStopped as exc:
+                me._stop(exc.reason)
+                return run()
+            ce = out[0] * ge - te + oe
+            ca = out[1] * ga - ta + oa
+            cr = out[2] * gr - tr + orr
+            w_e(ce)
+            w_a(ca)
+            w_r(cr)
+            thr = out[3] + thr_off
+            w_thr0(thr)
+            for w in w_thr_rest:
+                w(thr)
+            t = r_time()
+            app((t, logged, out, x, (r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), gcmd, pcmd)))
+            if not alpha < alpha_max:
+                me._stop("non-finite state" if alpha != alpha else
+                         f"stall: alpha {alpha * r2d:.1f} deg > {cfg.alpha_stop_deg:g} deg")
+                return run()
+            if not r_agl() > agl_min:
+                me._stop(f"ground contact: below {agl_min:g} ft above ground")
+                return run()
+            if i_n >= 0 and abs(out[i_n]) < n_tol:
+                me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s")
+                return run()
+            if t - t_check >= 1.0:
+                st[9] = t
+                if abs(r_vc() - vc_id) > dv_id or abs(h - h_id) > dh_id:
+                    ok = run()
+                    me._sync(*st[:9])
+                    me._reidentify()
+                    return ok
+            st[8] = euler(x, xd, dt)
+            return run()
+
+        return frame
 
     def _reidentify(self) -> None:
         carry = {"psi_rad": self._psi_cont, "vt_fps": self.law.trim.vt_fps,
@@ -562,6 +613,7 @@ class Autopilot:
         except EngagementRefused as exc:
             self.identified_at = {"h_ft": self._reads[11](), "vc_kts": self._reads[12]()}
             self.status_reason = f"engaged (re-identification failed, old derivatives kept: {exc})"
+            self._frame_fn = self._compile_frame()
 
     # ------------------------------------------------------------------ results
     def log(self) -> pd.DataFrame:
