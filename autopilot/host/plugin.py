@@ -76,6 +76,7 @@ PROPERTY_DEFAULTS: dict[str, float] = {
 STATUS: dict[int, str] = {0: "standby", 1: "engaged", -1: "engagement refused", -2: "stopped (loss of control)"}
 
 _AXES = ("elevator", "aileron", "rudder")
+_CHANNEL_OF = {"elevator": "Pitch", "aileron": "Roll", "rudder": "Yaw"}
 _TWO_PI = 2.0 * math.pi
 
 
@@ -309,6 +310,14 @@ class Autopilot:
         limits = flight._limits(f, gains, unit)
         trim_norm = tuple(n.get_double_value() if n is not None else 0.0 for n in self._trim_nodes)
         cmd_now = tuple(n.get_double_value() for n in self._cmd_nodes)
+        # other inputs summed into a channel (e.g. the c172x's own autopilot, ap/aileron_cmd): their share moves into
+        # our command at engagement, so the surface stays where it is when that autopilot lets go
+        extra = []
+        for a in _AXES:
+            sc = f.config.surfaces[a]
+            ins = f.config.channels.get(_CHANNEL_OF[a], {}).get("inputs", ())
+            extra.append(sum(f.get(i) for i in ins if i not in (sc.command, sc.trim) and f.has_property(i)))
+        cmd_now = tuple(c + e for c, e in zip(cmd_now, extra))
         thr_now = self._thr_nodes[0].get_double_value()
         pos = {a: gains[a] * (c + t) for a, c, t in zip(_AXES, cmd_now, trim_norm)}
         # the project configuration's [properties] (e.g. the f16's fcs/fbw-override = 1: *-cmd-norm drive the
