@@ -4,7 +4,7 @@
 The flight: c172p at 4000 ft / 100 KCAS, 5 s straight then a 90-deg right turn at 5.945 deg/s, 40 s (the
 flight file ``runs/c172p-turn90.toml``); the plugin flies it on an FGFDMExec the script loads and trims by hand,
 commanded through ``ap.command`` at the same moment. Target (issue 15): plugin within 10 % of the flight-file loop.
-CPU time (``time.process_time``) over the flown frames, best of ``--repeat`` runs.
+CPU time (``time.process_time``) over the flown frames, best of ``--repeat`` interleaved runs.
 
     python benchmarks/bench_plugin.py [--repeat 3]
 """
@@ -72,12 +72,14 @@ def plugin_us(plan) -> tuple[float, dict]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--repeat", type=int, default=5)
     a = p.parse_args()
     plan = load_flight(RUNS_DIR / "c172p-turn90.toml")
     bare = min(bare_us() for _ in range(a.repeat))
-    ff = [flight_file_us(plan) for _ in range(a.repeat)]
-    pl = [plugin_us(plan) for _ in range(a.repeat)]
+    ff, pl = [], []
+    for _ in range(a.repeat):  # interleaved, so a busy machine's load falls on both alike
+        ff.append(flight_file_us(plan))
+        pl.append(plugin_us(plan))
     ff_us, ff_s = min(ff, key=lambda r: r[0])
     pl_us, pl_s = min(pl, key=lambda r: r[0])
     print(f"c172p turn90, {plan.duration_s:g} s at {HZ} Hz, best of {a.repeat} (CPU us per frame)")

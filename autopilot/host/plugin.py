@@ -489,7 +489,7 @@ class Autopilot:
         cfg = self.config
         (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
          r_thr) = self._reads
-        r_time, r_agl = self._r_time, self._r_agl
+        r_time = self._r_time
         r_gcmd, r_pcmd, r_grate, r_prate, r_ahold, r_acmd = (self._r_gcmd, self._r_pcmd, self._r_grate,
                                                              self._r_prate, self._r_ahold, self._r_acmd)
         w_pcmd = self._p["psi-cmd-deg"].set_double_value
@@ -512,12 +512,17 @@ class Autopilot:
         pi, two_pi, d2r, r2d = math.pi, _TWO_PI, RAD_PER_DEG, DEG_PER_RAD
         vc_id, h_id = self.identified_at["vc_kts"], self.identified_at["h_ft"]
         dv_id, dh_id = cfg.reidentify_kcas, cfg.reidentify_ft
-        st = [self._psi_cont, self._psi_raw_prev, self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate,
-              self._beta_off, self._uncommanded, self._x, self._last_check_t]
+        psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check = (
+            self._psi_cont, self._psi_raw_prev, self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate,
+            self._beta_off, self._uncommanded, self._x, self._last_check_t)
+        h_min = self.fdm.get("position/terrain-elevation-asl-ft") + agl_min  # checked on h (one read less)
         me = self
 
+        def export() -> tuple:
+            return psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x
+
         def frame() -> bool:
-            psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check = st
+            nonlocal psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
             alpha = r_al()
             h = r_h()
             vt = r_vt()
@@ -528,19 +533,21 @@ class Autopilot:
             elif d < -pi:
                 d += two_pi
             psi_cont += d
+            psi_raw_prev = psi_raw
             # commands: gamma (or the altitude select) and the track, ramped at their rates
             if r_ahold() >= 0.5:
                 gt = altitude_gamma_cmd_rad(h, r_acmd(), vt, 8.0, 5.0 * d2r)
             else:
                 gt = r_gcmd() * d2r
-            sg = r_grate() * d2r * dt
             e = gt - gcmd
-            if e > sg:
-                gcmd += sg
-            elif e < -sg:
-                gcmd -= sg
-            else:
-                gcmd = gt
+            if e:
+                sg = r_grate() * d2r * dt
+                if e > sg:
+                    gcmd += sg
+                elif e < -sg:
+                    gcmd -= sg
+                else:
+                    gcmd = gt
             pc = r_pcmd()
             if uncommanded and (gt != gt0 or pc != pcmd_written):
                 uncommanded = False  # the first command after engagement ends the transient's window
@@ -574,7 +581,6 @@ class Autopilot:
                     off = 0.0
             else:
                 logged = snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_cont, vt, h)
-            st[:] = psi_cont, psi_raw, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
             try:
                 out, xd = step(snap, x, gcmd, pcmd)
             except FlightStopped as exc:
@@ -596,22 +602,23 @@ class Autopilot:
                 me._stop("non-finite state" if alpha != alpha else
                          f"stall: alpha {alpha * r2d:.1f} deg > {cfg.alpha_stop_deg:g} deg")
                 return run()
-            if not r_agl() > agl_min:
-                me._stop(f"ground contact: below {agl_min:g} ft above ground")
+            if not h > h_min:
+                me._stop("non-finite state" if h != h else f"ground contact: below {agl_min:g} ft above ground")
                 return run()
             if i_n >= 0 and abs(out[i_n]) < n_tol:
                 me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s")
                 return run()
             if t - t_check >= 1.0:
-                st[9] = t
+                t_check = t
                 if abs(r_vc() - vc_id) > dv_id or abs(h - h_id) > dh_id:
                     ok = run()
-                    me._sync(*st[:9])
+                    me._sync(*export())
                     me._reidentify()
                     return ok
-            st[8] = euler(x, xd, dt)
+            x = euler(x, xd, dt)
             return run()
 
+        frame.export = export
         return frame
 
     def _reidentify(self) -> None:
