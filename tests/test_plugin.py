@@ -293,3 +293,22 @@ def test_reidentification_as_the_condition_drifts_is_bumpless():
         at = np.flatnonzero(np.diff(log.segment.to_numpy()))
         others = np.delete(step, at)
         assert step[at].max() <= max(2.0 * others.max(), 1e-4), col
+
+
+def test_script_whose_engagement_is_refused_exits_1_with_the_reason(tmp_path, capsys):
+    from autopilot.cli import main
+
+    script = tmp_path / "ground.xml"
+    script.write_text("""<?xml version="1.0"?>
+<runscript name="engage on the runway">
+  <use aircraft="c172p" initialize="reset00"/>
+  <run start="0.0" end="1" dt="0.008333333333333333">
+    <event name="Engage"><condition>simulation/sim-time-sec ge 0.5</condition>
+      <set name="ap/decoupling/engage" value="1"/></event>
+  </run>
+</runscript>
+""")
+    assert main(["fly", str(script), "--out", str(tmp_path / "out"), "--no-plots"]) == 1
+    out = capsys.readouterr().out
+    assert "engagement refused: too low" in out
+    assert (tmp_path / "out" / "summary.json").is_file()

@@ -239,6 +239,9 @@ class Autopilot:
         vals = (phi, alpha, vc, h, r[8](), r[10]())
         if not all(math.isfinite(v) for v in vals):
             return "non-finite state"
+        agl = self._r_agl()
+        if agl < cfg.min_altitude_agl_ft:
+            return f"too low: {agl:.0f} ft above ground < {cfg.min_altitude_agl_ft:g} ft"
         if abs(phi) > 0.5 * math.pi:
             return f"inverted: bank {phi * DEG_PER_RAD:.1f} deg (|bank| must be < 90 deg)"
         if abs(phi) > cfg.bank_max_deg * RAD_PER_DEG:
@@ -246,9 +249,6 @@ class Autopilot:
         if alpha > cfg.alpha_engage_max_deg * RAD_PER_DEG:
             return (f"near stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {cfg.alpha_engage_max_deg:g} deg "
                     f"(alpha_engage_max_deg)")
-        agl = self._r_agl()
-        if agl < cfg.min_altitude_agl_ft:
-            return f"too low: {agl:.0f} ft above ground < {cfg.min_altitude_agl_ft:g} ft"
         return None
 
     def _rates(self) -> tuple[float, float, float]:

@@ -72,7 +72,9 @@ def fly_script(script: str | Path, progress=None, **config) -> ScriptResult:
     if interrupted:
         reason, completed = f"interrupted (Ctrl-C) at t = {raw.get_sim_time():.3f} s", False
     elif not s["engagements"]:
-        reason, completed = "the script never engaged the autopilot (set ap/decoupling/engage = 1)", False
+        reason = (ap.status_reason if ap.status == -1 else
+                  "the script never engaged the autopilot (set ap/decoupling/engage = 1)")
+        completed = False
     elif ap.status == -2 or not s["completed"]:
         reason, completed = ap.status_reason, False
     else:
