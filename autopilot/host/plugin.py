@@ -31,10 +31,15 @@ measured altitude, airspeed and gamma (``identification = "trim-copy"``), or lin
 copied into it without a trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
 taken from the measured state (surface positions from the current commands and the measured surface gains,
 throttle, airspeed, gamma, track, alpha) and its reference models start from the measured gamma, track and their
-rates (a bank beyond ``turn_bank_min_deg`` is a turn in progress: it goes on at the coordinated rate of that bank
-until a track is commanded). One law evaluation at the engagement
-state then gives the offsets that make the first commands equal the current ones exactly (bumpless); the
-offsets stay constant. Refused, with one line in :attr:`Autopilot.status_reason`: inverted, a bank beyond
+rates. Gamma is held where its ongoing motion comes to rest without reversing, ``gamma + (c/b) gamma_dot`` (c, b
+of its Eq. 31 reference); a bank beyond ``turn_bank_min_deg`` is a turn in progress: it goes on at the coordinated
+rate of that bank, ``g tan(phi) / V``, until a track is commanded (the track command leads the reference by its
+ramp lag, ``(b/a) rate``); the sideslip at engagement is handed to the rudder law over ``beta_fade_s`` (the law
+sees ``beta - beta0 exp(-t / beta_fade_s)``). Inputs other than the command and trim summed into a channel (a stock
+autopilot's, e.g. the c172x's ``ap/aileron_cmd``) move into the command; the configuration's ``[properties]``
+(the f16's ``fcs/fbw-override``) are set at engagement, from the measured surface positions. One law evaluation at
+the engagement state then gives the offsets that make the first commands equal the current ones exactly
+(bumpless); the offsets stay constant. Refused, with one line in :attr:`Autopilot.status_reason`: inverted, a bank beyond
 ``bank_max_deg``, alpha above ``alpha_engage_max_deg`` (near stall), below ``min_altitude_agl_ft``, or a
 condition where the copy does not trim (outside the identified envelope).
 
