@@ -101,6 +101,10 @@ class AttachConfig:
     ``inner_loop``: ``auto`` (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or
     ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
     linearization (``central`` or ``fglinearization``, :func:`autopilot.identification.identify.identify`).
+    ``turn_rate``: the rate a turn in progress goes on at: ``bank`` (default, ``g tan(phi) / V``), ``measured``
+    (the track rate at engagement), ``arrest`` (the measured rate less ``gamma_dot tan(phi)``, what arresting the
+    gamma rate at constant bank leaves; the reference then starts at the measured rate). Measured on the c172p: bank
+    transient 1.26 / 2.34 / 2.06 deg in a held 30-deg bank, 2.76 / 1.13 / 1.17 deg rolling into 28 deg.
     """
 
     inner_loop: str = "auto"
@@ -123,7 +127,8 @@ class AttachConfig:
     def __post_init__(self):
         for name, allowed in (("inner_loop", ("auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
-                              ("method", ("central", "fglinearization"))):
+                              ("method", ("central", "fglinearization")),
+                              ("turn_rate", ("bank", "measured", "arrest"))):
             if getattr(self, name) not in allowed:
                 raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(allowed)}")
         for name in ("alpha_engage_max_deg", "bank_max_deg", "alpha_stop_deg", "reidentify_kcas", "reidentify_ft"):
@@ -347,9 +352,15 @@ class Autopilot:
         # g tan(phi) / V (the sideslip the rudder removes then changes neither the bank nor gamma)
         turn_rate = 0.0
         if abs(phi) > cfg.turn_bank_min_deg * RAD_PER_DEG:
-            turn_rate = bank_limited_rate_rad_s(vt, phi) if cfg.turn_rate == "bank" else psi_dot
+            if cfg.turn_rate == "bank":
+                turn_rate = bank_limited_rate_rad_s(vt, phi)
+            elif cfg.turn_rate == "arrest":
+                turn_rate = psi_dot - gamma_dot * math.tan(phi)
+            else:
+                turn_rate = psi_dot
         if carry is None:
-            start = {"gamma_ref_rate_rad_s": gamma_dot, "psi_ref_rate_rad_s": turn_rate}
+            start = {"gamma_ref_rate_rad_s": gamma_dot,
+                     "psi_ref_rate_rad_s": psi_dot if (turn_rate and cfg.turn_rate == "arrest") else turn_rate}
             for k, v in start.items():
                 if k in names:
                     x[names.index(k)] = v
