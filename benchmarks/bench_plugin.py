@@ -43,6 +43,17 @@ def bare_us(n: int = 4800) -> float:
     return 1e6 * (time.process_time() - c0) / n
 
 
+def standby_us(n: int = 4800) -> float:
+    """``ap.run()`` attached but not engaged (the property poll only)."""
+    fdm = user_fdm()
+    ap = autopilot.attach(fdm)
+    run = ap.run
+    c0 = time.process_time()
+    for _ in range(n):
+        run()
+    return 1e6 * (time.process_time() - c0) / n
+
+
 def flight_file_us(plan) -> tuple[float, dict]:
     host = wiring.prepare(plan)
     result = flight.fly(host)
@@ -76,6 +87,7 @@ def main() -> None:
     a = p.parse_args()
     plan = load_flight(RUNS_DIR / "c172p-turn90.toml")
     bare = min(bare_us() for _ in range(a.repeat))
+    standby = min(standby_us() for _ in range(a.repeat))
     ff, pl = [], []
     for _ in range(a.repeat):  # interleaved, so a busy machine's load falls on both alike
         ff.append(flight_file_us(plan))
@@ -84,6 +96,7 @@ def main() -> None:
     pl_us, pl_s = min(pl, key=lambda r: r[0])
     print(f"c172p turn90, {plan.duration_s:g} s at {HZ} Hz, best of {a.repeat} (CPU us per frame)")
     print(f"  bare fdm.run()           {bare:7.2f} us")
+    print(f"  ap.run() not engaged     {standby:7.2f} us  ({standby / bare:.2f}x bare)")
     print(f"  flight-file loop         {ff_us:7.2f} us  ({ff_us / bare:.2f}x bare)  gamma/bank "
           f"{ff_s['gamma_per_bank']:.2e}")
     print(f"  plugin hook ap.run()     {pl_us:7.2f} us  ({pl_us / bare:.2f}x bare)  gamma/bank "
