@@ -285,6 +285,49 @@ class FDM:
         if not ok:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
+        self._bind(fdm, aircraft, dt_s, apply_properties=True)
+
+    @classmethod
+    def wrap(cls, fdm: Any, aircraft: str | None = None, apply_properties: bool = False) -> FDM:
+        """An :class:`FDM` around a ``jsbsim.FGFDMExec`` the user loaded (and initialized) themselves.
+
+        Nothing of the user's session is changed: no reload, no trim, no ``run_ic``, its dt kept; the project
+        configuration's ``[properties]`` (e.g. the f16's ``fcs/fbw-override``) are only written when
+        ``apply_properties`` (the plugin writes them at engagement, :mod:`autopilot.host.plugin`).
+
+        Parameters
+        ----------
+        fdm : jsbsim.FGFDMExec
+            A loaded model.
+        aircraft : str, optional
+            Project configuration or JSBSim aircraft name (default: the model's name, ``fdm.get_model_name()``).
+
+        Raises
+        ------
+        UserInputError
+            ``fdm`` is not an ``FGFDMExec`` with a loaded model, or the aircraft is unknown.
+        """
+        if not isinstance(fdm, jsbsim.FGFDMExec):
+            raise UserInputError(f"attach needs a jsbsim.FGFDMExec, got {type(fdm).__name__}")
+        name = aircraft or str(fdm.get_model_name() or "")
+        if not name:
+            raise UserInputError("the FGFDMExec has no model loaded (load_model or load_script first)")
+        self = cls.__new__(cls)
+        self.config = resolve_config(name)
+        self.variant_info = VariantInfo(self.config.base, jsbsim_root_dir() / "aircraft", {"variant": "original"})
+        self.name = self.config.name
+        self.variant = "original"
+        dt = float(fdm.get_delta_t())
+        probe = FDM(name, variant="original") if self.config.discovered else None
+        self._bind(fdm, name, dt if 0.0 < dt <= 0.1 else DEFAULT_DT_S, apply_properties=apply_properties,
+                   set_dt=False, discovered_from=probe)
+        return self
+
+    def _bind(self, fdm: Any, aircraft: str, dt_s: float, apply_properties: bool, set_dt: bool = True,
+              discovered_from: FDM | None = None) -> None:
+        """Property handles and discovery on a loaded exec. ``discovered_from``: an aircraft without a project
+        configuration wrapped on a user's exec takes its effectors, throttles and engine needs from this FDM of
+        our own (discovery moves the commands: never on the user's session)."""
         self.dt_s: float = float(dt_s)
         self.last_trim_note: str = ""
         """Why the last :meth:`trim_least_squares` did not trim (or its residual when it did)."""
@@ -296,6 +339,7 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
+        root = jsbsim_root_dir()
         self._xml = _xml.read(self.variant_info.model_name, root,
                               Path(self.variant_info.aircraft_dir) / self.variant_info.model_name)
         self.created_properties: tuple[str, ...] = self._create_external_properties()
@@ -306,9 +350,13 @@ class FDM:
         """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
         self.effectors: dict[str, dict[str, float]] = {}
         """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
-        for path, value in self.config.properties.items():
-            self.node(path).set_double_value(value)
-        if self.config.discovered:
+        if apply_properties:
+            for path, value in self.config.properties.items():
+                self.node(path).set_double_value(value)
+        if discovered_from is not None:
+            self.throttle_paths, self.engine_setup = discovered_from.throttle_paths, discovered_from.engine_setup
+            self.effectors, self.config = discovered_from.effectors, discovered_from.config
+        elif self.config.discovered:
             self.throttle_paths = tuple(_xml.throttle_inputs(self._xml, self.n_engines))
             for p in self.throttle_paths:
                 if not self._pm.hasNode(p):
@@ -330,7 +378,8 @@ class FDM:
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
-        fdm.set_dt(self.dt_s)
+        if set_dt:
+            fdm.set_dt(self.dt_s)
 
     # -------------------------------------------------------------- discovery (any aircraft)
     def _create_external_properties(self) -> tuple[str, ...]:
@@ -499,6 +548,51 @@ class FDM:
             n = self._pm.get_node(path, False)
             self._nodes[path] = n
         return n
+
+    def create(self, path: str, value: float) -> Any:
+        """The node of ``path``, created with ``value`` if the model has no such property yet (an existing one keeps
+        its value: a script's ``<property value=...>`` or the user's setting wins)."""
+        if not self._pm.hasNode(path):
+            self._pm.get_node(path, True).set_double_value(float(value))
+        self._nodes.pop(path, None)
+        return self.node(path)
+
+    @classmethod
+    def from_script(cls, script: str | Path, properties: Mapping[str, float] = (),
+                    aircraft: str | None = None) -> FDM:
+        """A JSBSim XML script loaded into a new ``FGFDMExec`` (with its aircraft, initial condition and events),
+        wrapped as by :meth:`wrap`; ``properties`` (path -> value) are created *before* the script loads, so its
+        events and conditions find them. ``run_ic()`` is not called (the caller's loop does it).
+
+        Raises
+        ------
+        UserInputError
+            No such file, or JSBSim refused the script (one line).
+        """
+        path = Path(script)
+        if not path.is_file():
+            raise UserInputError(f"script {str(path)!r} does not exist")
+        root = jsbsim_root_dir()
+        with quiet_stdout():
+            fdm = jsbsim.FGFDMExec(str(root), None)
+            fdm.set_debug_level(0)
+            pm = fdm.get_property_manager()
+            for p, v in dict(properties).items():
+                pm.get_node(p, True).set_double_value(float(v))
+            try:
+                ok = fdm.load_script(str(path.resolve()))
+            except Exception as exc:  # jsbsim raises its own BaseError subclasses for a malformed script
+                raise UserInputError(f"JSBSim could not load script {str(path)!r}: {exc}") from None
+        if not ok:
+            raise UserInputError(f"JSBSim could not load script {str(path)!r} (not a JSBSim runscript, or its "
+                                 f"aircraft/initialization is missing)")
+        fdm.disable_output()
+        return cls.wrap(fdm, aircraft)
+
+    def run_ic(self) -> None:
+        """``FGFDMExec.run_ic()`` (quiet)."""
+        with quiet_stdout():
+            self._fdm.run_ic()
 
     def get(self, path: str) -> float:
         return self.node(path).get_double_value()
