@@ -260,14 +260,16 @@ def test_cli_unknown_aircraft(cli, capsys):
 
 
 def test_cli_grid_skips_failures_and_writes_the_rest(cli, tmp_path, capsys):
+    """A grid point below the stall (737 clean at 100 KCAS; 180 KCAS trims since our own trim backs JSBSim's up) is
+    skipped with its reason and the rest is written."""
     out = tmp_path / "grid.json"
-    rc = cli(["identify", "--aircraft", "737", "--altitude-ft", "5000,25000", "--speed-kcas", "180:300:120",
+    rc = cli(["identify", "--aircraft", "737", "--altitude-ft", "5000,25000", "--speed-kcas", "100:300:200",
               "--method", "central", "--out", str(out)])
     cap = capsys.readouterr()
     assert rc == 0
     doc = json.loads(out.read_text())
     assert [(p["altitude_ft"], round(p["speed_kcas"])) for p in doc["points"]] == [(5000.0, 300), (25000.0, 300)]
-    assert [(f["altitude_ft"], f["speed_kcas"]) for f in doc["failed"]] == [(5000.0, 180.0), (25000.0, 180.0)]
+    assert [(f["altitude_ft"], f["speed_kcas"]) for f in doc["failed"]] == [(5000.0, 100.0), (25000.0, 100.0)]
     assert cap.err.count("skipped") == 2
 
 
