@@ -20,7 +20,7 @@ import sympy as sp
 
 from autopilot.theory.decoupling import DecouplingAnalysis
 
-__all__ = ["ChannelGains", "ControlLaw", "gains_from_poles", "inversion", "resolve_params"]
+__all__ = ["ChannelGains", "ControlLaw", "as_fast", "gains_from_poles", "inversion", "resolve_params"]
 
 
 @dataclass(frozen=True)
@@ -85,6 +85,16 @@ def inversion(analysis: DecouplingAnalysis, top: Any, det: Any = None) -> sp.Mat
     if det is not None:
         raise ValueError("a det D replacement needs the adjugate form (at most 3 outputs)")
     return sp.Matrix(D.LUsolve(rhs))
+
+
+def as_fast(raw: Callable) -> Callable[[Sequence[float], Sequence[float]], tuple]:
+    """``fast(x, v) -> tuple of u`` around a compiled ``raw(*x, *v)`` (kept as ``fast.raw``)."""
+
+    def fast(x: Sequence[float], v: Sequence[float]) -> tuple:
+        return tuple(raw(*x, *v))
+
+    fast.raw = raw  # type: ignore[attr-defined]
+    return fast
 
 
 def resolve_params(params: Sequence[sp.Symbol], values: Mapping[Any, float] | None,
@@ -201,13 +211,7 @@ class ControlLaw:
         """
         values = resolve_params(self.analysis.system.params, params, where=self.analysis.system.name)
         exprs = [e.xreplace(values) for e in self.expr]
-        fn = sp.lambdify(list(self.states) + list(self.commands), exprs, modules="math", cse=True)
-
-        def fast(x: Sequence[float], v: Sequence[float]) -> tuple:
-            return tuple(fn(*x, *v))
-
-        fast.raw = fn  # type: ignore[attr-defined]
-        return fast
+        return as_fast(sp.lambdify(list(self.states) + list(self.commands), exprs, modules="math", cse=True))
 
     def __call__(self, x: Sequence[float], v: Sequence[float], params: Mapping[Any, float] | None = None) -> np.ndarray:
         """Evaluate once (compiles each call: for loops use :meth:`bind`)."""

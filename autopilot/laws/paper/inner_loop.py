@@ -32,19 +32,33 @@ InnerFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]
 """``fn((q_w, q, p, phi, delta_e), (w1, w2)) -> (de_dot, delta_a)``: the state order of Eq. 18."""
 
 
-def engine_inner_law(c: IdealConstants) -> InnerFn:
-    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``."""
-    import sympy
-
+@functools.lru_cache(maxsize=1)
+def _analysis():
+    """Theorem 1 on Eq. 18 (symbolic, once per process: the constants enter only when the law is bound)."""
     from autopilot.models import ideal_aircraft
 
-    system = ideal_aircraft.inner_loop_system()
-    analysis = system.decoupling()
-    m = len(system.inputs)
-    dims = [1 + d for d in analysis.relative_degrees]
-    K = sympy.zeros(m, sum(dims))
-    law = analysis.control_law(K=K, Lambda=sympy.eye(m))
-    return law.bind(ideal_aircraft.param_values(c, tuple(system.params)))
+    return ideal_aircraft.inner_loop_system().decoupling()
+
+
+def engine_inner_law(c: IdealConstants) -> InnerFn:
+    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``
+    (the compiled source is cached on disk, :mod:`autopilot.theory.codecache`)."""
+    from autopilot.theory.codecache import compiled
+    from autopilot.theory.control_law import as_fast
+
+    def build():
+        import sympy
+
+        from autopilot.models import ideal_aircraft
+
+        analysis = _analysis()
+        system = analysis.system
+        m = len(system.inputs)
+        dims = [1 + d for d in analysis.relative_degrees]
+        law = analysis.control_law(K=sympy.zeros(m, sum(dims)), Lambda=sympy.eye(m))
+        return law.bind(ideal_aircraft.param_values(c, tuple(system.params))).raw
+
+    return as_fast(compiled("eq21", tuple(sorted(c.as_dict().items())), build))
 
 
 @functools.lru_cache(maxsize=32)

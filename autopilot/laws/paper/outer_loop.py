@@ -88,8 +88,8 @@ def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
 
     from autopilot.models import ideal_aircraft
 
-    system = ideal_aircraft.outer_loop_system(extended=True)
-    analysis = system.decoupling()
+    analysis = _eq24_analysis()
+    system = analysis.system
     G, P = gains.gamma, gains.psi
     K = sympy.Matrix([[-G.a, -G.b, -G.c, 0, 0, 0], [0, 0, 0, -P.a, -P.b, -P.c]])
     Lam = sympy.diag(G.a, P.a)
@@ -101,6 +101,14 @@ def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
 def outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
     """Eq. 29 as a compiled float function (derived by the engine, :func:`engine_outer_law`)."""
     return engine_outer_law(c, gains)
+
+
+@functools.lru_cache(maxsize=1)
+def _eq24_analysis():
+    """Theorem 1 on Eq. 24 (symbolic, once per process)."""
+    from autopilot.models import ideal_aircraft
+
+    return ideal_aircraft.outer_loop_system(extended=True).decoupling()
 
 
 ERROR_FORM_ARGS: tuple[str, ...] = (
@@ -134,12 +142,18 @@ def error_form_law(gamma_gains: tuple[float, float, float, float], psi_gains: tu
     callable
         ``fn(*args)`` with :data:`ERROR_FORM_ARGS` -> ``(w2, w3)`` (rad/s^2, rad/s^3).
     """
+    from autopilot.theory.codecache import compiled
+
+    return compiled("eq29_error_form", (tuple(gamma_gains), tuple(psi_gains)),
+                    lambda: _error_form_build(gamma_gains, psi_gains))
+
+
+def _error_form_build(gamma_gains, psi_gains):
     import sympy
 
-    from autopilot.models import ideal_aircraft
     from autopilot.theory.control_law import inversion
 
-    an = ideal_aircraft.outer_loop_system(extended=True).decoupling()
+    an = _eq24_analysis()
     s = dict(zip(ERROR_FORM_ARGS, sympy.symbols(ERROR_FORM_ARGS, real=True)))
     states = {v.name: v for v in an.system.states}
     (gv,) = an.system.params
@@ -158,12 +172,17 @@ def error_form_law(gamma_gains: tuple[float, float, float, float], psi_gains: tu
 def flight_path_rates():
     """Eq. 17 (A9) compiled from the ideal model (:mod:`autopilot.models.ideal_aircraft`):
     ``fn(phi, q_w, g_over_V) -> (gamma_dot, psi_dot)`` in rad/s."""
-    import sympy
+    from autopilot.theory.codecache import compiled
 
-    from autopilot.models import ideal_aircraft as ia
+    def build():
+        import sympy
 
-    return sympy.lambdify([ia.phi, ia.q_w, ia.g_over_V], [ia.gamma_dot_expr(), ia.psi_dot_expr()], modules="math",
-                          cse=True)
+        from autopilot.models import ideal_aircraft as ia
+
+        return sympy.lambdify([ia.phi, ia.q_w, ia.g_over_V], [ia.gamma_dot_expr(), ia.psi_dot_expr()],
+                              modules="math", cse=True)
+
+    return compiled("eq17_rates", (), build)
 
 
 def normal_term(gV: float, q_w: float, phi: float) -> float:

@@ -1,0 +1,72 @@
+"""A disk cache for functions the theory engine compiles (sympy ``lambdify`` source), so that a new process does not
+derive them again.
+
+Deriving a law (Theorem 1's analysis, the Eq. 14 expression, ``lambdify`` with common subexpressions) takes about a
+second; the generated Python source is a few lines. :func:`compiled` stores that source under a key made of what
+the function depends on (the caller's key, sympy's version and the source of the package's ``theory``, ``models``
+and ``laws`` modules, so any change to an equation makes a new entry) and, next time, executes the stored source
+instead of deriving it. The cache folder is ``$ASSEO_AUTOPILOT_CACHE``, else ``$XDG_CACHE_HOME/asseo-autopilot``,
+else ``~/.cache/asseo-autopilot``; an unwritable folder only means no caching.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import inspect
+import math
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def cache_dir() -> Path:
+    env = os.environ.get("ASSEO_AUTOPILOT_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "asseo-autopilot" / "compiled"
+
+
+@functools.lru_cache(maxsize=1)
+def _sources_digest() -> str:
+    import sympy
+
+    h = hashlib.sha256(sympy.__version__.encode())
+    for sub in ("theory", "models", "laws"):
+        for f in sorted((_PACKAGE / sub).rglob("*.py")):
+            h.update(f.relative_to(_PACKAGE).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def compiled(name: str, key: Any, build: Callable[[], Callable]) -> Callable:
+    """The function ``build()`` returns (a ``lambdify`` result on the ``math`` module), from the disk cache when an
+    entry for ``(name, key)`` and the current sources exists; ``build`` is called only on a miss."""
+    digest = hashlib.sha256(f"{name}\n{key!r}\n{_sources_digest()}".encode()).hexdigest()[:24]
+    path = cache_dir() / f"{name}-{digest}.py"
+    try:
+        source = path.read_text()
+    except OSError:
+        source = None
+    if source is not None:
+        namespace: dict[str, Any] = {k: getattr(math, k) for k in dir(math) if not k.startswith("_")}
+        try:
+            exec(compile(source, str(path), "exec"), namespace)  # noqa: S102 - our own generated source
+            return namespace["_lambdifygenerated"]
+        except Exception:  # noqa: BLE001 - a damaged entry: derive again
+            pass
+    fn = build()
+    try:
+        src = inspect.getsource(fn)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as tmp:
+            tmp.write(src)
+        os.replace(tmp.name, path)
+    except OSError:
+        pass
+    return fn

@@ -1,0 +1,43 @@
+"""The disk cache of compiled laws (autopilot.theory.codecache): a second process gets the same function from the
+stored source without deriving it again, a different key derives anew, and a damaged entry is rebuilt."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from autopilot.theory import codecache
+
+
+def _build_counter(calls):
+    x, y = sp.symbols("x y")
+
+    def build():
+        calls.append(1)
+        return sp.lambdify([x, y], [sp.sin(x) * y + sp.cos(x * y) ** 2, sp.sqrt(1 + x * x) - y], modules="math",
+                           cse=True)
+
+    return build
+
+
+def test_cached_function_is_the_built_one_and_is_not_derived_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("ASSEO_AUTOPILOT_CACHE", str(tmp_path))
+    calls: list[int] = []
+    f1 = codecache.compiled("demo", (1.5, 2), _build_counter(calls))
+    f2 = codecache.compiled("demo", (1.5, 2), _build_counter(calls))  # as a new process would: from the file
+    assert len(calls) == 1 and len(list(tmp_path.iterdir())) == 1
+    rng = np.random.default_rng(0)
+    for a, b in rng.normal(0, 2, (50, 2)):
+        assert f1(a, b) == f2(a, b)  # the same source: the same floats
+    codecache.compiled("demo", (1.5, 3), _build_counter(calls))
+    assert len(calls) == 2
+
+
+def test_a_damaged_entry_is_derived_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("ASSEO_AUTOPILOT_CACHE", str(tmp_path))
+    calls: list[int] = []
+    codecache.compiled("demo", (), _build_counter(calls))
+    (entry,) = tmp_path.iterdir()
+    entry.write_text("def broken(:\n")
+    f = codecache.compiled("demo", (), _build_counter(calls))
+    assert len(calls) == 2 and f(0.0, 1.0) == [1.0, 0.0]
