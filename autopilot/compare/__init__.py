@@ -31,7 +31,7 @@ from autopilot.output import logs
 
 AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
 TABLE_KEYS: tuple[str, ...] = (
-    "altitude_dev_ft", "gamma_dev_deg", "gamma_per_bank", "psi_dev_deg", "max_abs_bank_deg", "max_abs_beta_deg",
+    "altitude_dev_ft", "gamma_dev_deg", "gamma_per_bank", "psi_dev_deg", "psi_lag_s", "max_abs_bank_deg", "max_abs_beta_deg",
     "airspeed_dev_kt", "saturated_s", "completed", "stop_reason",
 )
 """Columns of the printed table (``compare.json`` rows carry the whole summary)."""
@@ -133,6 +133,8 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    for stale in [f"log_{kind}.csv" for kind in AUTOPILOTS] + ["skipped.json"]:  # an earlier run's rows: replaced
+        (out / stale).unlink(missing_ok=True)
     paths = {"json": out / "compare.json", "csv": out / "compare.csv", "plot": out / "compare.png"}
     paths["json"].write_text(json.dumps(result.rows, indent=1, default=float))
     pd.DataFrame(result.rows).to_csv(paths["csv"], index=False)

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from autopilot.conventions import KT_TO_FPS
+from autopilot.files import safe_path_name
 from autopilot.host import interrupts
 from autopilot.host.flight import FlightResult
 from autopilot.output import logs
@@ -33,12 +34,23 @@ PLOT_MAX_ROWS = 20_000
 the minimum and maximum of each column over :data:`PLOT_BINS` bins of consecutive rows (:func:`envelope`; a panel
 is ~450 pixels wide). Measured: matplotlib holds ~60 MB more for 20,000 points a line than for 100."""
 PLOT_BINS = 4000
+PLOT_FILES: tuple[str, ...] = ("fig3-layout.png", "deviation.png", "flight.png")
+"""The plots :func:`write_flight` draws; removed before a run is written into a folder that holds an earlier one."""
 
 
 def default_out_dir(name: str) -> Path:
-    """``runs/out/<flight>-<UTC timestamp>/`` (git-ignored)."""
+    """``runs/out/<flight>-<UTC timestamp>/`` (git-ignored); the flight's name is made one safe path component
+    (``name = "../../x"`` or ``"/etc/x"`` in a flight file stays under ``runs/out/``)."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return RUNS_DIR / "out" / f"{name}-{stamp}"
+    return RUNS_DIR / "out" / f"{safe_path_name(name)}-{stamp}"
+
+
+def clear_plots(out_dir: str | Path) -> None:
+    """Remove this module's own plots (:data:`PLOT_FILES`) from ``out_dir``: a rerun into the same folder (with
+    ``--no-plots``, or one that stops before a plot can be drawn) must not leave the earlier run's plots beside the
+    new log. Nothing else in the folder is touched; log, summary and flight file are always rewritten."""
+    for name in PLOT_FILES:
+        (Path(out_dir) / name).unlink(missing_ok=True)
 
 
 def _plot_columns() -> list[str]:
@@ -88,6 +100,7 @@ def write_flight(result: FlightResult, out_dir: str | Path, plots_on: bool = Tru
     written = False
     try:
         out = logs.make_run_dir(out_dir)
+        clear_plots(out)
         for other, name in logs.LOG_FILES.items():  # an earlier run's log in the other format would be read first
             if other != fmt:
                 with contextlib.suppress(FileNotFoundError):
