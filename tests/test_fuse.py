@@ -92,3 +92,19 @@ def test_fuse_refuses_what_it_cannot_inline():
 
     with pytest.raises(FuseError, match="IfExp"):
         fuse(cond, {"_uses": _uses})
+
+
+def test_a_source_that_does_not_match_the_loaded_function_is_refused_and_the_law_flies_composed(monkeypatch):
+    """A source file edited under a running process hands inspect other lines: fuse refuses them (name and
+    arguments checked against the loaded code) and the law falls back to its composed step, with a warning."""
+    import inspect as _inspect
+
+    from autopilot.laws import fuse as fuse_mod
+
+    real = _inspect.getsource
+    monkeypatch.setattr(fuse_mod.inspect, "getsource",
+                        lambda fn: real(_early_return) if getattr(fn, "__name__", "") == "limit" else real(fn))
+    d = Derivatives.load(MODELS / "f16" / "derivatives.toml")
+    with pytest.warns(RuntimeWarning, match="not fused"):
+        law = HostAutopilot(d, TRIM, LIMITS, HostConfig())
+    assert law.step.__func__ is HostAutopilot.step

@@ -27,7 +27,7 @@ import textwrap
 from collections.abc import Callable, Mapping
 from typing import Any
 
-__all__ = ["fuse", "FuseError"]
+__all__ = ["fuse", "fused_method", "FuseError"]
 
 
 class FuseError(ValueError):
@@ -35,10 +35,17 @@ class FuseError(ValueError):
 
 
 def _parse_function(fn: Callable) -> ast.FunctionDef:
-    src = textwrap.dedent(inspect.getsource(fn))
-    node = ast.parse(src).body[0]
-    if not isinstance(node, ast.FunctionDef):
-        raise FuseError(f"{fn.__qualname__}: not a plain function definition")
+    """The syntax tree of ``fn`` from its source file, checked against the loaded code (a file edited since the
+    module was imported would otherwise hand back other lines)."""
+    try:
+        src = textwrap.dedent(inspect.getsource(fn))
+        node = ast.parse(src).body[0]
+    except (OSError, TypeError, SyntaxError, IndexError) as exc:
+        raise FuseError(f"{getattr(fn, '__qualname__', fn)}: no source to fuse ({exc})") from None
+    code = getattr(inspect.unwrap(fn), "__code__", None)
+    if not isinstance(node, ast.FunctionDef) or code is None or node.name != fn.__name__ or \
+            [a.arg for a in node.args.args] != list(code.co_varnames[:code.co_argcount]):
+        raise FuseError(f"{fn.__qualname__}: its source does not match the loaded function (file changed?)")
     return node
 
 
@@ -369,6 +376,21 @@ class _Specializer(ast.NodeTransformer):
             return self.visit(node.body if node.test.value else node.orelse)
         node.body, node.orelse = self.visit(node.body), self.visit(node.orelse)
         return node
+
+
+def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) -> Callable:
+    """``fn`` fused and specialized for ``instance``, bound to it; where it cannot be generated (no source, e.g. a
+    byte-compiled install, or a source file changed under a running process) the composed ``fn`` itself, with a
+    warning: slower, never different."""
+    from types import MethodType
+
+    try:
+        return MethodType(fuse(fn, inline, instance=instance), instance)
+    except FuseError as exc:
+        import warnings
+
+        warnings.warn(f"flying the composed {fn.__qualname__} (not fused): {exc}", RuntimeWarning, stacklevel=2)
+        return MethodType(fn, instance)
 
 
 def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, instance: Any = None) -> Callable:

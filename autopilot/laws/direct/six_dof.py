@@ -14,15 +14,13 @@ The host builds it through :mod:`autopilot.host.wiring` (the one place that choo
 
 from __future__ import annotations
 
-import functools
 import math
-from types import MethodType
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 
-from autopilot.laws.fuse import fuse
+from autopilot.laws.fuse import fused_method
 from autopilot.laws.interface import clip
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
@@ -136,7 +134,7 @@ class HostDirectAutopilot:
         self._n_floor = cfg.det_floor_g * self.law.gV
         # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
         self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
-        self.step = MethodType(_fused_step(self), self)  # the fused form of HostDirectAutopilot.step (same floats)
+        self.step = _fused_step(self)  # the fused form of HostDirectAutopilot.step (same floats)
 
     def describe(self) -> str:
         return self.law.describe()
@@ -204,7 +202,7 @@ def _fused_step(law: HostDirectAutopilot):
     from autopilot.laws.direct.sideslip_rudder import SideslipRudder
     from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
 
-    return fuse(HostDirectAutopilot.step, {
+    return fused_method(law, HostDirectAutopilot.step, {
         "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
-        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4}, instance=law)
+        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4})

@@ -47,7 +47,6 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
 from __future__ import annotations
 
 import math
-from types import MethodType
 from dataclasses import dataclass, field, replace
 from collections.abc import Sequence
 
@@ -57,7 +56,7 @@ from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.paper.inner_loop import QFeedback
 from autopilot.laws.common.reference import reference_jerk
-from autopilot.laws.fuse import fuse
+from autopilot.laws.fuse import fused_method
 from autopilot.laws.interface import clip, polynomial_from_poles
 from autopilot.laws.paper.inner_loop import inner_law
 from autopilot.laws.paper.outer_loop import DEFAULT_POLES, OuterGains, ZeroGGuard, error_form_law, flight_path_rates
@@ -281,7 +280,7 @@ class HostAutopilot:
         self._qdot = (1.0 - kaq, nominal.M_q, nominal.M_alpha, nominal.M_de)
         self._eg, self._ep = cfg.error_gains()
         self._pack()
-        self.step = MethodType(_fused_step(self), self)  # the fused form of HostAutopilot.step (same floats)
+        self.step = _fused_step(self)  # the fused form of HostAutopilot.step (same floats)
 
     def initial_state(self) -> tuple[float, ...]:
         """Controller state at trim: the trim elevator in its integrator, the trim throttle in the autothrottle's,
@@ -420,7 +419,6 @@ class HostAutopilot:
 def _fused_step(law: HostAutopilot):
     """:meth:`HostAutopilot.step` with its pieces inlined and specialized for ``law``
     (:func:`autopilot.laws.fuse.fuse`)."""
-    return fuse(HostAutopilot.step, {
+    return fused_method(law, HostAutopilot.step, {
         "alpha_dot_a1b": alpha_dot_a1b, "reference_jerk": reference_jerk, "guard.limit": ZeroGGuard.limit,
-        "rudder_a4": rudder_a4, "rudder_beta_hold": rudder_beta_hold, "clip": clip, "at.step": Autothrottle.step},
-        instance=law)
+        "rudder_a4": rudder_a4, "rudder_beta_hold": rudder_beta_hold, "clip": clip, "at.step": Autothrottle.step})
