@@ -6,8 +6,10 @@ channel to its own command alone (:func:`reference_response`); the decoupling fi
 
 Summary keys (:func:`summarize`): ``max_abs_bank_deg``, ``gamma_dev_deg`` (max |gamma - gamma_ref|), ``psi_dev_deg``,
 ``gamma_per_bank`` (gamma_dev_deg / max_abs_bank_deg, the paper's gamma/phi), ``max_abs_beta_deg``,
-``max_abs_alpha_deg``, ``guard_active_s``, ``duration_s``, ``completed``, ``stop_reason``; and
-:func:`superposition_dev_deg` for Fig. 3c.
+``max_abs_alpha_deg``, ``guard_active_s``, ``duration_s``, ``completed``, ``stop_reason``, ``psi_lag_s`` and
+``gamma_lag_s`` (the track's lag behind the command itself, :func:`command_lag_s`: ``psi_dev_deg`` is measured
+against the law's own reference model, which lags the command by seconds, so laws with different poles are
+compared on the lag); and :func:`superposition_dev_deg` for Fig. 3c.
 """
 
 from __future__ import annotations
@@ -17,7 +19,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from autopilot.conventions import DEG_PER_RAD
 from autopilot.errors import UserInputError
@@ -47,9 +48,130 @@ def reference_response(time_s: Sequence[float], command: Sequence[float], coeffi
         raise UserInputError(f"reference coefficients {coefficients!r} need a nonzero last entry (DC gain)")
     if len(t) < 2:
         return np.full(len(t), y0)
-    sys = signal.lti([k[-1]], [1.0] + k)
-    _, y, _ = signal.lsim(sys, u, t - t[0], interp=True)
+    fine = _common_grid(t)
+    if fine is not None:  # samples on a grid of a finer step (a log at a fraction of the rate, plus its last frame)
+        grid, idx = fine
+        return reference_response(grid, np.interp(grid, t, u + y0), k, y0)[idx]
+    y = _modal_foh(t, u, k)
+    if y is None:  # uneven steps or repeated poles: the same discretization, sample by sample
+        y = _foh_loop(t, u, k)
     return np.asarray(y) + y0
+
+
+def _companion(k: list[float]) -> np.ndarray:
+    """Controllable canonical form of ``k_0 / (s^n + k_{n-1} s^(n-1) + ... + k_0)``: ``x = (y, y', ...) / k_0``."""
+    n = len(k)
+    a = np.zeros((n, n))
+    a[:-1, 1:] = np.eye(n - 1)
+    a[-1, :] = [-c for c in reversed(k)]
+    return a
+
+
+def _foh_blocks(a: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Ad, Bd0, Bd1)`` of the first-order-hold discretization over a step ``h`` (the command linear between
+    samples, as ``scipy.signal.lsim(interp=True)``), from the augmented-matrix exponential (Van Loan):
+    ``x[i+1] = Ad x[i] + Bd0 u[i] + Bd1 u[i+1]``."""
+    n = len(a)
+    m = np.zeros((n + 2, n + 2))
+    m[:n, :n] = a * h
+    m[n - 1, n] = h
+    m[n, n + 1] = 1.0
+    e = _expm(m)
+    bd1 = e[:n, n + 1].copy()
+    return e[:n, :n].copy(), e[:n, n] - bd1, bd1
+
+
+def _foh_loop(t: np.ndarray, u: np.ndarray, k: list[float]) -> np.ndarray:
+    """:func:`reference_response` from rest, one sample at a time (any steps, any poles)."""
+    a = _companion(k)
+    n = len(k)
+    cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    x = np.zeros(n)
+    out = np.empty(len(t))
+    out[0] = 0.0
+    for i, h in enumerate(np.diff(t).tolist()):
+        key = round(h, 12)
+        if key not in cache:
+            cache[key] = _foh_blocks(a, h)
+        ad, bd0, bd1 = cache[key]
+        x = ad @ x + bd0 * u[i] + bd1 * u[i + 1]
+        out[i + 1] = x[0]
+    return k[-1] * out
+
+
+def _expm(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring with a 20-term Taylor series (exact to rounding for the small
+    matrices of :func:`reference_response`; numpy only, so a flight does not import scipy.signal, ~1 s)."""
+    norm = float(np.max(np.sum(np.abs(m), axis=1)))
+    s = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    ms = m / 2.0 ** s
+    term = np.eye(len(m))
+    e = term.copy()
+    for j in range(1, 21):
+        term = term @ ms / j
+        e = e + term
+    for _ in range(s):
+        e = e @ e
+    return e
+
+
+def _common_grid(t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """For unevenly spaced ``t`` whose steps are whole multiples of one step ``h`` (a log every k-th frame that
+    also holds the frame where the flight stopped): the grid of step ``h`` and the indices of ``t`` in it. The
+    command is piecewise linear between samples either way, so the response at the samples is the same."""
+    if len(t) < 3:
+        return None
+    d = np.diff(t)
+    if np.allclose(d, d[0]) or not np.all(d > 0.0):
+        return None
+    levels = np.unique(np.round(d / d.min(), 6))
+    for j in range(1, 1001):
+        r = levels * j
+        if np.all(np.abs(r - np.round(r)) < 1e-6 * r.max()):
+            h = d.min() / j
+            steps = np.round((t - t[0]) / h).astype(np.int64)
+            return t[0] + np.arange(steps[-1] + 1) * h, steps
+    return None
+
+
+def _modal_foh(t: np.ndarray, u: np.ndarray, k: list[float]) -> np.ndarray | None:
+    """``lsim(..., interp=True)`` of ``k0 / (s^n + k_{n-1} s^{n-1} + ... + k0)`` from rest, computed mode by mode.
+
+    The same first-order-hold discretization as scipy's ``lsim`` (``expm`` of the augmented matrix, so the same
+    ``Ad``, ``Bd0``, ``Bd1``), but the recurrence ``x[i] = Ad x[i-1] + Bd0 u[i-1] + Bd1 u[i]`` runs in the modal
+    coordinates of ``Ad``, one complex first-order recursion per pole (:func:`_first_order_scan`), instead of a loop
+    (a one-hour flight at 120 Hz: 0.3 s against 5 s; agrees with ``lsim`` to ~1e-13, checked in the tests).
+    None where it does not apply: unevenly spaced samples, or poles too close for a well-conditioned eigenbasis.
+    """
+    if len(t) < 3:
+        return None
+    dt = t[1] - t[0]
+    if not (dt > 0.0 and np.allclose(np.diff(t), dt)):
+        return None
+    n = len(k)
+    ad, bd0, bd1 = _foh_blocks(_companion(k), dt)
+    lam, v = np.linalg.eig(ad)
+    if np.linalg.cond(v) > 1e6:
+        return None
+    vi = np.linalg.inv(v)
+    c0, c1, cv = vi @ bd0, vi @ bd1, k[-1] * v[0, :]
+    y = np.zeros(len(u))
+    q = np.zeros(len(u), dtype=complex)
+    for j in range(n):
+        q[1:] = u[:-1] * c0[j] + u[1:] * c1[j]
+        y = y + (cv[j] * _first_order_scan(lam[j], q)).real
+    return y
+
+
+def _first_order_scan(lam: complex, q: np.ndarray) -> np.ndarray:
+    """``z[i] = lam z[i-1] + q[i]`` (``z[-1] = 0``) for all i at once: a log2(n)-pass prefix scan, each pass
+    ``z[s:] += lam^s z[:-s]`` with s doubling (numpy only; |lam| < 1 for the stable references)."""
+    z = q.copy()
+    p, s = lam, 1
+    while s < len(z):
+        z[s:] = z[s:] + p * z[:-s]
+        p, s = p * p, 2 * s
+    return z
 
 
 def max_abs_deg(values) -> float:
@@ -83,12 +205,65 @@ def summarize(log: pd.DataFrame, gamma_ref_rad: Sequence[float] | None = None,
         "completed": bool(completed),
         "stop_reason": str(stop_reason),
     }
+    for ch in ("psi", "gamma"):  # the command the law flies: a [guidance] law's replaces the file's
+        cmd = log[f"{ch}_guidance_cmd_rad"] if f"{ch}_guidance_cmd_rad" in log.columns else log.get(f"{ch}_cmd_rad")
+        out[f"{ch}_lag_s"] = (command_lag_s(log.time_s, cmd, log[f"{ch}_rad"]) if cmd is not None
+                              else float("nan"))
     if "guard_active" in log.columns and len(log) > 1:
         dt = float(np.median(np.diff(log.time_s)))
         out["guard_active_s"] = float(log.guard_active.astype(bool).sum() * dt)
     if "vt_fps" in log.columns:
         out["max_abs_airspeed_dev_fps"] = float(np.max(np.abs(log.vt_fps - log.vt_fps.iloc[0])))
     return out
+
+
+LAG_BAND: float = 0.01
+"""Settling band of :func:`command_lag_s`: 1 % of the command's last step."""
+
+
+def command_lag_s(time_s: Sequence[float], command: Sequence[float], track: Sequence[float],
+                  band: float = LAG_BAND) -> float:
+    """Lag of ``track`` behind ``command``: the time from the command reaching its final value to the track being
+    within ``band`` (1 %) of the command's last step of that value, and staying there to the end of the log.
+
+    The command's last step is its last stretch of change (a ramp, or chained ramps without a pause): from the
+    value where it started to move to the final value. For a ramp command this is the settling time after the ramp
+    ends (the Eq. 31 reference with poles -1 and -1 +- 1j rad/s alone settles 2.2 s after a 3 deg/s ramp to 90 deg
+    ends), so it compares laws with different poles on what a pilot sees: how long after the command stops the
+    track is there.
+
+    Returns
+    -------
+    float
+        Seconds (0 if the track is already within the band when the command stops); NaN when the command never
+        moves, or the track is not settled by the end of the log (the flight is too short or the track diverged).
+    """
+    t = np.asarray(time_s, dtype=float)
+    c = np.asarray(command, dtype=float)
+    y = np.asarray(track, dtype=float)
+    if len(t) < 2:
+        return float("nan")
+    dc = np.abs(np.diff(c))
+    moving = dc > 1e-12 * max(1.0, float(np.max(np.abs(c))))
+    idx = np.flatnonzero(moving)
+    if idx.size == 0:
+        return float("nan")
+    end = int(idx[-1]) + 1                       # first sample at the final value
+    if end >= len(t) - 1:                        # still moving at the end of the log: no final value yet
+        return float("nan")
+    start = int(idx[-1])
+    while start > 0 and moving[start - 1]:
+        start -= 1
+    step = c[end] - c[start]
+    if abs(step) <= 1e-12:
+        return float("nan")
+    outside = np.flatnonzero(np.abs(y[end:] - c[end]) > band * abs(step))
+    if outside.size == 0:
+        return 0.0
+    last_out = end + int(outside[-1])
+    if last_out >= len(t) - 1:
+        return float("nan")
+    return float(t[last_out + 1] - t[end])
 
 
 def superposition_dev_deg(combined: pd.DataFrame, parts: Sequence[pd.DataFrame],
@@ -117,6 +292,8 @@ def damping_from_peaks(time_s: Sequence[float], y: Sequence[float], min_peaks: i
     t = np.asarray(time_s, dtype=float)
     v = np.asarray(y, dtype=float)
     scale = float(np.ptp(v)) or 1.0
+    from scipy import signal  # only here: a flight's summary does not need scipy.signal (~1 s to import)
+
     hi, _ = signal.find_peaks(v, prominence=1e-4 * scale)
     lo, _ = signal.find_peaks(-v, prominence=1e-4 * scale)
     if len(hi) < min_peaks:

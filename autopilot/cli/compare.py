@@ -6,7 +6,7 @@ Example::
     autopilot compare runs/compare/c172x_turn90.toml --out runs/out/compare-c172x
 
 Writes ``compare.json`` (a list of rows, each with ``autopilot`` and the summary metrics), ``compare.csv``,
-``compare.png``, one ``log_<autopilot>.csv`` per row and the resolved ``flight.toml``. Exit 0 when every row
+``compare.png``, one ``log_<autopilot>.parquet`` per row and the resolved ``flight.toml``. Exit 0 when every row
 completed its flight, 1 otherwise, 2 on bad input.
 """
 
@@ -15,7 +15,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "aircraft's own JSBSim autopilot where it ships one (c172x). Prints the table, writes "
                     "compare.json and an overlay plot in --out.")
     p.add_argument("flight", type=Path, help="flight file (TOML), e.g. runs/compare/c172x_turn90.toml")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", type=out_folder, required=True, help="output folder")
     p.add_argument("--autopilots", default="decoupling,classical,stock",
                    help="comma list of decoupling, classical, stock (default: all three)")
     p.add_argument("--variant", choices=("original", "bare"),
@@ -49,9 +51,7 @@ def run(args: argparse.Namespace) -> int:
             raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
     plan = load_flight(args.flight)
     if args.duration is not None:
-        if not 0.0 < args.duration <= 3600.0:
-            raise UserInputError(f"--duration {args.duration!r} out of range; allowed: (0, 3600] s")
-        plan = plan.with_duration(args.duration)
+        plan = plan.override_duration(args.duration)  # the file's checks: range, commands within the flight
     from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
 
     cfg = resolve_config(plan.aircraft)
@@ -60,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
     if set(kinds) == {"stock"} and stock_autopilot_for(cfg.base) is None:
         raise UserInputError(f"--autopilots stock: nothing to fly: aircraft {plan.aircraft!r} (JSBSim {cfg.base!r}) "
                              f"has no stock autopilot (stock autopilots: {', '.join(sorted(STOCK_AUTOPILOTS))})")
+    check_output_dir(args.out)  # a file, /proc/x, a path under a file: before anything flies
     with quiet_stdout():
         result = compare(plan, kinds, args.variant)
     print(format_table(result.rows))

@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
-
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 
 
@@ -30,7 +29,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "hold the decoupling targets and why the others do not.")
     p.add_argument("--aircraft", help="comma-separated aircraft (default: the whole fleet)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (2)")
-    p.add_argument("--out", type=Path, default=None, help="run folder (default runs/out/fleet-<timestamp>/)")
+    p.add_argument("--out", type=out_folder, default=None, help="run folder (default runs/out/fleet-<timestamp>/)")
     p.add_argument("--conditions", default="cruise",
                    help="cruise (turn90 and climb at cruise, default) or varied (also a left turn, 60 %% of the "
                         "cruise altitude, 85 %% of the cruise KCAS)")

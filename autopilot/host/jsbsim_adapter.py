@@ -285,6 +285,49 @@ class FDM:
         if not ok:
             raise UserInputError(f"JSBSim could not load aircraft {aircraft!r} from {self.variant_info.aircraft_dir}")
         fdm.disable_output()
+        self._bind(fdm, aircraft, dt_s, apply_properties=True)
+
+    @classmethod
+    def wrap(cls, fdm: Any, aircraft: str | None = None, apply_properties: bool = False) -> FDM:
+        """An :class:`FDM` around a ``jsbsim.FGFDMExec`` the user loaded (and initialized) themselves.
+
+        Nothing of the user's session is changed: no reload, no trim, no ``run_ic``, its dt kept; the project
+        configuration's ``[properties]`` (e.g. the f16's ``fcs/fbw-override``) are only written when
+        ``apply_properties`` (the plugin writes them at engagement, :mod:`autopilot.host.plugin`).
+
+        Parameters
+        ----------
+        fdm : jsbsim.FGFDMExec
+            A loaded model.
+        aircraft : str, optional
+            Project configuration or JSBSim aircraft name (default: the model's name, ``fdm.get_model_name()``).
+
+        Raises
+        ------
+        UserInputError
+            ``fdm`` is not an ``FGFDMExec`` with a loaded model, or the aircraft is unknown.
+        """
+        if not isinstance(fdm, jsbsim.FGFDMExec):
+            raise UserInputError(f"attach needs a jsbsim.FGFDMExec, got {type(fdm).__name__}")
+        name = aircraft or str(fdm.get_model_name() or "")
+        if not name:
+            raise UserInputError("the FGFDMExec has no model loaded (load_model or load_script first)")
+        self = cls.__new__(cls)
+        self.config = resolve_config(name)
+        self.variant_info = VariantInfo(self.config.base, jsbsim_root_dir() / "aircraft", {"variant": "original"})
+        self.name = self.config.name
+        self.variant = "original"
+        dt = float(fdm.get_delta_t())
+        probe = FDM(name, variant="original") if self.config.discovered else None
+        self._bind(fdm, name, dt if 0.0 < dt <= 0.1 else DEFAULT_DT_S, apply_properties=apply_properties,
+                   set_dt=False, discovered_from=probe)
+        return self
+
+    def _bind(self, fdm: Any, aircraft: str, dt_s: float, apply_properties: bool, set_dt: bool = True,
+              discovered_from: FDM | None = None) -> None:
+        """Property handles and discovery on a loaded exec. ``discovered_from``: an aircraft without a project
+        configuration wrapped on a user's exec takes its effectors, throttles and engine needs from this FDM of
+        our own (discovery moves the commands: never on the user's session)."""
         self.dt_s: float = float(dt_s)
         self.last_trim_note: str = ""
         """Why the last :meth:`trim_least_squares` did not trim (or its residual when it did)."""
@@ -296,6 +339,7 @@ class FDM:
             self.n_engines += 1
         if self.n_engines == 0:
             raise UserInputError(f"aircraft {aircraft!r} has no fcs/throttle-cmd-norm property")
+        root = jsbsim_root_dir()
         self._xml = _xml.read(self.variant_info.model_name, root,
                               Path(self.variant_info.aircraft_dir) / self.variant_info.model_name)
         self.created_properties: tuple[str, ...] = self._create_external_properties()
@@ -306,9 +350,13 @@ class FDM:
         """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
         self.effectors: dict[str, dict[str, float]] = {}
         """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
-        for path, value in self.config.properties.items():
-            self.node(path).set_double_value(value)
-        if self.config.discovered:
+        if apply_properties:
+            for path, value in self.config.properties.items():
+                self.node(path).set_double_value(value)
+        if discovered_from is not None:
+            self.throttle_paths, self.engine_setup = discovered_from.throttle_paths, discovered_from.engine_setup
+            self.effectors, self.config = discovered_from.effectors, discovered_from.config
+        elif self.config.discovered:
             self.throttle_paths = tuple(_xml.throttle_inputs(self._xml, self.n_engines))
             for p in self.throttle_paths:
                 if not self._pm.hasNode(p):
@@ -330,7 +378,8 @@ class FDM:
         for p in list(self._trim_paths.values()) + list(_IC_PATHS):
             self.node(p)
         self.dt_s: float = float(dt_s)
-        fdm.set_dt(self.dt_s)
+        if set_dt:
+            fdm.set_dt(self.dt_s)
 
     # -------------------------------------------------------------- discovery (any aircraft)
     def _create_external_properties(self) -> tuple[str, ...]:
@@ -383,6 +432,8 @@ class FDM:
                 out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
             if k in ("turbine", "turboprop"):
                 out[f"propulsion/engine[{i}]/cutoff_cmd"] = 0.0
+                if t == "propeller":  # turboprop: propeller lever forward (the highest governed rpm, full power)
+                    out[f"fcs/advance-cmd-norm[{i}]"] = 1.0
         if "piston" in kinds:
             out["propulsion/magneto_cmd"] = 3.0
         return {p: v for p, v in out.items() if self._pm.hasNode(p)}
@@ -498,6 +549,51 @@ class FDM:
             self._nodes[path] = n
         return n
 
+    def create(self, path: str, value: float) -> Any:
+        """The node of ``path``, created with ``value`` if the model has no such property yet (an existing one keeps
+        its value: a script's ``<property value=...>`` or the user's setting wins)."""
+        if not self._pm.hasNode(path):
+            self._pm.get_node(path, True).set_double_value(float(value))
+        self._nodes.pop(path, None)
+        return self.node(path)
+
+    @classmethod
+    def from_script(cls, script: str | Path, properties: Mapping[str, float] = (),
+                    aircraft: str | None = None) -> FDM:
+        """A JSBSim XML script loaded into a new ``FGFDMExec`` (with its aircraft, initial condition and events),
+        wrapped as by :meth:`wrap`; ``properties`` (path -> value) are created *before* the script loads, so its
+        events and conditions find them. ``run_ic()`` is not called (the caller's loop does it).
+
+        Raises
+        ------
+        UserInputError
+            No such file, or JSBSim refused the script (one line).
+        """
+        path = Path(script)
+        if not path.is_file():
+            raise UserInputError(f"script {str(path)!r} does not exist")
+        root = jsbsim_root_dir()
+        with quiet_stdout():
+            fdm = jsbsim.FGFDMExec(str(root), None)
+            fdm.set_debug_level(0)
+            pm = fdm.get_property_manager()
+            for p, v in dict(properties).items():
+                pm.get_node(p, True).set_double_value(float(v))
+            try:
+                ok = fdm.load_script(str(path.resolve()))
+            except Exception as exc:  # jsbsim raises its own BaseError subclasses for a malformed script
+                raise UserInputError(f"JSBSim could not load script {str(path)!r}: {exc}") from None
+        if not ok:
+            raise UserInputError(f"JSBSim could not load script {str(path)!r} (not a JSBSim runscript, or its "
+                                 f"aircraft/initialization is missing)")
+        fdm.disable_output()
+        return cls.wrap(fdm, aircraft)
+
+    def run_ic(self) -> None:
+        """``FGFDMExec.run_ic()`` (quiet)."""
+        with quiet_stdout():
+            self._fdm.run_ic()
+
     def get(self, path: str) -> float:
         return self.node(path).get_double_value()
 
@@ -579,6 +675,9 @@ class FDM:
             self.set(p, 0.0)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
 
+    CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
+    """Commands set to 0 before every trim of a discovered aircraft (gear: ``gear/gear-cmd-norm`` = 0, always)."""
+
     def _ic_raw(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
                 phi_deg: float) -> None:
         """Initial condition, engines started (with what they need to run), gear up, ``run_ic``."""
@@ -589,6 +688,10 @@ class FDM:
             f[path] = value
         for path, value in self.engine_setup.items():
             f[path] = value
+        if self.config.discovered:  # clean for cruise: flaps, speed brakes and spoilers in (gear below)
+            for path in self.CRUISE_CONFIGURATION:
+                if self.has_property(path):
+                    f[path] = 0.0
         f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
@@ -652,12 +755,14 @@ class FDM:
             n.set_double_value(v)
         self._run_ic()
 
-    def _skip_jsbsim_trim(self) -> bool:
-        """A discovered aircraft with a constant-speed propeller goes straight to :meth:`trim_least_squares`.
+    def _governed_propeller(self) -> bool:
+        """A discovered aircraft with a constant-speed propeller: :meth:`trim_least_squares` is tried first.
 
         JSBSim's trim puts the engines to steady state with 0.5 s steps, which throws a propeller governor
-        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it fails, and a failing attempt took up to 38 s
-        (c310 at 6000 ft / 150 KCAS) and left the engine states at NaN."""
+        (``Pitch -= dRPM * dt``) from stop to stop: on such aircraft it mostly fails, and a failing attempt took
+        38 s on the c310 (6000 ft / 150 KCAS) and 42 s on the pc7 (8000 ft / 150 KCAS), leaving NaN engine states
+        on the c310. It still trims the DHC6 where ours finds too little thrust (8000 ft / 130 KCAS), so it stays
+        the fallback of :meth:`trim`."""
         return self.config.discovered and any(e.thruster == "propeller" and e.rpm is not None and e.pitch_deg
                                               for e in self._xml.engines[: self.n_engines])
 
@@ -723,23 +828,30 @@ class FDM:
         return point
 
     def _trim_any(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
-                  phi_deg: float | None = None) -> TrimPoint | None:
-        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight."""
+                  phi_deg: float | None = None, jsbsim_trim: bool = True) -> TrimPoint | None:
+        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight.
+
+        On a discovered aircraft with a governed (constant-speed) propeller the order is reversed
+        (:meth:`_governed_propeller`), and ``jsbsim_trim=False`` leaves JSBSim's trim out (an envelope scan)."""
         mode = 1 if phi_deg is None else 5
-        if mode == 5 or not self._skip_jsbsim_trim():
-            self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
-            if self._try_trim(mode):
-                self.set_dt(self.dt_s)
-                point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
-                if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
-                    return point
-            thrust = [self.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(self.n_engines)
-                      if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
-            if not all(math.isfinite(t) for t in thrust):  # a failed JSBSim trim can leave the engines at NaN
-                with quiet_stdout():
-                    self._fdm.reset_to_initial_conditions(0)
+        ours_first = mode == 1 and self._governed_propeller()
+        if ours_first:
+            point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+            if point is not None or not jsbsim_trim:
+                return point
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0 if phi_deg is None else phi_deg)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if self.config.discovered:  # a failed JSBSim trim can leave the engines stopped (Concorde: every later
+            with quiet_stdout():  # trim then fails) or at NaN (c310): start again from the initial conditions
+                self._fdm.reset_to_initial_conditions(0)
         if mode != 1:
             self.last_trim_note = "not tried for a steady turn"
+            return None
+        if ours_first:
             return None
         return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
 
@@ -785,15 +897,36 @@ class FDM:
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
 
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
-        """March the engines (rpm, governor, spool) in real time at a frozen airframe: each step initializes the
-        airframe at the condition and runs one ``dt_s`` step, so only the engine states evolve."""
+        """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
+        back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
+        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
+        over a chunk (a turbine spooling up takes seconds)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
         run = self._fdm.run
-        for _ in range(max(1, int(round(seconds / self.dt_s)))):
-            self._run_ic()
-            run()
+        thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
+                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+
+        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
+
+        def march(t_s: float) -> float:
+            for k in range(max(1, int(round(t_s / self.dt_s)))):
+                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
+                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
+                if k % 15 == 0 and not turboprop:
+                    self._run_ic()
+                run()
+            return sum(self._fdm[p] for p in thrust)
+
+        last = march(seconds)
+        elapsed = seconds
+        while elapsed < (3.0 if turboprop else 8.0):
+            now = march(0.25)
+            elapsed += 0.25
+            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+                break
+            last = now
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
@@ -804,7 +937,7 @@ class FDM:
         The engines are not put to steady state by JSBSim's ``GetSteadyState`` (with its 0.5 s step a propeller
         governor, ``Pitch -= dRPM * dt``, throws the blade to a stop, and a piston engine may settle on a low-rpm
         branch): between throttle iterations they are marched in real time at the frozen airframe
-        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight, and the
+        (:meth:`_relax_engines`, :attr:`ENGINE_RELAX_S`), so governors, spools and rpm settle as in flight; the
         airframe unknowns are solved with the engines frozen. Unlike JSBSim's trim (one control per axis, in turn,
         the elevator through the pitch-trim command only), the airframe unknowns move together.
 

@@ -121,8 +121,9 @@ class LossOfControlMonitor:
         if self.tracking:
             kg, kp = reference_coefficients(law)
             t = np.arange(n) * dt_s
-            self.gamma_ref = metrics.reference_response(t, gamma_cmd_rad, kg, y0=float(gamma_cmd_rad[0])).tolist()
-            self.psi_ref = metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])).tolist()
+            # arrays (read at 10 Hz only): a one-hour flight's references as lists would take 20 MB
+            self.gamma_ref = np.asarray(metrics.reference_response(t, gamma_cmd_rad, kg, y0=float(gamma_cmd_rad[0])))
+            self.psi_ref = np.asarray(metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])))
         self.phi_need_rad = bank_needed_rad(psi_cmd_rad, dt_s, vt_fps, guidance)
         need_deg = self.phi_need_rad * DEG_PER_RAD
         self.phi_upset_rad = min(max(need_deg + UPSET_BANK_MARGIN_DEG, UPSET_BANK_MIN_DEG),
@@ -193,9 +194,11 @@ class LossOfControlMonitor:
         second (:data:`CHATTER_HZ` full swings per second or more across a quarter of its travel; a loop closed at
         the frame rate, e.g. through a measured signal that feels the surface within the frame) is named, because
         a saturation check sampling it reads it as pinned at one limit."""
-        n = int(round(1.0 / self.dt_s))
         if log is None or len(log) < 8:
             return reason
+        row_dt = float(log.time_s.iloc[-2] - log.time_s.iloc[-3]) if "time_s" in log.columns else self.dt_s
+        row_dt = row_dt if row_dt > 0 else self.dt_s
+        n = int(round(1.0 / row_dt))
         notes = []
         for i, axis in enumerate(_AXES):
             col = f"{axis}_cmd_rad"
@@ -206,10 +209,10 @@ class LossOfControlMonitor:
             span = float(np.max(x) - np.min(x)) if len(x) else 0.0
             if len(x) < 4 or not span > CHATTER_SPAN * (hi - lo):
                 continue
-            swings_hz = float(np.sum(np.abs(np.diff(x)))) / (2.0 * span) / (len(x) * self.dt_s)
+            swings_hz = float(np.sum(np.abs(np.diff(x)))) / (2.0 * span) / (len(x) * row_dt)
             if swings_hz >= CHATTER_HZ:
                 notes.append(f"the {axis} command chatters between {np.min(x):.3g} and {np.max(x):.3g} rad at "
-                             f"about {swings_hz:.0f} Hz in the last {len(x) * self.dt_s:.1f} s (a loop closed at "
+                             f"about {swings_hz:.0f} Hz in the last {len(x) * row_dt:.1f} s (a loop closed at "
                              f"the frame rate)")
         return reason + ("; " + "; ".join(notes) if notes else "")
 
@@ -247,8 +250,8 @@ class LossOfControlMonitor:
                 c[axis] = 0
         if not self.tracking or k >= len(self.gamma_ref):
             return None
-        dg = snap[8] - self.gamma_ref[k]
-        dp = snap[9] - self.psi_ref[k]
+        dg = snap[8] - float(self.gamma_ref[k])
+        dp = snap[9] - float(self.psi_ref[k])
         if self._dev0 is None:
             self._dev0 = (dg, dp)
         dg -= self._dev0[0]

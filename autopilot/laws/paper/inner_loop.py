@@ -9,8 +9,8 @@ so that, on Eq. 18, ``q_w_dot = w1`` and ``p_dot = w2`` (Eq. 22). The constants 
 (:class:`~autopilot.models.derivatives.IdealConstants`).
 
 The law is derived by the theory engine from :func:`autopilot.models.ideal_aircraft.inner_loop_system` with
-``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); :func:`eq21` is the same
-law typed by hand, kept as the check the tests compare the derived one against (STYLE habit 3).
+``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); ``tests/hand_forms.py`` types it out
+from the corrected paper text, the check the derived law is compared with (STYLE habit 3).
 
 Internal (zero) dynamics: holding q_w and phi leaves q and delta_e, with characteristic polynomial
 ``s^2 - (Mbar_q + Mbar_de k_q) s - Mbar_de Z_alpha / Z_de`` (k_q: the q feedback below). It is stable when
@@ -32,19 +32,33 @@ InnerFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]
 """``fn((q_w, q, p, phi, delta_e), (w1, w2)) -> (de_dot, delta_a)``: the state order of Eq. 18."""
 
 
-def engine_inner_law(c: IdealConstants) -> InnerFn:
-    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``."""
-    import sympy
-
+@functools.lru_cache(maxsize=1)
+def _analysis():
+    """Theorem 1 on Eq. 18 (symbolic, once per process: the constants enter only when the law is bound)."""
     from autopilot.models import ideal_aircraft
 
-    system = ideal_aircraft.inner_loop_system()
-    analysis = system.decoupling()
-    m = len(system.inputs)
-    dims = [1 + d for d in analysis.relative_degrees]
-    K = sympy.zeros(m, sum(dims))
-    law = analysis.control_law(K=K, Lambda=sympy.eye(m))
-    return law.bind(ideal_aircraft.param_values(c, tuple(system.params)))
+    return ideal_aircraft.inner_loop_system().decoupling()
+
+
+def engine_inner_law(c: IdealConstants) -> InnerFn:
+    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``
+    (the compiled source is cached on disk, :mod:`autopilot.theory.codecache`)."""
+    from autopilot.theory.codecache import compiled
+    from autopilot.theory.control_law import as_fast
+
+    def build():
+        import sympy
+
+        from autopilot.models import ideal_aircraft
+
+        analysis = _analysis()
+        system = analysis.system
+        m = len(system.inputs)
+        dims = [1 + d for d in analysis.relative_degrees]
+        law = analysis.control_law(K=sympy.zeros(m, sum(dims)), Lambda=sympy.eye(m))
+        return law.bind(ideal_aircraft.param_values(c, tuple(system.params))).raw
+
+    return as_fast(compiled("eq21", tuple(sorted(c.as_dict().items())), build))
 
 
 @functools.lru_cache(maxsize=32)
