@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS
-from autopilot.errors import UserInputError
+from autopilot.errors import TrimError, UserInputError
 
 SCENARIOS: tuple[str, ...] = ("turn90", "climb")
 CONDITION_SETS: tuple[str, ...] = ("cruise", "varied")
@@ -245,7 +245,17 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         cf._set_atmosphere(fdm, None, False)  # noqa: SLF001
         cf._clean_ic(fdm, plan)  # noqa: SLF001
         phase[0] = "load, trim and identification"
-        host = wiring.prepare(plan, fdm=fdm)
+        try:
+            host = wiring.prepare(plan, fdm=fdm)
+        except TrimError:
+            # a reused FDM (reset, refilled) can fail a trim that a fresh one passes (measured: the c172r's left turn
+            # at 5000 ft / 85 KCAS after two flights in the same worker): once more on a fresh FDM
+            cf._FDMS.pop(plan.aircraft, None)  # noqa: SLF001
+            fdm = cf._fdm(plan.aircraft, plan.dt_s)  # noqa: SLF001
+            cf._set_atmosphere(fdm, None, False)  # noqa: SLF001
+            cf._clean_ic(fdm, plan)  # noqa: SLF001
+            row["fdm_reloaded"] = True
+            host = wiring.prepare(plan, fdm=fdm)
         if abs(host.trim.vt_fps - _tas_fps(alt, kcas)) > 0.01 * host.trim.vt_fps and f.scenario == "turn90":
             # the turn rate for 30 deg of bank at the trim's own true airspeed
             plan = fleet_plan(f, alt, kcas, host.trim.vt_fps)
