@@ -109,7 +109,7 @@ BASE = 'aircraft = "f16"\nduration_s = {d}\n[initial]\naltitude_ft = 10000\nspee
 
 def test_stall_stop_keeps_the_log():
     plan = _plan(BASE.format(d=20) + "[stop]\nalpha_max_deg = 1.0\n[[command]]\nt_s = 1\ngamma_deg = 10\n"
-                 "rate_deg_s = 5\n")
+                 "rate_deg_s = 2\n")  # a pull-up of 1.8 g (5 deg/s would need 3.1 g: outside the envelope)
     res = wiring.fly_plan(plan)[0]
     assert not res.completed and res.stop_reason.startswith("stall: alpha")
     assert 1.0 < res.log.time_s.iloc[-1] < 20.0

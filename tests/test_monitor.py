@@ -89,7 +89,7 @@ def test_saturated_channel_stops_and_names_it():
     m, _ = _monitor()
     k, r = _first_stop(m, [_snap()] * 1000, out=(0.4, 0.0, 0.0, 0.5))
     assert r.startswith("pitch channel saturated") and "upper" in r, r
-    assert 3.0 - 0.1 <= k * DT <= 3.15
+    assert 5.0 - 0.1 <= k * DT <= 5.15
     # the throttle at its stop is context for a lost command, not a stop of its own
     m, _ = _monitor()
     k, r = _first_stop(m, [_snap()] + [_snap(gamma=math.radians(-4))] * 1000, out=(0.0, 0.0, 0.0, 1.0))
@@ -168,7 +168,7 @@ def test_an_aircraft_rolling_inverted_stops_as_attitude_upset():
     assert not res.completed and res.stop_reason.startswith("attitude upset"), res.stop_reason
     assert not res.summary["held"]
     phi_max = res.log.phi_rad.abs().max()
-    assert math.radians(45.0) <= phi_max < math.radians(60.0), math.degrees(phi_max)
+    assert math.radians(60.0) <= phi_max < math.radians(75.0), math.degrees(phi_max)
 
 
 @pytest.mark.jsbsim

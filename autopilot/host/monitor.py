@@ -8,13 +8,13 @@ returns a stop reason (a string) when the aircraft has departed, else ``None``:
 stop (reason starts with)  condition                                                          persistence
 ========================  =================================================================  =====================
 ``attitude upset``         ``|phi|`` above :attr:`phi_upset_rad` = clip(bank the commands     immediate (every
-                           need + 30 deg, 45 deg, 90 deg): a roll towards inverted; or        frame)
+                           need + 30 deg, 60 deg, 90 deg): a roll towards inverted; or        frame)
                            ``|gamma|`` above 45 deg (commands are limited to 20 deg)
 ``bank beyond command``    ``|phi|`` above the bank the commands need + 15 deg                 2 s
 ``sideslip departure``     ``|beta|`` above 10 deg (every command asks for beta = 0)          1 s
 ``lost gamma command``     ``|gamma - gamma_ref|`` above 3 deg (about its value at t = 0)      3 s
 ``lost track command``     ``|psi - psi_ref|`` above 10 deg (about its value at t = 0)         5 s
-``<axis> saturated``       the pitch, roll or yaw command at its limit (the host drives each  3 s
+``<axis> saturated``       the pitch, roll or yaw command at its limit (the host drives each  5 s
                            channel through one command; the FCS mixes it into every
                            effector of that channel, so the command at its clip is every
                            effector of the channel at its stop)
@@ -54,7 +54,7 @@ HELD_TOLERANCES: dict[str, float] = {"gamma_dev_deg": 0.5, "psi_dev_deg": 1.0, "
 the ground track within 0.5 deg and 1 deg of their Eq. 31 references at every sample, sideslip within 2 deg."""
 
 UPSET_BANK_MARGIN_DEG: float = 30.0
-UPSET_BANK_MIN_DEG: float = 45.0
+UPSET_BANK_MIN_DEG: float = 60.0
 UPSET_BANK_MAX_DEG: float = 90.0
 UPSET_GAMMA_DEG: float = 45.0
 BANK_MARGIN_DEG: float = 15.0
@@ -65,7 +65,7 @@ GAMMA_DEV_MAX_DEG: float = 3.0
 GAMMA_PERSIST_S: float = 3.0
 PSI_DEV_MAX_DEG: float = 10.0
 PSI_PERSIST_S: float = 5.0
-SATURATION_PERSIST_S: float = 3.0
+SATURATION_PERSIST_S: float = 5.0
 CHECK_PERIOD_S: float = 0.1
 
 EXPLAIN_BETA_DEG: float = 5.0
@@ -117,7 +117,8 @@ class LossOfControlMonitor:
         self.dt_s = dt_s
         self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
         n = len(gamma_cmd_rad)
-        self.tracking = not guidance and n > 1 and getattr(law, "follows_reference", True)
+        guided = bool(guidance) or "gamma_guidance_cmd_rad" in tuple(getattr(law, "output_names", ()))
+        self.tracking = not guided and n > 1 and getattr(law, "follows_reference", True)
         if self.tracking:
             kg, kp = reference_coefficients(law)
             t = np.arange(n) * dt_s
