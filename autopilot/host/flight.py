@@ -114,9 +114,10 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
             return d, str(stored)
     from autopilot.identification.identify import identify
 
-    # FGLinearization settles the engines with JSBSim's steady state, which never settles a propeller governor (it
-    # ran for minutes on the Boeing314): discovered aircraft with constant-speed propellers use central differences
-    method = "central" if fdm._governed_propeller() else "fglinearization"
+    # FGLinearization settles the engines with JSBSim's steady state, which can run for minutes on a propeller
+    # (Boeing314's governors, Short S.23's manual-pitch propellers): discovered propeller aircraft use central
+    # differences (autopilot.identification.fast)
+    method = "central" if fdm.propeller_driven else "fglinearization"
     point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")

@@ -661,6 +661,12 @@ class FDM:
             n.set_double_value(v)
         self._run_ic()
 
+    @property
+    def propeller_driven(self) -> bool:
+        """A discovered aircraft with propellers (its identification uses central differences: FGLinearization's
+        engine steady state ran for minutes on the Boeing314 and the Short S.23)."""
+        return self.config.discovered and any(e.thruster == "propeller" for e in self._xml.engines[: self.n_engines])
+
     def _governed_propeller(self) -> bool:
         """A discovered aircraft with a constant-speed propeller: :meth:`trim_least_squares` is tried first.
 
