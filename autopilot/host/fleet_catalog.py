@@ -41,7 +41,8 @@ Cruise condition of a fleet aircraft (documented rule, version 2):
 2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
    trim, else our least-squares trim; ours only for constant-speed propellers). The trimmable band is [v_min, v_max] of the speeds that trim with
    alpha <= 12 deg. If fewer than three speeds trim, or none with a throttle at or below 0.85 (no power margin
-   there), try 0.6 times the altitude (down to 2000 ft).
+   there), try 0.6 times the altitude (down to 2000 ft); if none qualifies, take the altitude with the most
+   trimmed speeds.
 3. Cruise speed: the speed where the trimmed throttle reaches 0.75 (linear between scan speeds), capped at the
    top of the band and at Mach 0.85 (jets), 0.6 (turboprops) or 0.45 (pistons), floored at 1.3 v_min; rounded to
    5 KCAS and checked to trim (else the nearest band speed).
@@ -156,12 +157,18 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
     fdm = FDM(name)
     h = _START_ALT_FT[kind]
     tried = []
+    bands = {}
     while True:
         band = envelope(name, h, fdm)
         tried.append((h, len(band)))
+        bands[h] = band
         if (len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX) or h <= 2000.0:
             break
         h = max(2000.0, round(0.6 * h, -2))
+    if not (len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX):
+        # no altitude met the rule: the one with the most trimmed speeds (then the lowest throttle)
+        h = max(bands, key=lambda a: (len(bands[a]), -min((p["throttle"] for p in bands[a]), default=9.0)))
+        band = bands[h]
     if not band:
         raise UserInputError(f"aircraft {name!r}: no trimmable band at "
                              f"{', '.join(f'{a:g}' for a, _ in tried)} ft; no cruise condition")
