@@ -958,7 +958,7 @@ class FDM:
         """Speeds of ``config.trim_scan_kcas`` (KCAS) at which a full trim succeeds at ``altitude_ft``."""
         good = []
         for v in self.config.trim_scan_kcas:
-            if self._trim_any(altitude_ft, v, gamma_deg) is not None:
+            if self._trim_any(altitude_ft, v, gamma_deg, jsbsim_trim=not self._governed_propeller()) is not None:
                 good.append(v)
         return tuple(good)
 
@@ -968,7 +968,7 @@ class FDM:
         for h in sorted({round(altitude_ft * f, -2) for f in (0.75, 0.5, 0.25)} | {1000.0}, reverse=True):
             if h >= altitude_ft:
                 continue
-            if self._trim_any(h, speed_kcas, gamma_deg) is not None:
+            if self._trim_any(h, speed_kcas, gamma_deg, jsbsim_trim=not self._governed_propeller()) is not None:
                 good.append(h)
         return tuple(good)
 
