@@ -1,6 +1,6 @@
 """``autopilot paper``: the paper's own study on its 5-DOF real aircraft (Figs. 2, 3a, 3b, 3c).
 
-Writes a run folder: ``log.csv`` (units in column names), ``summary.json``, ``config.json`` and PNG plots laid out
+Writes a run folder: ``log.parquet`` (units in column names; ``pd.read_parquet``), ``summary.json``, ``config.json`` and PNG plots laid out
 like the paper's figures. Prints the summary's headline figures.
 """
 
@@ -10,7 +10,9 @@ import argparse
 import math
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 from autopilot.laws.paper.two_loop import OUTER_LOOPS, AutopilotConfig
 from autopilot.laws.paper.rudder import RUDDER_LAWS
 from autopilot.models.derivatives import Derivatives
@@ -42,7 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--derivatives", type=Path, default=None,
                    help=f"derivative file (TOML/JSON); default {DEFAULT_DERIVATIVES}")
     p.add_argument("--duration", type=float, default=40.0, help="run length, s (default 40)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default ./paper-fig<FIGURE>)")
+    p.add_argument("--out", type=out_folder, default=None, help="output folder (default ./paper-fig<FIGURE>)")
     return p
 
 
@@ -56,19 +58,19 @@ def _fmt(v) -> str:
 
 def run(args: argparse.Namespace) -> int:
     path = args.derivatives or DEFAULT_DERIVATIVES
-    if not Path(path).is_file():
-        raise UserInputError(f"--derivatives {str(path)!r} does not exist; allowed: a derivative file written by "
-                             "`autopilot identify` or by hand (TOML/JSON)")
     if not 0.0 < args.duration <= 600.0:
         raise UserInputError(f"--duration {args.duration!r} out of range; allowed: 0 < duration <= 600 s")
-    nominal = Derivatives.load(path)
+    if args.seed < 0:
+        raise UserInputError(f"--seed {args.seed}; allowed: an integer >= 0")
+    out_dir = check_output_dir(args.out or Path(f"paper-fig{args.figure}"))
+    nominal = Derivatives.load(path)  # a missing file, a folder, not UTF-8, bad values: one line each
     ap = AutopilotConfig(q_feedback=not args.no_q_feedback, rudder=args.rudder, outer=args.outer,
                          **({"guard": None} if args.no_guard else {}))
     cfg = StudyConfig(figure=args.figure, offsets=Offsets(args.offset, args.offset_sign, args.seed), autopilot=ap,
                       drag=DragModel() if args.drag else None, duration_s=args.duration)
     result = run_figure(nominal, cfg)
     design = design_figures(nominal, ap, cfg.offsets.apply(nominal)) if args.rudder != "none" else None
-    out = write_run(result, args.out or Path(f"paper-fig{args.figure}"), str(path), design)
+    out = write_run(result, out_dir, str(path), design)
     for key in HEADLINE:
         if key in result.summary:
             print(f"{key:24s} {_fmt(result.summary[key])}")
