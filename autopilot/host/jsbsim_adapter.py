@@ -417,8 +417,8 @@ class FDM:
                              f"({', '.join(self.created_properties[-3:])})")
 
     def _engine_setup(self) -> dict[str, float]:
-        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston; leaned in
-        :meth:`_spin_up`), propellers not feathered, cutoff off (turbines)."""
+        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propellers
+        not feathered, cutoff off and the propeller lever forward (turbines)."""
         out: dict[str, float] = {}
         kinds = [e.kind for e in self._xml.engines]
         thrusters = [e.thruster for e in self._xml.engines]
@@ -484,8 +484,11 @@ class FDM:
             moved = effectors[axis]
             default = _variants.DEFAULT_SURFACES[axis]
             if not moved:
-                raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm "
-                                     f"(candidates: {', '.join(cands[:8])})")
+                linked = sorted(p for a, e in effectors.items() if a != axis for p in e if axis in p)
+                raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm"
+                                     + (f" ({', '.join(linked)} follow(s) another command: interlinked, no "
+                                        f"independent {chan.lower()} control)" if linked else
+                                        f" (candidates: {', '.join(cands[:8])})"))
             rad = [p for p in moved if p.endswith("-rad") and p in aero]
             if default.position_rad in moved:
                 pos_rad = default.position_rad
@@ -707,9 +710,6 @@ class FDM:
                 f[path] = value
             self._spin_up()
 
-    BEST_POWER_AFR: float = 12.5
-    """Air-fuel ratio a piston engine's mixture is leaned to in :meth:`_spin_up` (best power)."""
-
     SPIN_UP_S: float = 2.0
     """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
 
@@ -719,7 +719,8 @@ class FDM:
         JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
         a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
         on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
-        Piston mixtures are leaned to :attr:`BEST_POWER_AFR` on the way (kept in :attr:`engine_setup`).
+        Piston mixtures stay full rich: ``set-running`` puts them back to 1 (leaning them toward best power
+        was tried and undone by every restart), which leaves the B17 and p51d short of power at altitude.
         """
         f = self._fdm
         nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
@@ -732,23 +733,8 @@ class FDM:
         if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
             f["propulsion/magneto_cmd"] = 3.0
             f["propulsion/starter_cmd"] = 1.0
-        mixtures = [(i, f"fcs/mixture-cmd-norm[{i}]", f"propulsion/engine[{i}]/AFR")
-                    for i, e in enumerate(self._xml.engines[: self.n_engines]) if e.kind == "piston"]
-        mixtures = [m for m in mixtures if self.has_property(m[1]) and self.has_property(m[2])]
-        rounds = 4 if mixtures else 1
-        for _ in range(rounds):
-            for _ in range(int(round(self.SPIN_UP_S / rounds / self.dt_s))):
-                f.run()
-            # full rich drowns a piston engine at altitude (B17 at 10000 ft: air-fuel ratio 7.8, no power): lean
-            # each toward the best-power ratio, as a pilot does, and restart any engine that quit
-            for i, cmd, afr in mixtures:
-                ratio = f[afr]
-                if ratio > 0.0 and math.isfinite(ratio):
-                    mix = min(1.0, max(0.2, f[cmd] * ratio / self.BEST_POWER_AFR))
-                    f[cmd] = mix
-                    self.engine_setup[cmd] = mix
-            if mixtures:
-                f["propulsion/set-running"] = -1
+        for _ in range(int(round(self.SPIN_UP_S / self.dt_s))):
+            f.run()
         if starter:
             f["propulsion/starter_cmd"] = 0.0
         for n, v in zip(nodes, saved):
