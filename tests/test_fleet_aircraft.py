@@ -142,18 +142,21 @@ def test_effectors_discovered_from_the_catalog():
 
 @pytest.mark.jsbsim
 @pytest.mark.slow
-def test_own_trim_where_jsbsim_trim_fails_c310():
-    """c310 at 6000 ft / 150 KCAS (issue 10: JSBSim's trim fails at every speed the host tried): JSBSim's trim
-    fails; ours (least squares, engines marched in real time) leaves every body acceleration below TRIM_TOL
+@pytest.mark.parametrize("speed_kcas", [80.0, 150.0])
+def test_own_trim_where_jsbsim_trim_fails_c310(speed_kcas):
+    """c310 at 6000 ft (issue 10: JSBSim's trim fails at every speed the host tried, 150 KCAS among them; at
+    80 KCAS it fails in milliseconds, at 150 KCAS it takes up to 40 s to fail, so that attempt is not repeated
+    here): ours (least squares, engines marched in real time) leaves every body acceleration below TRIM_TOL
     (5e-4 g, 5e-4 rad/s^2), and the aircraft then holds the condition with its commands frozen for 3 s."""
     from autopilot.host.jsbsim_adapter import FDM
 
     fdm = FDM("c310")
-    fdm._set_ic(6000.0, 150.0, 0.0, 0.0, 0.0)
-    assert not fdm._try_trim(1)
-    tp = fdm.trim(6000.0, 150.0)
+    if speed_kcas == 80.0:
+        fdm._set_ic(6000.0, speed_kcas, 0.0, 0.0, 0.0)
+        assert not fdm._try_trim(1)
+    tp = fdm.trim(6000.0, speed_kcas)
     assert tp.method == "least-squares" and tp.residual < fdm.TRIM_TOL == 5e-4
-    assert tp.speed_kcas == pytest.approx(150.0, abs=0.1) and 0.0 < tp.throttle_norm < 1.0
+    assert tp.speed_kcas == pytest.approx(speed_kcas, abs=0.1) and 0.0 < tp.throttle_norm < 1.0
     s0 = fdm.state()
     fdm.step(int(round(3.0 / fdm.dt_s)))
     s1 = fdm.state()

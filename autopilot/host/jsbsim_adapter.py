@@ -941,6 +941,11 @@ class FDM:
         from scipy.optimize import least_squares
 
         f = self._fdm
+        thrust = [f[f"propulsion/engine[{i}]/thrust-lbs"] for i in range(self.n_engines)
+                  if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
+        if not all(math.isfinite(t) for t in thrust):  # left at NaN by a failed JSBSim trim (c310)
+            with quiet_stdout():
+                f.reset_to_initial_conditions(0)
         self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0)
         cond = (altitude_ft, speed_kcas, gamma_deg * RAD_PER_DEG, heading_deg * RAD_PER_DEG)
         lo = np.array([self.TRIM_ALPHA_DEG[0] * RAD_PER_DEG, -0.26, -1.0, -1.0, -1.0])
