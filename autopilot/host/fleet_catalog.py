@@ -17,6 +17,10 @@ Stable API (used by ``autopilot fleet`` and the fleet tests):
 ``bank_turn_rate_deg_s(speed_kcas, altitude_ft, bank_deg=30) -> float``
     The ground-track rate of a level turn at that bank (the fleet's turn rate for about 30 deg of bank).
 
+A shipped scenario at a fleet aircraft's cruise: ``autopilot.scenarios.flight_file.at_condition(load_scenario(s,
+name), *cruise_condition(name), bank_turn_rate_deg_s(speed, altitude))`` (what ``autopilot fly --aircraft NAME
+--scenario S`` flies; ``benchmarks/fleet_survey.py`` does it for the whole fleet).
+
 Any fleet aircraft loads with ``FDM(name)`` and flies with ``autopilot.host.wiring.prepare`` without a
 ``jsbsim_models/<name>/`` folder: effectors, engines, external properties and the bare airframe are discovered
 when it loads (:class:`autopilot.host.jsbsim_adapter.FDM`).
