@@ -195,11 +195,16 @@ def test_flightgear_output_directive(tmp_path):
 
 def test_controller_every_two_fdm_steps():
     """The law at 120 Hz over JSBSim at 240 Hz (controller_every = 2) flies turn90 to the same figures
-    (measured: gamma_dev 0.0010 deg, 0.04 ft); at 60 Hz over 120 Hz the law diverges (zero-g stop)."""
+    (measured: gamma_dev 0.0010 deg, 0.04 ft). A 60 Hz law over 120 Hz: with the default inner tracking (5 1/s,
+    elevator-loop delay margin 0.038 s, `autopilot margins`) it flies to the same figures (measured 0.0009 deg,
+    0.03 ft); with the former 20 1/s (delay margin 0.019 s, about one 60-Hz frame) it diverges."""
     base = load_scenario("turn90")
     fine = wiring.fly_plan(replace(base, dt_s=1.0 / 240.0, controller_every=2))[0].summary
     assert fine["completed"] and fine["controller_dt_s"] == pytest.approx(1.0 / 120.0)
     assert fine["fdm_steps"] == 12001 and fine["steps"] == 6001
     assert fine["gamma_dev_deg"] <= 0.005 and fine["altitude_dev_ft"] <= 0.3
-    coarse = wiring.fly_plan(replace(base, controller_every=2))[0]
-    assert not coarse.completed
+    coarse_plan = replace(base, controller_every=2)
+    coarse = wiring.fly_plan(coarse_plan)[0]
+    assert coarse.completed and coarse.summary["gamma_dev_deg"] <= 0.005
+    stiff = wiring.fly_plan(coarse_plan, wiring.host_config(coarse_plan, inner_tracking_1_s=20.0))[0]
+    assert not stiff.completed

@@ -119,6 +119,10 @@ class HostConfig:
         ``q_w_ref_dot = w1``, ``p_ref_dot = w2`` and feeds ``w1 + k (q_w_ref - q_w)``, ``w2 + k (p_ref - p)`` to
         Eq. 21, so that an inner-loop mismatch (on the f16, ``q_w_dot`` is only about 0.8 of w1 and lags it in a
         roll-in) decays at ``k`` instead of disturbing the outer loop. On the ideal model the correction is zero.
+        Default 5 1/s: at 20 1/s (the earlier default) Eq. 21's 1/Z_de turns it into ~355 rad/s of elevator rate
+        per rad/s of q_w error and the elevator loop crosses over at 16 rad/s with 17.6 deg of phase margin and
+        -4.1 dB of gain-reduction margin, next to the q/delta_e mode (``autopilot margins``); at 5 1/s every loop
+        has >= 6 dB and >= 45 deg, with the calm-air flight figures unchanged at their printed precision.
     alpha_q_correction : bool
         Use the identified q coefficient ``k_aq`` of the alpha row (``alpha_dot = k_aq q - Z_alpha alpha + ...``,
         0.93 on the f16, the paper assumes 1: lift due to pitch rate) in the inner loop: then
@@ -155,7 +159,7 @@ class HostConfig:
     rates: str = "kinematic"
     rate_blend_tau_s: float = 0.5
     alpha_q_correction: bool = False
-    inner_tracking_1_s: float = 20.0
+    inner_tracking_1_s: float = 5.0
     alpha_dot: str = "blend"
     alpha_blend_tau_s: float = 0.1
     outer_alpha_blend_tau_s: float | None = None
@@ -182,7 +186,7 @@ class HostConfig:
           drives: A1b's alpha_dot on the measured (air-mass) alpha, corrected over 2 s in both loops. With the
           default 0.1 s the filter passes the measured alpha's rate below 10 rad/s: in turbulence that is the
           gust's derivative, and with 0.05 deg of alpha-vane noise it puts 0.009 rad/s of noise on n (g/V0 = 0.047).
-        * inner model following at 5 1/s (default 20): it multiplies the q_w error by (Z_alpha + k) / Z_de in the
+        * inner model following at 5 1/s (the default since the margins study; was 20): it multiplies the q_w error by (Z_alpha + k) / Z_de in the
           elevator rate (Z_de = 0.06 on the f16), and in turbulence it ran the elevator into its rate limit (1.45
           rad/s) within a second (measured: with 20, 40 of 40 flights in moderate turbulence stalled).
         * flight-path rates from Eq. 17 (``rates = "model"``): the kinematic form's wind-axis yaw rate takes JSBSim's
