@@ -87,7 +87,10 @@ def _fdm(aircraft: str, dt_s: float):
         # a reused FDM carries its earlier flights: JSBSim's Dryden turbulence filters keep the last gust (measured:
         # the next flight then starts with a gust step of about sigma, 8 ft/s on the c172p in moderate turbulence,
         # and 170 of 200 flights stopped within 0.1 s), and the fuel is burnt. Reset (clears the turbulence
-        # state, as in a fresh process) and refill, so a flight does not depend on its history
+        # state, as in a fresh process) and refill, so a flight does not depend on its history. Turbulence off
+        # first: the reset runs the models once with dt = 0, and JSBSim's tustin filter divides by tan(dt/2 tau)
+        # (measured: a twin flown right after a tustin flight then failed every trim)
+        _set_atmosphere(f, None, False)
         f.raw.reset_to_initial_conditions(0)
         for path, lbs in _TANKS[aircraft]:
             f.set(path, lbs)
@@ -99,6 +102,8 @@ def _set_atmosphere(fdm, d: Draw | None, turbulence: bool) -> None:
         fdm.set("atmosphere/wind-north-fps", 0.0)
         fdm.set("atmosphere/wind-east-fps", 0.0)
         fdm.set("atmosphere/turb-type", 0.0)
+        for c in ("north", "east", "down"):
+            fdm.set(f"atmosphere/gust-{c}-fps", 0.0)
         return
     # meteorological direction: the wind blows FROM wind_from_deg
     w = d.wind_speed_kt * KT_TO_FPS
@@ -207,45 +212,113 @@ def _host_config(plan, robust: bool):
     return flight.host_config(plan, base=HostConfig.robust() if robust else None)
 
 
-def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
-    """Fly campaign flight ``index``; never raises for a flight's own failure (the row says why)."""
+def _stock_holds_off(fdm, aircraft: str) -> None:
+    """A reused FDM of an aircraft with a stock autopilot: its holds off (a stock flight engaged them), so the next
+    law flies alone; the stock driver engages them again after its trim."""
+    from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.host.stock_autopilot import stock_autopilot_for
+
+    iface = stock_autopilot_for(resolve_config(aircraft).base)
+    if iface is not None:
+        for path in (iface["heading_hold"], iface["altitude_hold"]):
+            fdm.set(path, 0.0)
+
+
+def gust_series(spec: CampaignSpec, d: Draw, plan, host):
+    """The seeded Dryden gusts of draw ``d`` (``turbulence_source = "host"``): frozen at the flight file's trim
+    airspeed and altitude above ground, u along its initial heading, on the controller grid. A function of the
+    draw and the flight file's [initial] only, so a flight and its twin (and every autopilot) get the same."""
+    from autopilot.models.turbulence import dryden_gusts
+
+    law_dt_s = plan.dt_s * plan.controller_every
+    steps = int(round(plan.duration_s / law_dt_s)) + 1
+    return dryden_gusts(d.turbulence_seed, steps, law_dt_s, V_fps=host.trim.vt_fps,
+                        h_agl_ft=plan.altitude_ft - host.terrain_ft, poe_index=TURBULENCE[d.turbulence],
+                        wind_20ft_fps=TURBULENCE_WIND_20FT_KT[d.turbulence] * KT_TO_FPS,
+                        track_rad=plan.heading_deg * RAD_PER_DEG)
+
+
+def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str):
+    """Prepare and fly ``plan`` (the draw's flight file, duration applied) with ``autopilot`` in the draw's air;
+    returns ``(FlightResult, Host)``. Raises what preparing raises (e.g. a trim failure)."""
     from autopilot.host import flight
+    from autopilot.host.gusts import GustedLaw
+
+    fdm = _fdm(plan.aircraft, plan.dt_s)
+    _set_atmosphere(fdm, None, False)
+    _stock_holds_off(fdm, plan.aircraft)
+    # the nominal derivatives are those of the flight file's own initial condition
+    deriv_source = _nominal_derivatives(plan, fdm)
+    plan = offset_initial_condition(replace(plan, derivatives=deriv_source), d)
+    _set_atmosphere(fdm, d, turbulence=False)
+    # the law (and so its sensor delay line) steps every controller_every JSBSim frames
+    law_dt_s = plan.dt_s * plan.controller_every
+    robust = robust_environment(spec)
+    _clean_ic(fdm, plan)
+    if autopilot == "stock":
+        # JSBSim's own autopilot reads JSBSim's properties itself: no sensor chain, no derivatives
+        from autopilot.host import stock_autopilot
+
+        make = None
+        host = stock_autopilot.prepare(plan, fdm=fdm)
+    else:
+        make = perturbed_factory(base_factory(autopilot, robust), d, law_dt_s)
+        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(plan, robust))
+    if d.wind_speed_kt > 0:
+        # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
+        # drifted ground track
+        _into_wind(fdm, d)
+        psi0 = math.radians(plan.heading_deg)
+        psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
+        # NOTE: the track commands stay those of the still-air plan, so psi_dev_deg of a flight in wind
+        # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
+        if make is not None:
+            inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
+            t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
+            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(plan, robust)),
+                                            plan, fdm, psi0)
+    host_gusts = d.turbulence != "none" and spec.perturbations.turbulence_source == "host"
+    _set_atmosphere(fdm, d, turbulence=not host_gusts)
+    if host_gusts:
+        host.law = GustedLaw(host.law, series=gust_series(spec, d, plan, host))
+    elif d.turbulence != "none":
+        host.law = GustedLaw(host.law, fdm=fdm)   # JSBSim's own turbulence, logged
+    return flight.fly(host), host
+
+
+def twin_plan(plan):
+    """The flight's straight twin: the same flight file without its commands (no turn, no climb)."""
+    return replace(plan, commands=())
+
+
+def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
+    """Fly campaign job ``index`` (draw ``index % n_draws`` with autopilot ``index // n_draws``) and, with
+    ``twins``, its straight twin in the same air; never raises for a flight's own failure (the row says why)."""
+    from autopilot.campaign.twins import coupling
 
     t0 = time.perf_counter()
-    d = draw(spec, index)
-    row: dict[str, Any] = {"index": index, "status": "failed", "reason": "", "pid": os.getpid()}
+    di, autopilot = spec.job(index)
+    d = draw(spec, di)
+    row: dict[str, Any] = {"status": "failed", "reason": "", "pid": os.getpid()}
     row.update(d.columns())
+    row["index"] = index
+    row["draw"] = di
+    row["autopilot"] = autopilot
     plan = None
     try:
         plan = plan_for(spec, d)
         row["flight"] = plan.name
         row["aircraft"] = plan.aircraft
-        fdm = _fdm(plan.aircraft, plan.dt_s)
-        _set_atmosphere(fdm, None, False)
-        # the nominal derivatives are those of the flight file's own initial condition
-        deriv_source = _nominal_derivatives(plan, fdm)
-        plan = offset_initial_condition(replace(plan, derivatives=deriv_source), d)
-        _set_atmosphere(fdm, d, turbulence=False)
-        # the law (and so its sensor delay line) steps every controller_every JSBSim frames
-        law_dt_s = plan.dt_s * plan.controller_every
-        robust = robust_environment(spec)
-        make = perturbed_factory(base_factory(spec.autopilot, robust), d, law_dt_s)
-        _clean_ic(fdm, plan)
-        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(plan, robust))
-        if d.wind_speed_kt > 0:
-            # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
-            # drifted ground track
-            _into_wind(fdm, d)
-            psi0 = math.radians(plan.heading_deg)
-            psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
-            # NOTE: the track commands stay those of the still-air plan, so psi_dev_deg of a flight in wind
-            # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
-            inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
-            t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
-            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(plan, robust)),
-                                            plan, fdm, psi0)
-        _set_atmosphere(fdm, d, turbulence=True)
-        res = flight.fly(host)
+        if autopilot == "stock":
+            from autopilot.host.jsbsim_adapter import resolve_config
+            from autopilot.host.stock_autopilot import stock_autopilot_for
+
+            if stock_autopilot_for(resolve_config(plan.aircraft).base) is None:
+                row["status"] = "skipped"
+                row["reason"] = f"skipped: {plan.aircraft} ships no stock autopilot driven here"
+                row["wall_s"] = time.perf_counter() - t0
+                return row
+        res, host = fly_draw(spec, d, plan, autopilot)
         s = res.summary
         for k in METRIC_KEYS:
             if k in s:
@@ -257,7 +330,17 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         elif hasattr(getattr(host.law, "inner", None), "selection"):
             row["law"] = host.law.inner.selection.representation
         else:
-            row["law"] = spec.autopilot
+            row["law"] = autopilot
+        if spec.twins:
+            res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
+            st = res_t.summary
+            for k in ("gamma_dev_deg", "altitude_dev_ft", "psi_dev_deg", "max_abs_beta_deg"):
+                if k in st:
+                    row[f"twin_{k}"] = float(st[k])
+            row.update(coupling(res.log, res_t.log))
+            if not res_t.completed:
+                row["status"] = "failed"
+                row["reason"] = f"twin diverged: {res_t.stop_reason}"
     except Exception as exc:  # noqa: BLE001 - a campaign records every flight's failure and goes on
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row["reason"] = f"error: {type(exc).__name__}: {msg}"
@@ -269,4 +352,3 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
             pass
     row["wall_s"] = time.perf_counter() - t0
     return row
-

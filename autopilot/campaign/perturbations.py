@@ -62,7 +62,7 @@ class Draw:
 
 
 def draw(spec: CampaignSpec, index: int) -> Draw:
-    """The perturbations of flight ``index`` (0 .. ``spec.n_flights - 1``); flight file ``index // n_per_flight``."""
+    """The perturbations of draw ``index`` (0 .. ``spec.n_draws - 1``); flight file ``index // n_per_flight``."""
     rng = np.random.default_rng([spec.seed, index])
     p = spec.perturbations
     e = p.derivative_error

@@ -33,13 +33,14 @@ import tomli_w
 
 from autopilot.campaign.flights import METRIC_KEYS
 from autopilot.campaign.spec import CampaignSpec
+from autopilot.campaign.twins import COUPLING_KEYS
 from autopilot.errors import UserInputError
 
 GAMMA_PER_BANK_TARGET: float = 0.005
 """The paper's decoupling figure of merit: gamma deviation per degree of bank (deg/deg)."""
 PERCENTILES: tuple[float, ...] = (5.0, 50.0, 95.0, 99.0, 100.0)
 BACKENDS: tuple[str, ...] = ("local", "dask")
-FINAL: tuple[str, ...] = ("completed", "failed")
+FINAL: tuple[str, ...] = ("completed", "failed", "skipped")
 
 
 @dataclass
@@ -175,19 +176,33 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
     if not len(table):
         table = pd.DataFrame(columns=["index", "status", "reason"])
     status = Counter(table["status"]) if len(table) else Counter()
-    reasons = Counter(_reason_class(r) for r in table.loc[table["status"] != "completed", "reason"]) \
+    reasons = Counter(_reason_class(r) for r in table.loc[~table["status"].isin(("completed", "skipped")), "reason"]) \
         if len(table) else Counter()
+    reasons.pop("skipped", None)
     report: dict[str, Any] = {
         "campaign": spec.name, "source": spec.source, "autopilot": spec.autopilot, "seed": spec.seed,
+        "autopilots": list(spec.flown_autopilots), "twins": spec.twins,
         "flights": spec.n_flights, "completed": status.get("completed", 0), "failed": status.get("failed", 0),
+        "skipped": status.get("skipped", 0),
         "lost": status.get("lost", 0), "missing": spec.n_flights - sum(status.get(s, 0) for s in FINAL),
         "failure_reasons": dict(reasons.most_common()),
         "gamma_per_bank_target": GAMMA_PER_BANK_TARGET,
     }
-    groups = {"all": table}
-    if len(table) and "aircraft" in table.columns:
-        for ac, g in table.groupby("aircraft"):
+    if len(table) and "status" in table.columns:
+        table_flown = table[table["status"] != "skipped"]
+    else:
+        table_flown = table
+    groups = {"all": table_flown}
+    multi = len(spec.flown_autopilots) > 1 and "autopilot" in table.columns
+    if multi:
+        for ap, g in table_flown.groupby("autopilot"):
+            groups[f"all/{ap}"] = g
+    if len(table_flown) and "aircraft" in table_flown.columns:
+        for ac, g in table_flown.groupby("aircraft"):
             groups[str(ac)] = g
+            if multi:
+                for ap, ga in g.groupby("autopilot"):
+                    groups[f"{ac}/{ap}"] = ga
     per: dict[str, Any] = {}
     for name, g in groups.items():
         comp = g[g["status"] == "completed"] if len(g) else g
@@ -197,7 +212,7 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
             entry["fraction_gamma_per_bank_ok"] = float(ok / len(g))
             entry["fraction_gamma_per_bank_ok_of_completed"] = float(ok / len(comp)) if len(comp) else math.nan
         entry["percentiles"] = {k: _percentiles(comp[k].to_numpy(dtype=float))
-                                for k in METRIC_KEYS if k in comp.columns}
+                                for k in METRIC_KEYS + COUPLING_KEYS if k in comp.columns}
         per[name] = entry
     report["groups"] = per
     if len(table) and "wall_s" in table.columns:

@@ -6,13 +6,18 @@
     flights = ["../compare/c172p_turn90.toml", "../turn90.toml"]   # flight files (relative to this file)
     n_per_flight = 100                          # flights drawn per flight file
     seed = 7                                    # the whole campaign is a function of it
-    autopilot = "decoupling"                    # decoupling | classical
+    autopilot = "decoupling"                    # decoupling | classical | stock
+    autopilots = ["decoupling", "classical", "stock"]   # instead of autopilot: the fair fight, every draw
+                                                # flown by each (same seeds); stock where the aircraft ships one
     duration_s = 40                             # optional: shorten every flight
+    twins = true                                # also fly each flight without its commands in the same air
 
     [perturbations]
     derivative_error = 0.10          # every derivative the law uses scaled by U(1 - e, 1 + e), independently
     turbulence = "moderate"          # none | light | moderate | severe (MIL-F-8785C severity 3, 4, 6)
     turbulence_model = "milspec"     # milspec | tustin (JSBSim atmosphere/turb-type 3 | 4)
+    turbulence_source = "jsbsim"     # jsbsim: JSBSim's model | host: seeded Dryden written into JSBSim's gust
+                                     # properties, the same gusts along any path (autopilot.models.turbulence)
     wind_kt = 10                     # steady wind: speed U(0, wind_kt), from a direction U(0, 360) deg
     sensor_delay_s = 0.02            # transport delay of every measured signal (rounded to frames)
 
@@ -40,16 +45,18 @@ from typing import Any
 
 from autopilot.errors import UserInputError
 
-AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical")
+AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
 TURBULENCE: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 """Severity name -> MIL-F-8785C probability-of-exceedance index of JSBSim's milspec/tustin models."""
 TURBULENCE_WIND_20FT_KT: dict[str, float] = {"none": 0.0, "light": 15.0, "moderate": 30.0, "severe": 45.0}
 """Low-altitude (< 1000 ft AGL) wind at 20 ft of MIL-F-8785C for each severity, kt."""
 TURBULENCE_MODELS: dict[str, int] = {"milspec": 3, "tustin": 4}
+TURBULENCE_SOURCES: tuple[str, ...] = ("jsbsim", "host")
 
-_TOP = ("name", "description", "flights", "n_per_flight", "seed", "autopilot", "duration_s", "perturbations")
-_PERT = ("derivative_error", "turbulence", "turbulence_model", "wind_kt", "sensor_delay_s", "sensor_noise",
-         "initial")
+_TOP = ("name", "description", "flights", "n_per_flight", "seed", "autopilot", "autopilots", "duration_s", "twins",
+        "perturbations")
+_PERT = ("derivative_error", "turbulence", "turbulence_model", "turbulence_source", "wind_kt", "sensor_delay_s",
+         "sensor_noise", "initial")
 _NOISE = ("angles_deg", "rates_deg_s", "vt_fps", "h_ft")
 _INITIAL = ("altitude_ft", "speed_kcas", "heading_deg")
 
@@ -61,6 +68,7 @@ class Perturbations:
     derivative_error: float = 0.0
     turbulence: str = "none"
     turbulence_model: str = "milspec"
+    turbulence_source: str = "jsbsim"
     wind_kt: float = 0.0
     sensor_delay_s: float = 0.0
     sensor_noise: dict[str, float] = field(default_factory=dict)
@@ -80,14 +88,39 @@ class CampaignSpec:
     description: str = ""
     perturbations: Perturbations = field(default_factory=Perturbations)
     source: str = ""
+    autopilots: tuple[str, ...] = ()
+    """The fair fight: every draw flown by each of these (empty: ``autopilot`` alone)."""
+    twins: bool = False
+
+    @property
+    def flown_autopilots(self) -> tuple[str, ...]:
+        return self.autopilots or (self.autopilot,)
+
+    @property
+    def n_draws(self) -> int:
+        """Draws (perturbation sets): ``n_per_flight`` per flight file."""
+        return self.n_per_flight * len(self.flights)
 
     @property
     def n_flights(self) -> int:
-        return self.n_per_flight * len(self.flights)
+        """Jobs: every draw once per autopilot (a job with ``twins`` flies the flight and its twin)."""
+        return self.n_draws * len(self.flown_autopilots)
+
+    def job(self, index: int) -> tuple[int, str]:
+        """``(draw index, autopilot)`` of job ``index``: autopilot ``index // n_draws``, so each autopilot flies
+        draws 0 .. n_draws - 1 with the same seeds."""
+        return index % self.n_draws, self.flown_autopilots[index // self.n_draws]
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["flights"] = list(self.flights)
+        d["autopilots"] = list(self.autopilots)
+        # keys added later are left out at their defaults, so a run folder of an older campaign still resumes
+        for k, default in (("autopilots", []), ("twins", False)):
+            if d[k] == default:
+                del d[k]
+        if d["perturbations"]["turbulence_source"] == "jsbsim":
+            del d["perturbations"]["turbulence_source"]
         return d
 
 
@@ -146,6 +179,16 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
     ap = data.get("autopilot", "decoupling")
     if ap not in AUTOPILOTS:
         raise UserInputError(f"{where}: autopilot = {ap!r}; allowed: {', '.join(AUTOPILOTS)}")
+    aps = data.get("autopilots", [])
+    if (not isinstance(aps, list) or not all(a in AUTOPILOTS for a in aps) or len(set(aps)) != len(aps)
+            or ("autopilots" in data and not aps)):
+        raise UserInputError(f"{where}: autopilots = {aps!r}; allowed: a list of distinct names from "
+                             f"{', '.join(AUTOPILOTS)}")
+    if aps and "autopilot" in data:
+        raise UserInputError(f"{where}: autopilot = {ap!r} and autopilots = {aps!r}; allowed: one of the two")
+    twins = data.get("twins", False)
+    if not isinstance(twins, bool):
+        raise UserInputError(f"{where}: twins = {twins!r}; allowed: true or false")
     dur = data.get("duration_s")
     if dur is not None:
         dur = _num(where, "duration_s", dur, 1.0, 3600.0)
@@ -157,18 +200,21 @@ def parse_campaign(data: dict[str, Any], name: str = "campaign", source: str = "
     model = pt.get("turbulence_model", "milspec")
     if model not in TURBULENCE_MODELS:
         raise UserInputError(f"{w}: turbulence_model = {model!r}; allowed: {', '.join(TURBULENCE_MODELS)}")
+    tsrc = pt.get("turbulence_source", "jsbsim")
+    if tsrc not in TURBULENCE_SOURCES:
+        raise UserInputError(f"{w}: turbulence_source = {tsrc!r}; allowed: {', '.join(TURBULENCE_SOURCES)}")
     noise = {k: _num(f"{w}.sensor_noise", k, v, 0.0, 1e4)
              for k, v in _keys(f"{w}.sensor_noise", pt.get("sensor_noise", {}), _NOISE).items()}
     ini = {k: _num(f"{w}.initial", k, v, 0.0, 1e4)
            for k, v in _keys(f"{w}.initial", pt.get("initial", {}), _INITIAL).items()}
     pert = Perturbations(derivative_error=_num(w, "derivative_error", pt.get("derivative_error", 0.0), 0.0, 0.9),
-                         turbulence=turb, turbulence_model=model,
+                         turbulence=turb, turbulence_model=model, turbulence_source=tsrc,
                          wind_kt=_num(w, "wind_kt", pt.get("wind_kt", 0.0), 0.0, 100.0),
                          sensor_delay_s=_num(w, "sensor_delay_s", pt.get("sensor_delay_s", 0.0), 0.0, 1.0),
                          sensor_noise=noise, initial=ini)
     return CampaignSpec(name=str(data.get("name", name)), flights=tuple(resolved), n_per_flight=n, seed=seed,
                         autopilot=ap, duration_s=dur, description=str(data.get("description", "")),
-                        perturbations=pert, source=source)
+                        perturbations=pert, source=source, autopilots=tuple(aps), twins=twins)
 
 
 def load_campaign(path: str | Path) -> CampaignSpec:

@@ -1,0 +1,74 @@
+"""The air a flight flies in: seeded Dryden gusts written into JSBSim, or JSBSim's own turbulence logged.
+
+:class:`GustedLaw` wraps any host law (the interface of :mod:`autopilot.host.flight`) as the *environment*, not
+as a control law (like the sensor chain :class:`~autopilot.campaign.sensors.SensedLaw`): per controller frame it
+appends three outputs, ``gust_north_fps``, ``gust_east_fps``, ``gust_down_fps``, so they are logged with the flight,
+and
+
+* ``source="host"``: the outputs are the frame's sample of a :class:`~autopilot.models.turbulence.GustSeries`
+  (seeded Dryden, MIL-F-8785C, frozen at the trim airspeed and altitude) and the host writes them into
+  ``atmosphere/gust-north|east|down-fps`` (``property_outputs``), which JSBSim adds to the steady wind; the same
+  seed gives the same gusts whatever the aircraft does;
+* ``source="jsbsim"``: JSBSim's own model flies (``atmosphere/turb-type``); the outputs are its
+  ``atmosphere/turb-north|east|down-fps`` of the frame, read for the log only (what the README's study compares
+  between a turn and its twin).
+
+The law behind it sees nothing of this; every other attribute is the inner law's.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from autopilot.models.turbulence import GustSeries
+
+GUST_OUTPUTS: tuple[str, ...] = ("gust_north_fps", "gust_east_fps", "gust_down_fps")
+GUST_PROPERTIES: dict[str, str] = {"gust_north_fps": "atmosphere/gust-north-fps",
+                                   "gust_east_fps": "atmosphere/gust-east-fps",
+                                   "gust_down_fps": "atmosphere/gust-down-fps"}
+JSBSIM_TURBULENCE: tuple[str, ...] = ("atmosphere/turb-north-fps", "atmosphere/turb-east-fps",
+                                      "atmosphere/turb-down-fps")
+
+
+class GustedLaw:
+    """``inner`` flown in the gusts of ``series`` (``source="host"``) or with JSBSim's turbulence logged
+    (``source="jsbsim"``, ``fdm`` needed to read it)."""
+
+    def __init__(self, inner: Any, series: GustSeries | None = None, fdm: Any = None):
+        self.inner = inner
+        self.state_names = inner.state_names
+        self.output_names = tuple(inner.output_names) + GUST_OUTPUTS
+        props = dict(getattr(inner, "property_outputs", None) or {})
+        self._k = 0
+        if series is not None:
+            self.source = "host"
+            self._g = list(zip(series.north_fps.tolist(), series.east_fps.tolist(), series.down_fps.tolist()))
+            props.update(GUST_PROPERTIES)
+            self._read = None
+        else:
+            if fdm is None:
+                raise ValueError("GustedLaw needs a gust series or the FDM to read JSBSim's turbulence from")
+            self.source = "jsbsim"
+            self._read = tuple(fdm.node(p).get_double_value for p in JSBSIM_TURBULENCE)
+        self.property_outputs = props or None
+        self.series = series
+
+    def __getattr__(self, name: str) -> Any:   # config, nominal, trim, limits, selection, ... of the law
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def initial_state(self):
+        return self.inner.initial_state()
+
+    def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
+        out, xd = self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
+        if self._read is None:
+            g = self._g[self._k] if self._k < len(self._g) else self._g[-1]
+        else:
+            g = tuple(r() for r in self._read)
+        self._k += 1
+        return tuple(out) + tuple(g), xd
+
+
+__all__ = ["GustedLaw", "GUST_OUTPUTS", "GUST_PROPERTIES"]
