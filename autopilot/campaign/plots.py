@@ -20,10 +20,14 @@ PANELS: tuple[tuple[str, str], ...] = (
 
 
 def plot_histograms(table: pd.DataFrame, path: str | Path, title: str, gamma_per_bank_target: float) -> Path:
-    """Four histograms (:data:`PANELS`), one colour per aircraft; the gamma/bank target as a vertical line."""
+    """Four histograms (:data:`PANELS`), one colour per aircraft; the gamma/bank target as a vertical line (a
+    twin campaign shows the coupling against the twin instead of gamma/bank)."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     groups = list(table.groupby("aircraft")) if "aircraft" in table.columns else [("all", table)]
-    for ax, (col, label) in zip(axes.flat, PANELS):
+    panels = PANELS
+    if "coupling_gamma_per_bank" in table.columns:
+        panels = (("coupling_gamma_per_bank", "max|gamma - gamma_twin| / max|bank| [rad/rad]"),) + PANELS[1:]
+    for ax, (col, label) in zip(axes.flat, panels):
         if col not in table.columns:
             ax.set_visible(False)
             continue
@@ -38,6 +42,53 @@ def plot_histograms(table: pd.DataFrame, path: str | Path, title: str, gamma_per
         ax.set_ylabel("flights")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+COMPARISON_PANELS: tuple[tuple[str, str], ...] = (
+    ("altitude_dev_ft", "altitude deviation [ft]"),
+    ("gamma_dev_deg", "gamma deviation [deg]"),
+    ("psi_dev_deg", "ground-track deviation [deg]"),
+    ("max_abs_beta_deg", "max |sideslip| [deg]"),
+)
+
+
+def plot_comparison(table: pd.DataFrame, path: str | Path, title: str) -> Path:
+    """The fair fight: per metric (:data:`COMPARISON_PANELS`), one box per aircraft and autopilot over the same
+    draws (box: quartiles, whiskers: 1st and 99th percentiles); log scale where the spread needs it."""
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8))
+    keys = sorted({(str(a), str(p)) for a, p in zip(table["aircraft"], table["autopilot"])})
+    aps = sorted({p for _, p in keys})
+    colours = {p: f"C{i}" for i, p in enumerate(aps)}
+    for ax, (col, label) in zip(axes.flat, COMPARISON_PANELS):
+        data, labels, cols = [], [], []
+        for ac, ap in keys:
+            v = table.loc[(table["aircraft"] == ac) & (table["autopilot"] == ap), col].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                data.append(v)
+                labels.append(f"{ac}\n{ap}")
+                cols.append(colours[ap])
+        if not data:
+            ax.set_visible(False)
+            continue
+        bp = ax.boxplot(data, whis=(1, 99), showfliers=False, patch_artist=True)
+        for patch, c in zip(bp["boxes"], cols):
+            patch.set_facecolor(c)
+            patch.set_alpha(0.6)
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=6, rotation=90)
+        lo = min(float(np.min(d)) for d in data)
+        hi = max(float(np.max(d)) for d in data)
+        if lo > 0 and hi / lo > 50:
+            ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colours[p], alpha=0.6) for p in aps]
+    axes[0, 0].legend(handles, aps, fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

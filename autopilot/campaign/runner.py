@@ -215,9 +215,42 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
                                 for k in METRIC_KEYS + COUPLING_KEYS if k in comp.columns}
         per[name] = entry
     report["groups"] = per
+    if multi:
+        report["comparison"] = comparison(per)
     if len(table) and "wall_s" in table.columns:
         report["flight_wall_s_mean"] = float(table["wall_s"].mean())
     return table, report
+
+
+COMPARISON_KEYS: tuple[str, ...] = ("altitude_dev_ft", "gamma_dev_deg", "psi_dev_deg", "max_abs_beta_deg",
+                                     "coupling_gamma_per_bank", "coupling_altitude_ft")
+"""Metrics of the side-by-side table (``comparison.csv``)."""
+
+
+def comparison(groups: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per aircraft and autopilot (groups ``<aircraft>/<autopilot>``): completed, p50 and p99 of
+    :data:`COMPARISON_KEYS`, and for the decoupling rows the ratio of its altitude_dev p99 to each other
+    autopilot's on the same draws."""
+    rows = []
+    for name, g in groups.items():
+        if "/" not in name or name.startswith("all/"):
+            continue
+        ac, ap = name.split("/", 1)
+        row: dict[str, Any] = {"aircraft": ac, "autopilot": ap, "flights": g["flights"], "completed": g["completed"]}
+        for k in COMPARISON_KEYS:
+            pc = g["percentiles"].get(k, {})
+            row[f"{k}_p50"] = pc.get("p50", math.nan)
+            row[f"{k}_p99"] = pc.get("p99", math.nan)
+        rows.append(row)
+    for row in rows:
+        if row["autopilot"] != "decoupling":
+            continue
+        for other in rows:
+            if other["aircraft"] == row["aircraft"] and other["autopilot"] != "decoupling":
+                row[f"altitude_dev_p99_over_{other['autopilot']}"] = (
+                    row["altitude_dev_ft_p99"] / other["altitude_dev_ft_p99"]
+                    if other["altitude_dev_ft_p99"] > 0 else math.nan)
+    return rows
 
 
 def _reason_class(reason: str) -> str:
@@ -240,8 +273,12 @@ def write_outputs(out: Path, table: pd.DataFrame, report: dict[str, Any]) -> Pat
     report = dict(report, table=table_path.name)
     (out / "campaign.json").write_text(json.dumps(report, indent=1, default=float))
     if len(table) and (table["status"] == "completed").any():
-        from autopilot.campaign.plots import plot_histograms
+        from autopilot.campaign.plots import plot_comparison, plot_histograms
 
-        plot_histograms(table[table["status"] == "completed"], out / "histograms.png", str(report["campaign"]),
-                        GAMMA_PER_BANK_TARGET)
+        done = table[table["status"] == "completed"]
+        if "comparison" in report:
+            pd.DataFrame(report["comparison"]).to_csv(out / "comparison.csv", index=False)
+            plot_comparison(done, out / "compare.png", f"{report['campaign']}: the same draws, side by side")
+            done = done[done["autopilot"] == "decoupling"] if (done["autopilot"] == "decoupling").any() else done
+        plot_histograms(done, out / "histograms.png", str(report["campaign"]), GAMMA_PER_BANK_TARGET)
     return table_path

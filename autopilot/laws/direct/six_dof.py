@@ -60,6 +60,11 @@ class DirectHostConfig:
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
     zero_g_persist_s: float = 0.0
+    psi_rate_limit_bandwidth: float = 0.0
+    """With default gains and a rate-limited aileron: the psi error poles' radius capped at this fraction of
+    rate limit / throw (the highest frequency a full-throw aileron swing follows; 0: off). Measured on the c172x
+    (1.57 rad/s over 0.305 rad) in moderate turbulence: at the default radius 5 1/s the aileron rate-saturates into
+    a limit cycle (72 ft, 23 of 30 s saturated); capped at 0.6 x 5.1 = 3.1 1/s, 1.2 ft."""
     """The host's zero-g stop needs ``|n| < singular_tol_g g/V0`` for longer than this (0: at once)."""
 
     @classmethod
@@ -69,7 +74,8 @@ class DirectHostConfig:
         measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
         derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
         the zero-g stop only after 0.5 s below 0.1 g."""
-        kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5)
+        kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
+                  psi_rate_limit_bandwidth=0.6)
         kw.update(changes)
         return cls(**kw)
 
@@ -122,6 +128,12 @@ class HostDirectAutopilot:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
             self.law = DirectAutopilot(nominal, **kw)
+        cap = cfg.psi_rate_limit_bandwidth * la.rate_rad_s / max(la.max_rad, -la.min_rad)
+        radius = max(abs(complex(z)) for z in self.law.gains.psi_error_poles)
+        if cfg.gains is None and radius > cap > 0:
+            kw["gains"] = replace(self.law.gains, psi_error_poles=tuple(complex(z) * cap / radius
+                                                                        for z in self.law.gains.psi_error_poles))
+            self.law = type(self.law)(nominal, cfg.schedule, **kw) if cfg.schedule else DirectAutopilot(nominal, **kw)
         self.config = replace(cfg, gains=self.law.gains)
         self.Z_da = float(Z_da)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
