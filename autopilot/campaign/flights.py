@@ -62,6 +62,11 @@ def base_factory(autopilot: str, robust: bool = False):
 
     if autopilot == "classical":
         return wiring.classical_factory()
+    if autopilot == "incremental":
+        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
+        cfg = wiring.DirectHostConfig.robust(alpha_dot="measured") if robust else \
+            wiring.DirectHostConfig(alpha_dot="measured")
+        return wiring.selecting_factory(config=cfg)
 
     if not robust:
         return wiring.selecting_factory()
@@ -156,12 +161,20 @@ def _into_wind(fdm, d: Draw) -> None:
     _set_atmosphere(fdm, d, turbulence=False)
 
 
-def perturbed_factory(base, d: Draw, dt_s: float):
-    """Law factory: ``base`` on the nominal derivatives scaled by ``d.derivative_factors``, behind the sensors."""
+def perturbed_factory(base, d: Draw, dt_s: float, incremental_fdm=None):
+    """Law factory: ``base`` on the nominal derivatives scaled by ``d.derivative_factors``, behind the sensors;
+    with ``incremental_fdm``, in the measured-acceleration form reading that FDM's accelerations (same delay, its
+    own noise ``ang_accel_deg_s2``, ``load_fps2``, seeded from the draw)."""
 
     def make(nominal, trim, limits, *rest):
         derivs = nominal.scaled(d.derivative_factors) if d.derivative_factors else nominal
         law = base(derivs, trim, limits, *rest)
+        if incremental_fdm is not None:
+            from autopilot.host.incremental import IncrementalLaw
+
+            law = IncrementalLaw(law, incremental_fdm, accel_noise_rad_s2=d.noise.get("ang_accel_deg_s2", 0.0)
+                                 * RAD_PER_DEG, load_noise_fps2=d.noise.get("load_fps2", 0.0),
+                                 delay_s=d.sensor_delay_s, dt_s=dt_s, seed=d.noise_seed + 1)
         if d.sensor_delay_s > 0 or any(v > 0 for v in d.noise.values()):
             law = SensedLaw(law, d.noise, d.noise_seed, d.sensor_delay_s, dt_s)
         return law
@@ -203,12 +216,16 @@ def _nominal_derivatives(plan, fdm) -> str:
     return source if os.path.isfile(source) else "identify"
 
 
-def _host_config(plan, robust: bool):
-    """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one."""
+def _host_config(plan, robust: bool, incremental: bool = False):
+    """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one
+    (``incremental``: alpha_dot measured, i.e. from the measured lift, :mod:`autopilot.host.incremental`)."""
     from autopilot.host import flight
     from autopilot.laws.paper.six_dof import HostConfig
 
-    return flight.host_config(plan, base=HostConfig.robust() if robust else None)
+    base = HostConfig.robust() if robust else HostConfig()
+    if incremental:
+        base = replace(base, alpha_dot="measured")
+    return flight.host_config(plan, base=base)
 
 
 def _stock_holds_off(fdm, aircraft: str) -> None:
@@ -261,8 +278,12 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str):
         make = None
         host = stock_autopilot.prepare(plan, fdm=fdm)
     else:
-        make = perturbed_factory(base_factory(autopilot, robust), d, law_dt_s)
-        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(plan, robust))
+        make = perturbed_factory(base_factory(autopilot, robust), d, law_dt_s,
+                                 incremental_fdm=fdm if autopilot == "incremental" else None)
+        # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
+        host = flight.prepare(plan, fdm=fdm, law_factory=make,
+                              config=_host_config(plan, robust, incremental=autopilot == "incremental"),
+                              control_units=("rad",) if autopilot == "classical" else ("rad", "cmd-norm"))
     if d.wind_speed_kt > 0:
         # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
         # drifted ground track
@@ -274,8 +295,8 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str):
         if make is not None:
             inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
             t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
-            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(plan, robust)),
-                                            plan, fdm, psi0)
+            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(
+                plan, robust, incremental=autopilot == "incremental")), plan, fdm, psi0)
     host_gusts = d.turbulence != "none" and spec.perturbations.turbulence_source == "host"
     _set_atmosphere(fdm, d, turbulence=not host_gusts)
     if host_gusts:

@@ -6,7 +6,7 @@
     flights = ["../compare/c172p_turn90.toml", "../turn90.toml"]   # flight files (relative to this file)
     n_per_flight = 100                          # flights drawn per flight file
     seed = 7                                    # the whole campaign is a function of it
-    autopilot = "decoupling"                    # decoupling | classical | stock
+    autopilot = "decoupling"                    # decoupling | incremental | classical | stock
     autopilots = ["decoupling", "classical", "stock"]   # instead of autopilot: the fair fight, every draw
                                                 # flown by each (same seeds); stock where the aircraft ships one
     duration_s = 40                             # optional: shorten every flight
@@ -24,6 +24,8 @@
     [perturbations.sensor_noise]     # 1-sigma white Gaussian noise on the measured signals
     angles_deg = 0.05                # phi, alpha, beta, gamma, psi
     rates_deg_s = 0.1                # p, q, r, alpha_dot, beta_dot
+    ang_accel_deg_s2 = 1.0           # p_dot, q_dot (the incremental autopilot's measured accelerations)
+    load_fps2 = 0.3                  # lift / mass (the incremental autopilot's accelerometer)
     vt_fps = 0.3
     h_ft = 1.0
 
@@ -45,7 +47,8 @@ from typing import Any
 
 from autopilot.errors import UserInputError
 
-AUTOPILOTS: tuple[str, ...] = ("decoupling", "classical", "stock")
+AUTOPILOTS: tuple[str, ...] = ("decoupling", "incremental", "classical", "stock")
+"""``incremental`` = the decoupling law in its measured-acceleration form (:mod:`autopilot.host.incremental`)."""
 TURBULENCE: dict[str, int] = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 """Severity name -> MIL-F-8785C probability-of-exceedance index of JSBSim's milspec/tustin models."""
 TURBULENCE_WIND_20FT_KT: dict[str, float] = {"none": 0.0, "light": 15.0, "moderate": 30.0, "severe": 45.0}
@@ -57,7 +60,7 @@ _TOP = ("name", "description", "flights", "n_per_flight", "seed", "autopilot", "
         "perturbations")
 _PERT = ("derivative_error", "turbulence", "turbulence_model", "turbulence_source", "wind_kt", "sensor_delay_s",
          "sensor_noise", "initial")
-_NOISE = ("angles_deg", "rates_deg_s", "vt_fps", "h_ft")
+_NOISE = ("angles_deg", "rates_deg_s", "vt_fps", "h_ft", "ang_accel_deg_s2", "load_fps2")
 _INITIAL = ("altitude_ft", "speed_kcas", "heading_deg")
 
 
