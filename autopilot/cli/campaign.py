@@ -64,11 +64,14 @@ def check_scheduler_address(address: str) -> str:
 
 
 def format_report(report: dict) -> str:
-    lines = [f"campaign {report['campaign']} ({report['autopilot']}): {report['flights']} flights, "
+    aps = ", ".join(report.get("autopilots") or [report["autopilot"]])
+    lines = [f"campaign {report['campaign']} ({aps}): {report['flights']} flights, "
              f"{report['completed']} completed, {report['failed']} failed, {report['lost']} lost, "
-             f"{report['missing']} missing"]
+             f"{report['missing']} missing" + (f", {report['skipped']} skipped" if report.get("skipped") else "")]
     for reason, n in report.get("failure_reasons", {}).items():
         lines.append(f"  {n:4d} x {reason}")
+    if report.get("twins"):
+        return "\n".join(lines + [_twin_table(report)])
     t = report["gamma_per_bank_target"]
     lines.append(f"{'group':8s} {'flights':>7s} {'done':>5s} {'gpb<=' + format(t, 'g'):>10s} {'gpb p50':>9s} "
                  f"{'gpb p99':>9s} {'alt p50 ft':>10s} {'alt p99 ft':>10s} {'psi p99 deg':>11s}")
@@ -85,6 +88,24 @@ def format_report(report: dict) -> str:
                      f"{q('gamma_per_bank', 'p50'):>9s} {q('gamma_per_bank', 'p99'):>9s} "
                      f"{q('altitude_dev_ft', 'p50'):>10s} {q('altitude_dev_ft', 'p99'):>10s} "
                      f"{q('psi_dev_deg', 'p99'):>11s}")
+    return "\n".join(lines)
+
+
+def _twin_table(report: dict) -> str:
+    """Per group: the coupling against the straight twin and the deviations (p50 / p99)."""
+    cols = (("coupling_gamma_per_bank", "cpl g/bank"), ("coupling_altitude_ft", "cpl alt ft"),
+            ("altitude_dev_ft", "alt dev ft"), ("gamma_dev_deg", "gamma dev"), ("max_abs_beta_deg", "beta deg"))
+    w = max(8, max(len(n) for n in report["groups"]))
+    head = f"{'group':{w}s} {'flights':>7s} {'done':>5s} " + " ".join(f"{lab + ' p50/p99':>21s}" for _, lab in cols)
+    lines = [head]
+    for name, g in report["groups"].items():
+        pc = g.get("percentiles", {})
+        cells = []
+        for k, _ in cols:
+            a, b = pc.get(k, {}).get("p50"), pc.get(k, {}).get("p99")
+            cells.append(f"{'-' if a is None else format(a, '.3g')} / {'-' if b is None else format(b, '.3g')}"
+                         .rjust(21))
+        lines.append(f"{name:{w}s} {g['flights']:7d} {g['completed']:5d} " + " ".join(cells))
     return "\n".join(lines)
 
 
