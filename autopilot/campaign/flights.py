@@ -54,13 +54,17 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False):
+def base_factory(autopilot: str, robust: bool = False, reference=None):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
     two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
     configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
     from autopilot.host import wiring
 
     if autopilot == "classical":
+        if reference:
+            from autopilot.laws.baseline.classical import ClassicalConfig
+
+            return wiring.classical_factory(ClassicalConfig(reference=reference))
         return wiring.classical_factory()
     if autopilot == "incremental":
         # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
@@ -254,9 +258,12 @@ def gust_series(spec: CampaignSpec, d: Draw, plan, host):
                         track_rad=plan.heading_deg * RAD_PER_DEG)
 
 
-def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str):
+def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
     """Prepare and fly ``plan`` (the draw's flight file, duration applied) with ``autopilot`` in the draw's air;
-    returns ``(FlightResult, Host)``. Raises what preparing raises (e.g. a trim failure)."""
+    returns ``(FlightResult, Host)``. Raises what preparing raises (e.g. a trim failure).
+
+    ``reference``: the Eq. 31 reference coefficients the classical and stock rows are measured against (``autopilot
+    compare`` passes the decoupling law's; None: their own defaults)."""
     from autopilot.host import flight
     from autopilot.host.gusts import GustedLaw
 
@@ -276,9 +283,10 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str):
         from autopilot.host import stock_autopilot
 
         make = None
-        host = stock_autopilot.prepare(plan, fdm=fdm)
+        host = stock_autopilot.prepare(plan, fdm=fdm, config=stock_autopilot.StockConfig(reference=reference)
+                                       if reference else None)
     else:
-        make = perturbed_factory(base_factory(autopilot, robust), d, law_dt_s,
+        make = perturbed_factory(base_factory(autopilot, robust, reference), d, law_dt_s,
                                  incremental_fdm=fdm if autopilot == "incremental" else None)
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
         host = flight.prepare(plan, fdm=fdm, law_factory=make,

@@ -33,6 +33,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="airframe of every row (default: the aircraft's configured variant; original = the "
                         "stock FCS with its actuator lag, bias and hysteresis)")
     p.add_argument("--duration", type=float, help="override duration_s of the flight")
+    p.add_argument("--perturbations", type=Path,
+                   help="fly every row in the air of a campaign draw: a campaign file (or any TOML file) whose "
+                        "[perturbations] table is used (turbulence, wind, noise, derivative errors); the rows "
+                        "then fly identical seeds. 'incremental' may be named in --autopilots")
+    p.add_argument("--seed", type=int, help="with --perturbations: the campaign seed (default: the file's)")
+    p.add_argument("--draw", type=int, default=0, help="with --perturbations: which draw (default 0)")
     return p
 
 
@@ -44,9 +50,17 @@ def run(args: argparse.Namespace) -> int:
     if not kinds:
         raise UserInputError(f"--autopilots {args.autopilots!r} names no autopilot; allowed: a comma list of "
                              f"{', '.join(AUTOPILOTS)}")
+    allowed = AUTOPILOTS + (("incremental",) if args.perturbations else ())
     for a in kinds:
-        if a not in AUTOPILOTS:
-            raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
+        if a not in allowed:
+            raise UserInputError(f"--autopilots: {a!r} unknown; allowed: {', '.join(allowed)}")
+    if args.perturbations and args.variant:
+        raise UserInputError("--variant and --perturbations: allowed: one of the two (a campaign draw flies the "
+                             "aircraft's configured variant)")
+    if args.seed is not None and args.seed < 0:
+        raise UserInputError(f"--seed {args.seed}; allowed: an integer >= 0")
+    if args.draw < 0:
+        raise UserInputError(f"--draw {args.draw}; allowed: an integer >= 0")
     plan = load_flight(args.flight)
     if args.duration is not None:
         if not 0.0 < args.duration <= 3600.0:
@@ -61,7 +75,12 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError(f"--autopilots stock: nothing to fly: aircraft {plan.aircraft!r} (JSBSim {cfg.base!r}) "
                              f"has no stock autopilot (stock autopilots: {', '.join(sorted(STOCK_AUTOPILOTS))})")
     with quiet_stdout():
-        result = compare(plan, kinds, args.variant)
+        if args.perturbations:
+            from autopilot.compare import compare_perturbed
+
+            result = compare_perturbed(plan, args.perturbations, kinds, args.seed, args.draw)
+        else:
+            result = compare(plan, kinds, args.variant)
     print(format_table(result.rows))
     for kind, why in result.skipped.items():
         print(f"skipped {kind}: {why}")

@@ -71,6 +71,65 @@ def with_altitude_deviation(log: pd.DataFrame) -> pd.DataFrame:
     return log
 
 
+def compare_perturbed(plan, perturbations_path, autopilots: tuple[str, ...] = AUTOPILOTS, seed: int | None = None,
+                      draw_index: int = 0) -> CompareResult:
+    """:func:`compare` in the air of a campaign draw: the ``[perturbations]`` table of ``perturbations_path`` (a
+    campaign file, or any TOML file with that table), draw ``draw_index`` of ``seed`` (default: the file's seed),
+    every autopilot through the campaign's own flight runner (:func:`autopilot.campaign.flights.fly_draw`), so the
+    rows fly the same gusts, wind, sensor noise and derivative errors as that campaign flight.
+    ``incremental`` (the measured-acceleration form) may be asked for too."""
+    from autopilot.campaign import flights as F
+    from autopilot.campaign.perturbations import draw
+    from autopilot.campaign.spec import AUTOPILOTS as CAMPAIGN_AUTOPILOTS
+    from autopilot.campaign.spec import parse_campaign
+    from autopilot.host import stock_autopilot
+    from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.scenarios.flight_file import read_toml_file
+
+    for a in autopilots:
+        if a not in CAMPAIGN_AUTOPILOTS:
+            raise UserInputError(f"autopilot {a!r} unknown; allowed: {', '.join(CAMPAIGN_AUTOPILOTS)}")
+    if not plan.source:
+        raise UserInputError("compare --perturbations needs a flight file on disk")
+    data, p = read_toml_file(perturbations_path, "perturbations file")
+    if not isinstance(draw_index, int) or draw_index < 0:
+        raise UserInputError(f"--draw {draw_index!r}; allowed: an integer >= 0")
+    spec = parse_campaign({"flights": [str(Path(plan.source).resolve())], "n_per_flight": draw_index + 1,
+                           "seed": data.get("seed", 0) if seed is None else seed,
+                           "perturbations": data.get("perturbations", {})}, name="compare", source=str(p))
+    from dataclasses import replace
+
+    spec = replace(spec, duration_s=plan.duration_s)   # --duration of the CLI (the flight file's otherwise)
+    d = draw(spec, draw_index)
+    fplan = F.plan_for(spec, d)
+    cfg = resolve_config(plan.aircraft)
+    skipped: dict[str, str] = {}
+    kinds = [a for a in CAMPAIGN_AUTOPILOTS if a in autopilots or a == "decoupling"]
+    if "stock" in kinds and stock_autopilot.stock_autopilot_for(cfg.base) is None:
+        kinds.remove("stock")
+        skipped["stock"] = (f"JSBSim {cfg.base!r} ships no autopilot driven here (stock autopilots: "
+                            f"{', '.join(sorted(stock_autopilot.STOCK_AUTOPILOTS))})")
+    rows, logs = [], {}
+    reference = None
+    try:
+        for kind in kinds:
+            res, host = F.fly_draw(spec, d, fplan, kind, reference=reference)
+            if kind == "decoupling":
+                reference = host.law.config.reference_coefficients()
+            row = {"autopilot": kind, **res.summary, "seed": spec.seed, "draw": draw_index}
+            sel = getattr(host.law, "selection", None)
+            row["law"] = sel.representation if sel is not None else kind
+            rows.append(row)
+            logs[kind] = with_altitude_deviation(res.log)
+    finally:
+        if plan.aircraft in F._FDMS:  # noqa: SLF001 - the campaign's FDM cache: no wind or gusts left behind
+            F._set_atmosphere(F._FDMS[plan.aircraft], None, False)  # noqa: SLF001
+    if "decoupling" not in autopilots:
+        rows = [r for r in rows if r["autopilot"] != "decoupling"]
+        logs.pop("decoupling", None)
+    return CompareResult(rows, logs, skipped)
+
+
 def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None = None) -> CompareResult:
     """Fly ``plan`` with each of ``autopilots`` (``stock`` is skipped, with the reason, where none ships).
 
@@ -144,4 +203,4 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
     return paths
 
 
-__all__ = ["compare", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS", "CompareResult"]
+__all__ = ["compare", "compare_perturbed", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS", "CompareResult"]
