@@ -110,9 +110,11 @@ class CampaignSpec:
         return self.n_draws * len(self.flown_autopilots)
 
     def job(self, index: int) -> tuple[int, str]:
-        """``(draw index, autopilot)`` of job ``index``: autopilot ``index // n_draws``, so each autopilot flies
-        draws 0 .. n_draws - 1 with the same seeds."""
-        return index % self.n_draws, self.flown_autopilots[index // self.n_draws]
+        """``(draw index, autopilot)`` of job ``index``: draw ``index // len(autopilots)``, autopilot
+        ``index % len(autopilots)``, so each autopilot flies draws 0 .. n_draws - 1 with the same seeds, and the
+        autopilots of one draw are flown one after the other (a partial run compares like with like)."""
+        k = len(self.flown_autopilots)
+        return index // k, self.flown_autopilots[index % k]
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
