@@ -54,7 +54,7 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False, reference=None):
+def base_factory(autopilot: str, robust: bool = False, reference=None, table=None):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
     two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
     configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
@@ -70,13 +70,10 @@ def base_factory(autopilot: str, robust: bool = False, reference=None):
         # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
         cfg = wiring.DirectHostConfig.robust(alpha_dot="measured") if robust else \
             wiring.DirectHostConfig(alpha_dot="measured")
-        return wiring.selecting_factory(config=cfg)
-
-    if not robust:
-        return wiring.selecting_factory()
-    # the two-loop law's robust HostConfig comes in through prepare(config=...) (see fly_job), so a flight
-    # file's own [autopilot] choices are applied on top of it
-    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust())
+        return wiring.selecting_factory(config=cfg, table=table)
+    # the flight file's [autopilot] table (``table``) goes on top of the chosen law's base: the direct law's
+    # robust configuration here, the two-loop law's through prepare(config=...) (see fly_draw)
+    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -221,15 +218,13 @@ def _nominal_derivatives(plan, fdm) -> str:
 
 
 def _host_config(plan, robust: bool, incremental: bool = False):
-    """The two-loop law's configuration: the flight file's [autopilot] table over the robust (or default) one
-    (``incremental``: alpha_dot measured, i.e. from the measured lift, :mod:`autopilot.host.incremental`)."""
-    from autopilot.host import flight
+    """The two-loop law's base configuration, robust or default (the flight file's [autopilot] table goes on top,
+    in the factory); ``incremental``: alpha_dot measured, i.e. from the measured lift
+    (:mod:`autopilot.host.incremental`)."""
     from autopilot.laws.paper.six_dof import HostConfig
 
     base = HostConfig.robust() if robust else HostConfig()
-    if incremental:
-        base = replace(base, alpha_dot="measured")
-    return flight.host_config(plan, base=base)
+    return replace(base, alpha_dot="measured") if incremental else base
 
 
 def _stock_holds_off(fdm, aircraft: str) -> None:
@@ -286,7 +281,7 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         host = stock_autopilot.prepare(plan, fdm=fdm, config=stock_autopilot.StockConfig(reference=reference)
                                        if reference else None)
     else:
-        make = perturbed_factory(base_factory(autopilot, robust, reference), d, law_dt_s,
+        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot), d, law_dt_s,
                                  incremental_fdm=fdm if autopilot == "incremental" else None)
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
         host = flight.prepare(plan, fdm=fdm, law_factory=make,

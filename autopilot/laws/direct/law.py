@@ -42,7 +42,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -173,12 +173,14 @@ class DirectAutopilot:
         Derivatives the law believes (one trim point).
     gains : DirectGains, optional
         Default :meth:`DirectGains.for_aircraft` from the nominal derivatives' RHP zero.
-    rudder : {"auto", "yaw-moment", "beta-hold", "none"}
+    rudder : {"auto", "yaw-moment-pid", "beta-hold", "none"}
         See :func:`autopilot.laws.direct.sideslip_rudder.choose_rudder`.
     singular_tol_g : float
         The law stops (:class:`~autopilot.laws.paper.two_loop.SingularityReached`) when ``|n| < singular_tol_g g/V0``.
     roll_accel_max_rad_s2 : float, optional
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
+    reference_poles : (gamma, psi), optional
+        Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -190,18 +192,25 @@ class DirectAutopilot:
 
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
-                 roll_accel_max_rad_s2: float | None = None):
+                 roll_accel_max_rad_s2: float | None = None,
+                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None)):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
-        form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment", "none") else "A4"
+        form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        self.gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        g_ref, p_ref = reference_poles
+        if g_ref is not None:
+            gains = replace(gains, gamma_reference_poles=tuple(g_ref))
+        if p_ref is not None:
+            gains = replace(gains, psi_reference_poles=tuple(p_ref))
+        self.gains = gains
         self.gV = self.constants.g_over_V
         self.singular_tol_g = singular_tol_g
         self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)
         self._p = _Channel.make(self.gains.psi_error_poles, self.gains.psi_reference_poles)
         self._law = _compiled(self.constants, (self._g.a, self._g.b, self._g.c), (self._p.a, self._p.b, self._p.c))
-        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment" \
+        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment-pid" \
             else None
         if self.rudder_choice.form == "beta-hold":
             self._beta_hold = RudderCoefficients.from_derivatives(nominal)
@@ -247,7 +256,7 @@ class DirectAutopilot:
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
         form = self.rudder_choice.form
-        if form == "yaw-moment":
+        if form == "yaw-moment-pid":
             if params is None:
                 dr, bz_dot = self._rudder.rudder(beta, p, r, phi, da, bz)
             else:
@@ -314,7 +323,7 @@ class Schedule:
         if len(pts) < 2 or any(b[0] <= a[0] for a, b in zip(pts, pts[1:])):
             raise UserInputError("a schedule needs at least two points at distinct altitudes")
         self.altitudes_ft = tuple(h for h, _ in pts)
-        form = "yaw-moment" if rudder_form in ("yaw-moment", "none") else "A4"
+        form = "yaw-moment" if rudder_form in ("yaw-moment-pid", "none") else "A4"
         law_rows, rud_rows = [], []
         for _h, d in pts:
             c = d.ideal(rudder=form).as_dict()
@@ -357,7 +366,7 @@ class ScheduledDirectAutopilot(DirectAutopilot):
         self._pfn, names = _parametric((g.a, g.b, g.c), (p.a, p.b, p.c))
         self.schedule = Schedule(points, self.rudder_choice.form, names)
         self._gV_index = names.index("g_over_V")
-        if self.rudder_choice.form == "yaw-moment":
+        if self.rudder_choice.form == "yaw-moment-pid":
             from autopilot.laws.direct import sideslip_rudder
 
             self._rfn, self._rk_int, self._rk0 = sideslip_rudder.parametric_fn(tuple(kwargs.get(
