@@ -306,7 +306,41 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         host.law = GustedLaw(host.law, series=gust_series(spec, d, plan, host))
     elif d.turbulence != "none":
         host.law = GustedLaw(host.law, fdm=fdm)   # JSBSim's own turbulence, logged
+    host.law = BankGuard(host.law)
     return flight.fly(host), host
+
+
+BANK_LOSS_OF_CONTROL_DEG: float = 90.0
+"""A campaign flight whose bank passes this has lost control (no command asks for more than 60 deg; measured in
+moderate turbulence before this stop: two c172p flights rolled through 180 deg and lost 2400 ft without any of the
+host's stops, so they were counted as completed)."""
+
+
+class BankGuard:
+    """Stops a flight (:class:`~autopilot.errors.FlightStopped`, the host keeps the log) once
+    ``|phi| > BANK_LOSS_OF_CONTROL_DEG``; every other attribute is the wrapped law's."""
+
+    def __init__(self, inner: Any):
+        self.inner = inner
+        self.state_names = inner.state_names
+        self.output_names = inner.output_names
+        self._limit = BANK_LOSS_OF_CONTROL_DEG * RAD_PER_DEG
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def initial_state(self):
+        return self.inner.initial_state()
+
+    def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
+        if abs(s[0]) > self._limit:
+            from autopilot.errors import FlightStopped
+
+            raise FlightStopped(f"loss of control: |bank| {math.degrees(abs(s[0])):.0f} deg > "
+                                f"{BANK_LOSS_OF_CONTROL_DEG:g} deg")
+        return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
 
 
 def twin_plan(plan):
@@ -357,7 +391,7 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         if spec.twins:
             res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
             st = res_t.summary
-            for k in ("gamma_dev_deg", "altitude_dev_ft", "psi_dev_deg", "max_abs_beta_deg"):
+            for k in ("gamma_dev_deg", "altitude_dev_ft", "psi_dev_deg", "max_abs_beta_deg", "max_abs_bank_deg"):
                 if k in st:
                     row[f"twin_{k}"] = float(st[k])
             row.update(coupling(res.log, res_t.log))
