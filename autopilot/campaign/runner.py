@@ -176,9 +176,8 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
     if not len(table):
         table = pd.DataFrame(columns=["index", "status", "reason"])
     status = Counter(table["status"]) if len(table) else Counter()
-    reasons = Counter(_reason_class(r) for r in table.loc[~table["status"].isin(("completed", "skipped")), "reason"]) \
-        if len(table) else Counter()
-    reasons.pop("skipped", None)
+    not_done = table.loc[~table["status"].isin(("completed", "skipped")), "reason"] if len(table) else []
+    reasons = Counter(_reason_class(r) for r in not_done)
     report: dict[str, Any] = {
         "campaign": spec.name, "source": spec.source, "autopilot": spec.autopilot, "seed": spec.seed,
         "autopilots": list(spec.flown_autopilots), "twins": spec.twins,

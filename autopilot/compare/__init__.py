@@ -203,4 +203,5 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
     return paths
 
 
-__all__ = ["compare", "compare_perturbed", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS", "CompareResult"]
+__all__ = ["compare", "compare_perturbed", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS",
+           "CompareResult"]

@@ -4,8 +4,8 @@
 ``alpha_dot = "measured"``) with the pure pieces of :mod:`autopilot.laws.common.incremental`:
 
 * it reads JSBSim's angular accelerations ``accelerations/qdot-rad_sec2``, ``accelerations/pdot-rad_sec2`` and the
-  aerodynamic lift ``forces/fwz-aero-lbs`` (JSBSim: +L, measured 1873 lbf at the c172p trim, weight 1880) with ``inertia/mass-slugs`` (the accelerometer's normal load less
-  thrust), behind white noise (1-sigma ``accel_noise_rad_s2`` on each angular acceleration, ``load_noise_fps2`` on
+  aerodynamic lift ``forces/fwz-aero-lbs`` (JSBSim: +L, measured 1873 lbf at the c172p trim, weight 1880) with
+  ``inertia/mass-slugs`` (the accelerometer's normal load less thrust), behind white noise (1-sigma ``accel_noise_rad_s2`` on each angular acceleration, ``load_noise_fps2`` on
   L/m) and the campaign's transport delay, seeded;
 * the law sees the snapshot with ``alpha_dot = q - q_w_measured``, so its q_w and det D come from the measured
   lift (``lift``);
