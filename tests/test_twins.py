@@ -107,7 +107,7 @@ def _spec(tmp_path, flight: str, source: str, duration_s: float = 20.0, **pert):
 def test_twin_flies_the_same_gusts_along_its_path(tmp_path):
     """f16 turn90 (52 deg of bank) and its straight twin: with the host's gusts the logged gust vectors are
     identical at every frame; JSBSim's own milspec model with the same seed drifts apart as the airspeed does.
-    The same flight flown twice gives the same gusts (and the same flight) bit for bit."""
+    The same flight flown twice gives the same gusts bit for bit (and the same flight to 1e-3 ft)."""
     from autopilot.campaign import flights as F
     from autopilot.campaign.perturbations import draw
     from autopilot.host.gusts import GUST_OUTPUTS
@@ -122,7 +122,9 @@ def test_twin_flies_the_same_gusts_along_its_path(tmp_path):
     assert turn.completed and twin.completed
     assert np.array_equal(turn.log[cols].to_numpy(), twin.log[cols].to_numpy())
     assert np.array_equal(turn.log[cols].to_numpy(), again.log[cols].to_numpy())
-    assert turn.log.h_ft.equals(again.log.h_ft)
+    # a trim on a reused FDM differs from the last one in the 9th digit (the gusts take the trim airspeed to
+    # 0.001 ft/s, so they do not): the flights agree to well below a foot
+    assert np.max(np.abs(turn.log.h_ft.to_numpy() - again.log.h_ft.to_numpy())) < 1e-3
     assert float(np.sqrt(np.mean(turn.log[cols].to_numpy() ** 2))) > 2.0       # the air is not calm
     assert turn.log.phi_rad.abs().max() > math.radians(45)                    # and the paths differ
     spec_j = _spec(tmp_path, "runs/turn90.toml", "jsbsim")

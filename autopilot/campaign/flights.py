@@ -247,7 +247,9 @@ def gust_series(spec: CampaignSpec, d: Draw, plan, host):
 
     law_dt_s = plan.dt_s * plan.controller_every
     steps = int(round(plan.duration_s / law_dt_s)) + 1
-    return dryden_gusts(d.turbulence_seed, steps, law_dt_s, V_fps=host.trim.vt_fps,
+    # the trim's airspeed to 0.001 ft/s: a trim on a reused FDM differs from a fresh one in the 9th digit, which
+    # made a twin's gusts differ from its flight's by 2e-9 ft/s
+    return dryden_gusts(d.turbulence_seed, steps, law_dt_s, V_fps=round(host.trim.vt_fps, 3),
                         h_agl_ft=plan.altitude_ft - host.terrain_ft, poe_index=TURBULENCE[d.turbulence],
                         wind_20ft_fps=TURBULENCE_WIND_20FT_KT[d.turbulence] * KT_TO_FPS,
                         track_rad=plan.heading_deg * RAD_PER_DEG)
