@@ -53,6 +53,8 @@ A flight file (``runs/*.toml``)::
     flightgear = false            # stream to FlightGear through JSBSim's own output directive
     flightgear_port = 5550
     flightgear_rate_hz = 30
+    log_rate_hz = 120             # log every k-th controller frame (default: every frame; must divide its rate)
+    log_format = "parquet"        # run-folder log: "parquet" (log.parquet) or "csv" (log.csv)
 
 Each ``[[command]]`` sets one channel (``psi_deg`` or ``gamma_deg``; both in one entry ramp both at the same rate).
 A new command starts from the channel's commanded value at ``t_s``, so overlapping ramps chain. Every key is
@@ -64,7 +66,6 @@ above 5 deg/s) is refused before anything flies.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -74,7 +75,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
+from autopilot.laws.interface import polynomial_from_poles
 from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
@@ -101,7 +102,9 @@ _AUTOPILOT = {"inner_loop": str, "rudder": str, "integral": bool, "rates": str, 
 """Every key of the [autopilot] table; which of them the law that flies takes is checked when it is built
 (:data:`autopilot.host.wiring.LAW_KEYS`: a key of the other law is a one-line error)."""
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
-_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float)}
+_OUTPUT = {"flightgear": bool, "flightgear_port": int, "flightgear_rate_hz": (int, float),
+           "log_rate_hz": (int, float), "log_format": str}
+LOG_FORMATS = ("parquet", "csv")
 _REQUIRED_TOP = ("aircraft", "duration_s", "initial")
 _REQUIRED_INITIAL = ("altitude_ft", "speed_kcas")
 
@@ -140,6 +143,15 @@ class FlightPlan:
     flightgear_rate_hz: float = 30.0
     guidance: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    log_rate_hz: float | None = None
+    log_format: str = "parquet"
+
+    @property
+    def log_every(self) -> int:
+        """Controller frames per logged row (``[output] log_rate_hz``; 1 without it)."""
+        if self.log_rate_hz is None:
+            return 1
+        return max(1, int(round(1.0 / (self.dt_s * self.controller_every * self.log_rate_hz))))
 
     # ------------------------------------------------------------ profiles
     def gamma_profile_rad(self) -> Ramp:
@@ -176,14 +188,26 @@ class FlightPlan:
             d["guidance"] = dict(self.guidance)
         d["stop"] = {"alpha_max_deg": self.alpha_max_deg, "min_altitude_agl_ft": self.min_altitude_agl_ft}
         d["output"] = {"flightgear": self.flightgear, "flightgear_port": self.flightgear_port,
-                       "flightgear_rate_hz": self.flightgear_rate_hz}
+                       "flightgear_rate_hz": self.flightgear_rate_hz, "log_format": self.log_format}
+        if self.log_rate_hz is not None:
+            d["output"]["log_rate_hz"] = self.log_rate_hz
         return d
 
     def dumps(self) -> str:
         return tomli_w.dumps(self.as_dict())
 
     def with_duration(self, duration_s: float) -> FlightPlan:
+        """A copy with another duration, unchecked (tests and harnesses that cut a flight short on purpose);
+        a user's override goes through :meth:`override_duration`."""
         return replace(self, duration_s=duration_s)
+
+    def override_duration(self, duration_s: float, flag: str = "--duration") -> FlightPlan:
+        """A copy with ``duration_s`` from the command line, validated exactly as ``duration_s`` in the file is
+        (its range, and every ``[[command]]`` must start within the flight: a duration that ends before a command
+        would report a flight that never flew it as completed)."""
+        where = f"{self.source or self.name} with {flag} {duration_s:g}"
+        data = {**self.as_dict(), "duration_s": duration_s}
+        return replace(parse_flight(data, name=self.name, source=where), source=self.source)
 
 
 def _profile(initial_deg: float, entries: list[tuple[float, float, float]]) -> Ramp:
@@ -232,8 +256,15 @@ def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
                       for p in value)
     except (TypeError, ValueError, IndexError):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: a list of 3 [re, im] pairs (rad/s)") from None
+    if any(not (math.isfinite(p.real) and math.isfinite(p.imag)) for p in poles):
+        raise UserInputError(f"{where}: {key} = {value!r} holds a non-finite number; allowed: 3 finite [re, im] "
+                             "pairs (rad/s)")
     if len(poles) != 3 or any(p.real >= 0 for p in poles):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: 3 poles with negative real parts")
+    try:
+        polynomial_from_poles(poles, what=key)  # the laws' own check: a complex pole needs its conjugate
+    except UserInputError as exc:
+        raise UserInputError(f"{where}: {exc}; allowed: real poles and conjugate pairs") from None
     return poles
 
 
@@ -306,7 +337,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
             _poles(f"{where} [autopilot]", k, ap[k])
-    rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
+    rudders = RUDDER_FORMS
+    if "rudder" in ap:  # the direct law's forms too; imported only here (the module imports sympy, ~1 s)
+        from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
+
+        rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
     for key, choices in (("inner_loop", ("auto", "paper", "direct")), ("rudder", rudders), ("rates", RATE_SOURCES),
                          ("alpha_dot", ALPHA_DOT_SOURCES)):
         if key in ap and ap[key] not in choices:
@@ -318,6 +353,10 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     port = out.get("flightgear_port", 5550)
     if not 1 <= port <= 65535:
         raise UserInputError(f"{where} [output]: flightgear_port = {port}; allowed: 1..65535")
+    log_rate = _log_rate(where, out.get("log_rate_hz"), 1.0 / (dt * every))
+    log_format = out.get("log_format", "parquet")
+    if log_format not in LOG_FORMATS:
+        raise UserInputError(f"{where} [output]: log_format = {log_format!r}; allowed: {', '.join(LOG_FORMATS)}")
     return FlightPlan(
         name=data.get("name", name), aircraft=aircraft, duration_s=duration, altitude_ft=alt, speed_kcas=kcas,
         heading_deg=heading, gamma_deg=gamma0, commands=tuple(cmds), description=data.get("description", ""),
@@ -327,18 +366,28 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
                                    0.0, 50000.0),
         flightgear=out.get("flightgear", False), flightgear_port=port,
         flightgear_rate_hz=_range(where, "output.flightgear_rate_hz", out.get("flightgear_rate_hz", 30.0), 1.0, 120.0),
-        guidance=guid, source=source)
+        guidance=guid, source=source, log_rate_hz=log_rate, log_format=log_format)
+
+
+def _log_rate(where: str, value: Any, controller_hz: float) -> float | None:
+    """``[output] log_rate_hz``: the controller rate divided by a whole number of frames (None: every frame)."""
+    if value is None:
+        return None
+    v = float(value)
+    k = controller_hz / v if math.isfinite(v) and v > 0.0 else math.nan
+    if not (math.isfinite(k) and k >= 1.0 - 1e-9 and abs(k - round(k)) <= 1e-6 * k):
+        raise UserInputError(f"{where} [output]: log_rate_hz = {value!r}; allowed: the controller rate "
+                             f"{controller_hz:g} Hz divided by a whole number (e.g. {controller_hz:g}, "
+                             f"{controller_hz / 2:g}, {controller_hz / 4:g}, {controller_hz / 12:g} Hz)")
+    return v
 
 
 def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
-    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong."""
-    p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"{kind} {str(p)!r} does not exist")
-    try:
-        return tomllib.loads(p.read_text()), p
-    except tomllib.TOMLDecodeError as exc:
-        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong
+    (:func:`autopilot.files.read_toml_file`: missing, a folder, a device, not UTF-8, not TOML)."""
+    from autopilot.files import read_toml_file as _read
+
+    return _read(path, kind), Path(path)
 
 
 def load_flight(path: str | Path) -> FlightPlan:
@@ -350,6 +399,20 @@ def load_flight(path: str | Path) -> FlightPlan:
 def scenario_names() -> tuple[str, ...]:
     """Names of the shipped flight files in ``runs/``."""
     return tuple(sorted(p.stem for p in RUNS_DIR.glob("*.toml")))
+
+
+def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_rate_deg_s: float) -> FlightPlan:
+    """``plan`` flown from another trim condition, every ground-track ramp at ``psi_rate_deg_s`` (the fleet's
+    cruise: :func:`autopilot.host.fleet_catalog.cruise_condition`, with the rate for about 30 deg of bank).
+
+    Gamma commands, their rates and the timing of every command are kept; a psi ramp that now lasts longer
+    ends later (``duration_s`` grows to keep the time the original left after the last ramp ended)."""
+    cmds = tuple(replace(c, rate_deg_s=psi_rate_deg_s) if c.psi_deg is not None and c.gamma_deg is None else c
+                 for c in plan.commands)
+    old_end = max(plan.psi_profile_rad().times_s[-1], plan.gamma_profile_rad().times_s[-1])
+    new = replace(plan, altitude_ft=float(altitude_ft), speed_kcas=float(speed_kcas), commands=cmds)
+    new_end = max(new.psi_profile_rad().times_s[-1], new.gamma_profile_rad().times_s[-1])
+    return replace(new, duration_s=float(min(3600.0, plan.duration_s + max(0.0, new_end - old_end))))
 
 
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:

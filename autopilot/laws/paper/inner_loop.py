@@ -9,8 +9,8 @@ so that, on Eq. 18, ``q_w_dot = w1`` and ``p_dot = w2`` (Eq. 22). The constants 
 (:class:`~autopilot.models.derivatives.IdealConstants`).
 
 The law is derived by the theory engine from :func:`autopilot.models.ideal_aircraft.inner_loop_system` with
-``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); :func:`eq21` is the same
-law typed by hand, kept as the check the tests compare the derived one against (STYLE habit 3).
+``K = 0, Lambda = I`` (Eq. 7: the inner loop only inverts, the outer loop places the poles); ``tests/hand_forms.py`` types it out
+from the corrected paper text, the check the derived law is compared with (STYLE habit 3).
 
 Internal (zero) dynamics: holding q_w and phi leaves q and delta_e, with characteristic polynomial
 ``s^2 - (Mbar_q + Mbar_de k_q) s - Mbar_de Z_alpha / Z_de`` (k_q: the q feedback below). It is stable when
@@ -32,46 +32,41 @@ InnerFn = Callable[[tuple[float, ...], tuple[float, ...]], tuple[float, ...]]
 """``fn((q_w, q, p, phi, delta_e), (w1, w2)) -> (de_dot, delta_a)``: the state order of Eq. 18."""
 
 
-def eq21(c: IdealConstants, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
-    """Eq. 21 typed by hand: ``(de_dot [rad/s], delta_a [rad])`` from ``x = (q_w, q, p, phi, delta_e)``,
-    ``v = (w1 [rad/s^2], w2 [rad/s^2])``."""
-    q_w, q, p, phi, _de = x
-    w1, w2 = v
-    de_dot = (c.Z_alpha * (q - q_w) + c.g_over_V * p * math.sin(phi) - w1) / c.Z_de
-    da = -(c.Lbar_p * p + c.Lbar_phi * math.sin(phi) - w2) / c.Lbar_da
-    return de_dot, da
+@functools.lru_cache(maxsize=1)
+def _analysis():
+    """Theorem 1 on Eq. 18 (symbolic, once per process: the constants enter only when the law is bound)."""
+    from autopilot.models import ideal_aircraft
 
-
-def hand_inner_law(c: IdealConstants) -> InnerFn:
-    """:func:`eq21` bound to the constants ``c``."""
-    if c.Z_de == 0.0 or c.Lbar_da == 0.0:
-        raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; both must be nonzero")
-    return lambda x, v: eq21(c, x, v)
+    return ideal_aircraft.inner_loop_system().decoupling()
 
 
 def engine_inner_law(c: IdealConstants) -> InnerFn:
-    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``."""
-    import sympy
+    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``
+    (the compiled source is cached on disk, :mod:`autopilot.theory.codecache`)."""
+    from autopilot.theory.codecache import compiled
+    from autopilot.theory.control_law import as_fast
 
-    from autopilot.models import ideal_aircraft
+    def build():
+        import sympy
 
-    system = ideal_aircraft.inner_loop_system()
-    analysis = system.decoupling()
-    m = len(system.inputs)
-    dims = [1 + d for d in analysis.relative_degrees]
-    K = sympy.zeros(m, sum(dims))
-    law = analysis.control_law(K=K, Lambda=sympy.eye(m))
-    return law.bind(ideal_aircraft.param_values(c, tuple(system.params)))
+        from autopilot.models import ideal_aircraft
+
+        analysis = _analysis()
+        system = analysis.system
+        m = len(system.inputs)
+        dims = [1 + d for d in analysis.relative_degrees]
+        law = analysis.control_law(K=sympy.zeros(m, sum(dims)), Lambda=sympy.eye(m))
+        return law.bind(ideal_aircraft.param_values(c, tuple(system.params))).raw
+
+    return as_fast(compiled("eq21", tuple(sorted(c.as_dict().items())), build))
 
 
 @functools.lru_cache(maxsize=32)
-def inner_law(c: IdealConstants, source: str = "engine") -> InnerFn:
-    """Eq. 21 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq21`)."""
-    if source == "engine":
-        return engine_inner_law(c)
-    if source == "hand":
-        return hand_inner_law(c)
-    raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+def inner_law(c: IdealConstants) -> InnerFn:
+    """Eq. 21 as a compiled float function (derived by the engine, :func:`engine_inner_law`)."""
+    if c.Z_de == 0.0 or c.Lbar_da == 0.0:
+        raise UserInputError("Eq. 21 divides by Z_de and Lbar_da; both must be nonzero")
+    return engine_inner_law(c)
 
 
 @dataclass(frozen=True)

@@ -82,41 +82,14 @@ class OuterGains:
         return cls(ChannelGains.from_poles(gamma_poles), ChannelGains.from_poles(psi_poles))
 
 
-def eq29(gV: float, g: OuterGains, x: tuple[float, ...], v: tuple[float, ...]) -> tuple[float, float]:
-    """Eq. 29 typed by hand: ``(w2 [rad/s^2], w3 [rad/s^3])``; ``gV`` is g/V0 in 1/s."""
-    phi, p, q_w, w1, gamma, psi = x
-    gamma_c, psi_c = v
-    s, c = math.sin(phi), math.cos(phi)
-    s2, c2 = math.sin(2.0 * phi), math.cos(2.0 * phi)
-    xi = q_w * s + gV * s2
-    zeta = q_w * c + gV * c2
-    mu = (q_w * c + 2.0 * gV * c2) * p + w1 * s
-    nu = -(q_w * s + 2.0 * gV * s2) * p + w1 * c
-    gamma_d = q_w * c - gV * s * s
-    psi_d = q_w * s + gV * s * c
-    gamma_dd = -xi * p + w1 * c
-    psi_dd = zeta * p + w1 * s
-    G, P = g.gamma, g.psi
-    r1 = -(G.a * gamma + G.b * gamma_d + G.c * gamma_dd - G.a * gamma_c) + mu * p + p * w1 * s
-    r2 = -(P.a * psi + P.b * psi_d + P.c * psi_dd - P.a * psi_c) - nu * p - p * w1 * c
-    det = -(q_w + gV * c)
-    return (s * r1 - c * r2) / det, (-zeta * r1 - xi * r2) / det
-
-
-def hand_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
-    """:func:`eq29` bound to ``c`` and ``gains``."""
-    gV = c.g_over_V
-    return lambda x, v: eq29(gV, gains, x, v)
-
-
 def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
     """Eq. 29 derived by the theory engine from Eq. 24 (``outer_loop_system(extended=True)``) with Eq. 28 gains."""
     import sympy
 
     from autopilot.models import ideal_aircraft
 
-    system = ideal_aircraft.outer_loop_system(extended=True)
-    analysis = system.decoupling()
+    analysis = _eq24_analysis()
+    system = analysis.system
     G, P = gains.gamma, gains.psi
     K = sympy.Matrix([[-G.a, -G.b, -G.c, 0, 0, 0], [0, 0, 0, -P.a, -P.b, -P.c]])
     Lam = sympy.diag(G.a, P.a)
@@ -125,13 +98,17 @@ def engine_outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
 
 
 @functools.lru_cache(maxsize=32)
-def outer_law(c: IdealConstants, gains: OuterGains, source: str = "engine") -> OuterFn:
-    """Eq. 29 as a compiled float function; ``source`` is ``"engine"`` (derived) or ``"hand"`` (:func:`eq29`)."""
-    if source == "engine":
-        return engine_outer_law(c, gains)
-    if source == "hand":
-        return hand_outer_law(c, gains)
-    raise UserInputError(f"law source {source!r} unknown; allowed: engine, hand")
+def outer_law(c: IdealConstants, gains: OuterGains) -> OuterFn:
+    """Eq. 29 as a compiled float function (derived by the engine, :func:`engine_outer_law`)."""
+    return engine_outer_law(c, gains)
+
+
+@functools.lru_cache(maxsize=1)
+def _eq24_analysis():
+    """Theorem 1 on Eq. 24 (symbolic, once per process)."""
+    from autopilot.models import ideal_aircraft
+
+    return ideal_aircraft.outer_loop_system(extended=True).decoupling()
 
 
 ERROR_FORM_ARGS: tuple[str, ...] = (
@@ -165,12 +142,18 @@ def error_form_law(gamma_gains: tuple[float, float, float, float], psi_gains: tu
     callable
         ``fn(*args)`` with :data:`ERROR_FORM_ARGS` -> ``(w2, w3)`` (rad/s^2, rad/s^3).
     """
+    from autopilot.theory.codecache import compiled
+
+    return compiled("eq29_error_form", (tuple(gamma_gains), tuple(psi_gains)),
+                    lambda: _error_form_build(gamma_gains, psi_gains))
+
+
+def _error_form_build(gamma_gains, psi_gains):
     import sympy
 
-    from autopilot.models import ideal_aircraft
     from autopilot.theory.control_law import inversion
 
-    an = ideal_aircraft.outer_loop_system(extended=True).decoupling()
+    an = _eq24_analysis()
     s = dict(zip(ERROR_FORM_ARGS, sympy.symbols(ERROR_FORM_ARGS, real=True)))
     states = {v.name: v for v in an.system.states}
     (gv,) = an.system.params
@@ -189,12 +172,17 @@ def error_form_law(gamma_gains: tuple[float, float, float, float], psi_gains: tu
 def flight_path_rates():
     """Eq. 17 (A9) compiled from the ideal model (:mod:`autopilot.models.ideal_aircraft`):
     ``fn(phi, q_w, g_over_V) -> (gamma_dot, psi_dot)`` in rad/s."""
-    import sympy
+    from autopilot.theory.codecache import compiled
 
-    from autopilot.models import ideal_aircraft as ia
+    def build():
+        import sympy
 
-    return sympy.lambdify([ia.phi, ia.q_w, ia.g_over_V], [ia.gamma_dot_expr(), ia.psi_dot_expr()], modules="math",
-                          cse=True)
+        from autopilot.models import ideal_aircraft as ia
+
+        return sympy.lambdify([ia.phi, ia.q_w, ia.g_over_V], [ia.gamma_dot_expr(), ia.psi_dot_expr()],
+                              modules="math", cse=True)
+
+    return compiled("eq17_rates", (), build)
 
 
 def normal_term(gV: float, q_w: float, phi: float) -> float:
@@ -242,8 +230,9 @@ class ZeroGGuard:
         bound = gV * p * p * c - om * om * (n - self.n_min_g * gV) - 2.0 * om * n_dot
         a2, a3 = -gV * s, 1.0
         lhs = a2 * w2 + a3 * w3
-        if lhs >= bound:
-            return w2, w3, False
-        wa2, wa3 = self.weight_w2 * a2, a3
-        lam = (bound - lhs) / (a2 * wa2 + a3 * wa3)
-        return w2 + lam * wa2, w3 + lam * wa3, True
+        active = lhs < bound
+        if active:
+            wa2, wa3 = self.weight_w2 * a2, a3
+            lam = (bound - lhs) / (a2 * wa2 + a3 * wa3)
+            w2, w3 = w2 + lam * wa2, w3 + lam * wa3
+        return w2, w3, active
