@@ -54,17 +54,25 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False, table=None):
+def base_factory(autopilot: str, robust: bool = False, reference=None, table=None):
     """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
     two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
     configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
     from autopilot.host import wiring
 
     if autopilot == "classical":
-        return wiring.classical_factory()
+        if reference:
+            from autopilot.laws.baseline.classical import ClassicalConfig
 
-    # the flight file's [autopilot] table goes on top of the chosen law's base: the direct law's robust
-    # configuration here, the two-loop law's through prepare(config=...) (see fly_job)
+            return wiring.classical_factory(ClassicalConfig(reference=reference))
+        return wiring.classical_factory()
+    if autopilot == "incremental":
+        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
+        cfg = wiring.DirectHostConfig.robust(alpha_dot="measured") if robust else \
+            wiring.DirectHostConfig(alpha_dot="measured")
+        return wiring.selecting_factory(config=cfg, table=table)
+    # the flight file's [autopilot] table (``table``) goes on top of the chosen law's base: the direct law's
+    # robust configuration here, the two-loop law's through prepare(config=...) (see fly_draw)
     return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
 
 
@@ -84,7 +92,10 @@ def _fdm(aircraft: str, dt_s: float):
         # a reused FDM carries its earlier flights: JSBSim's Dryden turbulence filters keep the last gust (measured:
         # the next flight then starts with a gust step of about sigma, 8 ft/s on the c172p in moderate turbulence,
         # and 170 of 200 flights stopped within 0.1 s), and the fuel is burnt. Reset (clears the turbulence
-        # state, as in a fresh process) and refill, so a flight does not depend on its history
+        # state, as in a fresh process) and refill, so a flight does not depend on its history. Turbulence off
+        # first: the reset runs the models once with dt = 0, and JSBSim's tustin filter divides by tan(dt/2 tau)
+        # (measured: a twin flown right after a tustin flight then failed every trim)
+        _set_atmosphere(f, None, False)
         f.raw.reset_to_initial_conditions(0)
         for path, lbs in _TANKS[aircraft]:
             f.set(path, lbs)
@@ -96,6 +107,8 @@ def _set_atmosphere(fdm, d: Draw | None, turbulence: bool) -> None:
         fdm.set("atmosphere/wind-north-fps", 0.0)
         fdm.set("atmosphere/wind-east-fps", 0.0)
         fdm.set("atmosphere/turb-type", 0.0)
+        for c in ("north", "east", "down"):
+            fdm.set(f"atmosphere/gust-{c}-fps", 0.0)
         return
     # meteorological direction: the wind blows FROM wind_from_deg
     w = d.wind_speed_kt * KT_TO_FPS
@@ -149,12 +162,20 @@ def _into_wind(fdm, d: Draw) -> None:
     _set_atmosphere(fdm, d, turbulence=False)
 
 
-def perturbed_factory(base, d: Draw, dt_s: float):
-    """Law factory: ``base`` on the nominal derivatives scaled by ``d.derivative_factors``, behind the sensors."""
+def perturbed_factory(base, d: Draw, dt_s: float, incremental_fdm=None):
+    """Law factory: ``base`` on the nominal derivatives scaled by ``d.derivative_factors``, behind the sensors;
+    with ``incremental_fdm``, in the measured-acceleration form reading that FDM's accelerations (same delay, its
+    own noise ``ang_accel_deg_s2``, ``load_fps2``, seeded from the draw)."""
 
     def make(nominal, trim, limits, *rest):
         derivs = nominal.scaled(d.derivative_factors) if d.derivative_factors else nominal
         law = base(derivs, trim, limits, *rest)
+        if incremental_fdm is not None:
+            from autopilot.host.incremental import IncrementalLaw
+
+            law = IncrementalLaw(law, incremental_fdm, accel_noise_rad_s2=d.noise.get("ang_accel_deg_s2", 0.0)
+                                 * RAD_PER_DEG, load_noise_fps2=d.noise.get("load_fps2", 0.0),
+                                 delay_s=d.sensor_delay_s, dt_s=dt_s, seed=d.noise_seed + 1)
         if d.sensor_delay_s > 0 or any(v > 0 for v in d.noise.values()):
             law = SensedLaw(law, d.noise, d.noise_seed, d.sensor_delay_s, dt_s)
         return law
@@ -196,52 +217,167 @@ def _nominal_derivatives(plan, fdm) -> str:
     return source if os.path.isfile(source) else "identify"
 
 
-def _host_config(robust: bool):
-    """The two-loop law's base configuration (the flight file's [autopilot] table goes on top, in the factory)."""
+def _host_config(plan, robust: bool, incremental: bool = False):
+    """The two-loop law's base configuration, robust or default (the flight file's [autopilot] table goes on top,
+    in the factory); ``incremental``: alpha_dot measured, i.e. from the measured lift
+    (:mod:`autopilot.host.incremental`)."""
     from autopilot.laws.paper.six_dof import HostConfig
 
-    return HostConfig.robust() if robust else None
+    base = HostConfig.robust() if robust else HostConfig()
+    return replace(base, alpha_dot="measured") if incremental else base
+
+
+def _stock_holds_off(fdm, aircraft: str) -> None:
+    """A reused FDM of an aircraft with a stock autopilot: its holds off (a stock flight engaged them), so the next
+    law flies alone; the stock driver engages them again after its trim."""
+    from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.host.stock_autopilot import stock_autopilot_for
+
+    iface = stock_autopilot_for(resolve_config(aircraft).base)
+    if iface is not None:
+        for path in (iface["heading_hold"], iface["altitude_hold"]):
+            fdm.set(path, 0.0)
+
+
+def gust_series(spec: CampaignSpec, d: Draw, plan, host):
+    """The seeded Dryden gusts of draw ``d`` (``turbulence_source = "host"``): frozen at the flight file's trim
+    airspeed and altitude above ground, u along its initial heading, on the controller grid. A function of the
+    draw and the flight file's [initial] only, so a flight and its twin (and every autopilot) get the same."""
+    from autopilot.models.turbulence import dryden_gusts
+
+    law_dt_s = plan.dt_s * plan.controller_every
+    steps = int(round(plan.duration_s / law_dt_s)) + 1
+    # the trim's airspeed to 0.001 ft/s: a trim on a reused FDM differs from a fresh one in the 9th digit, which
+    # made a twin's gusts differ from its flight's by 2e-9 ft/s
+    return dryden_gusts(d.turbulence_seed, steps, law_dt_s, V_fps=round(host.trim.vt_fps, 3),
+                        h_agl_ft=plan.altitude_ft - host.terrain_ft, poe_index=TURBULENCE[d.turbulence],
+                        wind_20ft_fps=TURBULENCE_WIND_20FT_KT[d.turbulence] * KT_TO_FPS,
+                        track_rad=plan.heading_deg * RAD_PER_DEG)
+
+
+def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
+    """Prepare and fly ``plan`` (the draw's flight file, duration applied) with ``autopilot`` in the draw's air;
+    returns ``(FlightResult, Host)``. Raises what preparing raises (e.g. a trim failure).
+
+    ``reference``: the Eq. 31 reference coefficients the classical and stock rows are measured against (``autopilot
+    compare`` passes the decoupling law's; None: their own defaults)."""
+    from autopilot.host import flight
+    from autopilot.host.gusts import GustedLaw
+
+    fdm = _fdm(plan.aircraft, plan.dt_s)
+    _set_atmosphere(fdm, None, False)
+    _stock_holds_off(fdm, plan.aircraft)
+    # the nominal derivatives are those of the flight file's own initial condition
+    deriv_source = _nominal_derivatives(plan, fdm)
+    plan = offset_initial_condition(replace(plan, derivatives=deriv_source), d)
+    _set_atmosphere(fdm, d, turbulence=False)
+    # the law (and so its sensor delay line) steps every controller_every JSBSim frames
+    law_dt_s = plan.dt_s * plan.controller_every
+    robust = robust_environment(spec)
+    _clean_ic(fdm, plan)
+    if autopilot == "stock":
+        # JSBSim's own autopilot reads JSBSim's properties itself: no sensor chain, no derivatives
+        from autopilot.host import stock_autopilot
+
+        make = None
+        host = stock_autopilot.prepare(plan, fdm=fdm, config=stock_autopilot.StockConfig(reference=reference)
+                                       if reference else None)
+    else:
+        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot), d, law_dt_s,
+                                 incremental_fdm=fdm if autopilot == "incremental" else None)
+        # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
+        host = flight.prepare(plan, fdm=fdm, law_factory=make,
+                              config=_host_config(plan, robust, incremental=autopilot == "incremental"),
+                              control_units=("rad",) if autopilot == "classical" else ("rad", "cmd-norm"))
+    if d.wind_speed_kt > 0:
+        # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
+        # drifted ground track
+        _into_wind(fdm, d)
+        psi0 = math.radians(plan.heading_deg)
+        psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
+        # NOTE: the track commands stay those of the still-air plan, so psi_dev_deg of a flight in wind
+        # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
+        if make is not None:
+            inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
+            t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
+            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(
+                plan, robust, incremental=autopilot == "incremental")), plan, fdm, psi0)
+    host_gusts = d.turbulence != "none" and spec.perturbations.turbulence_source == "host"
+    _set_atmosphere(fdm, d, turbulence=not host_gusts)
+    if host_gusts:
+        host.law = GustedLaw(host.law, series=gust_series(spec, d, plan, host))
+    elif d.turbulence != "none":
+        host.law = GustedLaw(host.law, fdm=fdm)   # JSBSim's own turbulence, logged
+    host.law = BankGuard(host.law)
+    return flight.fly(host), host
+
+
+BANK_LOSS_OF_CONTROL_DEG: float = 90.0
+"""A campaign flight whose bank passes this has lost control (no command asks for more than 60 deg; measured in
+moderate turbulence before this stop: two c172p flights rolled through 180 deg and lost 2400 ft without any of the
+host's stops, so they were counted as completed)."""
+
+
+class BankGuard:
+    """Stops a flight (:class:`~autopilot.errors.FlightStopped`, the host keeps the log) once
+    ``|phi| > BANK_LOSS_OF_CONTROL_DEG``; every other attribute is the wrapped law's."""
+
+    def __init__(self, inner: Any):
+        self.inner = inner
+        self.state_names = inner.state_names
+        self.output_names = inner.output_names
+        self._limit = BANK_LOSS_OF_CONTROL_DEG * RAD_PER_DEG
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def initial_state(self):
+        return self.inner.initial_state()
+
+    def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
+        if abs(s[0]) > self._limit:
+            from autopilot.errors import FlightStopped
+
+            raise FlightStopped(f"loss of control: |bank| {math.degrees(abs(s[0])):.0f} deg > "
+                                f"{BANK_LOSS_OF_CONTROL_DEG:g} deg")
+        return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
+
+
+def twin_plan(plan):
+    """The flight's straight twin: the same flight file without its commands (no turn, no climb)."""
+    return replace(plan, commands=())
 
 
 def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
-    """Fly campaign flight ``index``; never raises for a flight's own failure (the row says why)."""
-    from autopilot.host import flight
+    """Fly campaign job ``index`` (draw ``index % n_draws`` with autopilot ``index // n_draws``) and, with
+    ``twins``, its straight twin in the same air; never raises for a flight's own failure (the row says why)."""
+    from autopilot.campaign.twins import coupling
 
     t0 = time.perf_counter()
-    d = draw(spec, index)
-    row: dict[str, Any] = {"index": index, "status": "failed", "reason": "", "pid": os.getpid()}
+    di, autopilot = spec.job(index)
+    d = draw(spec, di)
+    row: dict[str, Any] = {"status": "failed", "reason": "", "pid": os.getpid()}
     row.update(d.columns())
+    row["index"] = index
+    row["draw"] = di
+    row["autopilot"] = autopilot
     plan = None
     try:
         plan = plan_for(spec, d)
         row["flight"] = plan.name
         row["aircraft"] = plan.aircraft
-        fdm = _fdm(plan.aircraft, plan.dt_s)
-        _set_atmosphere(fdm, None, False)
-        # the nominal derivatives are those of the flight file's own initial condition
-        deriv_source = _nominal_derivatives(plan, fdm)
-        plan = offset_initial_condition(replace(plan, derivatives=deriv_source), d)
-        _set_atmosphere(fdm, d, turbulence=False)
-        # the law (and so its sensor delay line) steps every controller_every JSBSim frames
-        law_dt_s = plan.dt_s * plan.controller_every
-        robust = robust_environment(spec)
-        make = perturbed_factory(base_factory(spec.autopilot, robust, plan.autopilot), d, law_dt_s)
-        _clean_ic(fdm, plan)
-        host = flight.prepare(plan, fdm=fdm, law_factory=make, config=_host_config(robust))
-        if d.wind_speed_kt > 0:
-            # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
-            # drifted ground track
-            _into_wind(fdm, d)
-            psi0 = math.radians(plan.heading_deg)
-            psi0 += (fdm.get("flight-path/psi-gt-rad") - psi0 + math.pi) % (2.0 * math.pi) - math.pi
-            # NOTE: the track commands stay those of the still-air plan, so psi_dev_deg of a flight in wind
-            # includes its initial drift angle (2-4 deg at 10 kt on the c172p)
-            inner = host.law.inner if hasattr(host.law, "inner") and plan.guidance else host.law
-            t = replace(inner.trim, psi_rad=psi0, gamma_rad=fdm.get("flight-path/gamma-rad"))
-            host.law = flight.with_guidance(make(host.derivatives, t, host.limits, _host_config(robust)),
-                                            plan, fdm, psi0)
-        _set_atmosphere(fdm, d, turbulence=True)
-        res = flight.fly(host)
+        if autopilot == "stock":
+            from autopilot.host.jsbsim_adapter import resolve_config
+            from autopilot.host.stock_autopilot import stock_autopilot_for
+
+            if stock_autopilot_for(resolve_config(plan.aircraft).base) is None:
+                row["status"] = "skipped"
+                row["reason"] = f"skipped: {plan.aircraft} ships no stock autopilot driven here"
+                row["wall_s"] = time.perf_counter() - t0
+                return row
+        res, host = fly_draw(spec, d, plan, autopilot)
         s = res.summary
         for k in METRIC_KEYS:
             if k in s:
@@ -253,10 +389,24 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         elif hasattr(getattr(host.law, "inner", None), "selection"):
             row["law"] = host.law.inner.selection.representation
         else:
-            row["law"] = spec.autopilot
+            row["law"] = autopilot
+        if spec.twins:
+            res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
+            st = res_t.summary
+            for k in ("gamma_dev_deg", "altitude_dev_ft", "psi_dev_deg", "max_abs_beta_deg", "max_abs_bank_deg"):
+                if k in st:
+                    row[f"twin_{k}"] = float(st[k])
+            row.update(coupling(res.log, res_t.log))
+            if not res_t.completed:
+                row["status"] = "failed"
+                row["reason"] = f"twin diverged: {res_t.stop_reason}"
     except Exception as exc:  # noqa: BLE001 - a campaign records every flight's failure and goes on
         msg = str(exc).splitlines()[0] if str(exc) else ""
         row["reason"] = f"error: {type(exc).__name__}: {msg}"
+        if autopilot == "classical" and "per normalized command" in msg:
+            # not a flight: the baseline is designed per rad of surface (the T38's aero model has none)
+            row["status"] = "skipped"
+            row["reason"] = f"skipped: {msg}"
     finally:
         try:
             if plan is not None and plan.aircraft in _FDMS:
@@ -265,4 +415,3 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
             pass
     row["wall_s"] = time.perf_counter() - t0
     return row
-
