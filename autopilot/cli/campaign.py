@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                     "turbulence, steady wind, sensor noise and delay, initial-condition spread). Results are "
                     "written as they arrive; --resume flies only the missing ones.")
     p.add_argument("campaign", help="campaign file (TOML), e.g. runs/campaigns/robust_turn90.toml")
-    p.add_argument("--out", required=True, help="run folder (results.jsonl, flights.csv, campaign.json, plots)")
+    p.add_argument("--out", type=out_folder, required=True, help="run folder (results.jsonl, flights.csv, campaign.json, plots)")
     p.add_argument("--workers", type=int, default=2, help="local worker processes, or LocalCluster workers (2)")
     p.add_argument("--backend", choices=("local", "dask"), default="local",
                    help="local processes (default) or Dask distributed")
@@ -99,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
     spec = load_campaign(args.campaign)
+    check_output_dir(args.out)  # before the first flight (a campaign's results are written as they arrive)
     backend = "dask" if args.scheduler else args.backend
     res = run_campaign(spec, args.out, workers=args.workers, backend=backend, scheduler=args.scheduler,
                        resume=args.resume, progress=not args.no_progress, limit=args.limit)

@@ -7,6 +7,9 @@ Writes ``log.parquet`` (``--log-format csv``: ``log.csv``; read it with ``pd.rea
 Exit code 0 when the flight completed, 1 when it stopped early (the reason is printed; the log up to that moment is
 written), 2 for bad input, 130 on Ctrl-C and 143 on SIGTERM (the flight stops, its log and summary are written;
 a second interrupt while they are written is held until they are on disk, then the plots are skipped).
+``--realtime [--rate-factor X]`` paces the flight to the wall clock (to watch it with ``--flightgear``) and reports
+missed frames (:mod:`autopilot.host.pacing`). ``--out`` is checked before anything flies; a rerun into the same
+folder removes that folder's earlier plots.
 """
 
 from __future__ import annotations
@@ -18,10 +21,12 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
+from autopilot.files import check_output_dir
 from autopilot.scenarios.flight_file import load_flight, load_scenario, scenario_names
 
-HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg",
+HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "psi_lag_s", "gamma_per_bank", "max_abs_beta_deg",
             "altitude_dev_ft", "airspeed_dev_kt", "completed", "stop_reason", "steps", "wall_s")
 
 
@@ -31,11 +36,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("flight", nargs="?", type=Path, help="flight file (TOML), e.g. runs/turn90.toml")
     p.add_argument("--aircraft", help="aircraft (with --scenario: fly a shipped scenario with this aircraft)")
     p.add_argument("--scenario", help=f"shipped scenario name ({', '.join(scenario_names())})")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/<flight>-<timestamp>/)")
+    p.add_argument("--out", type=out_folder, default=None, help="output folder (default runs/out/<flight>-<timestamp>/)")
     p.add_argument("--duration", type=float, default=None, help="override duration_s of the flight")
     p.add_argument("--flightgear", action="store_true",
                    help="stream to FlightGear (UDP, JSBSim's FLIGHTGEAR output directive; port from the file)")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--realtime", action="store_true",
+                   help="pace the flight to the wall clock (to watch it in FlightGear); missed frames are reported")
+    p.add_argument("--rate-factor", type=float, default=None, metavar="X",
+                   help="with --realtime: simulated seconds per wall second (default 1; 0.5 = slow motion)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="skip the PNG plots (plots of an earlier run in the same folder are removed)")
     p.add_argument("--log-format", choices=("parquet", "csv"), default=None,
                    help="run-folder log format (default: the flight file's [output] log_format, parquet)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -52,6 +62,22 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _at_cruise(plan):
+    """A shipped scenario flown by another aircraft: from that aircraft's own cruise condition, with the turn rate
+    of about 30 deg of bank (:func:`autopilot.host.fleet_catalog.cruise_condition`; printed on stderr)."""
+    from autopilot.host import fleet_catalog
+    from autopilot.host.jsbsim_adapter import quiet_stdout, resolve_config
+    from autopilot.scenarios.flight_file import at_condition
+
+    resolve_config(plan.aircraft)  # a refusal (glider, ...) or an unknown name: one line, exit 2
+    with quiet_stdout():
+        alt, kcas = fleet_catalog.cruise_condition(plan.aircraft)
+    rate = fleet_catalog.bank_turn_rate_deg_s(kcas, alt, 30.0)
+    print(f"cruise condition of {plan.aircraft}: {alt:g} ft, {kcas:g} KCAS; ground-track rate {rate:.2f} deg/s "
+          "(about 30 deg of bank)", file=sys.stderr)
+    return at_condition(plan, alt, kcas, rate)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.flight is not None and (args.scenario or args.aircraft):
         raise UserInputError("give either a flight file or --aircraft/--scenario, not both")
@@ -59,23 +85,30 @@ def run(args: argparse.Namespace) -> int:
         plan = load_flight(args.flight)
     elif args.scenario:
         plan = load_scenario(args.scenario, args.aircraft)
+        if args.aircraft is not None and args.aircraft != load_scenario(args.scenario).aircraft:
+            plan = _at_cruise(plan)
     else:
         raise UserInputError("a flight file or --scenario NAME is required; scenarios: "
                              + ", ".join(scenario_names()))
     if args.duration is not None:
-        if not 0.0 < args.duration <= 3600.0:
-            raise UserInputError(f"--duration {args.duration!r} out of range; allowed: (0, 3600] s")
-        plan = plan.with_duration(args.duration)
+        plan = plan.override_duration(args.duration)  # the file's checks: range, commands within the flight
     if args.flightgear:
         plan = replace(plan, flightgear=True)
     if args.log_format is not None:
         plan = replace(plan, log_format=args.log_format)
+    if args.rate_factor is not None and not args.realtime:
+        raise UserInputError(f"--rate-factor {args.rate_factor:g} needs --realtime")
     from autopilot.host import flight, interrupts, output
     from autopilot.host.jsbsim_adapter import resolve_config
     from autopilot.output import logs
 
+    pacer = None
+    if args.realtime:
+        from autopilot.host.pacing import Pacer
+
+        pacer = Pacer(plan.dt_s, 1.0 if args.rate_factor is None else args.rate_factor)  # checks the factor
+    out_dir = check_output_dir(args.out or output.default_out_dir(plan.name))  # before anything flies
     resolve_config(plan.aircraft)  # unknown aircraft: one-line error with close names, before anything loads
-    out_dir = Path(args.out or output.default_out_dir(plan.name))
     created = not out_dir.exists()
     out_dir = logs.make_run_dir(out_dir)  # a bad --out: found before flying
     progress = None if args.quiet or plan.duration_s < 20.0 else flight.stderr_progress
@@ -92,9 +125,13 @@ def run(args: argparse.Namespace) -> int:
                 with contextlib.suppress(OSError):
                     out_dir.rmdir()
             raise
-        result = flight.fly(host, progress=progress, spill=out_dir / output.STREAM_FILE, hold_after=True)
+        result = flight.fly(host, progress=progress, spill=out_dir / output.STREAM_FILE, hold_after=True,
+                            pacer=pacer)
         if progress is not None:
             print(file=sys.stderr)
+        if pacer is not None:
+            result.summary.update(pacer.report())
+            print(pacer.describe(), file=sys.stderr)
         try:
             out = output.write_flight(result, out_dir, not args.no_plots)
         except interrupts.Interrupted as exc:  # held during the write: log, summary and flight file are written

@@ -66,7 +66,6 @@ above 5 deg/s) is refused before anything flies.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -76,7 +75,7 @@ import tomli_w
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import UserInputError
-from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
+from autopilot.laws.interface import polynomial_from_poles
 from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
 from autopilot.scenarios.paper_profiles import Ramp
 
@@ -198,7 +197,17 @@ class FlightPlan:
         return tomli_w.dumps(self.as_dict())
 
     def with_duration(self, duration_s: float) -> FlightPlan:
+        """A copy with another duration, unchecked (tests and harnesses that cut a flight short on purpose);
+        a user's override goes through :meth:`override_duration`."""
         return replace(self, duration_s=duration_s)
+
+    def override_duration(self, duration_s: float, flag: str = "--duration") -> FlightPlan:
+        """A copy with ``duration_s`` from the command line, validated exactly as ``duration_s`` in the file is
+        (its range, and every ``[[command]]`` must start within the flight: a duration that ends before a command
+        would report a flight that never flew it as completed)."""
+        where = f"{self.source or self.name} with {flag} {duration_s:g}"
+        data = {**self.as_dict(), "duration_s": duration_s}
+        return replace(parse_flight(data, name=self.name, source=where), source=self.source)
 
 
 def _profile(initial_deg: float, entries: list[tuple[float, float, float]]) -> Ramp:
@@ -247,8 +256,15 @@ def _poles(where: str, key: str, value: list) -> tuple[complex, ...]:
                       for p in value)
     except (TypeError, ValueError, IndexError):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: a list of 3 [re, im] pairs (rad/s)") from None
+    if any(not (math.isfinite(p.real) and math.isfinite(p.imag)) for p in poles):
+        raise UserInputError(f"{where}: {key} = {value!r} holds a non-finite number; allowed: 3 finite [re, im] "
+                             "pairs (rad/s)")
     if len(poles) != 3 or any(p.real >= 0 for p in poles):
         raise UserInputError(f"{where}: {key} = {value!r}; allowed: 3 poles with negative real parts")
+    try:
+        polynomial_from_poles(poles, what=key)  # the laws' own check: a complex pole needs its conjugate
+    except UserInputError as exc:
+        raise UserInputError(f"{where}: {exc}; allowed: real poles and conjugate pairs") from None
     return poles
 
 
@@ -321,7 +337,11 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     for k in ("gamma_poles", "psi_poles"):
         if k in ap:
             _poles(f"{where} [autopilot]", k, ap[k])
-    rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
+    rudders = RUDDER_FORMS
+    if "rudder" in ap:  # the direct law's forms too; imported only here (the module imports sympy, ~1 s)
+        from autopilot.laws.direct.sideslip_rudder import RUDDER_FORMS as DIRECT_RUDDER_FORMS
+
+        rudders = RUDDER_FORMS + tuple(f for f in DIRECT_RUDDER_FORMS if f not in RUDDER_FORMS)
     for key, choices in (("inner_loop", ("auto", "paper", "direct")), ("rudder", rudders), ("rates", RATE_SOURCES),
                          ("alpha_dot", ALPHA_DOT_SOURCES)):
         if key in ap and ap[key] not in choices:
@@ -363,14 +383,11 @@ def _log_rate(where: str, value: Any, controller_hz: float) -> float | None:
 
 
 def read_toml_file(path: str | Path, kind: str) -> tuple[dict[str, Any], Path]:
-    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong."""
-    p = Path(path)
-    if not p.is_file():
-        raise UserInputError(f"{kind} {str(p)!r} does not exist")
-    try:
-        return tomllib.loads(p.read_text()), p
-    except tomllib.TOMLDecodeError as exc:
-        raise UserInputError(f"{p}: not valid TOML ({exc})") from None
+    """A TOML file's table, or a one-line :class:`UserInputError` naming the ``kind`` of file and what is wrong
+    (:func:`autopilot.files.read_toml_file`: missing, a folder, a device, not UTF-8, not TOML)."""
+    from autopilot.files import read_toml_file as _read
+
+    return _read(path, kind), Path(path)
 
 
 def load_flight(path: str | Path) -> FlightPlan:
@@ -382,6 +399,20 @@ def load_flight(path: str | Path) -> FlightPlan:
 def scenario_names() -> tuple[str, ...]:
     """Names of the shipped flight files in ``runs/``."""
     return tuple(sorted(p.stem for p in RUNS_DIR.glob("*.toml")))
+
+
+def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_rate_deg_s: float) -> FlightPlan:
+    """``plan`` flown from another trim condition, every ground-track ramp at ``psi_rate_deg_s`` (the fleet's
+    cruise: :func:`autopilot.host.fleet_catalog.cruise_condition`, with the rate for about 30 deg of bank).
+
+    Gamma commands, their rates and the timing of every command are kept; a psi ramp that now lasts longer
+    ends later (``duration_s`` grows to keep the time the original left after the last ramp ended)."""
+    cmds = tuple(replace(c, rate_deg_s=psi_rate_deg_s) if c.psi_deg is not None and c.gamma_deg is None else c
+                 for c in plan.commands)
+    old_end = max(plan.psi_profile_rad().times_s[-1], plan.gamma_profile_rad().times_s[-1])
+    new = replace(plan, altitude_ft=float(altitude_ft), speed_kcas=float(speed_kcas), commands=cmds)
+    new_end = max(new.psi_profile_rad().times_s[-1], new.gamma_profile_rad().times_s[-1])
+    return replace(new, duration_s=float(min(3600.0, plan.duration_s + max(0.0, new_end - old_end))))
 
 
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
