@@ -79,6 +79,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    program = argv is None  # the program itself (console script, python -m), not a call from Python
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
@@ -95,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"autopilot {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
-        if argv is None:  # the program (not a call from Python): its output is written, only the exit is left
+        if program:  # its output is written, only the exit is left
             _ignore_interrupts()
 
 
