@@ -40,7 +40,7 @@ def test_rerun_with_no_plots_leaves_no_stale_png(tmp_path, capsys):
     assert sorted(p.name for p in out.glob("*.png")) == sorted(output.PLOT_FILES)  # the names it draws
     assert main(["fly", str(f), "--out", str(out), "--quiet", "--no-plots"]) == 0
     assert list(out.glob("*.png")) == []
-    assert (out / "notes.txt").read_text() == "mine" and (out / "log.csv").is_file()
+    assert (out / "notes.txt").read_text() == "mine" and (out / "log.parquet").is_file()
     capsys.readouterr()
 
 
