@@ -206,32 +206,43 @@ def test_a_signal_held_during_the_write_keeps_log_and_summary(tmp_path):
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-def _fly_and_signal(tmp_path: Path, signals: list[tuple[float, int]], extra=()) -> tuple[int, Path, str]:
+def _fly_and_signal(tmp_path: Path, signals: list[tuple[float, int]], extra=(),
+                    second_after: str | None = None) -> tuple[int, Path, str]:
     """``autopilot fly`` of a one-hour flight in a child process; each (delay after the previous, signal) is sent
-    once the flight has started (its first progress line)."""
+    once the flight has started (its first progress line); with ``second_after``, the signals after the first
+    wait for that text on stderr (two signals before the child runs again would arrive as one)."""
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "autopilot", "fly", "runs/turn90.toml", "--duration", "3600",
                              "--out", str(out), *extra], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     err = ""
-    try:
+
+    def read_until(text: str) -> None:
+        nonlocal err
         deadline = time.monotonic() + 60.0
-        while "t =" not in err and time.monotonic() < deadline:  # the progress line at t = 0
+        while text not in err and time.monotonic() < deadline:
             ch = proc.stderr.read(1)
             if not ch:
                 break
             err += ch
-        assert "t =" in err, err
-        for delay, sig in signals:
+        assert text in err, err
+
+    try:
+        read_until("t =")  # the progress line at t = 0
+        for i, (delay, sig) in enumerate(signals):
+            if i == 1 and second_after:
+                read_until(second_after)
             time.sleep(delay)
             proc.send_signal(sig)
-        stdout, rest = proc.communicate(timeout=60)
+        proc.wait(timeout=60)  # then read through the same buffered readers (communicate would skip their buffers)
+        err += proc.stderr.read()
+        proc.stdout.read()
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    return proc.returncode, out, err + rest
+    return proc.returncode, out, err
 
 
 def _check_run(out: Path, label: str) -> dict:
@@ -259,9 +270,11 @@ def test_two_ctrl_c_keep_a_readable_log_and_summary(tmp_path):
 @pytest.mark.jsbsim
 @pytest.mark.slow
 def test_second_ctrl_c_during_the_write(tmp_path):
-    """A second Ctrl-C right behind the first lands in the write: held, log and summary complete, plots skipped."""
-    rc, out, err = _fly_and_signal(tmp_path, [(0.3, signal.SIGINT), (0.02, signal.SIGINT)])
-    assert rc == 130 and "writing the log and summary first" in err, err
+    """A second Ctrl-C as soon as the first has stopped the flight lands in the write: held until the log and
+    summary are complete (or, should the write already be done, in the plots), which are then skipped."""
+    rc, out, err = _fly_and_signal(tmp_path, [(0.3, signal.SIGINT), (0.0, signal.SIGINT)],
+                                   second_after="writing the log and summary")
+    assert rc == 130 and ("writing the log and summary first" in err or "plots skipped" in err), err
     _check_run(out, "Ctrl-C")
     assert not list(out.glob("*.png"))
 

@@ -133,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
                             pacer=pacer)
         if progress is not None:
             print(file=sys.stderr)
+        if result.interrupted:  # (further interrupts are held until the log and summary are written)
+            print(f"autopilot fly: {result.stop_reason}; writing the log and summary", file=sys.stderr, flush=True)
         if pacer is not None:
             result.summary.update(pacer.report())
             print(pacer.describe(), file=sys.stderr)
