@@ -42,7 +42,7 @@ def test_campaign_file_errors_name_the_key(tmp_path):
         parse_campaign({"flights": [C172P_TURN], "perturbations": {"derivative_error": 2}})
     with pytest.raises(UserInputError, match="flight file 'nope.toml' does not exist"):
         parse_campaign({"flights": ["nope.toml"]}, source=str(tmp_path / "c.toml"))
-    with pytest.raises(UserInputError, match="autopilot = 'pid'; allowed: decoupling, classical"):
+    with pytest.raises(UserInputError, match="autopilot = 'pid'; allowed: decoupling, incremental, classical, stock"):
         parse_campaign({"flights": [C172P_TURN], "autopilot": "pid"})
     spec = load_campaign(ROOT / "runs" / "campaigns" / "robust_turn90.toml")
     assert spec.n_flights == 200 and spec.perturbations.turbulence == "moderate"

@@ -33,13 +33,14 @@ import tomli_w
 
 from autopilot.campaign.flights import METRIC_KEYS
 from autopilot.campaign.spec import CampaignSpec
+from autopilot.campaign.twins import COUPLING_KEYS
 from autopilot.errors import UserInputError
 
 GAMMA_PER_BANK_TARGET: float = 0.005
 """The paper's decoupling figure of merit: gamma deviation per degree of bank (deg/deg)."""
 PERCENTILES: tuple[float, ...] = (5.0, 50.0, 95.0, 99.0, 100.0)
 BACKENDS: tuple[str, ...] = ("local", "dask")
-FINAL: tuple[str, ...] = ("completed", "failed")
+FINAL: tuple[str, ...] = ("completed", "failed", "skipped")
 
 
 @dataclass
@@ -175,20 +176,33 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
     if not len(table):
         table = pd.DataFrame(columns=["index", "status", "reason"])
     status = Counter(table["status"]) if len(table) else Counter()
-    reasons = Counter(_reason_class(r) for r in table.loc[table["status"] != "completed", "reason"]) \
-        if len(table) else Counter()
+    not_done = table.loc[~table["status"].isin(("completed", "skipped")), "reason"] if len(table) else []
+    reasons = Counter(_reason_class(r) for r in not_done)
     report: dict[str, Any] = {
         "campaign": spec.name, "source": spec.source, "autopilot": spec.autopilot, "seed": spec.seed,
+        "autopilots": list(spec.flown_autopilots), "twins": spec.twins,
         "flights": spec.n_flights, "completed": status.get("completed", 0), "failed": status.get("failed", 0),
+        "skipped": status.get("skipped", 0),
         "lost": status.get("lost", 0), "missing": spec.n_flights - sum(status.get(s, 0) for s in FINAL),
         "held": int(table["held"].fillna(False).astype(bool).sum()) if "held" in table.columns else 0,
         "failure_reasons": dict(reasons.most_common()),
         "gamma_per_bank_target": GAMMA_PER_BANK_TARGET,
     }
-    groups = {"all": table}
-    if len(table) and "aircraft" in table.columns:
-        for ac, g in table.groupby("aircraft"):
+    if len(table) and "status" in table.columns:
+        table_flown = table[table["status"] != "skipped"]
+    else:
+        table_flown = table
+    groups = {"all": table_flown}
+    multi = len(spec.flown_autopilots) > 1 and "autopilot" in table.columns
+    if multi:
+        for ap, g in table_flown.groupby("autopilot"):
+            groups[f"all/{ap}"] = g
+    if len(table_flown) and "aircraft" in table_flown.columns:
+        for ac, g in table_flown.groupby("aircraft"):
             groups[str(ac)] = g
+            if multi:
+                for ap, ga in g.groupby("autopilot"):
+                    groups[f"{ac}/{ap}"] = ga
     per: dict[str, Any] = {}
     for name, g in groups.items():
         comp = g[g["status"] == "completed"] if len(g) else g
@@ -198,12 +212,45 @@ def summarize(spec: CampaignSpec, rows: dict[int, dict[str, Any]]) -> tuple[pd.D
             entry["fraction_gamma_per_bank_ok"] = float(ok / len(g))
             entry["fraction_gamma_per_bank_ok_of_completed"] = float(ok / len(comp)) if len(comp) else math.nan
         entry["percentiles"] = {k: _percentiles(comp[k].to_numpy(dtype=float))
-                                for k in METRIC_KEYS if k in comp.columns}
+                                for k in METRIC_KEYS + COUPLING_KEYS if k in comp.columns}
         per[name] = entry
     report["groups"] = per
+    if multi:
+        report["comparison"] = comparison(per)
     if len(table) and "wall_s" in table.columns:
         report["flight_wall_s_mean"] = float(table["wall_s"].mean())
     return table, report
+
+
+COMPARISON_KEYS: tuple[str, ...] = ("altitude_dev_ft", "gamma_dev_deg", "psi_dev_deg", "max_abs_beta_deg",
+                                     "coupling_gamma_per_bank", "coupling_altitude_ft")
+"""Metrics of the side-by-side table (``comparison.csv``)."""
+
+
+def comparison(groups: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per aircraft and autopilot (groups ``<aircraft>/<autopilot>``): completed, p50 and p99 of
+    :data:`COMPARISON_KEYS`, and for the decoupling rows the ratio of its altitude_dev p99 to each other
+    autopilot's on the same draws."""
+    rows = []
+    for name, g in groups.items():
+        if "/" not in name or name.startswith("all/"):
+            continue
+        ac, ap = name.split("/", 1)
+        row: dict[str, Any] = {"aircraft": ac, "autopilot": ap, "flights": g["flights"], "completed": g["completed"]}
+        for k in COMPARISON_KEYS:
+            pc = g["percentiles"].get(k, {})
+            row[f"{k}_p50"] = pc.get("p50", math.nan)
+            row[f"{k}_p99"] = pc.get("p99", math.nan)
+        rows.append(row)
+    for row in rows:
+        if row["autopilot"] != "decoupling":
+            continue
+        for other in rows:
+            if other["aircraft"] == row["aircraft"] and other["autopilot"] != "decoupling":
+                row[f"altitude_dev_p99_over_{other['autopilot']}"] = (
+                    row["altitude_dev_ft_p99"] / other["altitude_dev_ft_p99"]
+                    if other["altitude_dev_ft_p99"] > 0 else math.nan)
+    return rows
 
 
 def _reason_class(reason: str) -> str:
@@ -226,8 +273,12 @@ def write_outputs(out: Path, table: pd.DataFrame, report: dict[str, Any]) -> Pat
     report = dict(report, table=table_path.name)
     (out / "campaign.json").write_text(json.dumps(report, indent=1, default=float))
     if len(table) and (table["status"] == "completed").any():
-        from autopilot.campaign.plots import plot_histograms
+        from autopilot.campaign.plots import plot_comparison, plot_histograms
 
-        plot_histograms(table[table["status"] == "completed"], out / "histograms.png", str(report["campaign"]),
-                        GAMMA_PER_BANK_TARGET)
+        done = table[table["status"] == "completed"]
+        if "comparison" in report:
+            pd.DataFrame(report["comparison"]).to_csv(out / "comparison.csv", index=False)
+            plot_comparison(done, out / "compare.png", f"{report['campaign']}: the same draws, side by side")
+            done = done[done["autopilot"] == "decoupling"] if (done["autopilot"] == "decoupling").any() else done
+        plot_histograms(done, out / "histograms.png", str(report["campaign"]), GAMMA_PER_BANK_TARGET)
     return table_path

@@ -40,8 +40,8 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from itertools import chain
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -133,12 +133,12 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
             return d, str(stored)
     from autopilot.identification.identify import identify
 
-    # FGLinearization settles the engines with JSBSim's steady state, which never settles a propeller governor (it
-    # ran for minutes on the Boeing314): discovered aircraft with constant-speed propellers use central differences
-    # and so does any aircraft without a project configuration (autopilot.identification.fast: within 1 % of
-    # FGLinearization on the configured aircraft; the c310 took > 80 s of CPU in FGLinearization, 0.7 s here)
+    # FGLinearization settles the engines with JSBSim's steady state, which can run for minutes on a propeller
+    # (Boeing314's governors, Short S.23's manual-pitch propellers): discovered propeller aircraft use central
+    # differences (autopilot.identification.fast), and so does any aircraft without a project configuration (within
+    # 1 % of FGLinearization on the configured aircraft; the c310 took > 80 s of CPU in FGLinearization, 0.7 s here)
     configured = (MODELS_DIR / fdm.name / "config.toml").is_file()
-    method = "central" if fdm._governed_propeller() or not configured else "fglinearization"
+    method = "central" if fdm.propeller_driven or not configured else "fglinearization"
     point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
