@@ -104,9 +104,15 @@ class FleetSpec:
     seed: int = 0
     kinds: tuple[tuple[str, str], ...] = field(default=())
 
+    twins: bool = False
+
     @property
     def n_flights(self) -> int:
         return len(self.flights)
+
+    @property
+    def flown_autopilots(self) -> tuple[str, ...]:
+        return (self.autopilot,)
 
     @property
     def aircraft(self) -> tuple[str, ...]:
