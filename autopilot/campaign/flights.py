@@ -28,6 +28,7 @@ import time
 from dataclasses import replace
 from typing import Any
 
+from autopilot.laws.interface import LawWrapper
 from autopilot.campaign.perturbations import Draw, draw
 from autopilot.campaign.sensors import SensedLaw
 from autopilot.campaign.spec import TURBULENCE, TURBULENCE_MODELS, TURBULENCE_WIND_20FT_KT, CampaignSpec
@@ -318,23 +319,13 @@ moderate turbulence before this stop: two c172p flights rolled through 180 deg a
 host's stops, so they were counted as completed)."""
 
 
-class BankGuard:
+class BankGuard(LawWrapper):
     """Stops a flight (:class:`~autopilot.errors.FlightStopped`, the host keeps the log) once
     ``|phi| > BANK_LOSS_OF_CONTROL_DEG``; every other attribute is the wrapped law's."""
 
     def __init__(self, inner: Any):
-        self.inner = inner
-        self.state_names = inner.state_names
-        self.output_names = inner.output_names
+        super().__init__(inner)
         self._limit = BANK_LOSS_OF_CONTROL_DEG * RAD_PER_DEG
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-    def initial_state(self):
-        return self.inner.initial_state()
 
     def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
         if abs(s[0]) > self._limit:

@@ -83,8 +83,6 @@ def compare_perturbed(plan, perturbations_path, autopilots: tuple[str, ...] = AU
     from autopilot.campaign.perturbations import draw
     from autopilot.campaign.spec import AUTOPILOTS as CAMPAIGN_AUTOPILOTS
     from autopilot.campaign.spec import parse_campaign
-    from autopilot.host import stock_autopilot
-    from autopilot.host.jsbsim_adapter import resolve_config
     from autopilot.scenarios.flight_file import read_toml_file
 
     for a in autopilots:
@@ -103,13 +101,7 @@ def compare_perturbed(plan, perturbations_path, autopilots: tuple[str, ...] = AU
     spec = replace(spec, duration_s=plan.duration_s)   # --duration of the CLI (the flight file's otherwise)
     d = draw(spec, draw_index)
     fplan = F.plan_for(spec, d)
-    cfg = resolve_config(plan.aircraft)
-    skipped: dict[str, str] = {}
-    kinds = [a for a in CAMPAIGN_AUTOPILOTS if a in autopilots or a == "decoupling"]
-    if "stock" in kinds and stock_autopilot.stock_autopilot_for(cfg.base) is None:
-        kinds.remove("stock")
-        skipped["stock"] = (f"JSBSim {cfg.base!r} ships no autopilot driven here (stock autopilots: "
-                            f"{', '.join(sorted(stock_autopilot.STOCK_AUTOPILOTS))})")
+    kinds, skipped = _autopilots_to_fly(plan.aircraft, autopilots, CAMPAIGN_AUTOPILOTS)
     rows, logs = [], {}
     reference = None
     try:
@@ -142,19 +134,11 @@ def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None 
     variant : {"original", "bare"} or None
         Airframe of every row; None: the aircraft's configured variant.
     """
-    from autopilot.host import stock_autopilot
-    from autopilot.host.jsbsim_adapter import resolve_config
 
     for a in autopilots:
         if a not in AUTOPILOTS:
             raise UserInputError(f"autopilot {a!r} unknown; allowed: {', '.join(AUTOPILOTS)}")
-    cfg = resolve_config(plan.aircraft)
-    skipped: dict[str, str] = {}
-    kinds = [a for a in AUTOPILOTS if a in autopilots or a == "decoupling"]
-    if "stock" in kinds and stock_autopilot.stock_autopilot_for(cfg.base) is None:
-        kinds.remove("stock")
-        skipped["stock"] = (f"JSBSim {cfg.base!r} ships no autopilot driven here (stock autopilots: "
-                            f"{', '.join(sorted(stock_autopilot.STOCK_AUTOPILOTS))})")
+    kinds, skipped = _autopilots_to_fly(plan.aircraft, autopilots, AUTOPILOTS)
     rows, logs = [], {}
     reference = None
     for kind in kinds:
@@ -208,3 +192,19 @@ def write(result: CompareResult, plan, out_dir: str | Path) -> dict[str, Path]:
 
 __all__ = ["compare", "compare_perturbed", "format_table", "write", "with_altitude_deviation", "AUTOPILOTS",
            "CompareResult"]
+
+
+def _autopilots_to_fly(aircraft: str, asked, known) -> tuple[list[str], dict[str, str]]:
+    """The autopilots of ``known`` to fly (ours always), in that order, and those skipped with the reason (the
+    stock autopilot where JSBSim ships none for this aircraft)."""
+    from autopilot.host import stock_autopilot
+    from autopilot.host.jsbsim_adapter import resolve_config
+
+    cfg = resolve_config(aircraft)
+    skipped: dict[str, str] = {}
+    kinds = [a for a in known if a in asked or a == "decoupling"]
+    if "stock" in kinds and stock_autopilot.stock_autopilot_for(cfg.base) is None:
+        kinds.remove("stock")
+        skipped["stock"] = (f"JSBSim {cfg.base!r} ships no autopilot driven here (stock autopilots: "
+                            f"{', '.join(sorted(stock_autopilot.STOCK_AUTOPILOTS))})")
+    return kinds, skipped

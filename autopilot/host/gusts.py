@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from autopilot.laws.interface import LawWrapper
 from autopilot.models.turbulence import GustSeries
 
 GUST_OUTPUTS: tuple[str, ...] = ("gust_north_fps", "gust_east_fps", "gust_down_fps")
@@ -30,13 +31,12 @@ JSBSIM_TURBULENCE: tuple[str, ...] = ("atmosphere/turb-north-fps", "atmosphere/t
                                       "atmosphere/turb-down-fps")
 
 
-class GustedLaw:
+class GustedLaw(LawWrapper):
     """``inner`` flown in the gusts of ``series`` (``source="host"``) or with JSBSim's turbulence logged
     (``source="jsbsim"``, ``fdm`` needed to read it)."""
 
     def __init__(self, inner: Any, series: GustSeries | None = None, fdm: Any = None):
-        self.inner = inner
-        self.state_names = inner.state_names
+        super().__init__(inner)
         self.output_names = tuple(inner.output_names) + GUST_OUTPUTS
         props = dict(getattr(inner, "property_outputs", None) or {})
         self._k = 0
@@ -52,14 +52,6 @@ class GustedLaw:
             self._read = tuple(fdm.node(p).get_double_value for p in JSBSIM_TURBULENCE)
         self.property_outputs = props or None
         self.series = series
-
-    def __getattr__(self, name: str) -> Any:   # config, nominal, trim, limits, selection, ... of the law
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-    def initial_state(self):
-        return self.inner.initial_state()
 
     def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
         out, xd = self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)

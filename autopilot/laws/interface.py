@@ -103,3 +103,25 @@ def polynomial_from_poles(poles, what: str = "poles") -> tuple[float, ...]:
         return gains_from_poles(poles).coefficients
     except ValueError as exc:
         raise UserInputError(f"{what} = {shown}: {exc}") from None
+
+
+class LawWrapper:
+    """Base of a law that wraps another (``inner``): same state, outputs and initial state, and every other
+    attribute (config, nominal, trim, limits, selection, ...) read through to the wrapped law; a subclass
+    overrides :meth:`step` (and ``output_names`` where it adds outputs)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.state_names = inner.state_names
+        self.output_names = inner.output_names
+
+    def __getattr__(self, name: str):
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def initial_state(self):
+        return self.inner.initial_state()
+
+    def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
+        return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)

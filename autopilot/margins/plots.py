@@ -83,14 +83,7 @@ def plot_margin_map(rows: list[dict], failed: list[tuple[float, float, str]], pa
             Z[hs.index(r["altitude_ft"]), vs.index(r["speed_kcas"])] = v if math.isfinite(v) else np.nan
         im = ax.imshow(Z, origin="lower", aspect="auto", cmap="RdYlGn")
         fig.colorbar(im, ax=ax)
-        for i in range(len(hs)):
-            for j in range(len(vs)):
-                z = Z[i, j]
-                if np.isfinite(z):
-                    ax.text(j, i, f"{z:.3g}", ha="center", va="center", fontsize=8,
-                            fontweight="bold" if z < req else "normal")
-                    if z < req:
-                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", lw=0))
+        _annotate_cells(ax, Z, req)
         ax.set_xticks(range(len(vs)), [f"{v:g}" for v in vs])
         ax.set_yticks(range(len(hs)), [f"{h:g}" for h in hs])
         ax.set_xlabel("KCAS")
@@ -128,14 +121,7 @@ def plot_fleet_map(rows: list[dict], loops: tuple[str, ...], path: str | Path, t
                 Z[i, j] = v if math.isfinite(v) else np.nan
         im = ax.imshow(np.minimum(Z, 3 * req), aspect="auto", cmap="RdYlGn", vmin=0, vmax=3 * req)
         fig.colorbar(im, ax=ax)
-        for i in range(len(rows)):
-            for j in range(len(cols)):
-                z = Z[i, j]
-                if np.isfinite(z):
-                    ax.text(j, i, f"{z:.3g}", ha="center", va="center", fontsize=8,
-                            fontweight="bold" if z < req else "normal")
-                    if z < req:
-                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", lw=0))
+        _annotate_cells(ax, Z, req)
         ax.set_xticks(range(len(cols)), cols)
         ax.set_yticks(range(len(rows)), labels if ax is axes[0] else [""] * len(rows))
         ax.set_title(f"{name} (hatched < {req:g})", fontsize=9)
@@ -149,3 +135,15 @@ def _save(fig, path: str | Path) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _annotate_cells(ax, Z, req: float) -> None:
+    """Each finite cell's value written on the map; below ``req``: bold and hatched."""
+    for i in range(Z.shape[0]):
+        for j in range(Z.shape[1]):
+            z = Z[i, j]
+            if np.isfinite(z):
+                ax.text(j, i, f"{z:.3g}", ha="center", va="center", fontsize=8,
+                        fontweight="bold" if z < req else "normal")
+                if z < req:
+                    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", lw=0))
