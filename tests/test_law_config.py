@@ -88,3 +88,19 @@ def test_written_flight_toml_records_what_flew_and_flies_again_the_same(tmp_path
         f = next(p for p in o.iterdir() if p.name.startswith("log."))
         logs.append(pd.read_parquet(f) if f.suffix == ".parquet" else pd.read_csv(f))
     pd.testing.assert_frame_equal(logs[0], logs[1])
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_an_unconfigured_aircraft_flies_the_direct_law_on_the_lift_model_alpha_dot():
+    """Without a project configuration the direct law takes alpha_dot from A1b corrected by the measured alpha:
+    on the OV10, JSBSim's measured alphadot made the elevator chatter at 27 Hz between its throws (stopped as
+    pitch saturated 5.2 s into turn90); with the lift model the turn holds (fleet run: gamma/bank 1.9e-5). A
+    configured aircraft keeps its own validated choice (c172p: measured)."""
+    plan = parse_flight({"aircraft": "OV10", "duration_s": 8.0, "initial": {"altitude_ft": 9000.0, "speed_kcas": 145.0},
+                         "command": [{"t_s": 1.0, "psi_deg": 20.0, "rate_deg_s": 4.0}]}, name="ov10")
+    res, host = wiring.fly_plan(plan)
+    assert host.law.config.alpha_dot == "blend" and host.plan.autopilot["alpha_dot"] == "blend"
+    assert res.completed, res.stop_reason
+    assert res.summary["gamma_per_bank"] <= 0.002 and res.summary["max_abs_beta_deg"] <= 0.5
+    assert wiring.prepare(parse_flight(C172P, name="c172p")).law.config.alpha_dot == "measured"

@@ -117,6 +117,22 @@ def effective_table(law: Any) -> dict[str, Any]:
     return {}
 
 
+def discovered_direct_base(nominal) -> DirectHostConfig | None:
+    """The direct law's base configuration for an aircraft without a project configuration: alpha_dot from the
+    lift model (A1b) corrected by the measured alpha (``alpha_dot = "blend"``). JSBSim's measured
+    ``aero/alphadot-rad_sec`` feels every surface's lift in the same frame; on a model nobody validated it can close
+    a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws). None for a configured
+    aircraft (its own validated default)."""
+    from autopilot.host.jsbsim_adapter import resolve_config
+
+    name = nominal.meta.get("aircraft") if hasattr(nominal, "meta") else None
+    try:
+        discovered = bool(name) and resolve_config(str(name)).discovered
+    except UserInputError:
+        discovered = False
+    return DirectHostConfig(alpha_dot="blend") if discovered else None
+
+
 def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None):
     """A ``law_factory`` for :func:`autopilot.host.flight.prepare` that builds the direct law (``config`` over
     ``table``; the host's two-loop configuration argument is not used)."""
@@ -143,7 +159,8 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
     def make(nominal, trim, limits, host_config=None):
         sel = select_inner_loop(nominal, inner_loop)
         if sel.representation == "direct":
-            law = HostDirectAutopilot(nominal, trim, limits, direct_config(table, config))
+            base = config if config is not None else discovered_direct_base(nominal)
+            law = HostDirectAutopilot(nominal, trim, limits, direct_config(table, base))
         else:
             hc = paper_config(table, host_config)
             try:
