@@ -555,15 +555,8 @@ class Autopilot:
                 gt = altitude_gamma_cmd_rad(h, r_acmd(), vt, 8.0, 5.0 * d2r)
             else:
                 gt = r_gcmd() * d2r
-            e = gt - gcmd
-            if e:
-                sg = r_grate() * d2r * dt
-                if e > sg:
-                    gcmd += sg
-                elif e < -sg:
-                    gcmd -= sg
-                else:
-                    gcmd = gt
+            if gt != gcmd:
+                gcmd = _toward(gcmd, gt, r_grate() * d2r * dt)
             pc = r_pcmd()
             if uncommanded and (gt != gt0 or pc != pcmd_written):
                 uncommanded = False  # the first command after engagement ends the transient's window
@@ -571,14 +564,8 @@ class Autopilot:
             if pc != pcmd_written:
                 turn_rate = 0.0
                 target = pcmd + ((pc * d2r - pcmd + pi) % two_pi - pi)
-                sp = r_prate() * d2r * dt
-                e = target - pcmd
-                if e > sp:
-                    pcmd += sp
-                elif e < -sp:
-                    pcmd -= sp
-                else:
-                    pcmd = target
+                pcmd = _toward(pcmd, target, r_prate() * d2r * dt)
+                if pcmd == target:
                     pcmd_written = pc
             elif turn_rate:
                 pcmd += turn_rate * dt
@@ -773,3 +760,13 @@ def attach(fdm: Any, aircraft: str | None = None, **config) -> Autopilot:
 
 __all__ = ["attach", "Autopilot", "AttachConfig", "EngagementRefused", "PREFIX", "PROPERTY_DEFAULTS", "STATUS",
            "property_defaults", "engagement_transient", "summarize_engagement"]
+
+
+def _toward(value: float, target: float, step: float) -> float:
+    """``value`` moved toward ``target`` by at most ``step`` (a command ramped at its rate, one frame)."""
+    e = target - value
+    if e > step:
+        return value + step
+    if e < -step:
+        return value - step
+    return target
