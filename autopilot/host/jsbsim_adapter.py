@@ -857,12 +857,17 @@ class FDM:
 
     def _set_condition(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> None:
-        """Write a wings-level condition ``x = (alpha_rad, beta_rad, elevator, aileron, rudder)`` (commands in
-        ``fcs/*-cmd-norm``) into the IC and the command properties."""
+        """Write a straight-flight condition ``x = (alpha_rad, phi_rad, elevator, aileron, rudder)`` at zero
+        sideslip (commands in ``fcs/*-cmd-norm``) into the IC and the command properties.
+
+        The side force is balanced by the bank, not by a sideslip, as in JSBSim's own full trim (its ``tHmgt``
+        axis holds the ground track on the heading through beta, ``tVdot`` is trimmed with phi): the laws hold
+        beta = 0, so a trim with the propeller's side force in a sideslip (c182 -0.24 deg, pa28 -0.35, dr1 -0.79
+        wings level) started every flight with a track step of that size as the rudder took the sideslip out."""
         f = self._fdm
-        alpha, beta, de, da, dr = (float(v) for v in x)
+        alpha, phi, de, da, dr = (float(v) for v in x)
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
-                            ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
+                            ("ic/alpha-rad", alpha), ("ic/beta-rad", 0.0), ("ic/phi-rad", phi),
                             ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
                             ("ic/r-rad_sec", 0.0)):
             f[path] = value
@@ -872,7 +877,8 @@ class FDM:
 
     def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> np.ndarray:
-        """Body accelerations at a wings-level condition with the engines as they are (:meth:`_set_condition`):
+        """Body accelerations at a straight, zero-sideslip condition with the engines as they are
+        (:meth:`_set_condition`):
         the IC is initialized and the models run once with integration suspended and the FCS in trim mode
         (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
 
@@ -913,7 +919,7 @@ class FDM:
 
         last = march(seconds)
         elapsed = seconds
-        while elapsed < (3.0 if turboprop else 8.0):
+        while elapsed < (3.0 if turboprop else 20.0):
             now = march(0.25)
             elapsed += 0.25
             if abs(now - last) <= 0.002 * max(abs(now), 1.0):
@@ -922,7 +928,8 @@ class FDM:
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
-        """Our own wings-level trim, where JSBSim's fails: least squares over alpha, beta and the three commands
+        """Our own straight-flight trim, where JSBSim's fails: least squares over alpha, the bank (at zero sideslip,
+        as JSBSim's trim) and the three commands
         (``scipy.optimize.least_squares``, bounded trust region) with the body accelerations v/w/p/q/r dot as
         residuals (:meth:`trim_residuals`), inside a secant iteration of the throttle on u dot.
 
@@ -936,7 +943,7 @@ class FDM:
         Accepted when every residual, after a final second of engine marching, is below :attr:`TRIM_TOL`; the
         condition is then left as the FDM's initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0) and
         returned, else None with the reason in :attr:`last_trim_note`. Bounds: alpha :attr:`TRIM_ALPHA_DEG`,
-        |beta| <= 15 deg, commands -1..1, throttle 0..1.
+        |phi| <= 15 deg, commands -1..1, throttle 0..1.
         """
         from scipy.optimize import least_squares
 
@@ -998,13 +1005,18 @@ class FDM:
                 # u dot rises with throttle: keep the bracket, take the secant step inside it, else bisect
                 below = [t for t, u in hist if u < 0.0]
                 above = [t for t, u in hist if u > 0.0]
+                if below and above and max(below) >= min(above):
+                    # an earlier point was measured before its engines had settled (dr1's rotary engine takes
+                    # about 10 s at the frozen airframe): keep the latest one only
+                    hist = hist[-1:]
+                    below, above = ([thr], []) if res[0] < 0.0 else ([], [thr])
                 a_thr = max(below) if below else 0.0
                 b_thr = min(above) if above else 1.0
                 if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
                     (t0, u0), (t1, u1) = hist[-2], hist[-1]
                     new = t1 - u1 * (t1 - t0) / (u1 - u0)
                 else:
-                    new = thr + (0.15 if res[0] < 0.0 else -0.15)
+                    new = thr + (0.15 if res[0] < 0.0 else -0.15) * (1.0 if len(hist) > 1 or it < 2 else 0.1)
                 if not a_thr <= new <= b_thr:
                     new = 0.5 * (a_thr + b_thr)
                 new = min(1.0, max(0.0, new))
@@ -1023,7 +1035,7 @@ class FDM:
         names = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
         if not r < self.TRIM_TOL:
             worst = int(np.argmax(np.abs(res)))
-            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "phi_rad", "elevator", "aileron",
                                                                    "rudder"), x))
                   if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
             if hist and all(u < 0.0 for _, u in hist) and thr > 0.95:
