@@ -1048,6 +1048,11 @@ class FDM:
         self.last_trim_note = f"residual {r:.2g}"
         self._set_condition(x, *cond)
         self._run_ic()
+        # banked at zero sideslip, the track is off the heading by about sin(phi) tan(alpha) (dr1: 0.011 deg): turn
+        # the heading so that the track is the one asked for (JSBSim's trim holds it with its tHmgt axis)
+        off = math.remainder(float(f["flight-path/psi-gt-rad"]) - cond[3], 2.0 * math.pi)
+        self._set_condition(x, *cond[:3], cond[3] - off)
+        self._run_ic()
         point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
         return dataclasses.replace(point, method="least-squares", residual=r)
 

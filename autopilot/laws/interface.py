@@ -55,6 +55,12 @@ class TrimCommands:
     gamma_rad: float = 0.0
     psi_rad: float = 0.0
     alpha_rad: float = 0.0
+    phi_rad: float | None = None
+    """Bank of the trimmed straight flight, rad (None: the law is not started from a trim, e.g. the plugin's
+    engagement in the user's own flight). Where it is given, a law may preset its integrators to hold that trim
+    (:meth:`autopilot.laws.direct.six_dof.HostDirectAutopilot.initial_state`)."""
+    beta_rad: float = 0.0
+    altitude_ft: float = 0.0
 
 
 class SingularityReached(FlightStopped):

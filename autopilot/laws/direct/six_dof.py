@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -152,10 +154,43 @@ class HostDirectAutopilot:
         return self.law.describe()
 
     def initial_state(self) -> tuple[float, ...]:
+        """Controller state at engagement. From a trim (``trim.phi_rad`` given) the integrators start where the law
+        outputs the trim surfaces at the trim state (a bumpless start): what the model does not carry at trim is
+        then held from the first frame instead of being found by the integrators in a transient. Measured: the
+        propeller's side force, balanced at zero sideslip by a bank the model reads as a turn (c182 0.19 deg,
+        dr1 0.45 deg of trim bank), rolled the wings towards level in the first second and moved the track by
+        0.019 (c182) and 0.026 deg (dr1)."""
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
-        return self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
+        x = self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
             t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
+        if t.phi_rad is None:
+            return x
+        # the surfaces are affine in the three integrators (Eq. 14's v, the rudder's v): solve for the ones that
+        # give the trim surfaces, with the law's own step at the trim snapshot (least squares: a rudder form
+        # without an integrator leaves its column zero)
+        s0 = (t.phi_rad, 0.0, 0.0, 0.0, t.alpha_rad, 0.0, t.beta_rad, 0.0, t.gamma_rad, t.psi_rad, t.vt_fps,
+              t.altitude_ft)
+        idx = (3, 7, 8)  # gamma_int_rad_s, psi_int_rad_s, beta_int_rad_s (STATE_NAMES of the law)
+
+        def surfaces(z):
+            xs = list(x)
+            for i, v in zip(idx, z):
+                xs[i] = v
+            out = self.step(s0, tuple(xs), t.gamma_rad, t.psi_rad)[0]
+            return np.array([out[0] - t.elevator_rad, out[1] - t.aileron_rad, out[2] - t.rudder_rad])
+
+        base = surfaces((0.0, 0.0, 0.0))
+        h = 1e-4  # small enough that no surface reaches its throw (the clip would break the affine map)
+        jac = np.column_stack([(surfaces(tuple(h if j == k else 0.0 for j in range(3))) - base) / h
+                               for k in range(3)])
+        z = np.linalg.lstsq(jac, -base, rcond=None)[0]
+        if not np.all(np.isfinite(z)):
+            return x
+        xs = list(x)
+        for i, v in zip(idx, z):
+            xs[i] = float(v)
+        return tuple(xs)
 
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
