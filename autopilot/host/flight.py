@@ -328,6 +328,15 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     multi_engine = len(w_thr) > 1
     ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
     run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
+    keep_engines = fdm.engine_state_keeper() if hasattr(fdm, "engine_state_keeper") else None
+    if keep_engines is not None:  # the first step only: turboprops leave JSBSim's trim phase at idle N1
+        run_steady = run
+
+        def run():
+            nonlocal run
+            run_steady()
+            keep_engines()
+            run = run_steady
     step = law.step
     outn = law.output_names
     i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1

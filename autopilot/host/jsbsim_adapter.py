@@ -632,6 +632,25 @@ class FDM:
             for n in self._throttle_nodes:
                 n.set_double_value(throttle_norm)
 
+    def engine_state_keeper(self):
+        """A function that writes the turboprops' gas-generator speed (``propulsion/engine[i]/n1``) back to its
+        value now, or None without turboprops. JSBSim's FGTurboProp enters its trim phase on any step with dt = 0
+        (``run_ic``, trim, the FCS evaluations) and sets N1 to idle on the next real step (FGTurboProp.cpp,
+        "When trimming is finished"): the DHC6 started each flight at 68 % N1 instead of its trimmed 95 %, thrust
+        halved for 2 s, and the law flew through that (gamma 0.14 deg off, track 0.044 deg). The host calls it
+        after the first step of a flight."""
+        nodes = [self.node(f"propulsion/engine[{i}]/n1") for i, e in enumerate(self._xml.engines[: self.n_engines])
+                 if e.kind == "turboprop" and self.has_property(f"propulsion/engine[{i}]/n1")]
+        if not nodes:
+            return None
+        values = [n.get_double_value() for n in nodes]
+
+        def restore() -> None:
+            for n, v in zip(nodes, values):
+                n.set_double_value(v)
+
+        return restore
+
     def step(self, n: int = 1) -> None:
         """Run ``n`` integration steps of ``dt_s``."""
         run = self._fdm.run
@@ -883,13 +902,33 @@ class FDM:
         (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
 
         Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+
+        A turboprop makes no power at dt = 0 (FGTurboProp's trim phase: HP = 0, so no torque reaction on the
+        airframe; the DHC6 trimmed with 0.1 deg of aileron where it flies with 0.8): its forces are read after two
+        steps of 1 us instead, the first leaving the trim phase, N1 written back after it (:meth:`engine_state_keeper`).
         """
         f = self._fdm
         self._set_condition(x, altitude_ft, speed_kcas, gamma_rad, heading_rad)
-        self._run_ic()
+        if self._run_ic_keeping_engines():
+            f.set_dt(1e-6)
+            f.run()
+            f.set_dt(self.dt_s)
         return np.array([f["accelerations/udot-ft_sec2"] / G_FTPS2, f["accelerations/vdot-ft_sec2"] / G_FTPS2,
                          f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
                          f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
+
+    def _run_ic_keeping_engines(self) -> bool:
+        """:meth:`_run_ic`; with turboprops, then a step of 1 us that takes FGTurboProp out of its trim phase, with
+        N1 written back after it (:meth:`engine_state_keeper`). True where that step was taken."""
+        keep = self.engine_state_keeper()
+        self._run_ic()
+        if keep is None:
+            return False
+        self._fdm.set_dt(1e-6)
+        self._fdm.run()
+        keep()
+        self._fdm.set_dt(self.dt_s)
+        return True
 
     ENGINE_RELAX_S: float = 0.75
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
@@ -897,8 +936,10 @@ class FDM:
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
         """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
         back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
-        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
-        over a chunk (a turbine spooling up takes seconds)."""
+        ``seconds``, then on in 0.25 s chunks (up to 20 s in all) until the total thrust changes by less than 0.02 %
+        over a chunk (a turbine spooling up takes seconds; dr1's rotary engine about 10 s). Turboprops march at the
+        frozen airframe too, each return to the condition followed by :meth:`_run_ic_keeping_engines` (FGTurboProp
+        would otherwise restart from idle N1 after every ``run_ic``)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
@@ -906,23 +947,19 @@ class FDM:
         thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
                   if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
 
-        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
-
         def march(t_s: float) -> float:
             for k in range(max(1, int(round(t_s / self.dt_s)))):
-                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
-                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
-                if k % 15 == 0 and not turboprop:
-                    self._run_ic()
+                if k % 15 == 0:  # back to the condition every 1/8 s
+                    self._run_ic_keeping_engines()
                 run()
             return sum(self._fdm[p] for p in thrust)
 
         last = march(seconds)
         elapsed = seconds
-        while elapsed < (3.0 if turboprop else 20.0):
+        while elapsed < 20.0:
             now = march(0.25)
             elapsed += 0.25
-            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+            if abs(now - last) <= 0.0002 * max(abs(now), 1.0):
                 break
             last = now
 
