@@ -121,7 +121,9 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     """The direct law's base configuration for an aircraft without a project configuration: alpha_dot from the
     lift model (A1b) corrected by the measured alpha (``alpha_dot = "blend"``). JSBSim's measured
     ``aero/alphadot-rad_sec`` feels every surface's lift in the same frame; on a model nobody validated it can close
-    a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws). None for a configured
+    a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws); the gamma error poles at
+    half the elevator's right-half-plane zero (``gamma_zero_fraction = 1/2``, the classical bandwidth limit, instead
+    of the configured aircraft's validated 1/3: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4). None for a configured
     aircraft (its own validated default)."""
     from autopilot.host.jsbsim_adapter import resolve_config
 
@@ -130,7 +132,7 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
         discovered = bool(name) and resolve_config(str(name)).discovered
     except UserInputError:
         discovered = False
-    return DirectHostConfig(alpha_dot="blend") if discovered else None
+    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=0.5) if discovered else None
 
 
 def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None):

@@ -93,17 +93,28 @@ class DirectGains:
                 raise UserInputError(f"{name} must all have negative real parts, got {getattr(self, name)}")
 
     @classmethod
-    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None) -> DirectGains:
+    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None,
+                     gamma_zero_fraction: float = 1.0 / 3.0) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
         ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
         ``min(0.6, 0.4 * roll_accel_max)`` rad/s (737 at 20000 ft: 1.47 rad/s^2 -> 0.59; at 30000 ft / 280 KCAS:
-        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg)."""
+        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg).
+
+        ``gamma_zero_fraction``: the gamma channel's error-pole radius is ``clip(fraction * z, 1.5, 6)`` (the psi
+        channel's stays at z/3). At most 1/2, the classical bandwidth limit of a real right-half-plane zero
+        (Skogestad and Postlethwaite, Multivariable Feedback Control, 2nd ed., Sec. 5.6: omega_B < z/2). Measured
+        with 1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 ->
+        2.62), c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37
+        departed laterally."""
+        if not 0.0 < gamma_zero_fraction <= 0.5:
+            raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
+        omega_g = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s * gamma_zero_fraction))
         ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
         if ref <= 0.0:
             raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega),
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega_g), psi_error_poles=_scaled(_PATTERN4, omega),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
     @property
@@ -181,6 +192,8 @@ class DirectAutopilot:
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
     reference_poles : (gamma, psi), optional
         Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
+    gamma_zero_fraction : float
+        The default choice's gamma error-pole radius as a fraction of the RHP zero (:meth:`DirectGains.for_aircraft`).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -193,12 +206,13 @@ class DirectAutopilot:
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
                  roll_accel_max_rad_s2: float | None = None,
-                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None)):
+                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None),
+                 gamma_zero_fraction: float = 1.0 / 3.0):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2, gamma_zero_fraction)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))

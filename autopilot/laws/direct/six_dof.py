@@ -63,6 +63,9 @@ class DirectHostConfig:
     (surface perturbations left out: their lift is what the filter corrects) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
+    gamma_zero_fraction: float = 1.0 / 3.0
+    """Default gains only: the gamma error-pole radius as a fraction of the elevator's right-half-plane zero
+    (:meth:`DirectGains.for_aircraft`; at most 1/2)."""
     det_floor_g: float = 0.0
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
@@ -130,7 +133,8 @@ class HostDirectAutopilot:
         roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
-                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
+                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
+                  gamma_zero_fraction=cfg.gamma_zero_fraction)
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
