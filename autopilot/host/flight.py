@@ -8,11 +8,12 @@ its state. :func:`fly` runs the loop, per frame of ``dt_s``:
 1. read the snapshot through cached property nodes (ground track unwrapped to a continuous angle);
 2. evaluate the law (pure: snapshot, controller state and commands in; commands, signals, state derivative out);
 3. write ``fcs/*-cmd-norm`` (surface rad / the surface gain at trim; trim commands are zeroed, the law's
-   outputs are total positions) and the throttle;
-4. append the log row (every ``log_every``-th frame: the flight file's ``[output] log_rate_hz``) to the
-   :class:`~autopilot.output.recorder.LogRecorder` (typed float64 chunks, streamed to a file when ``spill`` is
-   given); integrate the controller state (forward Euler); check for divergence; ``fdm.run()``
-   (``controller_every`` times: the controller and the log may run at a fraction of the FDM rate).
+   outputs are total positions) and the throttle; steps 1-3 and the controller state's forward Euler step are
+   the frame stepper shared with the plugin (:func:`autopilot.host.frame.frame_stepper`);
+4. pack the log row (every ``log_every``-th frame: the flight file's ``[output] log_rate_hz``) into the
+   :class:`~autopilot.output.recorder.LogRecorder`'s float64 chunk (streamed to a file when ``spill`` is
+   given); check for divergence; adopt the integrated controller state; ``fdm.run()`` (``controller_every``
+   times: the controller and the log may run at a fraction of the FDM rate).
 
 A law is any object with ``state_names``, ``output_names`` (starting with ``elevator_cmd_rad, aileron_cmd_rad,
 rudder_cmd_rad, throttle_cmd_norm``; ``n_rad_s`` if it has the zero-g singularity), ``initial_state()`` and
@@ -52,6 +53,7 @@ from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
 from autopilot.host import interrupts
+from autopilot.host.frame import SIGNAL_PATHS, SNAPSHOT_SIGNALS, frame_stepper, unwrap_start
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
 from autopilot.host.monitor import LossOfControlMonitor, held_verdict, reference_coefficients
 from autopilot.host.variants import MODELS_DIR
@@ -65,14 +67,6 @@ from autopilot.scenarios.flight_file import FlightPlan
 _AXES = ("elevator", "aileron", "rudder")
 _CHANNELS = {"elevator": "Pitch", "aileron": "Roll", "rudder": "Yaw"}
 
-SIGNAL_PATHS: dict[str, str] = {
-    "phi_rad": "attitude/phi-rad", "p_rad_s": "velocities/p-rad_sec", "q_rad_s": "velocities/q-rad_sec",
-    "r_rad_s": "velocities/r-rad_sec", "alpha_rad": "aero/alpha-rad", "alpha_dot_rad_s": "aero/alphadot-rad_sec",
-    "beta_rad": "aero/beta-rad", "beta_dot_rad_s": "aero/betadot-rad_sec", "gamma_rad": "flight-path/gamma-rad",
-    "psi_rad": "flight-path/psi-gt-rad", "vt_fps": "velocities/vt-fps", "h_ft": "position/h-sl-ft",
-    "vc_kts": "velocities/vc-kts", "theta_rad": "attitude/theta-rad", "throttle_pos_norm": "fcs/throttle-pos-norm",
-}
-"""Every property the host reads (checked against the catalog at load through :meth:`FDM.node`)."""
 
 
 @dataclass
@@ -315,18 +309,9 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                             .__next__ for a in (gcmd_arr, pcmd_arr))
     log_every = plan.log_every
     rd = {k: fdm.node(p).get_double_value for k, p in SIGNAL_PATHS.items()}
-    (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
-     r_thr) = (rd[k] for k in SIGNAL_PATHS)
+    r_vc, r_th, r_thr = rd["vc_kts"], rd["theta_rad"], rd["throttle_pos_norm"]
     surf = fdm.config.surfaces
-    r_pos = [fdm.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES]
-    r_pe, r_pa, r_pr = r_pos
-    w_e, w_a, w_r = (fdm.node(surf[a].command).set_double_value for a in _AXES)
-    w_thr = [fdm.node(p).set_double_value for p in fdm.throttle_paths]
-    w_thr0, w_thr_rest = w_thr[0], tuple(w_thr[1:])
-    multi_engine = len(w_thr) > 1
-    ge, ga, gr = (1.0 / host.surface_gains[a] for a in _AXES)
-    run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
-    step = law.step
+    r_pe, r_pa, r_pr = (fdm.node(surf[a].position_rad or surf[a].position_norm).get_double_value for a in _AXES)
     outn = law.output_names
     i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
     # a law may route some of its outputs to properties of its own (e.g. a stock autopilot's ap/ setpoints)
@@ -339,25 +324,33 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     zg_count = 0
     alpha_max = plan.alpha_max_deg * RAD_PER_DEG
     h_min = host.terrain_ft + plan.min_altitude_agl_ft
-    two_pi, pi = 2.0 * math.pi, math.pi
-    # loss-of-control stops (attitude upset, sideslip, lost gamma/track, saturated channel): autopilot.host.monitor
+    # loss-of-control stops (attitude upset, sideslip, lost gamma/track, saturated channel): autopilot.host.monitor;
+    # its per-frame attitude test is made here (the same comparisons as LossOfControlMonitor.check), its sustained
+    # checks every check_every frames (0.1 s), as check() does
     monitor = LossOfControlMonitor(law, host.limits, dt, gcmd_arr, pcmd_arr, host.trim.vt_fps, dict(plan.guidance))
-    lost_control = monitor.check
-    snap = ()
+    phi_up, gamma_up = monitor.phi_upset_rad, monitor.gamma_upset_rad
+    sustained, check_every, next_check = monitor.sustained, monitor.check_every, 0
+    snap_reads = tuple(rd[n] for n in SNAPSHOT_SIGNALS)
     x = tuple(law.initial_state())
-    euler = _euler(len(x))
-    psi_raw_prev = r_psi()
-    psi = plan.heading_deg * RAD_PER_DEG
-    psi += (psi_raw_prev - psi + pi) % two_pi - pi
-    # snapshot, outputs, controller state, the rest: four appends per step are cheaper than one concatenated row
-    # (0.33 us against 0.87 us); the recorder moves them into float64 chunks every batch_rows rows
+    psi_raw0 = rd["psi_rad"]()
+    # the frame (snapshot, law, commands, Euler), shared with the plugin: autopilot.host.frame
+    advance, track = frame_stepper(
+        snap_reads, law.step, [fdm.node(surf[a].command).set_double_value for a in _AXES],
+        [fdm.node(p).set_double_value for p in fdm.throttle_paths], [1.0 / host.surface_gains[a] for a in _AXES],
+        n_states=len(x), dt_s=dt, psi_rad=unwrap_start(plan.heading_deg * RAD_PER_DEG, psi_raw0),
+        psi_raw_prev_rad=psi_raw0, property_writes=prop_w)
+    run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
+    snap = out = ()
+    ce = ca = cr = 0.0
+    # each logged row is packed straight into the recorder's float64 chunk (one C call: snapshot, outputs,
+    # controller state, the rest); the recorder commits every full chunk
     columns = log_columns(law)
     rec = LogRecorder((LOG_SIGNALS, tuple(outn), tuple(f"ctl_{n}" for n in law.state_names), _MISC),
                       derived=_DERIVED, derive=_derived(dt, gcmd_arr, pcmd_arr), order=columns,
                       max_rows=steps // log_every + 2, chunk_rows=chunk_rows, spill=spill,
                       keep=[c for c in SUMMARY_COLUMNS if c in columns])
-    app_s, app_o, app_x, app_m = rec.appends
-    flush, chunk, n_buf = rec.flush, rec.batch_rows, 0
+    pack, buf, row_bytes = rec.packer()
+    filled, buf_end, off = rec.filled, len(buf), 0
     critical = interrupts.critical
     next_log = 0                 # the next frame logged
     logged = False               # whether frame k is logged
@@ -374,52 +367,36 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
     k = 0
     try:
         for k in range(steps + 1):
-            alpha = r_al()
-            h = r_h()
-            psi_raw = r_psi()
-            d = psi_raw - psi_raw_prev
-            if d > pi:
-                d -= two_pi
-            elif d < -pi:
-                d += two_pi
-            psi += d
-            psi_raw_prev = psi_raw
-            snap = (r_phi(), r_p(), r_q(), r_r(), alpha, r_ald(), r_be(), r_bed(), r_ga(), psi, r_vt(), h)
-            out, xd = step(snap, x, next_gcmd(), next_pcmd())
-            ce, ca, cr = out[0] * ge, out[1] * ga, out[2] * gr
-            w_e(ce)
-            w_a(ca)
-            w_r(cr)
-            thr = out[3]
-            w_thr0(thr)
-            if multi_engine:
-                for w in w_thr_rest:
-                    w(thr)
-            if prop_w:
-                for i_o, w in prop_w:
-                    w(out[i_o])
+            snap, out, x_next, ce, ca, cr = advance(x, next_gcmd(), next_pcmd())
             if k == next_log:
-                app_s(snap)
-                app_o(out)
-                app_x(x)
-                app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k))
+                pack(buf, off, *snap, *out, *x, r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k)
+                off += row_bytes
                 next_log += log_every
-                n_buf += 1
                 logged = True
-                if n_buf == chunk:
+                if off == buf_end:
                     with critical():
-                        flush()
-                    n_buf = 0
+                        filled(off // row_bytes)
+                        off = 0
             else:
                 logged = False
-            lost = lost_control(k, snap, out)
-            if lost is not None:
-                reason = lost
-                break
+            phi, gamma = snap[0], snap[8]
+            if not -phi_up < phi < phi_up or not -gamma_up < gamma < gamma_up:
+                lost = monitor.attitude_reason(snap)
+                if lost is not None:
+                    reason = lost
+                    break
+            elif k >= next_check:
+                next_check = k + check_every
+                lost = sustained(k, snap, out)
+                if lost is not None:
+                    reason = lost
+                    break
+            alpha = snap[4]
             if not alpha < alpha_max:
                 reason = ("non-finite state" if alpha != alpha else
                           f"stall: alpha {alpha * DEG_PER_RAD:.1f} deg > {plan.alpha_max_deg:g} deg")
                 break
+            h = snap[11]
             if not h > h_min:
                 reason = ("non-finite state" if h != h else
                           f"ground contact: altitude {h - host.terrain_ft:.0f} ft above ground "
@@ -435,7 +412,7 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                 zg_count = 0
             if k == steps:
                 break
-            x = euler(x, xd, dt)
+            x = x_next
             if every == 1:
                 run()
             else:
@@ -446,20 +423,19 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
                 if now >= next_progress:
                     progress(k * dt, plan.duration_s)
                     next_progress = now + progress_every_s
-        else:
-            pass
         if not logged and k > 0:  # the frame the flight stopped at, between two logged frames
             with critical():
-                app_s(snap)
-                app_o(out)
-                app_x(x)
-                app_m((r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k))
+                pack(buf, off, *snap, *out, *x, r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), k)
+                off += row_bytes
     except KeyboardInterrupt as exc:
         signal_name = getattr(exc, "label", "Ctrl-C")
         reason, interrupted = f"interrupted ({signal_name}) at t = {k * dt:.3f} s", True
     except FlightStopped as exc:  # a law that refuses to go on (e.g. its own zero-g check): a stop, log kept
         reason = exc.reason
+        # the snapshot of the frame it stopped at (the FDM has not run since; the track as unwrapped there)
+        snap = tuple(r() for r in snap_reads[:9]) + (track()[0],) + tuple(r() for r in snap_reads[10:])
     finally:
+        filled(off // row_bytes)
         if gc_was_enabled:
             gc.enable()
         if hold_after:

@@ -65,6 +65,7 @@ from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, TrimError, UserInputError
 from autopilot.host import flight
+from autopilot.host.frame import frame_stepper
 from autopilot.host.jsbsim_adapter import FDM
 from autopilot.laws.common.guidance import altitude_gamma_cmd_rad, bank_limited_rate_rad_s
 from autopilot.laws.interface import TrimCommands
@@ -410,7 +411,6 @@ class Autopilot:
         self._trim_norm = trim_norm
         self.law = law
         self._x = x
-        self._euler = flight._euler(len(x))
         self._dt = f.dt_s
         self._step = law.step
         outn = law.output_names
@@ -501,7 +501,10 @@ class Autopilot:
 
     def _compile_frame(self):
         """The engaged frame as a closure over local names (the flight-file loop's technique: bound methods and
-        constants as locals, state as closure variables; about 2x cheaper than attribute lookups per frame)."""
+        constants as locals, state as closure variables; about 2x cheaper than attribute lookups per frame). The
+        snapshot, the law, the command writes and the Euler step are the frame stepper the flight-file loop uses
+        (:func:`autopilot.host.frame.frame_stepper`); this adds the property commands, the sideslip fade-in, the
+        log row, the stops and the re-identification."""
         cfg = self.config
         (r_phi, r_p, r_q, r_r, r_al, r_ald, r_be, r_bed, r_ga, r_psi, r_vt, r_h, r_vc, r_th,
          r_thr) = self._reads
@@ -509,50 +512,37 @@ class Autopilot:
         r_gcmd, r_pcmd, r_grate, r_prate, r_ahold, r_acmd = (self._r_gcmd, self._r_pcmd, self._r_grate,
                                                              self._r_prate, self._r_ahold, self._r_acmd)
         w_pcmd = self._p["psi-cmd-deg"].set_double_value
-        w_e, w_a, w_r = (n.set_double_value for n in self._cmd_nodes)
-        w_thr = tuple(n.set_double_value for n in self._thr_nodes)
-        w_thr0, w_thr_rest = w_thr[0], w_thr[1:]
         r_pe, r_pa, r_pr = self._pos_reads
-        oe, oa, orr = self._offsets
-        ge, ga, gr = self._inv_gains
-        te, ta, tr = self._trim_norm
-        thr_off = self._thr_offset
-        step, euler, dt, run = self._step, self._euler, self._dt, self._run
+        fade_k, decay = self._beta_fade_k, self._beta_decay
+        advance, track = frame_stepper(
+            self._reads[:12], self._step, [n.set_double_value for n in self._cmd_nodes],
+            [n.set_double_value for n in self._thr_nodes], self._inv_gains, n_states=len(self._x), dt_s=self._dt,
+            psi_rad=self._psi_cont, psi_raw_prev_rad=self._psi_raw_prev, trim_norm=self._trim_norm,
+            offsets=self._offsets, throttle_offset=self._thr_offset, beta_fade_k=fade_k)
+        dt, run = self._dt, self._run
         rows = self._seg["rows"]
         app = rows.append
         i_n, n_tol = self._i_n, self._n_tol
         alpha_max = cfg.alpha_stop_deg * RAD_PER_DEG
         agl_min = cfg.min_altitude_agl_ft
-        fade_k, decay = self._beta_fade_k, self._beta_decay
         gt0 = self._gt0
         pi, two_pi, d2r, r2d = math.pi, _TWO_PI, RAD_PER_DEG, DEG_PER_RAD
         vc_id, h_id = self.identified_at["vc_kts"], self.identified_at["h_ft"]
         dv_id, dh_id = cfg.reidentify_kcas, cfg.reidentify_ft
-        psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check = (
-            self._psi_cont, self._psi_raw_prev, self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate,
-            self._beta_off, self._uncommanded, self._x, self._last_check_t)
+        gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check = (
+            self._gcmd, self._pcmd, self._pcmd_written, self._turn_rate, self._beta_off, self._uncommanded, self._x,
+            self._last_check_t)
         h_min = self.fdm.get("position/terrain-elevation-asl-ft") + agl_min  # checked on h (one read less)
         me = self
 
         def export() -> tuple:
-            return psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x
+            return (*track(), gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x)
 
         def frame() -> bool:
-            nonlocal psi_cont, psi_raw_prev, gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
-            alpha = r_al()
-            h = r_h()
-            vt = r_vt()
-            psi_raw = r_psi()
-            d = psi_raw - psi_raw_prev
-            if d > pi:
-                d -= two_pi
-            elif d < -pi:
-                d += two_pi
-            psi_cont += d
-            psi_raw_prev = psi_raw
+            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
             # commands: gamma (or the altitude select) and the track, ramped at their rates
             if r_ahold() >= 0.5:
-                gt = altitude_gamma_cmd_rad(h, r_acmd(), vt, 8.0, 5.0 * d2r)
+                gt = altitude_gamma_cmd_rad(r_h(), r_acmd(), r_vt(), 8.0, 5.0 * d2r)
             else:
                 gt = r_gcmd() * d2r
             if gt != gcmd:
@@ -571,40 +561,26 @@ class Autopilot:
                 pcmd += turn_rate * dt
                 pcmd_written = (pcmd * r2d) % 360.0
                 w_pcmd(pcmd_written)
-            beta = r_be()
-            bd = r_bed()
-            phi, p, q, rr, ad, gamma = r_phi(), r_p(), r_q(), r_r(), r_ald(), r_ga()
-            if off:
-                # sideslip fade-in: the law sees beta - beta0 exp(-t / beta_fade_s), so an uncoordinated state at
-                # engagement is coordinated over beta_fade_s instead of by the rudder law's own (fast) dynamics
-                logged = (phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_cont, vt, h)
-                snap = (phi, p, q, rr, alpha, ad, beta - off, bd + off * fade_k, gamma, psi_cont, vt, h)
-                off *= decay
-                if -1e-7 < off < 1e-7:
-                    off = 0.0
-            else:
-                logged = snap = (phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_cont, vt, h)
+            # sideslip fade-in: the law sees beta - beta0 exp(-t / beta_fade_s), so an uncoordinated state at
+            # engagement is coordinated over beta_fade_s instead of by the rudder law's own (fast) dynamics; the
+            # log keeps the measured snapshot
             try:
-                out, xd = step(snap, x, gcmd, pcmd)
+                snap, out, x_next, ce, ca, cr = advance(x, gcmd, pcmd, off)
             except FlightStopped as exc:
                 me._stop(exc.reason)
                 return run()
-            ce = out[0] * ge - te + oe
-            ca = out[1] * ga - ta + oa
-            cr = out[2] * gr - tr + orr
-            w_e(ce)
-            w_a(ca)
-            w_r(cr)
-            thr = out[3] + thr_off
-            w_thr0(thr)
-            for w in w_thr_rest:
-                w(thr)
+            if off:
+                off *= decay
+                if -1e-7 < off < 1e-7:
+                    off = 0.0
             t = r_time()
-            app((t, logged, out, x, (r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), gcmd, pcmd)))
+            app((t, snap, out, x, (r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), gcmd, pcmd)))
+            alpha = snap[4]
             if not alpha < alpha_max:
                 me._stop("non-finite state" if alpha != alpha else
                          f"stall: alpha {alpha * r2d:.1f} deg > {cfg.alpha_stop_deg:g} deg")
                 return run()
+            h = snap[11]
             if not h > h_min:
                 me._stop("non-finite state" if h != h else f"ground contact: below {agl_min:g} ft above ground")
                 return run()
@@ -618,7 +594,7 @@ class Autopilot:
                     me._sync(*export())
                     me._reidentify()
                     return ok
-            x = euler(x, xd, dt)
+            x = x_next
             return run()
 
         frame.export = export

@@ -1,10 +1,12 @@
 """Flight-log recorder: rows in typed float64 chunks (columns named once), optionally streamed to disk as they fill.
 
-The per-step loop appends one tuple per column group (e.g. snapshot, law outputs, controller state, the rest) to
-plain lists (an append is ~0.08 us; a numpy row assignment is ~1 us); every ``batch_rows`` rows :meth:`flush`
-moves them into a preallocated float64 chunk buffer and empties the lists, so a flight never holds more than a few
-hundred rows of Python tuples (a one-hour flight at 120 Hz would hold ~1.4 GB of them). A full chunk buffer
-(``chunk_rows``) is committed:
+Two ways to fill it. The flight loop packs each row straight into a preallocated float64 chunk buffer
+(:meth:`LogRecorder.packer`: one ``struct.pack_into`` call per row, every group's columns in order, about 1 us for
+50 columns against 1.7 us for appending the row's tuples and converting them in batches); other callers append one
+tuple per column group (e.g. snapshot, law outputs, controller state, the rest) to plain lists, and every
+``batch_rows`` rows :meth:`flush` moves them into the chunk buffer and empties the lists, so a flight never holds
+more than a few hundred rows of Python tuples (a one-hour flight at 120 Hz would hold ~1.4 GB of them). A full
+chunk buffer (``chunk_rows``) is committed:
 
 * in memory (``spill=None``): into one preallocated column-major array of ``max_rows`` rows (``np.empty``: the
   pages of rows never flown are never touched), read as a DataFrame without a copy at the end;
@@ -21,6 +23,7 @@ Nothing here knows about aircraft or laws: plotting and output code compute noth
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Callable, Iterator, Sequence
 from itertools import chain
 from pathlib import Path
@@ -104,6 +107,24 @@ class LogRecorder:
         self._tail: np.ndarray | None = None
 
     # ---------------------------------------------------------------------------------------------- filling
+    def packer(self) -> tuple[Callable[..., None], memoryview, int]:
+        """``(pack, buffer, row_bytes)`` for filling rows in place: ``pack(buffer, offset, *row)`` writes one row
+        (the groups' columns in order; bools and ints as floats) at byte ``offset`` of the chunk buffer; the caller
+        advances ``offset`` by ``row_bytes`` and calls :meth:`filled` with the rows written when ``offset`` reaches
+        ``len(buffer)`` (a full chunk) and before :meth:`finish`. One C call per row: an interrupt between rows
+        leaves whole rows only."""
+        width = sum(w for _a, _b, w in self._spans)
+        return struct.Struct(f"={width}d").pack_into, memoryview(self._chunk).cast("B"), self._chunk.shape[1] * 8
+
+    def filled(self, rows: int) -> None:
+        """``rows`` rows were packed into the chunk buffer (from its start) since the last call: commit them when
+        they fill it."""
+        t0 = process_time()
+        self._fill = min(int(rows), self.max_rows - self.rows)
+        if self._fill == self.chunk_rows:
+            self._commit()
+        self.cpu_s += process_time() - t0
+
     def flush(self) -> int:
         """Move the buffered rows into the chunk buffer (committing it when full); returns the rows moved.
 
