@@ -57,3 +57,30 @@ def test_a_flight_without_plots_imports_neither_scipy_signal_nor_matplotlib(tmp_
     rc, mods = _modules("fly", str(f), "--no-plots", "--quiet", "--out", str(tmp_path / "o"))
     assert rc == 0
     assert "jsbsim" in mods and not mods & {"scipy.signal", "scipy.linalg", "matplotlib"}, mods
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_a_flight_whose_analysis_is_cached_imports_no_sympy(tmp_path):
+    """The f16's generated laws (Eq. 21, Eq. 29, Eq. 17) and its zero-dynamics check are in the disk cache after
+    one flight: the next flight (a fresh process, the same cache) imports no sympy, and flies the same."""
+    f = tmp_path / "level.toml"
+    f.write_text('aircraft = "f16"\nduration_s = 0.5\n[initial]\naltitude_ft = 10000\nspeed_kcas = 400\n')
+    env_cache = tmp_path / "cache"
+    import os
+
+    def fly(out: str) -> tuple[int, set[str]]:
+        done = subprocess.run([sys.executable, "-c", PROBE % (HEAVY,), "fly", str(f), "--no-plots", "--quiet",
+                               "--out", str(tmp_path / out)], capture_output=True, text=True, timeout=300,
+                              env={**os.environ, "ASSEO_AUTOPILOT_CACHE": str(env_cache)})
+        info = json.loads(done.stderr.strip().splitlines()[-1])
+        return info["rc"], set(info["modules"])
+
+    rc1, mods1 = fly("first")
+    assert rc1 == 0 and "sympy" in mods1  # an empty cache: derived with the engine
+    rc2, mods2 = fly("second")
+    assert rc2 == 0 and "sympy" not in mods2, mods2
+    import pandas as pd
+
+    a, b = (pd.read_parquet(tmp_path / o / "log.parquet") for o in ("first", "second"))
+    assert a.equals(b)

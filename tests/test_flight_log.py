@@ -286,3 +286,36 @@ def test_sigterm_stops_like_ctrl_c(tmp_path):
     rc, out, err = _fly_and_signal(tmp_path, [(0.3, signal.SIGTERM)], ("--no-plots",))
     assert rc == 143, err
     _check_run(out, "SIGTERM")
+
+
+def test_packed_rows_are_the_appended_rows(tmp_path):
+    """The flight loop's way of filling the recorder (one struct.pack_into per row, flags as floats) gives the
+    same log as appending the rows' tuples, in memory and streamed, whatever the chunking."""
+    def record(packed: bool, chunk_rows: int, spill=None):
+        rec = LogRecorder((("a", "flag"), ("x", "_frame")), derived=("t",), order=("t", "a", "flag", "x"),
+                          derive=lambda cols, row0: {"t": 0.5 * cols["_frame"]}, max_rows=1001,
+                          chunk_rows=chunk_rows, spill=spill, keep=("t", "flag") if spill else None)
+        if packed:
+            pack, buf, row_bytes = rec.packer()
+            off = 0
+            for k in range(1000):
+                pack(buf, off, float(k) / 3.0, k % 3 == 0, -float(k), k)
+                off += row_bytes
+                if off == len(buf):
+                    rec.filled(off // row_bytes)
+                    off = 0
+            rec.filled(off // row_bytes)
+        else:
+            app_a, app_x = rec.appends
+            for k in range(1000):
+                app_a((float(k) / 3.0, k % 3 == 0))
+                app_x((-float(k), k))
+                if len(rec.lists[-1]) == 64:
+                    rec.flush()
+        return rec.finish()
+
+    whole = record(False, 10_000).dataframe()
+    for chunk in (1, 7, 999, 1000, 10_000):
+        assert record(True, chunk).dataframe().equals(whole), chunk
+    back = record(True, 64, spill=tmp_path / "s.bin").dataframe()
+    assert back.reset_index(drop=True).equals(whole)

@@ -14,6 +14,10 @@ representation where they are stable and takes the direct one where they are not
 stable (-0.66 +- 17.9j 1/s), c172p (+15.1), 737 (+6.8) and T38 (+9.8) unstable. An explicit ``requested="paper"``
 on an aircraft where they are unstable is honoured with an :class:`UnstableInnerLoopWarning` (issued before any
 flight) and the same text in :attr:`Selection.warning`.
+
+The zero dynamics at a trim point are numbers: they are cached on disk (:func:`autopilot.theory.codecache.stored`,
+keyed on the ideal-aircraft constants and the sources of the theory, models and laws), so a flight at a trim
+point met before neither imports sympy for them nor decouples Eq. 18 again (about 0.5 s each).
 """
 
 from __future__ import annotations
@@ -21,11 +25,16 @@ from __future__ import annotations
 import functools
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from autopilot.errors import UserInputError
-from autopilot.models import ideal_aircraft
 from autopilot.models.derivatives import Derivatives
-from autopilot.theory.zero_dynamics import ZeroDynamics
+from autopilot.theory import codecache
+
+if TYPE_CHECKING:
+    from autopilot.theory.numeric import ZeroDynamics
 
 REPRESENTATIONS: tuple[str, ...] = ("auto", "paper", "direct")
 
@@ -48,16 +57,39 @@ class Selection:
 
 @functools.lru_cache(maxsize=1)
 def _paper_analysis():
+    from autopilot.models import ideal_aircraft
+
     return ideal_aircraft.inner_loop_system().decoupling()
 
 
-def paper_zero_dynamics(derivs: Derivatives) -> ZeroDynamics:
-    """Zero dynamics of Eq. 18 under Eq. 21 at wings-level trim (all perturbation states 0), from the engine."""
+def _analyse(c) -> dict:
+    """The engine's zero dynamics of Eq. 18 at wings-level trim for the constants ``c``, as JSON numbers."""
+    from autopilot.models import ideal_aircraft
+
     an = _paper_analysis()
+    zd = an.zero_dynamics([0.0] * an.system.n, params=ideal_aircraft.param_values(c, tuple(an.system.params)))
+    eig = np.asarray(zd.eigenvalues, dtype=complex)
+    return {"eigenvalues": [[float(e.real), float(e.imag)] for e in eig], "matrix": np.asarray(zd.matrix).tolist(),
+            "basis": np.asarray(zd.basis).tolist(), "verdict": zd.verdict, "state_names": list(zd.state_names)}
+
+
+def _result(v: dict):
+    from autopilot.theory.numeric import ZeroDynamics
+
+    eig = np.array([complex(re, im) for re, im in v["eigenvalues"]])
+    if not np.any(eig.imag):
+        eig = eig.real  # numpy's eigvals gives real eigenvalues as a real array
+    return ZeroDynamics(eig, np.array(v["matrix"], dtype=float), np.array(v["basis"], dtype=float), v["verdict"],
+                        tuple(v["state_names"]))
+
+
+def paper_zero_dynamics(derivs: Derivatives) -> ZeroDynamics:
+    """Zero dynamics of Eq. 18 under Eq. 21 at wings-level trim (all perturbation states 0), from the engine
+    (cached on disk per set of constants, module docstring)."""
     c = derivs.ideal(rudder="auto")
     if c.Z_de == 0.0:
         raise UserInputError("Eq. 21 divides by Z_de, which is 0 for this derivative set; use the direct law")
-    return an.zero_dynamics([0.0] * an.system.n, params=ideal_aircraft.param_values(c, tuple(an.system.params)))
+    return _result(codecache.stored("eq18_zero_dynamics", tuple(sorted(c.as_dict().items())), lambda: _analyse(c)))
 
 
 def select_inner_loop(derivs: Derivatives, requested: str = "auto", warn: bool = True) -> Selection:

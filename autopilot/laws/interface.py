@@ -91,7 +91,7 @@ def polynomial_from_poles(poles, what: str = "poles") -> tuple[float, ...]:
 
     Raises :class:`UserInputError` naming ``what`` for a non-finite pole, a pole with real part >= 0, or complex
     poles without their conjugates."""
-    from autopilot.theory.control_law import gains_from_poles
+    from autopilot.theory.numeric import gains_from_poles
 
     poles = tuple(complex(z) for z in poles)
     shown = [complex(z) if complex(z).imag else complex(z).real for z in poles]

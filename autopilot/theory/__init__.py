@@ -7,11 +7,24 @@
     >>> fast = law.bind(params); u = fast(x, v)                          # doctest: +SKIP
 """
 
+from importlib import import_module
+
 from autopilot.errors import NotDecouplableError
-from autopilot.theory.control_law import ChannelGains, ControlLaw, gains_from_poles
-from autopilot.theory.decoupling import DecouplingAnalysis, SingularSet, relative_degrees
-from autopilot.theory.system import NonlinearSystem
-from autopilot.theory.zero_dynamics import ZeroDynamics, zero_dynamics
+
+_WHERE = {"ChannelGains": "numeric", "ControlLaw": "control_law", "gains_from_poles": "numeric",
+          "DecouplingAnalysis": "decoupling", "SingularSet": "decoupling", "relative_degrees": "decoupling",
+          "NonlinearSystem": "system", "ZeroDynamics": "numeric", "zero_dynamics": "zero_dynamics"}
+
+
+def __getattr__(name: str):
+    """The engine's names on first use (PEP 562): importing ``autopilot.theory`` (e.g. for :mod:`.codecache`)
+    does not import sympy."""
+    if name in _WHERE:
+        value = getattr(import_module(f"autopilot.theory.{_WHERE[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["ChannelGains", "ControlLaw", "DecouplingAnalysis", "NonlinearSystem", "NotDecouplableError",
            "SingularSet", "ZeroDynamics", "gains_from_poles", "relative_degrees", "zero_dynamics"]

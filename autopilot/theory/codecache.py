@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import json
 import math
 import os
 import tempfile
@@ -34,9 +35,9 @@ def cache_dir() -> Path:
 
 @functools.lru_cache(maxsize=1)
 def _sources_digest() -> str:
-    import sympy
+    from importlib.metadata import version
 
-    h = hashlib.sha256(sympy.__version__.encode())
+    h = hashlib.sha256(version("sympy").encode())  # the installed version, without importing sympy (0.3-0.5 s)
     for sub in ("theory", "models", "laws"):
         for f in sorted((_PACKAGE / sub).rglob("*.py")):
             h.update(f.relative_to(_PACKAGE).as_posix().encode())
@@ -44,11 +45,40 @@ def _sources_digest() -> str:
     return h.hexdigest()
 
 
+def _entry(name: str, key: Any, suffix: str) -> Path:
+    digest = hashlib.sha256(f"{name}\n{key!r}\n{_sources_digest()}".encode()).hexdigest()[:24]
+    return cache_dir() / f"{name}-{digest}{suffix}"
+
+
+def _store(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as tmp:
+            tmp.write(text)
+        os.replace(tmp.name, path)
+    except OSError:
+        pass
+
+
+def stored(name: str, key: Any, build: Callable[[], Any]) -> Any:
+    """The JSON value (numbers, strings, lists, dicts) ``build()`` returns, from the disk cache when an entry for
+    ``(name, key)`` and the current sources exists (the same key rule as :func:`compiled`); ``build`` is called
+    only on a miss. For numeric results of a symbolic analysis (e.g. the zero dynamics at a trim point), so that
+    a process which finds them cached needs no sympy."""
+    path = _entry(name, key, ".json")
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        pass
+    value = build()
+    _store(path, json.dumps(value))
+    return value
+
+
 def compiled(name: str, key: Any, build: Callable[[], Callable]) -> Callable:
     """The function ``build()`` returns (a ``lambdify`` result on the ``math`` module), from the disk cache when an
     entry for ``(name, key)`` and the current sources exists; ``build`` is called only on a miss."""
-    digest = hashlib.sha256(f"{name}\n{key!r}\n{_sources_digest()}".encode()).hexdigest()[:24]
-    path = cache_dir() / f"{name}-{digest}.py"
+    path = _entry(name, key, ".py")
     try:
         source = path.read_text()
     except OSError:
@@ -63,10 +93,7 @@ def compiled(name: str, key: Any, build: Callable[[], Callable]) -> Callable:
     fn = build()
     try:
         src = inspect.getsource(fn)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as tmp:
-            tmp.write(src)
-        os.replace(tmp.name, path)
     except OSError:
-        pass
+        return fn
+    _store(path, src)
     return fn

@@ -23,36 +23,11 @@ import sympy as sp
 
 from autopilot.theory.control_law import resolve_params
 from autopilot.theory.decoupling import DecouplingAnalysis
+from autopilot.theory.numeric import ZeroDynamics
 
 __all__ = ["ZeroDynamics", "zero_dynamics"]
 
 _TOL = 1e-9
-
-
-@dataclass(frozen=True)
-class ZeroDynamics:
-    """Linearized zero dynamics at one operating point.
-
-    Attributes
-    ----------
-    eigenvalues : ndarray of complex, 1/s
-    matrix : ndarray
-        The zero-dynamics matrix ``N^T A_F N`` in the basis ``basis`` (columns in state coordinates).
-    verdict : {"stable", "unstable", "marginal", "none"}
-        "none" when sum(1 + d_i) = n (no internal dynamics left).
-    """
-
-    eigenvalues: np.ndarray
-    matrix: np.ndarray
-    basis: np.ndarray
-    verdict: str
-    state_names: tuple[str, ...]
-
-    def describe(self) -> str:
-        if self.verdict == "none":
-            return "no zero dynamics: sum(1 + d_i) = n"
-        eig = ", ".join(f"{complex(e).real:+.4g}{complex(e).imag:+.4g}j" for e in self.eigenvalues)
-        return f"zero dynamics {self.verdict}: eigenvalues {eig} 1/s"
 
 
 def _point(names: tuple[sp.Symbol, ...], values: Any, what: str) -> dict[sp.Symbol, float]:

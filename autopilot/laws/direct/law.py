@@ -53,7 +53,7 @@ from autopilot.laws.paper.rudder import RudderCoefficients, rudder_beta_hold
 from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 from autopilot.laws.direct.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
 from autopilot.models.derivatives import Derivatives, IdealConstants
-from autopilot.theory.control_law import gains_from_poles
+from autopilot.theory.numeric import gains_from_poles
 
 STATE_NAMES: tuple[str, ...] = (
     "gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2", "gamma_int_rad_s",

@@ -31,35 +31,60 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from autopilot.errors import UserInputError
 from autopilot.models.derivatives import Derivatives
-from autopilot.theory.control_law import gains_from_poles
-from autopilot.theory.system import NonlinearSystem
+from autopilot.theory.numeric import gains_from_poles
+
+if TYPE_CHECKING:
+    from autopilot.theory.system import NonlinearSystem
 
 DEFAULT_POLES: tuple[complex, ...] = (-2.5, complex(-2.5, 2.5), complex(-2.5, -2.5))
 """Closed-loop poles of the sideslip loop with its integrator, 1/s."""
 
 RUDDER_FORMS: tuple[str, ...] = ("auto", "yaw-moment-pid", "beta-hold", "none")
 
-(beta, p, r, phi, delta_a, delta_r) = sp.symbols("beta p r phi delta_a delta_r", real=True)
 _PARAM_NAMES = ("Y_beta", "Y_p", "Y_r", "L_beta", "L_p", "L_r", "L_da", "L_dr", "N_beta", "N_p", "N_r", "N_da",
                 "N_dr", "alpha0_rad")
-_PARAMS = tuple(sp.Symbol(n, real=True) for n in _PARAM_NAMES)
-g_over_V = sp.Symbol("g_over_V", real=True)
+
+
+@functools.lru_cache(maxsize=1)
+def _symbols() -> dict:
+    """The lateral rows' sympy symbols, made on first use (importing this module does not import sympy)."""
+    import sympy as sp
+
+    names = dict(zip(("beta", "p", "r", "phi", "delta_a", "delta_r"),
+                     sp.symbols("beta p r phi delta_a delta_r", real=True)))
+    names["_PARAMS"] = tuple(sp.Symbol(n, real=True) for n in _PARAM_NAMES)
+    names["g_over_V"] = sp.Symbol("g_over_V", real=True)
+    return names
+
+
+def __getattr__(name: str):
+    """``beta``, ``p``, ``r``, ``phi``, ``delta_a``, ``delta_r``, ``g_over_V``, ``_PARAMS``: the symbols (PEP 562)."""
+    if name in ("beta", "p", "r", "phi", "delta_a", "delta_r", "g_over_V", "_PARAMS"):
+        return _symbols()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def lateral_system() -> NonlinearSystem:
     """Lateral rows of Eqs. A1 (folded form) with ``Y_dr dr`` out of the inversion; output beta (module docstring)."""
-    Yb, Yp, Yr, Lb, Lp, Lr, Lda, Ldr, Nb, Np, Nr, Nda, Ndr, a0 = _PARAMS
+    import sympy as sp
+
+    from autopilot.theory.system import NonlinearSystem
+
+    y = _symbols()
+    beta, p, r, phi, delta_a, g_over_V = (y[k] for k in ("beta", "p", "r", "phi", "delta_a", "g_over_V"))
+    Yb, Yp, Yr, Lb, Lp, Lr, Lda, Ldr, Nb, Np, Nr, Nda, Ndr, a0 = y["_PARAMS"]
     f = sp.Matrix([-(1 + Yr) * r + (a0 - Yp) * p + g_over_V * sp.sin(phi) - Yb * beta,
                    Lp * p + Lr * r + Lb * beta + Lda * delta_a,
                    Nr * r + Np * p + Nb * beta + Nda * delta_a,
                    p,
                    0])
     B = sp.Matrix([[0], [Ldr], [Ndr], [0], [0]])
-    return NonlinearSystem([beta, p, r, phi, delta_a], [delta_r], f, B, [beta], params=_PARAMS + (g_over_V,),
+    return NonlinearSystem([beta, p, r, phi, delta_a], [y["delta_r"]], f, B, [beta],
+                           params=y["_PARAMS"] + (g_over_V,),
                            name="lateral rows, Y_dr out of the inversion")
 
 
@@ -176,4 +201,6 @@ def parametric_fn(poles: tuple[complex, ...] = DEFAULT_POLES):
     an = _analysis()
     law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
     args = list(an.system.states) + list(law.commands) + list(an.system.params)
+    import sympy as sp
+
     return sp.lambdify(args, law.expr[0], modules="math", cse=True), k_int, k0

@@ -44,7 +44,7 @@ def engine_inner_law(c: IdealConstants) -> InnerFn:
     """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``
     (the compiled source is cached on disk, :mod:`autopilot.theory.codecache`)."""
     from autopilot.theory.codecache import compiled
-    from autopilot.theory.control_law import as_fast
+    from autopilot.theory.numeric import as_fast
 
     def build():
         import sympy
