@@ -272,8 +272,9 @@ class _Specializer(ast.NodeTransformer):
 
     _MISSING = object()
 
-    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any]):
+    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = ""):
         self.env = env
+        self.self_name = self_name
         self.single = single
         self.globals = globals_
         self.injected: dict[int, str] = {}
@@ -356,8 +357,14 @@ class _Specializer(ast.NodeTransformer):
         return node
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
-        if isinstance(node.ctx, ast.Load) and node.id in self.env and _is_constant(self.env[node.id]):
-            return ast.copy_location(ast.Constant(value=self.env[node.id]), node)
+        if isinstance(node.ctx, ast.Load) and node.id in self.env and node.id != self.self_name:
+            v = self.env[node.id]
+            if _is_constant(v):
+                return ast.copy_location(ast.Constant(value=v), node)
+            if not node.id.startswith("_known"):
+                # a known object (a compiled function, a frozen record): one global lookup, so the local that held
+                # it (e.g. an element of an unpacked configuration tuple) is no longer read and its store drops
+                return ast.copy_location(ast.Name(id=self._global_for(v), ctx=ast.Load()), node)
         return node
 
     def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
@@ -427,7 +434,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
         known = {self_name: instance}
         # the math module's constants (pi) are known too
         known.update({k: v for k, v in g.items() if v is math and k not in counts})
-        node = _Specializer(known, single - {self_name}, g).visit(node)
+        node = _Specializer(known, single - {self_name}, g, self_name).visit(node)
         _drop_dead(node)
     node.name = name or f"{fn.__name__}_fused"
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))
