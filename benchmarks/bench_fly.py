@@ -16,6 +16,7 @@ file): the Python cost per FDM step halves, the FDM is integrated twice as finel
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from autopilot.host import flight
@@ -63,6 +64,7 @@ def main() -> None:
     ap.add_argument("--controller-every", type=int, nargs="+", default=[1, 2],
                     help="FDM steps per law step (the law stays at 120 Hz, the FDM runs at 120 N Hz)")
     args = ap.parse_args()
+    print(f"load average {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} {os.getloadavg()[2]:.1f}")
     print(f"{'aircraft':10s} {'FDM Hz':>6s} {'bare us/step':>13s} {'fly us/step':>12s} {'ratio':>6s}  "
           f"target <= {TARGET}")
     for a in args.aircraft:

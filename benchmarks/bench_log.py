@@ -4,8 +4,9 @@ Three measurements, each against bare ``fdm.run()`` in the same process (CPU tim
 
 1. ``ratios``: per aircraft at 120 Hz, a level flight at its reference condition, interleaved ``--repeats`` times
    (minimum kept): bare ``run()`` per step; the loop (:func:`autopilot.host.flight.fly`: law, commands, log rows
-   into the recorder, divergence checks; ``log rows us``: of which moving rows into typed chunks, ``w/o rows``
-   the ratio without it, as the loop was timed before the recorder, when rows were converted after the loop); end to end (what ``autopilot fly`` does after the trim: the loop with the
+   packed into the recorder's typed chunk, divergence checks; ``commits us``: of which committing full chunks,
+   per step; the cost per component is in ``benchmarks/bench_frame.py``); end to end (what ``autopilot fly``
+   does after the trim: the loop with the
    log streamed to the run folder, the summary with its Eq. 31 references, ``log.parquet``, ``summary.json`` and
    ``flight.toml`` written; no plots). The loop's share spent in ``law.step`` is timed on the flown rows.
    Targets (issue 11): loop <= 1.5, end to end <= 3.
@@ -152,15 +153,15 @@ def main() -> None:
     ap.add_argument("--skip", nargs="*", default=[], choices=("ratios", "formats", "memory"))
     args = ap.parse_args()
     if "ratios" not in args.skip:
-        print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'w/o rows':>8s} {'e2e us':>8s} "
-              f"{'ratio':>6s} {'law.step us':>11s} {'log rows us':>11s}  targets: loop <= {LOOP_TARGET}, "
+        print(f"load average {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} {os.getloadavg()[2]:.1f}")
+        print(f"{'aircraft':9s} {'bare us':>8s} {'loop us':>8s} {'ratio':>6s} {'e2e us':>8s} "
+              f"{'ratio':>6s} {'law.step us':>11s} {'commits us':>10s}  targets: loop <= {LOOP_TARGET}, "
               f"end to end <= {E2E_TARGET}")
         for a in args.aircraft:
             r = ratios(a, args.steps, args.repeats)
             lr, er = r["loop"] / r["bare"], r["e2e"] / r["bare"]
-            wo = (r["loop"] - r["log"]) / r["bare"]
-            print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {wo:8.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
-                  f"{r['law_us']:11.2f} {r['log'] * 1e6:11.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
+            print(f"{a:9s} {r['bare'] * 1e6:8.2f} {r['loop'] * 1e6:8.2f} {lr:6.2f} {r['e2e'] * 1e6:8.2f} {er:6.2f} "
+                  f"{r['law_us']:11.2f} {r['log'] * 1e6:10.2f}  loop {'ok' if lr <= LOOP_TARGET else 'OVER'}, "
                   f"end to end {'ok' if er <= E2E_TARGET else 'OVER'}  ({r['reason']})", flush=True)
     if "formats" not in args.skip:
         formats()

@@ -12,6 +12,7 @@ CPU time (``time.process_time``) over the flown frames, best of ``--repeat`` int
 from __future__ import annotations
 
 import argparse
+import os
 import gc
 import time
 
@@ -94,6 +95,7 @@ def main() -> None:
         pl.append(plugin_us(plan))
     ff_us, ff_s = min(ff, key=lambda r: r[0])
     pl_us, pl_s = min(pl, key=lambda r: r[0])
+    print("load average after the runs: " + " ".join(f"{v:.1f}" for v in os.getloadavg()))
     print(f"c172p turn90, {plan.duration_s:g} s at {HZ} Hz, best of {a.repeat} (CPU us per frame)")
     print(f"  bare fdm.run()           {bare:7.2f} us")
     print(f"  ap.run() not engaged     {standby:7.2f} us  ({standby / bare:.2f}x bare)")

@@ -15,6 +15,7 @@ commands: ``--duration 1`` on a file whose commands start later is refused), ``-
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -75,6 +76,7 @@ def main() -> None:
             for name, argv in cases.items():
                 times[name].append(_wall(argv))
     base = min(times["bare JSBSim, 120 steps"])
+    print("load average after the runs: " + " ".join(f"{v:.1f}" for v in os.getloadavg()))
     print(f"{'case':26s} {'min s':>7s} {'median s':>9s} {'x bare':>7s}")
     for name, ts in times.items():
         ts = sorted(ts)

@@ -23,6 +23,7 @@ reading, for a host that rebuilds the stepper (the plugin after a re-identificat
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -43,6 +44,16 @@ SNAPSHOT_SIGNALS: tuple[str, ...] = tuple(SIGNAL_PATHS)[:12]
 def unwrap_start(psi_rad: float, psi_raw_rad: float) -> float:
     """The continuous track that starts nearest ``psi_rad`` at the raw (0..2 pi) reading ``psi_raw_rad``."""
     return psi_rad + ((psi_raw_rad - psi_rad + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+@functools.lru_cache(maxsize=64)
+def _maker(n_states: int, n_throttles: int, n_props: int, offsets: bool, throttle_offset: bool,
+           beta_fade: bool) -> tuple[Callable, str]:
+    """The compiled ``make`` of one frame layout and its source (compiled once per layout, ~1 ms)."""
+    src = _source(n_states, n_throttles, n_props, offsets, throttle_offset, beta_fade)
+    ns: dict[str, Any] = {"math": math}
+    exec(compile(src, "<autopilot.host.frame>", "exec"), ns)  # noqa: S102 - our own template
+    return ns["make"], src
 
 
 def _source(n_states: int, n_throttles: int, n_props: int, offsets: bool, throttle_offset: bool,
@@ -127,14 +138,12 @@ def frame_stepper(reads: Sequence[Callable[[], float]], step: Callable, writes: 
     beta_fade_k : with it, ``advance`` takes ``off`` (the sideslip fade-in, see the module docstring)
     property_writes : ``(output index, writer)`` pairs written after the throttles
     """
-    src = _source(int(n_states), len(throttle_writes), len(property_writes), offsets is not None,
-                  throttle_offset is not None, beta_fade_k is not None)
-    ns: dict[str, Any] = {"math": math}
-    exec(compile(src, "<autopilot.host.frame>", "exec"), ns)  # noqa: S102 - our own template
+    make, src = _maker(int(n_states), len(throttle_writes), len(property_writes), offsets is not None,
+                       throttle_offset is not None, beta_fade_k is not None)
     te, ta, tr = tuple(trim_norm) if trim_norm is not None else (0.0, 0.0, 0.0)
     oe, oa, orr = tuple(offsets) if offsets is not None else (0.0, 0.0, 0.0)
     ge, ga, gr = inverse_gains
-    advance, state = ns["make"](tuple(reads), step, tuple(writes), tuple(throttle_writes), tuple(property_writes),
+    advance, state = make(tuple(reads), step, tuple(writes), tuple(throttle_writes), tuple(property_writes),
                                 ge, ga, gr, te, ta, tr, oe, oa, orr,
                                 throttle_offset if throttle_offset is not None else 0.0,
                                 beta_fade_k if beta_fade_k is not None else 0.0, dt_s, psi_rad, psi_raw_prev_rad)
