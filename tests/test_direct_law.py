@@ -87,9 +87,10 @@ def test_closed_loop_poles_on_the_ideal_model_are_the_chosen_ones():
     g = law.gains
     want = g.gamma_error_poles + g.psi_error_poles + g.gamma_reference_poles + g.psi_reference_poles
     assert len(ev) == len(want) == 14
-    for z in want:  # match each chosen pole to its nearest closed-loop eigenvalue
-        k = int(np.argmin([abs(e - z) for e in ev]))
-        assert abs(ev.pop(k) - z) < 1e-4, (z, ev)
+    # the characteristic polynomial (the psi error poles are a four-fold pole, whose eigenvalues a 1e-10 error in
+    # the Jacobian spreads by ~1e-2: the polynomial's coefficients are well conditioned)
+    got, exp = np.real(np.poly(ev)), np.real(np.poly(want))
+    np.testing.assert_allclose(got, exp, rtol=1e-5, atol=0)
 
 
 def test_ideal_model_follows_eq31_reference_and_decouples():

@@ -228,3 +228,40 @@ def test_cli_bad_input(argv, text, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert text in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+@pytest.mark.parametrize("aircraft, altitude_ft, speed_kcas", [("c172p", 3000.0, 90.0), ("737", 15000.0, 280.0)])
+def test_grid_derivatives_by_central_differences_give_the_same_margins(aircraft, altitude_ft, speed_kcas):
+    """Off the reference condition the grid identifies the law's derivatives by central differences instead of
+    FGLinearization (the flight plan's ``derivatives = "central"``): the margins agree (measured: c172p 0.11 deg,
+    0.02 dB, 0.07 % of the delay margin; 737 to 1e-6)."""
+    import dataclasses
+
+    from autopilot.margins.run import condition_plan, margins_at
+
+    base = condition_plan(aircraft, altitude_ft, speed_kcas)
+    a, c = (margins_at(dataclasses.replace(base, derivatives=d)).margins for d in ("auto", "central"))
+    for k in ACTUATORS:
+        la, lc = a.loops[k], c.loops[k]
+        assert lc.gain_margin_db == pytest.approx(la.gain_margin_db, abs=0.3), k
+        assert lc.phase_margin_deg == pytest.approx(la.phase_margin_deg, abs=0.5), k
+        assert lc.delay_margin_s == pytest.approx(la.delay_margin_s, rel=0.02), k
+    assert c.simultaneous.delay_margin_s == pytest.approx(a.simultaneous.delay_margin_s, rel=0.02)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_c172p_lateral_loops_meet_6_db_and_45_deg():
+    """The direct law's psi error poles (a four-fold real pole at 0.85 omega, laws/direct/law.py) give the c172p's
+    aileron and rudder loops >= 6 dB and >= 45 deg (measured 66.3 deg / 13.5 dB down, 55.9 deg; on the former
+    pattern 36.6 deg / 4.8 dB down, 21.4 deg), and every surface loop a delay margin >= 0.1 s."""
+    from autopilot.margins.run import condition_plan, margins_at
+
+    m = margins_at(condition_plan("c172p")).margins
+    for k in ("elevator", "aileron", "rudder"):
+        lm = m.loops[k]
+        assert min(lm.gain_margin_db, -lm.gain_reduction_margin_db) >= 6.0, (k, lm)
+        assert lm.phase_margin_deg >= 45.0, (k, lm)
+        assert lm.delay_margin_s >= 0.1, (k, lm)

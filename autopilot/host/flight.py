@@ -116,7 +116,7 @@ class FlightResult:
 # ------------------------------------------------------------------------------------------------ setup
 def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
     spec = plan.derivatives
-    if spec not in ("auto", "identify"):
+    if spec not in ("auto", "identify", "central"):
         p = Path(spec)
         if not p.is_absolute() and plan.source:
             cand = Path(plan.source).parent / p
@@ -138,7 +138,7 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
     # differences (autopilot.identification.fast), and so does any aircraft without a project configuration (within
     # 1 % of FGLinearization on the configured aircraft; the c310 took > 80 s of CPU in FGLinearization, 0.7 s here)
     configured = (MODELS_DIR / fdm.name / "config.toml").is_file()
-    method = "central" if fdm.propeller_driven or not configured else "fglinearization"
+    method = "central" if spec == "central" or fdm.propeller_driven or not configured else "fglinearization"
     point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")

@@ -128,13 +128,20 @@ def law_configs(plan, robust: bool) -> dict:
 
 
 def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str | None = None,
-                 controller_every: int = 1, progress=None,
-                 robust: bool = False) -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
+                 controller_every: int = 1, progress=None, robust: bool = False,
+                 derivatives: str = "central") -> tuple[list[MarginPoint], list[tuple[float, float, str]]]:
     """:func:`margins_at` over ``altitudes_ft x speeds_kcas`` on one loaded aircraft; points that do not trim
-    (or whose closed loop is unstable at trim) are returned as ``(altitude, speed, reason)``."""
+    (or whose closed loop is unstable at trim) are returned as ``(altitude, speed, reason)``.
+
+    ``derivatives``: the law's derivatives at each point (the flight plan's ``derivatives``): ``"central"``
+    (default; identified by central differences, :mod:`autopilot.identification.fast`, a few ms per point) or
+    ``"auto"`` (as ``autopilot fly``: the stored file at the reference condition, FGLinearization elsewhere, 0.1-4 s
+    per point). The margins agree (measured: c172p 0.11 deg, 0.02 dB, 0.07 % of the delay margin; the jets to 1e-6;
+``tests/test_margins.py``)."""
     from autopilot.host.jsbsim_adapter import FDM
 
-    base = condition_plan(aircraft, altitudes_ft[0], speeds_kcas[0], controller_every)
+    base = replace(condition_plan(aircraft, altitudes_ft[0], speeds_kcas[0], controller_every),
+                   derivatives=derivatives)
     fdm = FDM(aircraft, dt_s=base.dt_s)
     points, failed = [], []
     n, k = len(altitudes_ft) * len(speeds_kcas), 0

@@ -10,7 +10,8 @@ A flight file (``runs/*.toml``)::
     dt_s = 0.008333333            # JSBSim integration step (default 1/120 s)
     controller_every = 1          # the law (and the log) run every Nth FDM step (1..8)
     derivatives = "auto"          # "auto" (jsbsim_models/<aircraft>/derivatives.toml if it is for this initial
-                                  # condition, else identified), "identify", or a path to a derivative file
+                                  # condition, else identified), "identify", "central" (identified by central
+                                  # differences, autopilot.identification.fast), or a path to a derivative file
 
     [initial]                     # trim condition (wings level, steady)
     altitude_ft = 10000

@@ -28,11 +28,21 @@ well conditioned.
 
 Pole choice (:meth:`DirectGains.for_aircraft`). The error poles set how hard the law fights the model error; their
 radius is limited by what the model leaves out, chiefly the right-half-plane zero z of the exact elevator -> q_w
-map (a loop much faster than z/3 feels it). Default: both channels' error poles on a radius
-``omega = clip(z / 3, 1.5, 6)`` rad/s (4 where there is no RHP zero, e.g. f16), in a fixed 4-pole pattern (damping
-about 0.62 and 0.94). Measured on JSBSim (Fig. 3c superposition, c172p): omega 4 gives 0.04/0.04 deg, 5-6 gives
-0.02/0.03, 8 (beyond z/2) breaks the pull-up (1.6 deg). Reference poles: gamma -3, -3 +- 3j (the teammates' Eq. 31
-default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
+map (a loop much faster than z/3 feels it). Default: ``omega = clip(z / 3, 1.5, 6)`` rad/s (4 where there is no RHP
+zero, e.g. f16); the gamma error poles on that radius in a fixed 4-pole pattern (damping about 0.62 and 0.94).
+Measured on JSBSim (Fig. 3c superposition, c172p): omega 4 gives 0.04/0.04 deg, 5-6 gives 0.02/0.03, 8 (beyond z/2)
+breaks the pull-up (1.6 deg). The psi error poles are a four-fold real pole at ``0.85 omega``
+(:data:`PSI_PATTERN4`, :data:`PSI_RADIUS_FRACTION`), chosen by the stability margins with the loop broken at the
+aileron (``autopilot margins``): the psi channel's return ratio there is about ``(c s^3 + b s^2 + a s + k) / s^4``
+less the roll damping the inversion cancels, and the gamma pattern's 0.62-damped pair costs it 25-30 deg of phase
+(c172p, on the pattern at omega 5: aileron 36.6 deg at 6.8 rad/s, rudder 21.4 deg, all-loop delay margin 0.047 s).
+A repeated real pole has the largest integral gain ``k`` for a given crossover (``c`` = sum of the poles); the
+radius trades the crossover (delay margin) against the rejection of the pitch channel's coupling, which sets the
+Fig. 3c psi superposition: c172p 0.8 omega 0.050 deg, 0.85 omega 0.040 deg (aileron 66.3 deg at 8.6 rad/s, delay
+margin all loops 0.095 s), omega 0.028 deg (all-loop delay margin 0.076 s). The sideslip rudder's poles stay at
+their default: 0.7 x lifts the c172p's all-loop delay margin to 0.105 s but doubles the turns' peak sideslip
+(0.028 deg) and the 737's and T38's Fig. 3c superposition (0.05-0.06 deg). Reference poles: gamma -3, -3 +- 3j
+(the teammates' Eq. 31 default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
 peak roll acceleration that grows with the square of this radius; at 1 rad/s the 737's ailerons saturate for 3.5 s
 (superposition 0.57 deg), at 0.6 they do not (0.03 deg).
 """
@@ -64,6 +74,13 @@ STATE_NAMES: tuple[str, ...] = (
 
 _PATTERN4 = (complex(-0.95, 0.35), complex(-0.95, -0.35), complex(-0.75, 0.95), complex(-0.75, -0.95))
 """Unit-radius-ish 4-pole pattern (damping about 0.62 and 0.94) scaled by omega."""
+
+PSI_PATTERN4 = (complex(-1.0), complex(-1.0), complex(-1.0), complex(-1.0))
+"""The psi channel's error-pole pattern: a four-fold real pole (critically damped), scaled by
+:data:`PSI_RADIUS_FRACTION` x omega."""
+
+PSI_RADIUS_FRACTION = 0.85
+"""The psi error poles' radius as a fraction of the gamma channel's omega (:meth:`DirectGains.for_aircraft`)."""
 
 
 def _scaled(pattern: Sequence[complex], omega: float) -> tuple[complex, ...]:
@@ -103,7 +120,8 @@ class DirectGains:
         ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
         if ref <= 0.0:
             raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega),
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega),
+                   psi_error_poles=_scaled(PSI_PATTERN4, PSI_RADIUS_FRACTION * omega),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
     @property

@@ -54,6 +54,8 @@ class DirectHostConfig:
     gamma_reference_poles: tuple[complex, ...] | None = None
     psi_reference_poles: tuple[complex, ...] | None = None
     """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
+    rudder_poles: tuple[complex, ...] | None = None
+    """Poles of the sideslip rudder's beta loop with its integrator, rad/s (None: the law's default choice)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
@@ -129,6 +131,8 @@ class HostDirectAutopilot:
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
                   reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
+        if cfg.rudder_poles is not None:
+            kw["rudder_poles"] = tuple(cfg.rudder_poles)
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
