@@ -8,6 +8,7 @@ Examples::
     autopilot margins --aircraft T38 --altitude-ft 5000:25000:5000 --speed-kcas 250,300,350
     autopilot margins --aircraft f16,c172p,737,T38                    # the fleet at its reference conditions
     autopilot margins runs/turn90.toml                                # a flight file's aircraft, trim and law
+    autopilot margins --fleet [--aircraft c172r,A320]                 # fleet aircraft at their cruise conditions
 
 The law is the one ``autopilot fly`` flies there (the zero-dynamics selection, ``--inner-loop`` overrides). For
 each condition: the loop broken at elevator, aileron, rudder and throttle with the others closed (gain margins
@@ -38,6 +39,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("flight", nargs="?", type=Path, help="flight file (TOML): its aircraft, trim and [autopilot]")
     p.add_argument("--aircraft", help="aircraft, a comma list, or 'fleet' (f16,c172p,737,T38)")
+    p.add_argument("--fleet", action="store_true",
+                   help="the fleet of `autopilot fleet` (every powered fixed-wing aircraft of the installed jsbsim "
+                        "package, or those of --aircraft) at each one's cruise condition; aircraft that do not trim "
+                        "or whose loop is unstable at trim are listed as skipped")
     p.add_argument("--altitude-ft", help="altitude(s), ft: 10000 | 5000,15000 | 5000:25000:10000 "
                                          "(default: the aircraft's reference)")
     p.add_argument("--speed-kcas", help="calibrated airspeed(s), kt: 400 | 240,300 | 240:360:60")
@@ -131,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
     from autopilot.output import logs
 
     plans: list[tuple[str, list]] = []
+    failed: list[tuple[str, float, float, str]] = []
     if args.flight is not None:
         from autopilot.scenarios.flight_file import load_flight
 
@@ -138,6 +144,27 @@ def run(args: argparse.Namespace) -> int:
         resolve_config(plan.aircraft)
         plans.append((plan.aircraft, [plan]))
         name = plan.name
+    elif args.fleet:
+        from autopilot.campaign.fleet import _cruise, catalog
+
+        if args.grid or args.altitude_ft or args.speed_kcas:
+            raise UserInputError("--fleet flies each aircraft at its own cruise condition: no --grid, "
+                                 "--altitude-ft or --speed-kcas")
+        fleet = catalog().fleet_aircraft()
+        names = [a.strip() for a in args.aircraft.split(",") if a.strip()] if args.aircraft else list(fleet)
+        for a in names:
+            if a not in fleet:
+                raise UserInputError(f"aircraft {a!r} is not in the fleet ({len(fleet)} powered fixed-wing "
+                                     "aircraft; autopilot margins --fleet without --aircraft takes them all)")
+        for a in names:
+            try:
+                h, v = _cruise(a)
+            except UserInputError as exc:  # TrimError included: no cruise condition found
+                failed.append((a, math.nan, math.nan, str(exc)))
+                print(f"autopilot margins: skipped {a}: {exc}", file=sys.stderr)
+                continue
+            plans.append((a, [mrun.condition_plan(a, h, v)]))
+        name = "fleet" if not args.aircraft else "fleet-" + "-".join(names[:4])
     elif args.aircraft:
         names = list(FLEET) if args.aircraft.strip() == "fleet" else [a.strip() for a in args.aircraft.split(",")
                                                                       if a.strip()]
@@ -156,15 +183,22 @@ def run(args: argparse.Namespace) -> int:
     out_path = args.out or default_out_dir(f"margins-{name}")
     from autopilot.host.jsbsim_adapter import FDM
 
-    points, failed, checks, disagree = [], [], {}, 0
+    points, checks, disagree = [], {}, 0
     for aircraft, ps in plans:
-        fdm = FDM(aircraft, dt_s=ps[0].dt_s)
+        try:
+            fdm = FDM(aircraft, dt_s=ps[0].dt_s)
+        except UserInputError as exc:
+            if not args.fleet:
+                raise
+            failed.append((aircraft, ps[0].altitude_ft, ps[0].speed_kcas, str(exc)))
+            print(f"autopilot margins: skipped {aircraft}: {exc}", file=sys.stderr)
+            continue
         first = None
         for plan in ps:
             try:
                 pt = mrun.margins_at(plan, args.inner_loop, fdm=fdm, robust=args.robust)
             except UserInputError as exc:
-                if len(ps) == 1:
+                if len(ps) == 1 and not args.fleet:
                     raise
                 failed.append((aircraft, plan.altitude_ft, plan.speed_kcas, str(exc)))
                 print(f"autopilot margins: skipped {aircraft} {plan.altitude_ft:g} ft {plan.speed_kcas:g} KCAS: "

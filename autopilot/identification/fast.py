@@ -38,7 +38,14 @@ _READ = ("velocities/u-aero-fps", "velocities/v-aero-fps", "velocities/w-aero-fp
          "accelerations/rdot-rad_sec2", "velocities/h-dot-fps", "attitude/psi-rad")
 
 
-class _Evaluator:
+class Evaluator:
+    """Places the aircraft at a state through JSBSim's initial condition and reads state and derivative with
+    integration suspended (``n_iter`` model runs so that ``aero/alphadot-rad_sec`` settles): the evaluation behind
+    :func:`linearize_central`, also used by :mod:`autopilot.margins.loop`.
+
+    :meth:`at_ic` takes ``c`` = the initial-condition values of ``ic/*`` in the order of ``_IC`` and returns
+    ``(x, f)``: ``x = [vt, alpha, theta, q, beta, phi, p, r, h]`` and its time derivative."""
+
     def __init__(self, fdm: FDM, n_iter: int):
         self.fdm = fdm
         self.raw = fdm.raw
@@ -99,7 +106,7 @@ def linearize_central(fdm: FDM, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
 def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: float, dh_ft: float,
                        du_norm: float, n_iter: int) -> Linearization:
     raw = fdm.raw
-    ev = _Evaluator(fdm, n_iter)
+    ev = Evaluator(fdm, n_iter)
     s = fdm.state()
     psi = fdm.get("attitude/psi-rad")
     u0, v0, w0 = (fdm.get(p) for p in ("velocities/u-aero-fps", "velocities/v-aero-fps", "velocities/w-aero-fps"))
@@ -164,7 +171,7 @@ def pitch_moment_per_alphadot(fdm: FDM, dw_fps: float = 1.0, n_iter: int = 3) ->
     nodes = [fdm.node(n) for n in names]
     adot = fdm.node("aero/alphadot-rad_sec")
     with quiet_stdout():
-        ev = _Evaluator(fdm, n_iter)
+        ev = Evaluator(fdm, n_iter)
         s = fdm.state()
         ev.psi_ic.set_double_value(fdm.get("attitude/psi-rad"))
         u0, v0, w0 = (fdm.get(p) for p in ("velocities/u-aero-fps", "velocities/v-aero-fps",

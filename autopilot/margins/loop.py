@@ -40,7 +40,7 @@ import numpy as np
 
 from autopilot.errors import UserInputError
 from autopilot.host.flight import SIGNAL_PATHS, Host
-from autopilot.identification.fast import _Evaluator
+from autopilot.identification.fast import Evaluator
 from autopilot.laws.interface import SNAPSHOT_NAMES
 
 PLANT_STATES: tuple[str, ...] = ("vt_fps", "alpha_rad", "theta_rad", "q_rad_s", "beta_rad", "phi_rad", "p_rad_s",
@@ -106,7 +106,7 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
     """
     fdm = host.fdm
     raw = fdm.raw
-    ev = _Evaluator(fdm, n_iter)
+    ev = Evaluator(fdm, n_iter)
     ynodes = [fdm.node(SIGNAL_PATHS[n]) for n in SNAPSHOT_NAMES]
     psi_node, psidot_node = fdm.node("attitude/psi-rad"), fdm.node("velocities/psidot-rad_sec")
     i_psi_s = SNAPSHOT_NAMES.index("psi_rad")

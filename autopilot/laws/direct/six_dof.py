@@ -47,7 +47,10 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains()
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
+    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
+    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
