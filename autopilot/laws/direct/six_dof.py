@@ -49,13 +49,18 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains()
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
+    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
+    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
     gamma_reference_poles: tuple[complex, ...] | None = None
     psi_reference_poles: tuple[complex, ...] | None = None
     """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
+    rudder_poles: tuple[complex, ...] | None = None
+    """Poles of the sideslip rudder's beta loop with its integrator, rad/s (None: the law's default choice)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
@@ -135,6 +140,8 @@ class HostDirectAutopilot:
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
                   reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
                   gamma_zero_fraction=cfg.gamma_zero_fraction)
+        if cfg.rudder_poles is not None:
+            kw["rudder_poles"] = tuple(cfg.rudder_poles)
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
