@@ -39,7 +39,7 @@ from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 
 CRUISE_RULE = """\
-Cruise condition of a fleet aircraft (documented rule, version 2):
+Cruise condition of a fleet aircraft (documented rule, version 3):
 1. Start altitude by kind: piston-single 5000 ft, piston-twin 8000, piston-multi 10000, turboprop 12000,
    jet-light 15000, fighter 20000, jet-transport 30000, elevon-delta 35000 ft.
 2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
@@ -47,9 +47,17 @@ Cruise condition of a fleet aircraft (documented rule, version 2):
    alpha <= 12 deg. If fewer than three speeds trim, or none with a throttle at or below 0.85 (no power margin
    there), try 0.6 times the altitude (down to 2000 ft); if none qualifies, take the altitude with the most
    trimmed speeds.
-3. Cruise speed: the speed where the trimmed throttle reaches 0.75 (linear between scan speeds), capped at the
+3. Preferred speed: the speed where the trimmed throttle reaches 0.75 (linear between scan speeds), capped at the
    top of the band and at Mach 0.85 (jets), 0.6 (turboprops) or 0.45 (pistons), floored at 1.3 v_min; rounded to
-   5 KCAS and checked to trim (else the nearest band speed).
+   5 KCAS.
+4. Thrust margin (the scenarios' needs): at the level trim, the throttle to full and the engines marched at the
+   frozen airframe (2-8 s), the along-path acceleration gives the steady climb angle at full throttle,
+   sin(gamma_full) = (T_max - D) / W. The speed is accepted when gamma_full >= 3 deg (the climb scenario's gamma)
+   and >= asin((1/cos^2(30 deg) - 1) / (L/D)) (the drag a 30-deg-bank level turn adds if all drag were induced;
+   L/D from the aero forces at the trim). Tried: the preferred speed, then the band's speeds strictly inside the
+   band and at least 1.3 v_min, nearest the preferred speed first. None at this altitude: the next altitude of
+   step 2 (0.6 times, down to 2000 ft) with a band. None anywhere: the preferred speed at the altitude of step 2,
+   recorded as without margin (the flight then stops with its reason).
 """
 
 _START_ALT_FT = {"piston-single": 5000.0, "piston-twin": 8000.0, "piston-multi": 10000.0, "turboprop": 12000.0,
@@ -58,7 +66,10 @@ _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
 _ALT_THROTTLE_MAX = 0.85
-_RULE_VERSION = 2
+_RULE_VERSION = 3
+_CLIMB_MARGIN_DEG = 3.0
+"""Full-throttle climb angle a cruise speed must give (the climb scenario's gamma, deg)."""
+_TURN_BANK_DEG = 30.0
 
 
 def _root() -> Path:
@@ -135,47 +146,10 @@ def envelope(name: str, altitude_ft: float, fdm=None) -> list[dict]:
     return out
 
 
-def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
-    """``(altitude_ft, speed_kcas)`` of the aircraft's own cruise by :data:`CRUISE_RULE`.
-
-    A project configuration's ``[reference]`` condition is its cruise. For a fleet aircraft the result is cached
-    in ``jsbsim_models/.cache/cruise-<name>-<hash>.json`` with the envelope it came from (``refresh`` recomputes).
-
-    Raises
-    ------
-    UserInputError
-        Not a fleet aircraft (the refusal names its kind), or no altitude of the rule has a trimmable band.
-    """
-    cfg = _variants.load_config(name)
-    if cfg is not None and cfg.reference:
-        return float(cfg.reference["altitude_ft"]), float(cfg.reference["speed_kcas"])
-    kind, reason = classify(name)
-    if kind not in _xml.FIXED_WING_KINDS:
-        raise UserInputError(f"aircraft {name!r} is not a powered fixed-wing airplane ({kind}: {reason})")
-    path = _cache_path(name)
-    if path.is_file() and not refresh:
-        d = json.loads(path.read_text())
-        return float(d["altitude_ft"]), float(d["speed_kcas"])
-    from autopilot.host.jsbsim_adapter import FDM
-
-    fdm = FDM(name)
-    h = _START_ALT_FT[kind]
-    tried = []
-    bands = {}
-    while True:
-        band = envelope(name, h, fdm)
-        tried.append((h, len(band)))
-        bands[h] = band
-        if (len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX) or h <= 2000.0:
-            break
-        h = max(2000.0, round(0.6 * h, -2))
-    if not (len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX):
-        # no altitude met the rule: the one with the most trimmed speeds (then the lowest throttle)
-        h = max(bands, key=lambda a: (len(bands[a]), -min((p["throttle"] for p in bands[a]), default=9.0)))
-        band = bands[h]
-    if not band:
-        raise UserInputError(f"aircraft {name!r}: no trimmable band at "
-                             f"{', '.join(f'{a:g}' for a, _ in tried)} ft; no cruise condition")
+def preferred_speed(band: list[dict], kind: str) -> float:
+    """Step 3 of :data:`CRUISE_RULE`: the speed (KCAS, a multiple of 5) where the band's trimmed throttle reaches
+    0.75, capped at the band's top and the kind's Mach cap, floored at 1.3 v_min. ``band`` is :func:`envelope`'s
+    list (speed_kcas, throttle, mach), sorted by speed, not empty."""
     v_min, v_max = band[0]["speed_kcas"], band[-1]["speed_kcas"]
     v = v_max
     for a, b in zip(band, band[1:]):
@@ -192,15 +166,169 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
             v = min(v, p["speed_kcas"] * mach_cap / p["mach"])
             break
     v = max(min(v, v_max), min(1.3 * v_min, v_max))
-    v = 5.0 * round(v / 5.0)
-    if fdm._trim_any(h, v, 0.0, jsbsim_trim=not fdm._governed_propeller()) is None:
+    return 5.0 * round(v / 5.0)
+
+
+def required_climb_deg(lift_over_drag: float, bank_deg: float = _TURN_BANK_DEG) -> float:
+    """Step 4 of :data:`CRUISE_RULE`: the full-throttle climb angle (deg) a cruise speed must give, the larger of
+    the climb scenario's 3 deg and the steady-turn need ``asin((1/cos^2(bank) - 1) / (L/D))`` (a level turn at
+    ``bank_deg`` multiplies the induced drag by n^2 = 1/cos^2(bank); bounded above by taking all drag as induced)."""
+    extra = (1.0 / math.cos(math.radians(bank_deg)) ** 2 - 1.0) / max(lift_over_drag, 1e-6)
+    return max(_CLIMB_MARGIN_DEG, math.degrees(math.asin(min(1.0, extra))))
+
+
+def margin_candidates(band: list[dict], v_pref: float) -> list[float]:
+    """Speeds step 4 tries at one altitude: ``v_pref``, then the band's scan speeds strictly inside the band and
+    at least 1.3 v_min, nearest ``v_pref`` first."""
+    v_min, v_max = band[0]["speed_kcas"], band[-1]["speed_kcas"]
+    inside = [p["speed_kcas"] for p in band if v_min < p["speed_kcas"] < v_max
+              and p["speed_kcas"] >= min(1.3 * v_min, v_max) and p["speed_kcas"] != v_pref]
+    return [v_pref] + sorted(inside, key=lambda v: (abs(v - v_pref), v))
+
+
+def _band_qualifies(band: list[dict]) -> bool:
+    return len(band) >= 3 and min(p["throttle"] for p in band) <= _ALT_THROTTLE_MAX
+
+
+def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
+    """:data:`CRUISE_RULE` over two measurements, for any aircraft (pure; the JSBSim side is in
+    :func:`cruise_condition`).
+
+    Parameters
+    ----------
+    kind : str
+        The aircraft's kind (start altitude, Mach cap).
+    envelope_at : callable
+        ``envelope_at(altitude_ft) -> band`` as :func:`envelope` returns it.
+    margin_at : callable
+        ``margin_at(altitude_ft, speed_kcas) -> (gamma_full_deg, lift_over_drag)``, or None where the level trim
+        fails.
+
+    Returns
+    -------
+    dict
+        ``altitude_ft``, ``speed_kcas``, ``band_kcas``, ``envelope`` (the chosen altitude's band), ``tried``
+        (altitude, band size), ``margins`` (every speed tried: altitude, speed, gamma_full_deg, required_deg, ok),
+        ``thrust_margin`` (True when step 4 accepted the speed).
+
+    Raises
+    ------
+    UserInputError
+        No altitude of the rule has a trimmable band (``tried`` named).
+    """
+    h = _START_ALT_FT[kind]
+    tried, bands, margins = [], {}, []
+    first = None  # step 2's altitude (version 2 stopped here)
+    while True:
+        band = envelope_at(h)
+        tried.append((h, len(band)))
+        bands[h] = band
+        if _band_qualifies(band):
+            first = h if first is None else first
+            v_pref = preferred_speed(band, kind)
+            for v in margin_candidates(band, v_pref):
+                m = margin_at(h, v)
+                if m is None:
+                    margins.append({"altitude_ft": h, "speed_kcas": v, "gamma_full_deg": None, "ok": False})
+                    continue
+                need = required_climb_deg(m[1])
+                ok = m[0] >= need
+                margins.append({"altitude_ft": h, "speed_kcas": v, "gamma_full_deg": round(m[0], 3),
+                                "lift_over_drag": round(m[1], 2), "required_deg": round(need, 3), "ok": ok})
+                if ok:
+                    return {"altitude_ft": h, "speed_kcas": v, "band_kcas": [band[0]["speed_kcas"],
+                            band[-1]["speed_kcas"]], "envelope": band, "tried": tried, "margins": margins,
+                            "thrust_margin": True}
+        if h <= 2000.0:
+            break
+        h = max(2000.0, round(0.6 * h, -2))
+    # no speed with the thrust margin: version 2's choice, recorded as without margin
+    if first is not None:
+        h = first
+    else:  # no altitude met the rule: the one with the most trimmed speeds (then the lowest throttle)
+        h = max(bands, key=lambda a: (len(bands[a]), -min((p["throttle"] for p in bands[a]), default=9.0)))
+    band = bands[h]
+    if not band:
+        raise UserInputError(f"no trimmable band at {', '.join(f'{a:g}' for a, _ in tried)} ft; no cruise condition")
+    v = preferred_speed(band, kind)
+    if not any(m["altitude_ft"] == h and m["speed_kcas"] == v and m["gamma_full_deg"] is not None
+               for m in margins) and margin_at(h, v) is None:
         v = min((p["speed_kcas"] for p in band), key=lambda s: abs(s - v))
+    return {"altitude_ft": h, "speed_kcas": v, "band_kcas": [band[0]["speed_kcas"], band[-1]["speed_kcas"]],
+            "envelope": band, "tried": tried, "margins": margins, "thrust_margin": False}
+
+
+def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, float] | None:
+    """Step 4's measurement: ``(gamma_full_deg, lift_over_drag)`` at a wings-level trim, or None where it fails.
+
+    After the trim the throttle goes to full and the engines are marched at the frozen airframe
+    (``FDM._relax_engines``: rpm, governors, spools settle in real time, 2-8 s); the body accelerations at the trim
+    attitude then give the along-path acceleration ``vt_dot / g = sin(gamma_full)``, the steady climb angle at full
+    throttle at that speed (the same quantity the speed protection computes in flight). L/D from the wind-axis
+    aero forces at the trim."""
+    import numpy as np
+
+    p = fdm._trim_any(altitude_ft, speed_kcas, 0.0, jsbsim_trim=not fdm._governed_propeller())
+    if p is None:
+        return None
+    lift_over_drag = abs(fdm.get("forces/fwz-aero-lbs")) / max(abs(fdm.get("forces/fwx-aero-lbs")), 1e-6)
+    x = np.array([p.alpha_rad, p.beta_rad] + [p.commands_norm[fdm._cmd_paths[a]]
+                                              for a in ("elevator", "aileron", "rudder")])
+    cond = (altitude_ft, speed_kcas, 0.0, 0.0)
+    fdm.raw.set_trim_status(True)
+    try:
+        fdm._relax_engines(x, 1.0, cond, 2.0)
+        r = fdm.trim_residuals(x, *cond)
+    finally:
+        fdm.raw.set_trim_status(False)
+        fdm.set_dt(fdm.dt_s)
+    a, b = p.alpha_rad, p.beta_rad
+    vt_dot_g = math.cos(a) * math.cos(b) * r[0] + math.sin(b) * r[1] + math.sin(a) * math.cos(b) * r[2]
+    return math.degrees(math.asin(max(-1.0, min(1.0, float(vt_dot_g))))), float(lift_over_drag)
+
+
+def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
+    """``(altitude_ft, speed_kcas)`` of the aircraft's own cruise by :data:`CRUISE_RULE`.
+
+    A project configuration's ``[reference]`` condition is its cruise. For a fleet aircraft the result is cached
+    in ``jsbsim_models/.cache/cruise-<name>-<hash>.json`` with the envelope and the thrust margins it came from
+    (``refresh`` recomputes; :func:`cruise_record` reads it).
+
+    Raises
+    ------
+    UserInputError
+        Not a fleet aircraft (the refusal names its kind), or no altitude of the rule has a trimmable band.
+    """
+    d = cruise_record(name, refresh)
+    return float(d["altitude_ft"]), float(d["speed_kcas"])
+
+
+def cruise_record(name: str, refresh: bool = False) -> dict:
+    """The cached record of :func:`cruise_condition` (``altitude_ft``, ``speed_kcas``, ``band_kcas``, ``margins``,
+    ``thrust_margin``, ...); for a configured aircraft only its ``[reference]`` condition."""
+    cfg = _variants.load_config(name)
+    if cfg is not None and cfg.reference:
+        return {"aircraft": name, "altitude_ft": float(cfg.reference["altitude_ft"]),
+                "speed_kcas": float(cfg.reference["speed_kcas"]), "configured": True}
+    kind, reason = classify(name)
+    if kind not in _xml.FIXED_WING_KINDS:
+        raise UserInputError(f"aircraft {name!r} is not a powered fixed-wing airplane ({kind}: {reason})")
+    path = _cache_path(name)
+    if path.is_file() and not refresh:
+        return json.loads(path.read_text())
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM(name)
+    try:
+        d = choose_cruise(kind, lambda h: envelope(name, h, fdm), lambda h, v: thrust_margin(fdm, h, v))
+    except UserInputError as exc:
+        raise UserInputError(f"aircraft {name!r}: {exc}") from None
+    d = {"aircraft": name, "kind": kind, **d, "rule": CRUISE_RULE}
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"aircraft": name, "kind": kind, "altitude_ft": h, "speed_kcas": v,
-                                "band_kcas": [v_min, v_max], "envelope": band, "tried": tried,
-                                "rule": CRUISE_RULE}, indent=1))
-    return float(h), float(v)
+    path.write_text(json.dumps(d, indent=1))
+    return d
 
 
 __all__ = ["fleet_aircraft", "classify", "cruise_condition", "bank_turn_rate_deg_s", "has_configuration",
-           "package_aircraft", "envelope", "CRUISE_RULE", "TrimError"]
+           "package_aircraft", "envelope", "CRUISE_RULE", "TrimError", "cruise_record", "choose_cruise",
+           "preferred_speed", "required_climb_deg", "margin_candidates", "thrust_margin"]

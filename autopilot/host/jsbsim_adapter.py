@@ -380,6 +380,8 @@ class FDM:
         self.dt_s: float = float(dt_s)
         if set_dt:
             fdm.set_dt(self.dt_s)
+        self._trim_start = (float(fdm["ic/alpha-rad"]), tuple(n.get_double_value() for n in self._throttle_nodes))
+        """Where JSBSim's trim starts on this FDM as loaded (IC alpha, throttles): :meth:`_set_ic` puts them back."""
 
     # -------------------------------------------------------------- discovery (any aircraft)
     def _create_external_properties(self) -> tuple[str, ...]:
@@ -521,6 +523,7 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "fuel_feed_added": list(meta.get("fuel_feed_added", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
@@ -671,11 +674,17 @@ class FDM:
 
     # -------------------------------------------------------------- trim
     def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
-                phi_deg: float) -> None:
+                phi_deg: float, throttle_norm: float | None = None) -> None:
         for axis in ("elevator", "aileron", "rudder"):
             self._cmd_nodes[axis].set_double_value(0.0)
         for p in self._trim_paths.values():
             self.set(p, 0.0)
+        # JSBSim's trim starts from the IC's alpha and the current throttles: left as the last trim or flight left
+        # them, a reused FDM failed trims a fresh one passes (c172r, Short S.23). Start where a fresh FDM starts.
+        alpha_rad, throttles = getattr(self, "_trim_start", (0.0, ()))
+        self._fdm["ic/alpha-rad"] = alpha_rad
+        for n, v in zip(self._throttle_nodes, throttles):
+            n.set_double_value(throttle_norm if throttle_norm is not None else v)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
 
     CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
@@ -845,7 +854,26 @@ class FDM:
             return None
         if ours_first:
             return None
-        return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        if point is not None or not jsbsim_trim:
+            return point
+        # last: JSBSim's trim from mid throttle (its throttle axis from idle missed the Short S.23 at 6000 ft /
+        # 110 KCAS, udot/g 5.6e-4 left, where from 0.375 it trims)
+        note = self.last_trim_note
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0, throttle_norm=self.TRIM_RETRY_THROTTLE)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if self.config.discovered:
+            with quiet_stdout():
+                self._fdm.reset_to_initial_conditions(0)
+        self.last_trim_note = note
+        return None
+
+    TRIM_RETRY_THROTTLE: float = 0.5
+    """Throttle JSBSim's trim starts from on its second attempt (after ours failed), mid-range."""
 
     # -------------------------------------------------------------- our own trim
     TRIM_TOL: float = 5e-4

@@ -506,6 +506,52 @@ def _neutralize(comp: ET.Element) -> None:
         _sub(comp, "output", o)
 
 
+COLLECTOR_TANK_FRACTION: float = 0.01
+"""An engine whose feed tanks hold less than this fraction of the aircraft's fuel capacity is fed by a collector
+tank that a fuel system outside JSBSim keeps full (FlightGear transfer pumps); see :func:`feed_collector_engines`."""
+
+
+def feed_collector_engines(root: ET.Element) -> list[str]:
+    """Feed every engine that draws only from collector tanks (together below :data:`COLLECTOR_TANK_FRACTION` of
+    the fuel capacity) from every fuel tank as well, in place; returns one line per engine changed.
+
+    Concorde (46-lb collectors, tanks 13-16) and Short S.23 (0.25 lb, tanks 8-11) are refilled by FlightGear's
+    transfer system; in JSBSim alone their engines starve within seconds (Concorde at 21000 ft / 380 KCAS: thrust
+    9628 lb per engine to 0 at t = 11 s of a trimmed flight), so trims and flights fail for want of fuel, not of
+    thrust. JSBSim draws from the feed tanks of the highest priority evenly; the mass moved over a flight is a few
+    hundred lb."""
+    prop = root.find("propulsion")
+    if prop is None:
+        return []
+    tanks = prop.findall("tank")
+
+    def capacity(t: ET.Element) -> float:
+        c = t.find("capacity")
+        try:
+            v = float((c.text or "0").strip()) if c is not None else 0.0
+        except ValueError:
+            return 0.0
+        return v * (2.20462 if c is not None and (c.get("unit") or "").upper() == "KG" else 1.0)
+
+    fuel = [i for i, t in enumerate(tanks) if (t.get("type") or "").upper() == "FUEL"]
+    total = sum(capacity(tanks[i]) for i in fuel)
+    changed = []
+    for k, eng in enumerate(prop.findall("engine")):
+        feeds = [int(f.text) for f in eng.findall("feed") if (f.text or "").strip().isdigit()]
+        if not feeds or total <= 0.0:
+            continue
+        held = sum(capacity(tanks[i]) for i in feeds if i < len(tanks))
+        if held >= COLLECTOR_TANK_FRACTION * total:
+            continue
+        where = list(eng).index(eng.findall("feed")[-1]) + 1
+        for j, i in enumerate(i for i in fuel if i not in feeds):
+            f = ET.Element("feed")
+            f.text = str(i)
+            eng.insert(where + j, f)
+        changed.append(f"engine {k}: fed from tanks {feeds} ({held:g} lb of {total:g}) and every fuel tank")
+    return changed
+
+
 def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DIR) -> VariantInfo:
     """The bare-airframe variant of any aircraft, derived from its XML and its system files.
 
@@ -528,7 +574,7 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
     h = hashlib.sha256(text)
     for _, p, _ in ax.parts[1:]:
         h.update(p.read_bytes())
-    key = hashlib.sha256(h.digest() + f"auto-bare v{_TRANSFORM_VERSION}".encode()).hexdigest()[:16]
+    key = hashlib.sha256(h.digest() + f"auto-bare v{_TRANSFORM_VERSION} feed1".encode()).hexdigest()[:16]
     out_root = cache_dir / f"{config.name}-auto-{key}"
     out_dir = out_root / config.base
     meta_path = out_root / "variant.json"
@@ -537,6 +583,7 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
     tree = ET.ElementTree(ET.fromstring(text))
     root = tree.getroot()
     meta = transform(root, "original", {})
+    fuel_feed = feed_collector_engines(root)
     parts: list[tuple[str, ET.Element, Path | None]] = [("main", root, None)]
     for label, p, _ in ax.parts[1:]:
         parts.append((label, ET.parse(p).getroot(), p))
@@ -563,13 +610,14 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
     meta.update(variant="bare" if (neutral or dropped) and not fbw else "original",
                 bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
                 source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
-                base=config.base, auto=True)
+                base=config.base, auto=True, fuel_feed_added=fuel_feed)
     tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(src_dir, tmp / config.base)
     if fbw:  # the stock FCS: write the main file without its <input>/<output> directives only
         tree = ET.ElementTree(ET.fromstring(text))
         transform(tree.getroot(), "original", {})
+        feed_collector_engines(tree.getroot())
         parts = parts[:1]
     ET.indent(tree)
     tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
