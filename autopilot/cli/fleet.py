@@ -5,6 +5,7 @@ Examples::
     autopilot fleet --workers 2 --out runs/out/fleet
     autopilot fleet --aircraft c172r,A320,f16 --out runs/out/fleet3
     autopilot fleet --conditions varied --out runs/out/fleet-varied      # + left turn, other altitude and speed
+    autopilot fleet --cruise-rule                                        # how each aircraft's cruise is found
 
 Flies on the campaign machinery (worker processes, ``results.jsonl`` as flights finish, ``--resume``); writes
 ``fleet.csv`` (one row per flight), ``fleet.json`` (per aircraft: flies or the reasons it does not) and
@@ -35,12 +36,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         "cruise altitude, 85 %% of the cruise KCAS)")
     p.add_argument("--resume", action="store_true", help="keep the results in --out and fly only the missing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--cruise-rule", action="store_true",
+                   help="print the rule that finds each aircraft's cruise condition and exit")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     from autopilot.campaign import fleet
 
+    if getattr(args, "cruise_rule", False):
+        from autopilot.host.fleet_catalog import CRUISE_RULE
+
+        print(CRUISE_RULE, end="")
+        return 0
     if args.workers < 1:
         raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
     if args.conditions not in fleet.CONDITION_SETS:

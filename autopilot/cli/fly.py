@@ -76,7 +76,7 @@ def _at_cruise(plan):
         alt, kcas = fleet_catalog.cruise_condition(plan.aircraft)
     rate = fleet_catalog.bank_turn_rate_deg_s(kcas, alt, 30.0)
     print(f"cruise condition of {plan.aircraft}: {alt:g} ft, {kcas:g} KCAS; ground-track rate {rate:.2f} deg/s "
-          "(about 30 deg of bank)", file=sys.stderr)
+          f"(about 30 deg of bank){fleet_catalog.margin_note(plan.aircraft)}", file=sys.stderr)
     return at_condition(plan, alt, kcas, rate)
 
 

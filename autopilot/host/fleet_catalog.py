@@ -303,6 +303,19 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
     return float(d["altitude_ft"]), float(d["speed_kcas"])
 
 
+def margin_note(name: str) -> str:
+    """``"; thrust margin: full-throttle climb 4.4 deg (3 needed)"`` from the cached record (:func:`cruise_record`),
+    or what the rule found instead; empty for a configured aircraft."""
+    d = cruise_record(name)
+    if d.get("configured"):
+        return ""
+    ok = [m for m in d.get("margins", []) if m.get("ok")]
+    if d.get("thrust_margin") and ok:
+        m = ok[-1]
+        return f"; thrust margin: full-throttle climb {m['gamma_full_deg']:.1f} deg ({m['required_deg']:g} needed)"
+    return "; no speed of the rule has the thrust margin (full-throttle climb >= 3 deg): see autopilot fleet --cruise-rule"
+
+
 def cruise_record(name: str, refresh: bool = False) -> dict:
     """The cached record of :func:`cruise_condition` (``altitude_ft``, ``speed_kcas``, ``band_kcas``, ``margins``,
     ``thrust_margin``, ...); for a configured aircraft only its ``[reference]`` condition."""
@@ -322,7 +335,9 @@ def cruise_record(name: str, refresh: bool = False) -> dict:
     try:
         d = choose_cruise(kind, lambda h: envelope(name, h, fdm), lambda h, v: thrust_margin(fdm, h, v))
     except UserInputError as exc:
-        raise UserInputError(f"aircraft {name!r}: {exc}") from None
+        scan = _variants.FLEET_TRIM_SCAN_KCAS
+        raise UserInputError(f"aircraft {name!r}: {exc} (speeds {scan[0]:g}-{scan[-1]:g} KCAS, level trim with "
+                             f"alpha <= {_ALPHA_MAX_DEG:g} deg)") from None
     d = {"aircraft": name, "kind": kind, **d, "rule": CRUISE_RULE}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(d, indent=1))
@@ -331,4 +346,4 @@ def cruise_record(name: str, refresh: bool = False) -> dict:
 
 __all__ = ["fleet_aircraft", "classify", "cruise_condition", "bank_turn_rate_deg_s", "has_configuration",
            "package_aircraft", "envelope", "CRUISE_RULE", "TrimError", "cruise_record", "choose_cruise",
-           "preferred_speed", "required_climb_deg", "margin_candidates", "thrust_margin"]
+           "preferred_speed", "required_climb_deg", "margin_candidates", "thrust_margin", "margin_note"]

@@ -350,6 +350,8 @@ class FDM:
         """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
         self.effectors: dict[str, dict[str, float]] = {}
         """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
+        self.interlinked_yaw: tuple[str, ...] = ()
+        """Yaw effectors that follow the roll command only (no independent yaw control; the rudder law is none)."""
         if apply_properties:
             for path, value in self.config.properties.items():
                 self.node(path).set_double_value(value)
@@ -487,6 +489,14 @@ class FDM:
             default = _variants.DEFAULT_SURFACES[axis]
             if not moved:
                 linked = sorted(p for a, e in effectors.items() if a != axis for p in e if axis in p)
+                if axis == "rudder" and linked and effectors["aileron"]:
+                    # the yaw surface moves with the roll command only (wrightFlyer1903: rudder = -0.25 aileron,
+                    # as the 1903 Flyer's hip cradle linked warping and rudder): the combined warp/rudder is the
+                    # roll control and the yaw axis has no independent effector (rudder law "none")
+                    self.interlinked_yaw = tuple(linked)
+                    surfaces[axis] = _variants.SurfaceConfig(command=default.command, trim=default.trim,
+                                                             position_rad=None, position_norm=default.command)
+                    continue
                 raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm"
                                      + (f" ({', '.join(linked)} follow(s) another command: interlinked, no "
                                         f"independent {chan.lower()} control)" if linked else

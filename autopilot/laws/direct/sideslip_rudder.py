@@ -113,6 +113,8 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
         if D == 0.0:
             raise UserInputError("rudder form 'yaw-moment-pid' needs (alpha0 - Y_p) L_dr - (1 + Y_r) N_dr != 0")
         return RudderChoice("yaw-moment-pid", f"beta loop through N_dr, D = {D:.4g} 1/s^2 (requested)")
+    if d.Y_dr == 0.0 and D == 0.0:  # wrightFlyer1903: the yaw surface follows the roll command only
+        return RudderChoice("none", "no independent yaw effector (Y_dr = 0 and D = 0); rudder held at trim")
     if d.Y_dr == 0.0:
         return RudderChoice("yaw-moment-pid", "Y_dr = 0: Eq. A4 undefined; beta loop through N_dr "
                                           f"(D = {D:.4g} 1/s^2)")
