@@ -129,10 +129,11 @@ def _set_atmosphere(fdm, d: Draw | None, turbulence: bool) -> None:
 def _clean_ic(fdm, plan) -> None:
     """Still air in JSBSim's initial condition, its velocity along the flight's heading: the IC keeps the velocity
     direction of the last :func:`_into_wind` otherwise, and the next trim comes out on that heading."""
-    h = math.radians(plan.heading_deg)
-    v = plan.speed_kcas * KT_TO_FPS
-    for path, value in (("ic/vw-mag-fps", 0.0), ("ic/vn-fps", v * math.cos(h)), ("ic/ve-fps", v * math.sin(h)),
-                        ("ic/vd-fps", 0.0), ("ic/beta-deg", 0.0), ("ic/psi-true-deg", plan.heading_deg)):
+    # Not through ic/vn, ve, vd: JSBSim's IC keeps its wind (airspeed vector minus ground velocity) through every
+    # setter, and a ground velocity written against the last flight's stale attitude and airspeed left a wind in
+    # it that no property clears (A320 after a turn and a climb: 760 ft/s east, 3 ft/s down, alpha 179 deg; no
+    # speed at 30000 ft trimmed). The trim (FDM._set_ic) puts the velocity along the body axis on the heading.
+    for path, value in (("ic/vw-mag-fps", 0.0), ("ic/beta-deg", 0.0), ("ic/psi-true-deg", plan.heading_deg)):
         fdm.set(path, value)
 
 

@@ -689,10 +689,17 @@ class FDM:
             self._cmd_nodes[axis].set_double_value(0.0)
         for p in self._trim_paths.values():
             self.set(p, 0.0)
-        # JSBSim's trim starts from the IC's alpha and the current throttles: left as the last trim or flight left
-        # them, a reused FDM failed trims a fresh one passes (c172r, Short S.23). Start where a fresh FDM starts.
-        alpha_rad, throttles = getattr(self, "_trim_start", (0.0, ()))
-        self._fdm["ic/alpha-rad"] = alpha_rad
+        # JSBSim's trim starts from the IC's attitude and velocity direction and from the current throttles. Left
+        # as the last trim, flight or IC edit left them, a reused FDM failed trims a fresh one passes: the campaign
+        # writes the IC's north/east velocity for the next heading before its psi, and JSBSim's IC keeps that
+        # velocity direction through the later ic/vc-kts and ic/psi (A320 after a turn and a climb: ic/alpha
+        # 170 deg, then no speed at 30000 ft trimmed). Start from wings level on the heading, the velocity along
+        # the body x axis (alpha = beta = 0), and the throttles of the FDM as loaded.
+        f = self._fdm
+        for path, value in (("ic/phi-rad", 0.0), ("ic/theta-rad", 0.0), ("ic/psi-true-deg", heading_deg),
+                            ("ic/u-fps", 100.0), ("ic/v-fps", 0.0), ("ic/w-fps", 0.0)):
+            f[path] = value
+        throttles = getattr(self, "_trim_start", (0.0, ()))[1]
         for n, v in zip(self._throttle_nodes, throttles):
             n.set_double_value(throttle_norm if throttle_norm is not None else v)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
