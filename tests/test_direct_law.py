@@ -3,6 +3,8 @@ on the ideal aircraft, and the zero-sideslip rudder for Y_dr = 0."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from autopilot.models import ideal_aircraft as ia
@@ -188,6 +190,8 @@ def test_host_direct_step_adds_only_trim_limits_and_antiwindup_to_the_law(ac, ov
                       gamma_rad=0.0, psi_rad=0.3, alpha_rad=0.05)
     limits = (SurfaceLimits(-0.3, 0.2), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
     cfg = DirectHostConfig.robust() if overrides == "robust" else DirectHostConfig(**overrides)
+    # the track fade and bank protection change the aileron on purpose (tests/test_law_sources.py checks them)
+    cfg = replace(cfg, track_fade=None)
     overrides = {} if overrides == "robust" else overrides
     law = HostDirectAutopilot(d, tc, limits, cfg)
     seen = set()

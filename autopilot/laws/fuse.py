@@ -393,6 +393,29 @@ def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) ->
         return MethodType(fn, instance)
 
 
+_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple]] = {}
+"""(the callees are kept in the entry, so their ids in the key stay theirs)"""
+
+
+def _inlined(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.FunctionDef, dict[str, Any]]:
+    """``fn``'s tree with the ``inline`` calls expanded and its globals, a fresh copy of what is cached per
+    ``(fn, inline)`` (the expansion is the same for every instance; a law built per campaign flight reuses it)."""
+    try:  # the sources are part of the key: a file changed under the process is checked again, as on a miss
+        sources = tuple(inspect.getsource(f) for f in (fn, *inline.values()))
+    except (OSError, TypeError):
+        sources = None
+    key = (fn, tuple(sorted((k, id(v)) for k, v in inline.items())), sources)
+    hit = _INLINED.get(key) if sources is not None else None
+    if hit is None:
+        node = _parse_function(fn)
+        node.decorator_list = []
+        g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
+        node.body = _Fuser(inline, g)._block(node.body)
+        # kept as source: parsing it again is cheaper than a deep copy of the tree, and gives the same tree
+        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g, tuple(inline.values()))
+    return ast.parse(hit[0]).body[0], dict(hit[1])
+
+
 def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, instance: Any = None) -> Callable:
     """``fn`` with the calls named in ``inline`` replaced by their callees' bodies, compiled.
 
@@ -415,11 +438,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
     function
         The fused function (same signature); its source is in ``fused.__fused_source__``.
     """
-    node = _parse_function(fn)
-    node.decorator_list = []
-    g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
-    fuser = _Fuser(inline, g)
-    node.body = fuser._block(node.body)
+    node, g = _inlined(fn, inline)
     if instance is not None:
         counts = _stored_counts(node)
         single = {n for n, k in counts.items() if k == 1}

@@ -123,14 +123,42 @@ def _analysis():
     return ideal_aircraft.direct_system().decoupling()
 
 
-@functools.lru_cache(maxsize=64)
-def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
-    from autopilot.models import ideal_aircraft
+GAIN_ARGS: tuple[str, ...] = ("a1", "b1", "c1", "a2", "b2", "c2")
+"""The channel gains of Eq. 28 as run-time arguments of :func:`_generic_law` (gamma a, b, c; psi a, b, c)."""
 
-    an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params)))
+
+def _generic_law():
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants *and* the channel
+    gains as run-time arguments, compiled once (disk-cached): ``fn(*params, *gains, *x, *v) -> [de, da]`` (params
+    in the order of the system's parameters, gains :data:`GAIN_ARGS`). A law on perturbed derivatives (a campaign
+    flight), whose RHP zero and so its default poles move with them, reuses it instead of compiling its own."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        a1, b1, c1, a2, b2, c2 = sp.symbols(GAIN_ARGS, real=True)
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        args = list(an.system.params) + [a1, b1, c1, a2, b2, c2] + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    return compiled("direct_law_generic", (), build)
+
+
+@functools.lru_cache(maxsize=1)
+def _generic():
+    return _generic_law(), tuple(s.name for s in _analysis().system.params)
+
+
+def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    """Eq. 14 for one derivative set and gain set: ``fast(x, v)`` with ``fast.raw(*x, *v)`` (the generic law with
+    its constants and gains bound)."""
+    from autopilot.theory.control_law import as_fast
+
+    fn, names = _generic()
+    c = constants.as_dict()
+    return as_fast(functools.partial(fn, *(float(c[n]) for n in names), *gamma_abc, *psi_abc))
 
 
 @dataclass(frozen=True)

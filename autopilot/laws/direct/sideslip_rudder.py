@@ -157,13 +157,29 @@ class SideslipRudder:
         if len(g.coefficients) != 3:
             raise UserInputError(f"sideslip rudder needs 3 poles (d = 1 plus the integrator), got {len(poles)}")
         k_int, k0, k1 = g.coefficients
-        law = _analysis().control_law(K=[[-k0, -k1]], Lambda=[k0])
-        return cls(fn=law.bind(param_values(d)), k_int=k_int, k0=k0)
+        # the law with the derivatives as run-time arguments, compiled once per pole set (a perturbed campaign
+        # flight binds its own values instead of compiling its own law)
+        from autopilot.theory.control_law import as_fast
+
+        fn, names = _params_first_fn(tuple(complex(z) for z in poles))
+        vals = param_values(d)
+        return cls(fn=as_fast(functools.partial(fn, *(vals[n] for n in names))), k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
         (dr,) = self.fn.raw(beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad, self.k_int / self.k0 * beta_int_rad_s)
         return dr, -beta_rad
+
+
+@functools.lru_cache(maxsize=16)
+def _params_first_fn(poles: tuple[complex, ...]):
+    """The sideslip law as ``fn(*params, beta, p, r, phi, delta_a, v) -> [dr]`` and the parameter names."""
+    g = gains_from_poles(poles)
+    k_int, k0, k1 = g.coefficients
+    an = _analysis()
+    law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+    args = list(an.system.params) + list(an.system.states) + list(law.commands)
+    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
 
 
 @functools.lru_cache(maxsize=16)

@@ -27,6 +27,7 @@ from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
+from autopilot.laws.common.track_fade import TrackFade, gamma_row
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
 
@@ -65,6 +66,11 @@ class DirectHostConfig:
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
     zero_g_persist_s: float = 0.0
+    track_fade: TrackFade | None = TrackFade()
+    """The track channel's authority faded with the load factor near zero g and the bank protection
+    (:mod:`autopilot.laws.common.track_fade`: the aileron's roll acceleration blends into a roll hold below 0.6 g,
+    the bank stays within 10 deg of the reference's, the elevator keeps gamma''' through the gamma row of D; None:
+    off). Inactive in calm air (n >= 0.6 g and the bank near the reference's)."""
     psi_rate_limit_bandwidth: float = 0.0
     """With default gains and a rate-limited aileron: the psi error poles' radius capped at this fraction of
     rate limit / throw (the highest frequency a full-throw aileron swing follows; 0: off). Measured on the c172x
@@ -144,6 +150,19 @@ class HostDirectAutopilot:
         self._n_law = len(DIRECT_STATES)
         self._blend = cfg.alpha_dot == "blend"
         self._n_floor = cfg.det_floor_g * self.law.gV
+        self._fade = cfg.track_fade
+        if cfg.track_fade is not None:
+            from autopilot.laws.common.incremental import _rows
+            from autopilot.laws.direct.law import _generic
+
+            _fq, self._fp, rows_params, _b = _rows()
+            names = _generic()[1]
+            if tuple(x.name for x in rows_params) != names:  # one parameter order for the roll row and the law
+                raise RuntimeError(f"direct system parameter orders differ: {rows_params} / {names}")
+            cd = self.law.constants.as_dict()
+            self._law_params = tuple(float(cd[k]) for k in names)
+            self._i_lda = names.index("Lbar_da")
+            self._grow = gamma_row("direct")
         # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
         self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
         self.step = _fused_step(self)  # the fused form of HostDirectAutopilot.step (same floats)
@@ -193,6 +212,23 @@ class HostDirectAutopilot:
             gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4])
         params = law.schedule.at(h_ft) if cfg.schedule else None
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
+        fade = self._fade
+        if fade is not None:
+            # near zero g the aileron's roll acceleration (the model's roll row) blends into the roll hold and the
+            # bank stays within its margin of the reference's; the elevator keeps gamma''' through the gamma row of
+            # D (gamma''' = ... + D00 de + D01 da); the track integrator slows with the authority
+            P = self._law_params if params is None else params[0]
+            lda = P[self._i_lda]
+            p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
+            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6])
+            if p_dot != p_dot_law:
+                dda = (p_dot - p_dot_law) / lda
+                da += dda
+                if abs(cos_phi) > 0.1:
+                    d00, d01 = self._grow(q_w, q, p, phi, gamma, psi, *P)
+                    de -= d01 * dda / d00
+            if s_auth < 1.0:
+                xd = xd[:7] + (s_auth * xd[7],) + xd[8:]
         de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
         sat = False
         if cfg.limits:
@@ -217,4 +253,5 @@ def _fused_step(law: HostDirectAutopilot):
     return fused_method(law, HostDirectAutopilot.step, {
         "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
-        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4})
+        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
+        "fade.roll_command": TrackFade.roll_command})

@@ -33,6 +33,10 @@ What it computes, per step (all surfaces in rad of deflection, *total* positions
   (``rate = model + (y - z)/tau``, ``z_dot = rate``; no differencing of sampled angles). ``gamma_ddot``,
   ``psi_ddot`` from Eq. 30.
 * **Zero-g guard** (:class:`~autopilot.laws.paper.outer_loop.ZeroGGuard`) on (w2, w3); ``n = q_w + (g/V0) cos(phi)``.
+  Before it, the **track fade and bank protection** (:class:`~autopilot.laws.common.track_fade.TrackFade`,
+  ``track_fade``): below 0.6 g w2 blends into a roll hold about the reference bank (all of it below 0.3 g), the
+  bank is kept within 10 deg of the reference's, w3 takes the change out of gamma through Eq. 24's gamma row of D,
+  and the psi integrator slows with the authority (a gust through zero g).
 * **Limits and anti-windup**: surfaces clipped to their throws; the elevator integrator stops when the elevator is
   at a throw (in that direction) and its rate is clipped to the actuator rate; the w1 integrator stops and the
   q_w target is pulled back to the measured q_w while the elevator is at a throw, the p target to the measured p
@@ -56,6 +60,7 @@ from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.paper.inner_loop import QFeedback
 from autopilot.laws.common.reference import reference_jerk
+from autopilot.laws.common.track_fade import TrackFade, gamma_row
 from autopilot.laws.fuse import fused_method
 from autopilot.laws.interface import clip, polynomial_from_poles
 from autopilot.laws.paper.inner_loop import inner_law
@@ -147,6 +152,9 @@ class HostConfig:
     autothrottle : bool
         PI on true airspeed (off: throttle held at trim).
     guard : ZeroGGuard or None
+    track_fade : TrackFade or None
+        The track channel's authority faded with the load factor near zero g (:mod:`autopilot.laws.common.track_fade`;
+        None: off). Inactive above 0.6 g, so calm-air flights are unchanged.
     singular_tol_g : float
         ``|n| < singular_tol_g * g/V0`` is reported by the host as the zero-g stop.
     """
@@ -174,6 +182,7 @@ class HostConfig:
     autothrottle: bool = True
     autothrottle_gains: AutothrottleGains = field(default_factory=AutothrottleGains)
     guard: ZeroGGuard | None = field(default_factory=ZeroGGuard)
+    track_fade: TrackFade | None = field(default_factory=TrackFade)
     singular_tol_g: float = 0.02
     zero_g_persist_s: float = 0.0
 
@@ -316,7 +325,7 @@ class HostAutopilot:
                                          lr.max_rad),
             self.autothrottle,
             0.0 if cfg.outer_alpha_blend_tau_s is None else 1.0 / cfg.outer_alpha_blend_tau_s,
-            cfg.det_floor_g * c.g_over_V)
+            cfg.det_floor_g * c.g_over_V, cfg.track_fade, gamma_row("eq24"))
 
     def step(self, s: tuple[float, ...], x: tuple[float, ...], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
@@ -331,7 +340,7 @@ class HostAutopilot:
         phi, p, q, r, alpha, alpha_dot, beta, beta_dot, gamma, psi, vt, _h = s
         (de_int, w1, zg, zp, gr, grd, grdd, pr, prd, prdd, ig, ip, thr_int, za, qwr, pref, za_o) = x
         (Za, Zde, gV, kq, kaq, blend_a, itau_a, kin, blend_r, itau_r, eq17, outer, ref, guard, kt, inner, qdot_k,
-         alpha_t, de_t, da_t, dr_t, rud, yaw, rc, k_beta, lim, lims, at, itau_o, n_floor) = self._packed
+         alpha_t, de_t, da_t, dr_t, rud, yaw, rc, k_beta, lim, lims, at, itau_o, n_floor, fade, grow) = self._packed
         sp, cp = _sin(phi), _cos(phi)
         de = de_int + kq * q
         alpha_dot_o = 0.0
@@ -366,6 +375,18 @@ class HostAutopilot:
         n_inv = n if abs(n) >= n_floor else (n_floor if n >= 0.0 else -n_floor)
         det = -n_inv if abs(n_inv) >= 1e-9 else (-1e-9 if n_inv >= 0.0 else 1e-9)
         w2, w3 = outer(phi, p, q_w, w1, gd, pd, eg, ep, ig, ip, grd, grdd, grddd, prd, prdd, prddd, det, gV)
+        s_auth = 1.0
+        if fade is not None:
+            # near zero g the track has no lift to tilt: w2 (= p_dot) blends into the roll hold, and the bank stays
+            # within its margin of the reference's; w3 keeps gamma''' through the gamma row of Eq. 24's D
+            # (gamma''' = ... + D00 w2 + D01 w3)
+            w2_p, s_auth = fade.roll_command(w2, n, gV, p, phi, prd, prdd)
+            if w2_p != w2:
+                dw2 = w2_p - w2
+                d00, d01 = grow(phi, p, q_w, w1, gamma, psi, gV)
+                w2 = w2_p
+                if abs(d01) > 0.1:
+                    w3 -= d00 * dw2 / d01
         active = False
         if guard is not None:
             w2, w3, active = guard.limit(gV, phi, p, q_w, w1, w2, w3)
@@ -415,7 +436,7 @@ class HostAutopilot:
             thr, thr_dot = thr_int, 0.0
         out = (de, da, dr, thr, w1, w2, w3, n, gd, pd, active, sat)
         x_dot = (de_dot, 0.0 if sat_e else w3, gd, pd, grd, grdd, grddd, prd, prdd, prddd, 0.0 if sat else eg,
-                 0.0 if sat else ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w_inner - qwr) if sat_e else w1,
+                 0.0 if sat else s_auth * ep, thr_dot, alpha_dot, w1 + 10.0 * (q_w_inner - qwr) if sat_e else w1,
                  w2 + 10.0 * (p - pref) if sat_a else w2, alpha_dot_o if itau_o != 0.0 else alpha_dot)
         return out, x_dot
 
@@ -424,5 +445,5 @@ def _fused_step(law: HostAutopilot):
     """:meth:`HostAutopilot.step` with its pieces inlined and specialized for ``law``
     (:func:`autopilot.laws.fuse.fuse`)."""
     return fused_method(law, HostAutopilot.step, {
-        "alpha_dot_a1b": alpha_dot_a1b, "reference_jerk": reference_jerk, "guard.limit": ZeroGGuard.limit,
+        "alpha_dot_a1b": alpha_dot_a1b, "reference_jerk": reference_jerk, "guard.limit": ZeroGGuard.limit, "fade.roll_command": TrackFade.roll_command,
         "rudder_a4": rudder_a4, "rudder_beta_hold": rudder_beta_hold, "clip": clip, "at.step": Autothrottle.step})

@@ -1,0 +1,120 @@
+"""Track authority faded with the load factor near zero g (issue 12): both decoupling laws, one source.
+
+Why. det D is proportional to the normal load on both inner-loop forms (Eq. 27: ``|D| = -(q_w + (g/V0)
+cos(phi))`` of the two-loop law; ``Lbar_da Mbar_de Z_alpha n`` of the direct law): the ground track turns only by
+tilting the lift, so near zero g the psi channel has nothing to act through and its inversion asks for unbounded
+roll (Eq. 29's w2, the direct law's aileron, both ``~ 1/n``). With ``|det D|`` floored (``det_floor_g``) the
+inversion stays finite but, in severe gusts that swing the load through zero, it drives the ailerons bang-bang and
+the bank swings to 90 deg (measured: f16 severe campaign, 0 of 10 draws completed). The paper keeps the aircraft
+away from the singularity (the zero-g guard on (w2, w3)); a gust cannot be kept away, so here the track channel
+hands its authority over to a wings-level roll hold while the load is low:
+
+* authority ``s = smoothstep((|n| / (g/V0) - lo_g) / (hi_g - lo_g))`` (C1, 0 below ``lo_g``, 1 above ``hi_g``),
+  on the load factor ``|n| / (g/V0)`` the law measures (before any floor);
+* roll command ``p_dot = s p_dot_track + (1 - s) p_dot_hold`` with the hold
+  ``p_dot_hold = -2 zeta omega p - omega^2 phi`` (roll damping and a gentle return to wings level);
+* the change of the roll input is taken out of the gamma channel through the gamma row of D (derived by the
+  engine: ``gamma''' = f*_gamma + D_g,roll u_roll + D_g,gamma u_gamma``): ``du_gamma = -D_g,roll / D_g,gamma
+  du_roll``, so gamma keeps the third derivative Eq. 14 asked for (two-loop law: u = (w2, w3), the roll input is
+  w2 = p_dot; direct law: u = (delta_e, delta_a), the roll input delta_a through the roll row of the model);
+* the track integrator runs at ``s`` times its rate (it cannot act while the track has no authority).
+
+At ``|n| >= hi_g`` (every calm-air flight: a level turn has n = 1/cos(bank) >= 1) ``s = 1`` and nothing changes
+(the laws branch on ``s < 1``, so the calm-air floats are bit-identical).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+from autopilot.errors import UserInputError
+
+
+@dataclass(frozen=True)
+class TrackFade:
+    """Load-factor fade of the track channel and the bank protection (module docstring).
+
+    Parameters
+    ----------
+    lo_g, hi_g : float
+        Load factor (g) below which the track has no authority, above which it has all of it.
+    roll_omega_rad_s, roll_zeta : float
+        The roll hold's natural frequency and damping (``p_dot = -2 zeta omega p_rel - omega^2 phi_rel``, about
+        the reference bank).
+    bank_margin_deg : float
+        Bank protection: ``|phi - phi_ref|`` kept within this (0: off).
+    bank_omega_rad_s : float
+        Bandwidth of the bank protection's barrier (critically damped approach to the margin).
+    """
+
+    lo_g: float = 0.3
+    hi_g: float = 0.6
+    roll_omega_rad_s: float = 2.0
+    roll_zeta: float = 1.0
+    bank_margin_deg: float = 10.0
+    bank_omega_rad_s: float = 3.0
+
+    def __post_init__(self):
+        if not 0.0 < self.lo_g < self.hi_g < 1.0:
+            raise UserInputError(f"track fade lo_g = {self.lo_g!r}, hi_g = {self.hi_g!r}; allowed: 0 < lo_g < hi_g "
+                                 "< 1")
+        if not (self.roll_omega_rad_s > 0.0 and self.roll_zeta > 0.0 and self.bank_omega_rad_s > 0.0):
+            raise UserInputError(f"track fade roll_omega_rad_s = {self.roll_omega_rad_s!r}, roll_zeta = "
+                                 f"{self.roll_zeta!r}, bank_omega_rad_s = {self.bank_omega_rad_s!r}; all must be > 0")
+        if not 0.0 <= self.bank_margin_deg <= 45.0:
+            raise UserInputError(f"bank_margin_deg = {self.bank_margin_deg!r}; allowed: 0 (off) to 45")
+
+    def roll_command(self, p_dot_track: float, n_rad_s: float, g_over_V: float, p_rad_s: float, phi_rad: float,
+                     psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float) -> tuple[float, float]:
+        """``(p_dot, s)``: the roll acceleration command from the track channel's ``p_dot_track`` (rad/s^2) and the
+        authority ``s`` in [0, 1] (from ``n = q_w + (g/V0) cos(phi)``, rad/s; ``n / (g/V0)`` is the load factor).
+
+        The reference bank is the level turn's at the Eq. 31 reference's psi rate (Eq. 17 with ``n = (g/V0) /
+        cos(phi)``: ``psi_dot = (g/V0) tan(phi)``), and its rate from the reference's psi acceleration."""
+        x = (abs(n_rad_s) / g_over_V - self.lo_g) / (self.hi_g - self.lo_g)
+        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        s = x * x * (3.0 - 2.0 * x)
+        u = psi_ref_rate_rad_s / g_over_V
+        phi_ref = math.atan(u)
+        phi_ref_rate = psi_ref_acc_rad_s2 / g_over_V / (1.0 + u * u)
+        e, e_dot = phi_rad - phi_ref, p_rad_s - phi_ref_rate
+        p_dot = p_dot_track
+        if s < 1.0:
+            w = self.roll_omega_rad_s
+            p_dot = s * p_dot_track + (1.0 - s) * (-2.0 * self.roll_zeta * w * e_dot - w * w * e)
+        m = self.bank_margin_deg * _RAD_PER_DEG
+        if m > 0.0:
+            # barrier phi_rel'' <= -om^2 (phi_rel - m) - 2 om phi_rel' (and its mirror): |phi_rel| stays within m
+            om = self.bank_omega_rad_s
+            hi = -om * om * (e - m) - 2.0 * om * e_dot
+            lo = -om * om * (e + m) - 2.0 * om * e_dot
+            p_dot = hi if p_dot > hi else (lo if p_dot < lo else p_dot)
+        return p_dot, s
+
+
+_RAD_PER_DEG = math.pi / 180.0
+
+
+@functools.lru_cache(maxsize=4)
+def gamma_row(system_name: str):
+    """The gamma row of D of a decoupling analysis, compiled: ``fn(*states, *params) -> (D[0, 0], D[0, 1])``.
+
+    ``system_name``: ``"eq24"`` (the two-loop law's outer plant, inputs (w2, w3)) or ``"direct"`` (the direct law,
+    inputs (delta_e, delta_a)). Both analyses are the engine's (``outer_loop._eq24_analysis``,
+    ``direct.law._analysis``), the row is not retyped."""
+    import sympy as sp
+
+    if system_name == "eq24":
+        from autopilot.laws.paper.outer_loop import _eq24_analysis
+
+        an = _eq24_analysis()
+    elif system_name == "direct":
+        from autopilot.laws.direct.law import _analysis
+
+        an = _analysis()
+    else:
+        raise ValueError(f"gamma_row: unknown system {system_name!r}")
+    args = list(an.system.states) + list(an.system.params)
+    return sp.lambdify(args, [an.D[0, 0], an.D[0, 1]], modules="math")
