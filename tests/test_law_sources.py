@@ -196,3 +196,145 @@ def test_scheduled_direct_law_equals_the_fixed_one_on_a_flat_schedule(rudder):
         assert b.state_dot == pytest.approx(a.state_dot, rel=1e-9, abs=1e-12)
     if rudder == "beta-hold":
         assert abs(a.rudder_rad) > 1e-6
+
+
+# ------------------------------------------------------------------ track fade and bank protection (issue 12)
+def test_track_fade_is_a_smooth_blend_into_the_roll_hold_with_the_bank_kept_in_its_margin():
+    """s = smoothstep of the load factor between lo_g and hi_g (0 and 1 outside, continuous); below lo_g the roll
+    command is the hold -2 zeta w e_dot - w^2 e about the level-turn bank at the reference psi rate
+    (psi_dot = (g/V) tan(phi)); the barrier keeps e'' <= -om^2 (e - m) - 2 om e_dot (and its mirror)."""
+    from autopilot.laws.common.track_fade import TrackFade
+
+    f = TrackFade(bank_margin_deg=10.0)
+    gV = 0.1
+    big = 1e3
+    assert f.roll_command(big, 0.7 * gV, gV, 0.0, 0.0, 0.0, 0.0)[1] == 1.0
+    assert f.roll_command(0.0, 0.2 * gV, gV, 0.0, 0.0, 0.0, 0.0)[1] == 0.0
+    assert f.roll_command(0.0, -0.45 * gV, gV, 0.0, 0.0, 0.0, 0.0)[1] == pytest.approx(0.5)
+    eps = 1e-9
+    for edge in (f.lo_g, f.hi_g):
+        a = f.roll_command(0.0, (edge - eps) * gV, gV, 0.0, 0.0, 0.0, 0.0)[1]
+        b = f.roll_command(0.0, (edge + eps) * gV, gV, 0.0, 0.0, 0.0, 0.0)[1]
+        assert abs(a - b) < 1e-6
+    rng = np.random.default_rng(12)
+    m = math.radians(f.bank_margin_deg)
+    for _ in range(500):
+        psi_rate, psi_acc = rng.normal(0, 0.05), rng.normal(0, 0.02)
+        phi_ref = math.atan(psi_rate / gV)
+        phi_ref_rate = psi_acc / gV / (1.0 + (psi_rate / gV) ** 2)
+        phi, p = phi_ref + rng.uniform(-1.2, 1.2) * m, rng.normal(0, 0.2)
+        e, e_dot = phi - phi_ref, p - phi_ref_rate
+        track = rng.normal(0, 2.0)
+        n = rng.uniform(-0.2, 1.2) * gV
+        cmd, s = f.roll_command(track, n, gV, p, phi, psi_rate, psi_acc)
+        w = f.roll_omega_rad_s
+        blended = s * track + (1.0 - s) * (-2.0 * f.roll_zeta * w * e_dot - w * w * e)
+        om = f.bank_omega_rad_s
+        hi = -om * om * (e - m) - 2 * om * e_dot
+        lo = -om * om * (e + m) - 2 * om * e_dot
+        assert cmd == pytest.approx(min(max(blended, lo), hi), rel=1e-12, abs=1e-12)
+        if abs(n) < f.lo_g * gV:
+            assert s == 0.0
+
+
+def test_two_loop_track_fade_replaces_w2_and_keeps_gamma_third_derivative_through_eq24_d():
+    """Near zero g the law's w2 is TrackFade's roll command on Eq. 29's w2 (the same law with the fade off), and
+    gamma''' = f*_1 + D00 w2 + D01 w3 (the engine's Eq. 24 D) is what it was without the fade, to 1e-9; the psi
+    integrator runs at s times its rate."""
+    from autopilot.laws.paper.outer_loop import _eq24_analysis
+
+    from autopilot.laws.common.track_fade import TrackFade
+
+    cfg = HostConfig(limits=False, autothrottle=False, alpha_dot="measured", guard=None,
+                     track_fade=TrackFade(bank_margin_deg=10.0))
+    law = HostAutopilot(D, TRIM, OPEN, cfg)
+    off = law.with_config(track_fade=None)
+    fade = cfg.track_fade
+    an = _eq24_analysis()
+    row = sp.lambdify(list(an.system.states) + list(an.system.params), list(an.D.row(0)), "math")
+    gV = law.constants.g_over_V
+    rng = np.random.default_rng(3)
+    changed = faded = 0
+    for _ in range(400):
+        s, x, gc, pc = _random_case(rng, law)
+        s = list(s)
+        s[5] = s[2] - rng.uniform(-0.2, 1.5) * gV + gV * math.cos(s[0])  # q_w: load factor -0.2 .. 1.5 g
+        s, x = tuple(s), list(x)
+        x[I("w1_rad_s2")] = rng.normal(0.0, 0.2)
+        x = tuple(x)
+        out, xd = law.step(s, x, gc, pc)
+        ref, xr = off.step(s, x, gc, pc)
+        phi, p, q_w = s[0], s[1], s[2] - s[5]
+        n = q_w + gV * math.cos(phi)
+        w2_exp, s_auth = fade.roll_command(ref[O("w2_rad_s2")], n, gV, p, phi, x[I("psi_ref_rate_rad_s")],
+                                           x[I("psi_ref_acc_rad_s2")])
+        assert out[O("w2_rad_s2")] == pytest.approx(w2_exp, rel=1e-12, abs=1e-12)
+        d00, d01 = row(phi, p, q_w, x[I("w1_rad_s2")], s[8], s[9], gV)
+        if abs(d01) > 0.1:
+            g3 = d00 * out[O("w2_rad_s2")] + d01 * out[O("w3_rad_s3")]
+            g3_ref = d00 * ref[O("w2_rad_s2")] + d01 * ref[O("w3_rad_s3")]
+            assert g3 == pytest.approx(g3_ref, rel=1e-9, abs=1e-9)
+        k = I("psi_dev_int_rad_s")
+        assert xd[k] == pytest.approx(s_auth * xr[k], rel=1e-12, abs=1e-15)
+        changed += out[O("w2_rad_s2")] != ref[O("w2_rad_s2")]
+        faded += s_auth < 1.0
+    assert changed > 50 and faded > 50
+
+
+def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_derivative():
+    """The direct law near zero g: the model's roll acceleration of the aileron (the direct system's p row,
+    f_p + Lbar_da da) is TrackFade's roll command on the unfaded law's, and D00 de + D01 da (the engine's gamma row
+    of D) is unchanged, to 1e-9; the psi integrator runs at s times its rate."""
+    from autopilot.laws.common.incremental import _rows
+    from autopilot.laws.direct.law import _analysis
+    from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
+
+    d = Derivatives.load(MODELS / "c172p" / "derivatives.toml")
+    tc = TrimCommands(elevator_rad=-0.02, aileron_rad=0.001, rudder_rad=0.002, throttle_norm=0.6, vt_fps=d.V0_fps,
+                      gamma_rad=0.0, psi_rad=0.3, alpha_rad=d.alpha0_rad)
+    from autopilot.laws.common.track_fade import TrackFade
+
+    cfg = DirectHostConfig(limits=False, autothrottle=False, speed_protection=None, det_floor_g=0.2,
+                           track_fade=TrackFade(bank_margin_deg=10.0))
+    law = HostDirectAutopilot(d, tc, OPEN, cfg)
+    off = HostDirectAutopilot(d, tc, OPEN, replace(cfg, track_fade=None))
+    fade = cfg.track_fade
+    _fq, fp, params, _b = _rows()
+    c = law.law.constants.as_dict()
+    P = tuple(float(c[s.name]) for s in params)
+    lda = float(c["Lbar_da"])
+    an = _analysis()
+    row = sp.lambdify(list(an.system.states) + list(an.system.params), list(an.D.row(0)), "math")
+    gV = law.law.gV
+    rng = np.random.default_rng(5)
+    changed = faded = 0
+    for _ in range(400):
+        phi = float(rng.uniform(-0.8, 0.8))
+        q = float(rng.normal(0, 0.05))
+        load = float(rng.uniform(-0.2, 1.5))
+        alpha_dot = q - (load * gV - gV * math.cos(phi))  # q_w = load g/V - (g/V) cos(phi)
+        p = float(rng.normal(0, 0.3))
+        s = (phi, p, q, float(rng.normal(0, 0.05)), d.alpha0_rad, alpha_dot, float(rng.normal(0, 0.01)), 0.0,
+             float(rng.normal(0, 0.05)), 0.3 + float(rng.normal(0, 0.2)), d.V0_fps, 4000.0)
+        x = list(law.initial_state())
+        for i in range(9):
+            x[i] += float(rng.normal(0, 0.05))
+        x = tuple(x)
+        out, xd = law.step(s, x, 0.0, 0.5)
+        ref, xr = off.step(s, x, 0.0, 0.5)
+        q_w = q - alpha_dot
+        n = q_w + gV * math.cos(phi)
+        # the law inverts with |n| floored at det_floor_g g/V (its q_w shifted to the floor, sign kept)
+        floor = cfg.det_floor_g * gV
+        q_w_law = q_w if abs(n) >= floor else math.copysign(floor, n) - gV * math.cos(phi)
+        de, da = out[0] - tc.elevator_rad, out[1] - tc.aileron_rad
+        de_r, da_r = ref[0] - tc.elevator_rad, ref[1] - tc.aileron_rad
+        p_dot_ref = fp(q_w, q, p, phi, *P) + lda * da_r
+        p_dot_exp, s_auth = fade.roll_command(p_dot_ref, n, gV, p, phi, x[5], x[6])
+        assert fp(q_w, q, p, phi, *P) + lda * da == pytest.approx(p_dot_exp, rel=1e-9, abs=1e-9)
+        d00, d01 = row(q_w_law, q, p, phi, s[8], s[9], *(float(c[sym.name]) for sym in an.system.params))
+        assert d00 * de + d01 * da == pytest.approx(d00 * de_r + d01 * da_r, rel=1e-9, abs=1e-9)
+        assert xd[7] == pytest.approx(s_auth * xr[7], rel=1e-12, abs=1e-15)
+        changed += da != da_r
+        faded += s_auth < 1.0
+    assert changed > 50 and faded > 50

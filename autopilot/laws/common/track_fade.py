@@ -44,7 +44,9 @@ class TrackFade:
         The roll hold's natural frequency and damping (``p_dot = -2 zeta omega p_rel - omega^2 phi_rel``, about
         the reference bank).
     bank_margin_deg : float
-        Bank protection: ``|phi - phi_ref|`` kept within this (0: off).
+        Bank protection: ``|phi - phi_ref|`` kept within this (0: off, the default; the laws' robust configurations,
+        flown in turbulence, set :data:`TURBULENCE_BANK_MARGIN_DEG`). Off in calm air because a hard manoeuvre
+        (Fig. 3c's turn reversal) leads the level-turn bank of the reference by more than 10 deg.
     bank_omega_rad_s : float
         Bandwidth of the bank protection's barrier (critically damped approach to the margin).
     """
@@ -53,7 +55,7 @@ class TrackFade:
     hi_g: float = 0.6
     roll_omega_rad_s: float = 2.0
     roll_zeta: float = 1.0
-    bank_margin_deg: float = 10.0
+    bank_margin_deg: float = 0.0
     bank_omega_rad_s: float = 3.0
 
     def __post_init__(self):
@@ -95,6 +97,10 @@ class TrackFade:
 
 
 _RAD_PER_DEG = math.pi / 180.0
+
+TURBULENCE_BANK_MARGIN_DEG: float = 10.0
+"""The bank protection's margin in the robust (turbulence) configurations: inside the host monitor's
+bank-beyond-command stop (the need + 15 deg for 2 s)."""
 
 
 @functools.lru_cache(maxsize=4)

@@ -27,7 +27,7 @@ from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
-from autopilot.laws.common.track_fade import TrackFade, gamma_row
+from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
 
@@ -84,8 +84,10 @@ class DirectHostConfig:
         are for the default). q_w is the flight path's inertial rotation, which the lift drives: A1b's model on the
         measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
         derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
-        the zero-g stop only after 0.5 s below 0.1 g."""
+        the zero-g stop only after 0.5 s below 0.1 g; the track fade with the bank protection on (bank within 10 deg
+        of the reference's, :mod:`autopilot.laws.common.track_fade`)."""
         kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
+                  track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG),
                   psi_rate_limit_bandwidth=0.6)
         kw.update(changes)
         return cls(**kw)

@@ -60,7 +60,7 @@ from autopilot.laws.interface import SNAPSHOT_NAMES, SurfaceLimits, TrimCommands
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.paper.inner_loop import QFeedback
 from autopilot.laws.common.reference import reference_jerk
-from autopilot.laws.common.track_fade import TrackFade, gamma_row
+from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
 from autopilot.laws.fuse import fused_method
 from autopilot.laws.interface import clip, polynomial_from_poles
 from autopilot.laws.paper.inner_loop import inner_law
@@ -202,9 +202,13 @@ class HostConfig:
           ``aero/betadot``, the lateral gust's derivative in turbulence (with it, 6 of 40 f16 flights in moderate
           turbulence had roll upsets of 85 deg of bank or more and 2 stalled; with Eq. 17, none).
         * |det D| saturated from below at 0.2 g/V0 for the inversion; the zero-g stop only after 0.5 s below tol.
+        * the track fade with the bank protection on (bank within 10 deg of the reference's,
+          :mod:`autopilot.laws.common.track_fade`; measured in the severe campaign, f16: before, 0 of 10 draws
+          completed, the straight twins rolling off in the gusts).
         """
         kw = dict(alpha_blend_tau_s=2.0, outer_alpha_blend_tau_s=2.0, rates="model", inner_tracking_1_s=5.0,
-                  det_floor_g=0.2, zero_g_persist_s=0.5)
+                  det_floor_g=0.2, zero_g_persist_s=0.5,
+                  track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG))
         kw.update(changes)
         return cls(**kw)
 
