@@ -232,7 +232,8 @@ def test_track_fade_is_a_smooth_blend_into_the_roll_hold_with_the_bank_kept_in_i
         om = f.bank_omega_rad_s
         hi = -om * om * (e - m) - 2 * om * e_dot
         lo = -om * om * (e + m) - 2 * om * e_dot
-        assert cmd == pytest.approx(min(max(blended, lo), hi), rel=1e-12, abs=1e-12)
+        expected = min(max(blended, lo), hi)
+        assert cmd == pytest.approx(expected, rel=1e-12, abs=1e-12)
         if abs(n) < f.lo_g * gV:
             assert s == 0.0
 
@@ -284,7 +285,8 @@ def test_two_loop_track_fade_replaces_w2_and_keeps_gamma_third_derivative_throug
 def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_derivative():
     """The direct law near zero g: the model's roll acceleration of the aileron (the direct system's p row,
     f_p + Lbar_da da) is TrackFade's roll command on the unfaded law's, and D00 de + D01 da (the engine's gamma row
-    of D) is unchanged, to 1e-9; the psi integrator runs at s times its rate."""
+    of D) is unchanged, to 1e-9; the psi integrator runs at s times its rate; the rudder is the law's for that
+    aileron."""
     from autopilot.laws.common.incremental import _rows
     from autopilot.laws.direct.law import _analysis
     from autopilot.laws.direct.six_dof import DirectHostConfig, HostDirectAutopilot
@@ -335,6 +337,9 @@ def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_
         d00, d01 = row(q_w_law, q, p, phi, s[8], s[9], *(float(c[sym.name]) for sym in an.system.params))
         assert d00 * de + d01 * da == pytest.approx(d00 * de_r + d01 * da_r, rel=1e-9, abs=1e-9)
         assert xd[7] == pytest.approx(s_auth * xr[7], rel=1e-12, abs=1e-15)
+        # the rudder compensates the yawing moment of the aileron that flies
+        assert out[2] - tc.rudder_rad == pytest.approx(law.law.rudder_at(s[6], p, s[3], phi, da, x[8])[0],
+                                                       rel=1e-12, abs=1e-15)
         changed += da != da_r
         faded += s_auth < 1.0
     assert changed > 50 and faded > 50

@@ -148,7 +148,9 @@ def _generic_law():
 
 @functools.lru_cache(maxsize=1)
 def _generic():
-    return _generic_law(), tuple(s.name for s in _analysis().system.params)
+    from autopilot.models import ideal_aircraft
+
+    return _generic_law(), tuple(s.name for s in ideal_aircraft.direct_system().params)
 
 
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
@@ -283,6 +285,14 @@ class DirectAutopilot:
             de, da = self._law.raw(q_w, q, p, phi, gamma, psi, v1, v2)
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
+        dr, bz_dot = self.rudder_at(beta, p, r, phi, da, bz, params)
+        return (float(de), float(da), dr, n, gm, pm,
+                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+
+    def rudder_at(self, beta: float, p: float, r: float, phi: float, da: float, bz: float,
+                  params: tuple | None = None) -> tuple[float, float]:
+        """The rudder (perturbation from trim) and the sideslip integrator's rate for the aileron ``da`` (the
+        yaw-moment form compensates the aileron's yawing moment, so a host that changes the aileron calls it again)."""
         form = self.rudder_choice.form
         if form == "yaw-moment-pid":
             if params is None:
@@ -294,8 +304,7 @@ class DirectAutopilot:
             dr, bz_dot = rudder_beta_hold(self._beta_hold, self.k_beta_1_s, beta, p, r, phi), 0.0
         else:
             dr, bz_dot = 0.0, 0.0
-        return (float(de), float(da), dr, n, gm, pm,
-                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+        return dr, bz_dot
 
     def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
         """Evaluate the law (pure) on a :class:`Snapshot`. Raises :class:`SingularityReached` near zero g."""

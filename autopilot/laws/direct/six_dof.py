@@ -229,6 +229,9 @@ class HostDirectAutopilot:
                 if abs(cos_phi) > 0.1:
                     d00, d01 = self._grow(q_w, q, p, phi, gamma, psi, *P)
                     de -= d01 * dda / d00
+                # the rudder compensates the aileron's yawing moment: again, for the aileron that flies (measured:
+                # with the law's aileron compensated instead, the t6texan2 departed in sideslip within 4 s)
+                dr, _bz_dot = law.rudder_at(beta, p, r, phi, da, x[8], params)
             if s_auth < 1.0:
                 xd = xd[:7] + (s_auth * xd[7],) + xd[8:]
         de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
@@ -256,4 +259,5 @@ def _fused_step(law: HostDirectAutopilot):
         "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
         "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
-        "fade.roll_command": TrackFade.roll_command})
+        "fade.roll_command": TrackFade.roll_command, "self.rudder_at": DirectAutopilot.rudder_at,
+        "law.rudder_at": DirectAutopilot.rudder_at})

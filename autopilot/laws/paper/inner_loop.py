@@ -41,24 +41,37 @@ def _analysis():
 
 
 def engine_inner_law(c: IdealConstants) -> InnerFn:
-    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``
-    (the compiled source is cached on disk, :mod:`autopilot.theory.codecache`)."""
-    from autopilot.theory.codecache import compiled
+    """Eq. 21 derived by the theory engine (Eq. 14 with K = 0, Lambda = I on Eq. 18) and compiled for ``c``: the
+    engine's law with the ideal constants as run-time arguments (compiled once, its source cached on disk,
+    :mod:`autopilot.theory.codecache`), ``c``'s values bound to it (a campaign flight on perturbed derivatives
+    compiles nothing)."""
     from autopilot.theory.control_law import as_fast
+
+    fn, names = _generic()
+    values = c.as_dict()
+    return as_fast(functools.partial(fn, *(float(values[n]) for n in names)))
+
+
+@functools.lru_cache(maxsize=1)
+def _generic():
+    """Eq. 21 as ``fn(*params, *x, *v)`` (params in the order of Eq. 18's parameters) and the parameter names."""
+    from autopilot.theory.codecache import compiled
 
     def build():
         import sympy
-
-        from autopilot.models import ideal_aircraft
 
         analysis = _analysis()
         system = analysis.system
         m = len(system.inputs)
         dims = [1 + d for d in analysis.relative_degrees]
         law = analysis.control_law(K=sympy.zeros(m, sum(dims)), Lambda=sympy.eye(m))
-        return law.bind(ideal_aircraft.param_values(c, tuple(system.params))).raw
+        args = list(system.params) + list(law.states) + list(law.commands)
+        return sympy.lambdify(args, list(law.expr), modules="math", cse=True)
 
-    return as_fast(compiled("eq21", tuple(sorted(c.as_dict().items())), build))
+    from autopilot.models import ideal_aircraft
+
+    # the names from the system itself (Theorem 1's analysis is only needed to build, on a cache miss)
+    return compiled("eq21_generic", (), build), tuple(s.name for s in ideal_aircraft.inner_loop_system().params)
 
 
 @functools.lru_cache(maxsize=32)
