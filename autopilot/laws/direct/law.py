@@ -152,14 +152,44 @@ def _analysis():
     return ideal_aircraft.direct_system().decoupling()
 
 
-@functools.lru_cache(maxsize=64)
-def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+GAIN_ARGS: tuple[str, ...] = ("a1", "b1", "c1", "a2", "b2", "c2")
+"""The channel gains of Eq. 28 as run-time arguments of :func:`_generic_law` (gamma a, b, c; psi a, b, c)."""
+
+
+def _generic_law():
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants *and* the channel
+    gains as run-time arguments, compiled once (disk-cached): ``fn(*params, *gains, *x, *v) -> [de, da]`` (params
+    in the order of the system's parameters, gains :data:`GAIN_ARGS`). A law on perturbed derivatives (a campaign
+    flight), whose RHP zero and so its default poles move with them, reuses it instead of compiling its own."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        a1, b1, c1, a2, b2, c2 = sp.symbols(GAIN_ARGS, real=True)
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        args = list(an.system.params) + [a1, b1, c1, a2, b2, c2] + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    return compiled("direct_law_generic", (), build)
+
+
+@functools.lru_cache(maxsize=1)
+def _generic():
     from autopilot.models import ideal_aircraft
 
-    an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params)))
+    return _generic_law(), tuple(s.name for s in ideal_aircraft.direct_system().params)
+
+
+def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    """Eq. 14 for one derivative set and gain set: ``fast(x, v)`` with ``fast.raw(*x, *v)`` (the generic law with
+    its constants and gains bound)."""
+    from autopilot.theory.numeric import as_fast
+
+    fn, names = _generic()
+    c = constants.as_dict()
+    return as_fast(functools.partial(fn, *(float(c[n]) for n in names), *gamma_abc, *psi_abc))
 
 
 @dataclass(frozen=True)
@@ -287,6 +317,14 @@ class DirectAutopilot:
             de, da = self._law.raw(q_w, q, p, phi, gamma, psi, v1, v2)
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
+        dr, bz_dot = self.rudder_at(beta, p, r, phi, da, bz, params)
+        return (float(de), float(da), dr, n, gm, pm,
+                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+
+    def rudder_at(self, beta: float, p: float, r: float, phi: float, da: float, bz: float,
+                  params: tuple | None = None) -> tuple[float, float]:
+        """The rudder (perturbation from trim) and the sideslip integrator's rate for the aileron ``da`` (the
+        yaw-moment form compensates the aileron's yawing moment, so a host that changes the aileron calls it again)."""
         form = self.rudder_choice.form
         if form == "yaw-moment-pid":
             if params is None:
@@ -298,8 +336,7 @@ class DirectAutopilot:
             dr, bz_dot = rudder_beta_hold(self._beta_hold, self.k_beta_1_s, beta, p, r, phi), 0.0
         else:
             dr, bz_dot = 0.0, 0.0
-        return (float(de), float(da), dr, n, gm, pm,
-                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+        return dr, bz_dot
 
     def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
         """Evaluate the law (pure) on a :class:`Snapshot`. Raises :class:`SingularityReached` near zero g."""
