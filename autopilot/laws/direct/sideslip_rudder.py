@@ -206,6 +206,8 @@ def _params_first_fn(poles: tuple[complex, ...]):
     an = _analysis()
     law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
     args = list(an.system.params) + list(an.system.states) + list(law.commands)
+    import sympy as sp
+
     return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
 
 
