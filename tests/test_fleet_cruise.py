@@ -31,7 +31,7 @@ def _rule(bands, gamma_full):
     def margin_at(h, v):
         calls.append((h, v))
         g = gamma_full.get((h, v))
-        return None if g is None else (g, 15.0)
+        return None if g is None else (g, 1.0)  # a turn needing 1 deg of climb angle
 
     return fc.choose_cruise("jet-transport", lambda h: bands.get(h, []), margin_at), calls
 
@@ -59,26 +59,37 @@ def test_no_margin_at_the_start_altitude_goes_lower():
     assert d["tried"] == [(30000.0, 5), (18000.0, 5)]
 
 
-def test_no_margin_anywhere_keeps_the_version_2_choice_and_says_so():
-    d, _ = _rule({30000.0: JET}, {})
+def test_no_margin_anywhere_takes_the_most_margin_measured_and_says_so():
+    low = _band([230.0, 260.0, 300.0, 340.0, 380.0], [0.55, 0.6, 0.68, 0.75, 0.85])
+    d, _ = _rule({30000.0: JET, 18000.0: low}, {(30000.0, 230.0): 2.1, (30000.0, 260.0): 2.6,
+                                                (18000.0, 340.0): 2.4})
+    assert (d["altitude_ft"], d["speed_kcas"], d["thrust_margin"]) == (30000.0, 260.0, False)
+    d, _ = _rule({30000.0: JET}, {})  # nothing trims for a measurement: the preferred speed's nearest band speed
     assert (d["altitude_ft"], d["thrust_margin"]) == (30000.0, False)
-    assert d["speed_kcas"] in {p["speed_kcas"] for p in JET}  # the preferred speed did not trim: nearest band speed
+    assert d["speed_kcas"] in {p["speed_kcas"] for p in JET}
     with pytest.raises(UserInputError, match="no trimmable band at 30000, 18000, 10800, 6500, 3900, 2300, 2000"):
         _rule({}, {})
 
 
-def test_the_turn_needs_more_than_the_climb_only_at_a_low_lift_to_drag_ratio():
-    # a 30-deg-bank level turn: n^2 = 4/3, all drag induced at most: asin((1/3) / (L/D))
-    assert fc.required_climb_deg(15.0) == 3.0
-    assert fc.required_climb_deg(4.0) == pytest.approx(math.degrees(math.asin(1.0 / 12.0)), rel=1e-12)
-    assert fc.required_climb_deg(1.0 / (3.0 * math.sin(math.radians(3.0)))) == pytest.approx(3.0)
+def test_turn_need_from_two_level_drags_is_the_polar_s_induced_drag_rise():
+    # parabolic polar CD = 0.02 + 0.05 CL^2, W = 1000 lb, q S = 10000 lb at V: the level turn at 30 deg of bank
+    # flies CL / cos 30; the rule measures D at V and at V sqrt(cos 30) (the turn's CL in level flight)
+    def drag(qs):
+        cl = 1000.0 / qs
+        return qs * (0.02 + 0.05 * cl * cl)
+
+    c = math.cos(math.radians(30.0))
+    turn_drag = 10000.0 * (0.02 + 0.05 * (0.1 / c) ** 2)
+    need = fc.turn_need_deg(drag(10000.0), drag(10000.0 * c), 1000.0)
+    assert need == pytest.approx(math.degrees(math.asin((turn_drag - drag(10000.0)) / 1000.0)), rel=1e-12)
+    assert fc.required_climb_deg(need) == 3.0 and fc.required_climb_deg(4.2) == 4.2
 
 
 def test_cache_key_follows_the_rule_version(monkeypatch):
     a = fc._cache_path("c172r")
     monkeypatch.setattr(fc, "_RULE_VERSION", fc._RULE_VERSION + 1)
     assert fc._cache_path("c172r") != a
-    assert "version 3" in fc.CRUISE_RULE and "gamma_full >= 3 deg" in fc.CRUISE_RULE
+    assert "version 4" in fc.CRUISE_RULE and "gamma_full >= 3 deg" in fc.CRUISE_RULE
 
 
 def test_collector_tank_engines_are_fed_from_every_tank():

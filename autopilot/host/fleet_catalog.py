@@ -39,7 +39,7 @@ from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 
 CRUISE_RULE = """\
-Cruise condition of a fleet aircraft (documented rule, version 3):
+Cruise condition of a fleet aircraft (documented rule, version 4):
 1. Start altitude by kind: piston-single 5000 ft, piston-twin 8000, piston-multi 10000, turboprop 12000,
    jet-light 15000, fighter 20000, jet-transport 30000, elevon-delta 35000 ft.
 2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
@@ -50,14 +50,17 @@ Cruise condition of a fleet aircraft (documented rule, version 3):
 3. Preferred speed: the speed where the trimmed throttle reaches 0.75 (linear between scan speeds), capped at the
    top of the band and at Mach 0.85 (jets), 0.6 (turboprops) or 0.45 (pistons), floored at 1.3 v_min; rounded to
    5 KCAS.
-4. Thrust margin (the scenarios' needs): at the level trim, the throttle to full and the engines marched at the
-   frozen airframe (2-8 s), the along-path acceleration gives the steady climb angle at full throttle,
-   sin(gamma_full) = (T_max - D) / W. The speed is accepted when gamma_full >= 3 deg (the climb scenario's gamma)
-   and >= asin((1/cos^2(30 deg) - 1) / (L/D)) (the drag a 30-deg-bank level turn adds if all drag were induced;
-   L/D from the aero forces at the trim). Tried: the preferred speed, then the band's speeds strictly inside the
-   band and at least 1.3 v_min, nearest the preferred speed first. None at this altitude: the next altitude of
-   step 2 (0.6 times, down to 2000 ft) with a band. None anywhere: the preferred speed at the altitude of step 2,
-   recorded as without margin (the flight then stops with its reason).
+4. Thrust margin (the scenarios' needs): at the altitude the climb ends, h + V sin(3 deg) 28 s (25 s at 3 deg
+   after the 6-s ramp), a level trim, the throttle to full and the engines marched at the frozen airframe (2-8 s):
+   the along-path acceleration gives the steady climb angle at full throttle, sin(gamma_full) = (T_max - D) / W.
+   The speed is accepted when gamma_full >= 3 deg (the climb scenario's gamma) and >= the climb angle that pays
+   for a 30-deg-bank level turn's extra drag, asin((D(V sqrt(cos 30 deg)) / cos 30 deg - D(V)) / W) (the turn
+   at V flies the lift coefficient of level flight at V sqrt(cos 30 deg); both drags from level trims at h).
+   Tried: the preferred speed, then the band's speeds strictly inside the band and at least 1.3 v_min,
+   nearest the preferred speed first. None at this altitude: the next altitude of
+   step 2 (0.6 times, down to 2000 ft) with a band. None anywhere: the speed measured with the most margin,
+   recorded as without margin (the flight then stops with its reason); nothing measured (no altitude with a
+   qualifying band): the preferred speed at the altitude with the most trimmed speeds.
 """
 
 _START_ALT_FT = {"piston-single": 5000.0, "piston-twin": 8000.0, "piston-multi": 10000.0, "turboprop": 12000.0,
@@ -66,9 +69,11 @@ _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
 _ALT_THROTTLE_MAX = 0.85
-_RULE_VERSION = 3
+_RULE_VERSION = 4
 _CLIMB_MARGIN_DEG = 3.0
 """Full-throttle climb angle a cruise speed must give (the climb scenario's gamma, deg)."""
+CLIMB_HOLD_S = 28.0
+"""Time at the climb's gamma counted for its altitude gain (the fleet climb: 25 s at 3 deg after a 6-s ramp)."""
 _TURN_BANK_DEG = 30.0
 
 
@@ -169,12 +174,19 @@ def preferred_speed(band: list[dict], kind: str) -> float:
     return 5.0 * round(v / 5.0)
 
 
-def required_climb_deg(lift_over_drag: float, bank_deg: float = _TURN_BANK_DEG) -> float:
+def turn_need_deg(drag_lbs: float, drag_at_turn_cl_lbs: float, weight_lbs: float,
+                  bank_deg: float = _TURN_BANK_DEG) -> float:
+    """The full-throttle climb angle (deg) that pays for a level turn at ``bank_deg``: the turn at V flies the lift
+    coefficient of level flight at V sqrt(cos(bank)), so its drag is ``D(V sqrt(cos bank)) / cos(bank)`` (both
+    measured by level trims); the extra over level flight at V, over the weight, is ``sin(gamma)``."""
+    extra = drag_at_turn_cl_lbs / math.cos(math.radians(bank_deg)) - drag_lbs
+    return math.degrees(math.asin(max(-1.0, min(1.0, extra / max(weight_lbs, 1e-6)))))
+
+
+def required_climb_deg(turn_need: float) -> float:
     """Step 4 of :data:`CRUISE_RULE`: the full-throttle climb angle (deg) a cruise speed must give, the larger of
-    the climb scenario's 3 deg and the steady-turn need ``asin((1/cos^2(bank) - 1) / (L/D))`` (a level turn at
-    ``bank_deg`` multiplies the induced drag by n^2 = 1/cos^2(bank); bounded above by taking all drag as induced)."""
-    extra = (1.0 / math.cos(math.radians(bank_deg)) ** 2 - 1.0) / max(lift_over_drag, 1e-6)
-    return max(_CLIMB_MARGIN_DEG, math.degrees(math.asin(min(1.0, extra))))
+    the climb scenario's 3 deg and what the 30-deg-bank turn needs (:func:`turn_need_deg`)."""
+    return max(_CLIMB_MARGIN_DEG, float(turn_need))
 
 
 def margin_candidates(band: list[dict], v_pref: float) -> list[float]:
@@ -201,7 +213,7 @@ def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
     envelope_at : callable
         ``envelope_at(altitude_ft) -> band`` as :func:`envelope` returns it.
     margin_at : callable
-        ``margin_at(altitude_ft, speed_kcas) -> (gamma_full_deg, lift_over_drag)``, or None where the level trim
+        ``margin_at(altitude_ft, speed_kcas) -> (gamma_full_deg, turn_need_deg)``, or None where the level trim
         fails.
 
     Returns
@@ -234,7 +246,7 @@ def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
                 need = required_climb_deg(m[1])
                 ok = m[0] >= need
                 margins.append({"altitude_ft": h, "speed_kcas": v, "gamma_full_deg": round(m[0], 3),
-                                "lift_over_drag": round(m[1], 2), "required_deg": round(need, 3), "ok": ok})
+                                "turn_need_deg": round(m[1], 3), "required_deg": round(need, 3), "ok": ok})
                 if ok:
                     return {"altitude_ft": h, "speed_kcas": v, "band_kcas": [band[0]["speed_kcas"],
                             band[-1]["speed_kcas"]], "envelope": band, "tried": tried, "margins": margins,
@@ -242,7 +254,15 @@ def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
         if h <= 2000.0:
             break
         h = max(2000.0, round(0.6 * h, -2))
-    # no speed with the thrust margin: version 2's choice, recorded as without margin
+    # no speed with the thrust margin: the one measured with the most, recorded as without margin
+    best = max((m for m in margins if m["gamma_full_deg"] is not None), key=lambda m: m["gamma_full_deg"],
+               default=None)
+    if best is not None:
+        band = bands[best["altitude_ft"]]
+        return {"altitude_ft": best["altitude_ft"], "speed_kcas": best["speed_kcas"],
+                "band_kcas": [band[0]["speed_kcas"], band[-1]["speed_kcas"]], "envelope": band, "tried": tried,
+                "margins": margins, "thrust_margin": False}
+    # nothing measured (no band qualified): version 2's choice
     if first is not None:
         h = first
     else:  # no altitude met the rule: the one with the most trimmed speeds (then the lowest throttle)
@@ -259,22 +279,37 @@ def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
 
 
 def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, float] | None:
-    """Step 4's measurement: ``(gamma_full_deg, lift_over_drag)`` at a wings-level trim, or None where it fails.
+    """Step 4's measurement: ``(gamma_full_deg, turn_need_deg)``, or None where a wings-level trim fails.
 
-    After the trim the throttle goes to full and the engines are marched at the frozen airframe
-    (``FDM._relax_engines``: rpm, governors, spools settle in real time, 2-8 s); the body accelerations at the trim
-    attitude then give the along-path acceleration ``vt_dot / g = sin(gamma_full)``, the steady climb angle at full
-    throttle at that speed (the same quantity the speed protection computes in flight). L/D from the wind-axis
-    aero forces at the trim."""
+    ``gamma_full_deg`` is the steady climb angle at full throttle at ``speed_kcas`` at the altitude the climb
+    scenario ends at, ``altitude_ft + V sin(3 deg) * CLIMB_HOLD_S`` (the engines lapse on the way up: A320 at
+    30000 ft / 260 KCAS 3.04 deg, 2.85 at 31000 ft, where its climb was not held). There, after a wings-level trim,
+    the throttle goes to full and the engines are marched at the frozen airframe (``FDM._relax_engines``: rpm,
+    governors, spools settle in real time, 2-8 s); the body accelerations at the trim attitude give the along-path
+    acceleration ``vt_dot / g = sin(gamma_full)`` (the quantity the speed protection computes in flight).
+    ``turn_need_deg`` (:func:`turn_need_deg`) from the wind-axis drag of level trims at ``speed_kcas`` and at
+    ``speed_kcas sqrt(cos 30 deg)`` at ``altitude_ft``; where the slower one does not trim, all drag is taken as
+    induced (``asin((1/cos^2 30 deg - 1) D / W)``)."""
     import numpy as np
 
-    p = fdm._trim_any(altitude_ft, speed_kcas, 0.0, jsbsim_trim=not fdm._governed_propeller())
+    gov = fdm._governed_propeller()
+    p = fdm._trim_any(altitude_ft, speed_kcas, 0.0, jsbsim_trim=not gov)
     if p is None:
         return None
-    lift_over_drag = abs(fdm.get("forces/fwz-aero-lbs")) / max(abs(fdm.get("forces/fwx-aero-lbs")), 1e-6)
+    drag, weight = abs(fdm.get("forces/fwx-aero-lbs")), fdm.get("inertia/weight-lbs")
+    top_ft = altitude_ft + p.vt_fps * math.sin(math.radians(_CLIMB_MARGIN_DEG)) * CLIMB_HOLD_S
+    c = math.cos(math.radians(_TURN_BANK_DEG))
+    slow = fdm._trim_any(altitude_ft, speed_kcas * math.sqrt(c), 0.0, jsbsim_trim=not gov)
+    if slow is not None:
+        need = turn_need_deg(drag, abs(fdm.get("forces/fwx-aero-lbs")), weight)
+    else:
+        need = math.degrees(math.asin(min(1.0, (1.0 / c ** 2 - 1.0) * drag / max(weight, 1e-6))))
+    p = fdm._trim_any(top_ft, speed_kcas, 0.0, jsbsim_trim=not gov)
+    if p is None:
+        return None
     x = np.array([p.alpha_rad, p.beta_rad] + [p.commands_norm[fdm._cmd_paths[a]]
                                               for a in ("elevator", "aileron", "rudder")])
-    cond = (altitude_ft, speed_kcas, 0.0, 0.0)
+    cond = (top_ft, speed_kcas, 0.0, 0.0)
     fdm.raw.set_trim_status(True)
     try:
         fdm._relax_engines(x, 1.0, cond, 2.0)
@@ -284,7 +319,7 @@ def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, fl
         fdm.set_dt(fdm.dt_s)
     a, b = p.alpha_rad, p.beta_rad
     vt_dot_g = math.cos(a) * math.cos(b) * r[0] + math.sin(b) * r[1] + math.sin(a) * math.cos(b) * r[2]
-    return math.degrees(math.asin(max(-1.0, min(1.0, float(vt_dot_g))))), float(lift_over_drag)
+    return math.degrees(math.asin(max(-1.0, min(1.0, float(vt_dot_g))))), float(need)
 
 
 def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
@@ -346,4 +381,4 @@ def cruise_record(name: str, refresh: bool = False) -> dict:
 
 __all__ = ["fleet_aircraft", "classify", "cruise_condition", "bank_turn_rate_deg_s", "has_configuration",
            "package_aircraft", "envelope", "CRUISE_RULE", "TrimError", "cruise_record", "choose_cruise",
-           "preferred_speed", "required_climb_deg", "margin_candidates", "thrust_margin", "margin_note"]
+           "preferred_speed", "required_climb_deg", "turn_need_deg", "margin_candidates", "thrust_margin", "margin_note"]
