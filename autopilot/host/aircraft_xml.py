@@ -270,24 +270,118 @@ def component_output(elem: ET.Element) -> list[str]:
     return [prop] + [(o.text or "").strip() for o in elem.findall("output") if (o.text or "").strip()]
 
 
+def _writers(ax: AircraftXML) -> dict[str, list[ET.Element]]:
+    """Every FCS component of the aircraft by each property it writes."""
+    out: dict[str, list[ET.Element]] = {}
+    for _, _, root in ax.parts:
+        for ch in root.iter("channel"):
+            for comp in ch:
+                for o in component_output(comp):
+                    out.setdefault(o, []).append(comp)
+    return out
+
+
+def _upstream_external(writers: dict[str, list[ET.Element]], start: list[ET.Element]) -> list[str]:
+    """External (FlightGear-side, absolute ``/...``) properties the given components read, directly or through
+    other FCS components, nearest first."""
+    out: list[str] = []
+    seen: set[int] = set()
+    queue = list(start)
+    while queue:
+        comp = queue.pop(0)
+        if id(comp) in seen:
+            continue
+        seen.add(id(comp))
+        for t in tokens(comp):
+            if t.startswith("/"):
+                if t not in out:
+                    out.append(t)
+            else:
+                queue.extend(writers.get(t, []))
+    return out
+
+
 def throttle_inputs(ax: AircraftXML, n_engines: int) -> list[str]:
     """Per engine, the property that commands its throttle.
 
-    ``fcs/throttle-cmd-norm[i]`` unless an FCS component of the model writes that property (fokker50: its EEC
-    multiplies FlightGear's ``/controls/engines/engine[i]/throttle``): then the external (FlightGear-side, absolute
-    ``/...``) property that component reads.
+    ``fcs/throttle-cmd-norm[i]`` unless an FCS component of the model writes that property or the throttle
+    position ``fcs/throttle-pos-norm[i]`` itself: then the external (FlightGear-side, absolute ``/...``) throttle
+    property that component reads, directly or through the FCS components upstream of it (fokker50: its EEC
+    multiplies FlightGear's ``/controls/engines/engine[i]/throttle``; p51d: a manifold-pressure governor sets the
+    butterfly from a target pressure scheduled on ``/controls/engines/engine/throttle``). A throttle-named
+    external property is preferred; with none, the default command stays.
     """
+    writers = _writers(ax)
     out = []
     for i in range(n_engines):
-        names = {f"fcs/throttle-cmd-norm[{i}]"} | ({"fcs/throttle-cmd-norm"} if i == 0 else set())
-        found = None
-        for _, _, root in ax.parts:
-            for ch in root.iter("channel"):
-                for comp in ch:
-                    outs = {o for o in component_output(comp)[1:]}
-                    if outs & names:
-                        ext = [t for t in tokens(comp) if t.startswith("/")]
-                        if ext:
-                            found = ext[0]
+        names = [f"fcs/throttle-cmd-norm[{i}]", f"fcs/throttle-pos-norm[{i}]"]
+        if i == 0:
+            names += ["fcs/throttle-cmd-norm", "fcs/throttle-pos-norm"]
+        start = [c for n in names for c in writers.get(n, [])]
+        ext = _upstream_external(writers, start)
+        found = next((t for t in ext if "throttle" in t.rsplit("/", 1)[-1]), None)
         out.append(found or f"fcs/throttle-cmd-norm[{i}]")
     return out
+
+
+# ------------------------------------------------------------------------------------------------ FlightGear mirrors
+FLIGHTGEAR_ENGINE_MIRRORS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "mp-inhg": ("map-inhg", ("piston",)),
+    "rpm": ("engine-rpm", ("piston", "turboprop", "turbine", "electric")),
+    "cht-degf": ("cht-degF", ("piston",)),
+    "egt-degf": ("egt-degF", ("piston",)),
+    "oil-temperature-degf": ("oil-temperature-degF", ("piston",)),
+    "n1": ("n1", ("turboprop", "turbine")),
+    "n2": ("n2", ("turbine",)),
+    "thruster/rpm": ("propeller-rpm", ("propeller",)),
+    "thruster/torque": ("propeller-torque-ftlb", ("propeller",)),
+}
+"""FlightGear's ``/engines/engine[i]/<name>`` outputs that its JSBSim bridge (``FGJSBsim::copy_from_JSBsim``) copies
+from JSBSim's ``propulsion/engine[i]/<name>`` every frame, with the engine (or thruster) kinds that define the
+JSBSim property. Outside FlightGear nothing copies them: a model that reads one (the p51d's manifold-pressure
+governor reads ``/engines/engine/mp-inhg``) reads 0 unless the reference is pointed at JSBSim's own property."""
+
+_MIRROR = re.compile(r"^/engines/engine(\[(\d+)\])?/(.+)$")
+
+
+def mirror_target(prop: str, engines: tuple[EngineInfo, ...]) -> str | None:
+    """JSBSim's property behind a FlightGear engine mirror ``/engines/engine[i]/<name>`` (None if ``prop`` is not
+    one, or engine ``i`` does not define it)."""
+    m = _MIRROR.match(prop.strip())
+    if not m:
+        return None
+    i = int(m.group(2) or 0)
+    spec = FLIGHTGEAR_ENGINE_MIRRORS.get(m.group(3))
+    if spec is None or i >= len(engines):
+        return None
+    name, kinds = spec
+    e = engines[i]
+    if e.kind not in kinds and e.thruster not in kinds:
+        return None
+    return f"propulsion/engine[{i}]/{name}" if i else f"propulsion/engine/{name}"
+
+
+def rewrite_mirrors(root: ET.Element, engines: tuple[EngineInfo, ...]) -> list[str]:
+    """Point every read of a FlightGear engine mirror in ``root`` at JSBSim's own property (in place); the mirror's
+    ``<property>`` declarations are dropped. Returns ``"<mirror> -> <jsbsim property>"`` per name rewritten."""
+    done: dict[str, str] = {}
+    for parent in list(root.iter()):
+        for e in list(parent):
+            if e.tag == "property" and parent.tag in ("system", "flight_control", "autopilot", "fdm_config") \
+                    and mirror_target(e.text or "", engines):
+                parent.remove(e)
+                continue
+            if e.tag in ("input", "property", "independentVar", "test", "min", "max", "gain", "bias",
+                         "setpoint", "kp", "ki", "kd", "trigger"):
+                text = e.text or ""
+
+                def sub(m: re.Match) -> str:
+                    tok = m.group(0)
+                    sign = "-" if tok.startswith("-") else ""
+                    t = mirror_target(tok.lstrip("-"), engines)
+                    if t is None:
+                        return tok
+                    done[tok.lstrip("-")] = t
+                    return sign + t
+                e.text = _TOKEN.sub(sub, text)
+    return [f"{k} -> {v}" for k, v in sorted(done.items())]

@@ -44,6 +44,17 @@ JSBSIM_VERSION: str = jsbsim.__version__
 DEFAULT_DT_S: float = 1.0 / 120.0
 """Integration step used by the project (120 Hz)."""
 
+PISTON_MIXTURE_EFFICIENCY: tuple[tuple[float, float], ...] = (
+    (0.05, 0.0), (0.05137, 0.00862), (0.05179, 0.21552), (0.0543, 0.48276), (0.05842, 0.7069),
+    (0.06312, 0.83621), (0.06942, 0.93103), (0.07786, 1.0), (0.08845, 1.0), (0.0927, 0.98276),
+    (0.1012, 0.93103), (0.11455, 0.72414), (0.12158, 0.4569), (0.12435, 0.23276), (0.125, 0.0))
+"""JSBSim's piston-engine mixture efficiency over the fuel/air mass ratio (``FGPiston``'s
+``Mixture_Efficiency_Correlation``, jsbsim 1.3); the indicated power is fuel flow times this efficiency."""
+
+BEST_POWER_FUEL_AIR: float = max(PISTON_MIXTURE_EFFICIENCY, key=lambda p: p[0] * p[1])[0]
+"""Fuel/air ratio of best power in JSBSim's piston model: the breakpoint where fuel flow x efficiency, i.e.
+(fuel/air) x efficiency at a given air flow, is largest (0.1012)."""
+
 
 _PROPERTY_NAME = re.compile(r"^/?[a-z][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-]+(\[[0-9]+\])?)+$")
 _MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
@@ -417,16 +428,15 @@ class FDM:
                              f"({', '.join(self.created_properties[-3:])})")
 
     def _engine_setup(self) -> dict[str, float]:
-        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propellers
-        not feathered, cutoff off and the propeller lever forward (turbines)."""
+        """What the engines need to run, from their kinds: magnetos on (piston; the mixture is set per condition by
+        :meth:`_set_mixtures`), propellers not feathered, cutoff off and the propeller lever forward (turbines)."""
         out: dict[str, float] = {}
         kinds = [e.kind for e in self._xml.engines]
         thrusters = [e.thruster for e in self._xml.engines]
         for i in range(self.n_engines):
             k = kinds[i] if i < len(kinds) else ""
             t = thrusters[i] if i < len(thrusters) else ""
-            if k == "piston":
-                out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+            if k == "piston":  # the mixture is leaned to best power at each condition (_set_mixtures)
                 out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
             if t == "propeller":  # the propeller lever is left where the model puts it (pa28: at 1 its
                 out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
@@ -521,6 +531,7 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
@@ -708,7 +719,56 @@ class FDM:
             # are not running otherwise), with what they need to run
             for path, value in self.engine_setup.items():
                 f[path] = value
+            self._set_mixtures()
             self._spin_up()
+
+    def _mixture_paths(self) -> list[tuple[str, str]]:
+        """``(command, position)`` of every piston engine's mixture (discovered aircraft)."""
+        return [(f"fcs/mixture-cmd-norm[{i}]", f"fcs/mixture-pos-norm[{i}]")
+                for i, e in enumerate(self._xml.engines[: self.n_engines])
+                if e.kind == "piston" and self.has_property(f"fcs/mixture-cmd-norm[{i}]")]
+
+    def _set_mixtures(self) -> None:
+        """Lean every piston mixture to best power at the current altitude (what the pilot does), as
+        :data:`BEST_POWER_FUEL_AIR` defines it for JSBSim's piston model.
+
+        FGPiston's fuel/air ratio is ``1.3 mixture p_SL / (14.7 p)`` (``doFuelFlow``), so a full-rich mixture of 1
+        gives 0.088 at sea level but 0.128 at 10000 ft, beyond the end of its efficiency table (0.125): the engine
+        makes no power and stops (the B17 at 10000 ft, started full rich, ran at -130 hp). Where the model's own FCS
+        writes the mixture position (an automatic mixture control: c310, p51d, Camel), the command whose position
+        comes nearest best power is taken, from a scan of the lever with the FCS run at dt = 0; elsewhere the
+        command is the best-power mixture itself (capped at 1)."""
+        paths = self._mixture_paths()
+        if not paths:
+            return
+        f = self._fdm
+        ratio = f["atmosphere/P-psf"] / f["atmosphere/P-sl-psf"]
+        target = min(1.0, BEST_POWER_FUEL_AIR * 14.7 * ratio / 1.3)
+        written = {p for _, _, part in self._xml.parts for ch in part.iter("channel") for c in ch
+                   for p in _xml.component_output(c)}
+        auto = [(c, p) for c, p in paths if p in written or (p.endswith("[0]") and p[:-3] in written)]
+        for c, _ in paths:
+            f[c] = target
+        if not auto:
+            return
+        best: dict[str, tuple[float, float]] = {}
+        suspended = f.integration_suspended()
+        f.suspend_integration()
+        try:
+            for lever in sorted({round(0.05 * k, 2) for k in range(1, 21)} | {target}, reverse=True):
+                for c, _ in auto:
+                    f[c] = lever
+                f.run()
+                for c, p in auto:
+                    far = 1.3 * f[p] / (14.7 * ratio)
+                    err = abs(far - BEST_POWER_FUEL_AIR)
+                    if c not in best or err < best[c][1] - 1e-4:
+                        best[c] = (lever, err)
+        finally:
+            for c, _ in auto:
+                f[c] = best[c][0]
+            if not suspended:
+                self.set_dt(self.dt_s)
 
     SPIN_UP_S: float = 2.0
     """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
@@ -729,6 +789,7 @@ class FDM:
             n.set_double_value(1.0)
         f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
         f["propulsion/set-running"] = -1
+        self._set_mixtures()  # set-running puts every mixture back to 1 (full rich)
         starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
         if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
             f["propulsion/magneto_cmd"] = 3.0

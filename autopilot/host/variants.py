@@ -49,7 +49,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 2  # bump when the generated XML or its metadata changes for the same spec
+_TRANSFORM_VERSION = 3  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -560,17 +560,20 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         for label, ch, comp in analysis["feedback"]:
             neutral.append(f"{label}:{_component_property(comp)}")
             _neutralize(comp)
+    if fbw:  # the stock FCS: the files as shipped (main file without its <input>/<output> directives)
+        tree = ET.ElementTree(ET.fromstring(text))
+        transform(tree.getroot(), "original", {})
+        parts = [("main", tree.getroot(), None)] + [(label, ET.parse(p).getroot(), p) for label, p, _ in ax.parts[1:]]
+    # FlightGear's engine outputs (/engines/engine[i]/...) read as JSBSim's own properties (FGJSBsim copies them)
+    mirrors = sorted({m for _, r, _ in parts for m in AX.rewrite_mirrors(r, ax.engines)})
     meta.update(variant="bare" if (neutral or dropped) and not fbw else "original",
                 bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
+                flightgear_mirrors=mirrors,
                 source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
                 base=config.base, auto=True)
     tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(src_dir, tmp / config.base)
-    if fbw:  # the stock FCS: write the main file without its <input>/<output> directives only
-        tree = ET.ElementTree(ET.fromstring(text))
-        transform(tree.getroot(), "original", {})
-        parts = parts[:1]
     ET.indent(tree)
     tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
     for label, r, p in parts[1:]:
