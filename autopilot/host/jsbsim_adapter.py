@@ -531,6 +531,7 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "fbw_direct": list(meta.get("fbw_direct", [])),
                 "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},

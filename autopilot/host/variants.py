@@ -49,7 +49,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 3  # bump when the generated XML or its metadata changes for the same spec
+_TRANSFORM_VERSION = 5  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -506,6 +506,75 @@ def _neutralize(comp: ET.Element) -> None:
         _sub(comp, "output", o)
 
 
+def _commands_reaching(roots: list[tuple[str, ET.Element]]) -> dict[int, list[str]]:
+    """Per FCS component (by ``id``), the primary pilot commands (elevator, aileron, rudder, and their trims) that
+    reach it through the FCS, in :data:`PILOT_COMMANDS` order."""
+    from autopilot.host.aircraft_xml import component_output, tokens
+
+    comps = [c for _, _, c in _fcs_components(roots)]
+    writer: dict[str, list[ET.Element]] = {}
+    for c in comps:
+        for o in component_output(c):
+            writer.setdefault(o, []).append(c)
+    memo: dict[int, set[str]] = {}
+
+    def reach(c: ET.Element, stack: set[int]) -> set[str]:
+        if id(c) in memo:
+            return memo[id(c)]
+        if id(c) in stack:
+            return set()
+        stack = stack | {id(c)}
+        out: set[str] = set()
+        for t in tokens(c):
+            if t in PILOT_COMMANDS:
+                out.add(t)
+            for w in writer.get(t, []):
+                if w is not c:
+                    out |= reach(w, stack)
+        memo[id(c)] = out
+        return out
+    return {id(c): [p for p in PILOT_COMMANDS if p in reach(c, set())] for c in comps}
+
+
+def _numeric_clip(comp: ET.Element) -> tuple[float, float] | None:
+    """A component's own ``<clipto>`` range when both ends are numbers with min < 0 <= max, else None."""
+    cl = comp.find("clipto")
+    if cl is None:
+        return None
+    try:
+        lo, hi = float((cl.findtext("min") or "").strip()), float((cl.findtext("max") or "").strip())
+    except ValueError:
+        return None
+    return (lo, hi) if lo < 0.0 <= hi else None
+
+
+def _direct_command(channel: ET.Element, comp: ET.Element, commands: list[str], clip: tuple[float, float]) -> None:
+    """Turn a fly-by-wire law component into its axis's pilot commands (command plus trim) summed, clipped to
+    -1..1 and scaled onto the law's own output range ``clip`` (zero to zero, an ``<aerosurface_scale>``), with the
+    same name and outputs: the surfaces downstream then see the command where the law's output would be."""
+    name = comp.get("name", "")
+    outputs = [o.text for o in comp.findall("output")]
+    summer = ET.Element("summer", {"name": f"{_component_property(comp)}-direct-command"})
+    for c in commands:
+        _sub(summer, "input", c)
+    cl = _sub(summer, "clipto")
+    _sub(cl, "min", "-1")
+    _sub(cl, "max", "1")
+    channel.insert(list(channel).index(comp), summer)
+    comp.clear()
+    comp.tag = "aerosurface_scale"
+    comp.set("name", name)
+    _sub(comp, "input", summer.get("name"))
+    dom = _sub(comp, "domain")
+    _sub(dom, "min", "-1")
+    _sub(dom, "max", "1")
+    rng = _sub(comp, "range")
+    _sub(rng, "min", repr(float(clip[0])))
+    _sub(rng, "max", repr(float(clip[1])))
+    for o in outputs:
+        _sub(comp, "output", o)
+
+
 def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DIR) -> VariantInfo:
     """The bare-airframe variant of any aircraft, derived from its XML and its system files.
 
@@ -546,14 +615,26 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
 
     fbw = []
     dropped = []
+    direct = []
+    reach = _commands_reaching([(label, r) for label, r, _ in parts])
     for label, ch, comp in analysis["mixed"]:
         if comp.tag == "summer":
             for inp in list(comp.findall("input")):
                 if MOTION_PATTERN.match((inp.text or "").strip().lstrip("-")):
                     comp.remove(inp)
                     dropped.append(f"{label}:{_component_property(comp)} <- {(inp.text or '').strip()}")
+            continue
+        motion = sorted({t for t in tokens(comp) if MOTION_PATTERN.match(t)})
+        cmds = reach.get(id(comp), [])
+        clip = _numeric_clip(comp)
+        if clip is not None and cmds:
+            # a fly-by-wire law (fcs_function, PID...) clipped to a command range: the pilot command of its axis,
+            # scaled onto that range (zero to zero), stands in for it
+            prop = _component_property(comp)
+            _direct_command(ch, comp, cmds, clip)
+            direct.append(f"{label}:{prop} ({', '.join(motion)} law) -> {' + '.join(cmds)} scaled to "
+                          f"[{clip[0]:g}, {clip[1]:g}]")
         else:
-            motion = sorted({t for t in tokens(comp) if MOTION_PATTERN.match(t)})
             fbw.append(f"{label}:{_component_property(comp)} ({comp.tag} of a pilot command and {', '.join(motion)})")
     neutral = []
     if not fbw:
@@ -566,8 +647,9 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         parts = [("main", tree.getroot(), None)] + [(label, ET.parse(p).getroot(), p) for label, p, _ in ax.parts[1:]]
     # FlightGear's engine outputs (/engines/engine[i]/...) read as JSBSim's own properties (FGJSBsim copies them)
     mirrors = sorted({m for _, r, _ in parts for m in AX.rewrite_mirrors(r, ax.engines)})
-    meta.update(variant="bare" if (neutral or dropped) and not fbw else "original",
+    meta.update(variant="bare" if (neutral or dropped or direct) and not fbw else "original",
                 bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
+                fbw_direct=direct if not fbw else [],
                 flightgear_mirrors=mirrors,
                 source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
                 base=config.base, auto=True)
