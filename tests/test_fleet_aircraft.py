@@ -118,11 +118,91 @@ def test_bare_variant_bypasses_the_yaw_damper_of_any_aircraft():
 
 
 @pytest.mark.jsbsim
-def test_fly_by_wire_law_keeps_the_stock_fcs_and_says_why():
+def test_fly_by_wire_law_replaced_by_the_pilot_command():
+    """f22: its roll law (an fcs_function of the roll-rate integrator, v and p, clipped to +-5) is replaced in the
+    bare variant by the aileron command scaled onto +-5. A roll rate at the initial condition moves the stock
+    aileron and not the bare one; a command moves the bare aileron to the same throw the law's full output gives."""
     from autopilot.host.jsbsim_adapter import FDM
 
-    fdm = FDM("f22")
-    assert fdm.variant == "original" and fdm.discovery_summary()["fbw_kept"]
+    pos = {}
+    for variant in ("original", "bare"):
+        fdm = FDM("f22", variant=variant)
+        fdm._set_ic(20000.0, 350.0, 0.0, 0.0, 0.0)
+        raw = fdm.raw
+        raw["ic/p-rad_sec"] = 0.3
+        raw.set_trim_status(True)
+        fdm._run_ic()
+        pos[variant] = fdm.get("fcs/left-aileron-pos-rad")
+        if variant == "bare":
+            fdm.command(aileron_norm=1.0)
+            raw.run()
+            assert fdm.get("fcs/left-aileron-pos-rad") == pytest.approx(0.436, abs=1e-3)  # its throw
+        raw.set_trim_status(False)
+    assert abs(pos["original"]) > 1e-3
+    assert abs(pos["bare"]) < 1e-9
+    s = FDM("f22").discovery_summary()
+    assert not s["fbw_kept"] and any("fcs/roll-cmd" in d and "fcs/aileron-cmd-norm" in d for d in s["fbw_direct"])
+
+
+def test_best_power_mixture_is_the_piston_models_own():
+    from autopilot.host.jsbsim_adapter import BEST_POWER_FUEL_AIR, PISTON_MIXTURE_EFFICIENCY
+
+    # indicated power ~ fuel flow x efficiency ~ (fuel/air) x efficiency: the largest product of the table
+    products = [far * me for far, me in PISTON_MIXTURE_EFFICIENCY]
+    assert BEST_POWER_FUEL_AIR == PISTON_MIXTURE_EFFICIENCY[int(np.argmax(products))][0] == 0.1012
+    # full rich (1.3 mixture p_SL / (14.7 p)) is beyond the table's end (0.125) at 10000 ft (p/p_SL = 0.688)
+    assert 1.3 / (14.7 * 0.688) > PISTON_MIXTURE_EFFICIENCY[-1][0]
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name", ["B17", "p51d"])
+def test_piston_mixture_leaned_and_engines_run_at_altitude(name):
+    """B17 at 10000 ft: started full rich its engines stopped (fuel/air 0.128, no power). Leaned at every
+    condition they run; the p51d's automatic mixture control (lever between 0.1 and 0.9: normal run) gets the
+    lever position whose mixture is nearest best power."""
+    from autopilot.host.jsbsim_adapter import BEST_POWER_FUEL_AIR, FDM
+
+    fdm = FDM(name)
+    fdm._set_ic(10000.0, 200.0, 0.0, 0.0, 0.0)
+    raw = fdm.raw
+    ratio = raw["atmosphere/P-psf"] / raw["atmosphere/P-sl-psf"]
+    for i in range(fdm.n_engines):
+        far = 1.3 * raw[f"fcs/mixture-pos-norm[{i}]"] / (14.7 * ratio)
+        # B17: the best-power mixture itself; p51d: its normal-run position holds fuel/air 0.088 at any altitude
+        # (full rich there: 0.128, beyond the efficiency table), inside the table's full-efficiency band
+        assert 0.0778 <= far <= BEST_POWER_FUEL_AIR + 1e-6
+        assert raw[f"propulsion/engine[{i}]/set-running"] == 1.0
+        assert raw[f"propulsion/engine[{i}]/power-hp"] > 100.0
+
+
+@pytest.mark.jsbsim
+def test_p51d_throttle_is_the_manifold_pressure_governor_input():
+    """p51d: a MAP governor (autothrottle PID) writes the butterfly fcs/throttle-pos-norm toward a target pressure
+    scheduled on FlightGear's /controls/engines/engine/throttle and reads FlightGear's /engines/engine/mp-inhg.
+    The throttle input is traced to the first; the second is read as JSBSim's propulsion/engine/map-inhg."""
+    from autopilot.host import aircraft_xml as AX
+    from autopilot.host import variants as V
+    from autopilot.host.jsbsim_adapter import jsbsim_root_dir
+
+    root = jsbsim_root_dir()
+    assert AX.throttle_inputs(AX.read("p51d", root), 1) == ["/controls/engines/engine/throttle"]
+    assert AX.throttle_inputs(AX.read("c172r", root), 1) == ["fcs/throttle-cmd-norm[0]"]
+    info = V.auto_bare(V.fleet_config("p51d", "piston-single"), root)
+    assert "/engines/engine/mp-inhg -> propulsion/engine/map-inhg" in info.meta["flightgear_mirrors"]
+    text = (info.aircraft_dir / "p51d" / "Systems" / "autothrottle.xml").read_text()
+    assert "/engines/engine/mp-inhg" not in text and "propulsion/engine/map-inhg" in text
+
+
+def test_flightgear_mirror_needs_an_engine_that_defines_it():
+    from autopilot.host.aircraft_xml import EngineInfo, mirror_target
+
+    piston = (EngineInfo("e", "piston", "propeller"),)
+    jet = (EngineInfo("e", "turbine", "direct"),)
+    assert mirror_target("/engines/engine/mp-inhg", piston) == "propulsion/engine/map-inhg"
+    assert mirror_target("/engines/engine[0]/thruster/rpm", piston) == "propulsion/engine/propeller-rpm"
+    assert mirror_target("/engines/engine/mp-inhg", jet) is None  # a jet has no manifold pressure
+    assert mirror_target("/engines/engine[1]/n1", jet) is None  # no second engine
+    assert mirror_target("/controls/engines/engine/throttle", piston) is None  # an input, not a mirror
 
 
 @pytest.mark.jsbsim
