@@ -53,6 +53,8 @@ class EngineInfo:
     """Blade-angle range of a variable-pitch propeller (``minpitch``, ``maxpitch``), None for a fixed one."""
     rpm: tuple[float, float] | None = None
     """Governed rpm range of a constant-speed propeller (``minrpm``, ``maxrpm``)."""
+    n1_pct: tuple[float, float] | None = None
+    """Idle and maximum N1 of a turboprop engine (``idlen1``, ``maxn1``; FGTurboProp's defaults 30 and 100)."""
 
 
 @dataclass(frozen=True)
@@ -137,8 +139,12 @@ def _engine_info(aircraft_dir: Path, root_dir: Path, e: ET.Element) -> EngineInf
         lo, hi = num(tr, "minrpm"), num(tr, "maxrpm")
         if lo is not None and hi is not None:
             rpm = (lo, hi)
+    n1 = None
+    if er is not None and er.tag == "turboprop_engine":
+        idle, top = num(er, "idlen1"), num(er, "maxn1")
+        n1 = (30.0 if idle is None else idle, 100.0 if top is None else top)
     return EngineInfo(file=e.get("file", ""), kind=(er.tag if er is not None else "?").replace("_engine", ""),
-                      thruster=tr.tag if tr is not None else "?", pitch_deg=pitch, rpm=rpm)
+                      thruster=tr.tag if tr is not None else "?", pitch_deg=pitch, rpm=rpm, n1_pct=n1)
 
 
 @lru_cache(maxsize=128)
@@ -385,3 +391,50 @@ def rewrite_mirrors(root: ET.Element, engines: tuple[EngineInfo, ...]) -> list[s
                     return sign + t
                 e.text = _TOKEN.sub(sub, text)
     return [f"{k} -> {v}" for k, v in sorted(done.items())]
+
+
+# ------------------------------------------------------------------------------------------------ engine limiters
+def engine_file(aircraft_dir: Path, root_dir: Path, file: str) -> Path | None:
+    """Where JSBSim finds an engine or thruster file: the aircraft's ``Engines/`` first, then the package's
+    ``engine/``."""
+    for base in (Path(aircraft_dir) / "Engines", Path(root_dir) / "engine", Path(aircraft_dir)):
+        p = base / f"{file}.xml"
+        if p.is_file():
+            return p
+    return None
+
+
+def inconsistent_torque_limiters(ax: AircraftXML, root_dir: Path) -> list[dict]:
+    """Turboprop engines whose torque limiter (``<ielumaxtorque>``, FGTurboProp's IELU, which pulls the throttle
+    back while the propeller torque exceeds it) allows less than half the engine's own rated ``<maxpower>`` at
+    the propeller's highest governed rpm: ``P = T * 2 pi rpm / 60``. The fokker50's PW125BX: 640 ft*lb at
+    1296 rpm is 158 hp of its 2500 hp. Each: ``{file, path, torque_ftlb, allowed_hp, maxpower_hp}``."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        th = part_engine.find("thruster")
+        if f in seen or th is None:
+            continue
+        seen.add(f)
+        ep = engine_file(ax.aircraft_dir, root_dir, f)
+        tp = engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
+        if ep is None or tp is None:
+            continue
+        try:
+            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
+        except ET.ParseError:
+            continue
+        try:
+            torque = float(er.findtext("ielumaxtorque") or "nan")
+            maxpower = float(er.findtext("maxpower") or "nan")
+            rpm = float(tr.findtext("maxrpm") or "nan")
+        except ValueError:
+            continue
+        if er.tag != "turboprop_engine" or not (torque > 0.0 and maxpower > 0.0 and rpm > 0.0):
+            continue
+        allowed = torque * 2.0 * 3.141592653589793 * rpm / 60.0 / 550.0
+        if allowed < 0.5 * maxpower:
+            out.append({"file": f, "path": str(ep), "torque_ftlb": torque, "allowed_hp": allowed,
+                        "maxpower_hp": maxpower})
+    return out

@@ -39,7 +39,7 @@ from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
 
 CRUISE_RULE = """\
-Cruise condition of a fleet aircraft (documented rule, version 2):
+Cruise condition of a fleet aircraft (documented rule, version 3):
 1. Start altitude by kind: piston-single 5000 ft, piston-twin 8000, piston-multi 10000, turboprop 12000,
    jet-light 15000, fighter 20000, jet-transport 30000, elevon-delta 35000 ft.
 2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
@@ -58,7 +58,7 @@ _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
 _ALT_THROTTLE_MAX = 0.85
-_RULE_VERSION = 2
+_RULE_VERSION = 3
 
 
 def _root() -> Path:

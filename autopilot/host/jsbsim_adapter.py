@@ -411,11 +411,15 @@ class FDM:
         return tuple(created)
 
     def _run_ic(self) -> None:
-        """``run_ic``, creating any further missing property it names (value 0) and trying again."""
+        """``run_ic``, creating any further missing property it names (value 0) and trying again; turboprop
+        engines leave the trim phase it puts them in with their spool kept (:meth:`_leave_turboprop_trim`)."""
+        n1 = self._turboprop_n1()
         for _ in range(20):
             try:
                 with quiet_stdout():
                     self._fdm.run_ic()
+                if n1:
+                    self._leave_turboprop_trim(n1)
                 return
             except Exception as exc:  # noqa: BLE001 - JSBSim raises its own types; only this message is handled
                 m = _MISSING.search(str(exc))
@@ -426,6 +430,67 @@ class FDM:
                 self.created_properties = self.created_properties + (m.group(1),)
         raise UserInputError(f"aircraft {self.name!r}: run_ic keeps naming missing properties "
                              f"({', '.join(self.created_properties[-3:])})")
+
+    TURBOPROP_EXIT_DT_S: float = 1e-9
+    """Step that takes FGTurboProp out of its trim phase after ``run_ic`` (s; the state moves by nothing)."""
+
+    def _turboprop_n1(self) -> dict[str, float]:
+        """N1 of every FGTurboProp engine of a discovered aircraft (empty for other aircraft)."""
+        if not self.config.discovered:
+            return {}
+        return {f"propulsion/engine[{i}]/n1": self._fdm[f"propulsion/engine[{i}]/n1"]
+                for i, e in enumerate(self._xml.engines[: self.n_engines])
+                if e.kind == "turboprop" and self.has_property(f"propulsion/engine[{i}]/n1")}
+
+    def _spool_turboprops(self) -> None:
+        """Put every running FGTurboProp's N1 at its steady value for the current throttle position,
+        ``idle + position (max - idle)`` (``FGTurboProp::Run``), so only the propeller governor is left to settle
+        when the engines are marched: N1 follows the throttle with time constants of 1 s up and 2.4 s down, and its
+        slow tail left the pc7's thrust at one throttle 4 lb apart (udot 1e-3 g) from one relaxation to the next.
+        The FCS is run once at dt = 0 first (:meth:`_run_ic`) for the throttle position."""
+        n1 = self._turboprop_n1()
+        if not n1:
+            return
+        self._run_ic()
+        f = self._fdm
+        for i, e in enumerate(self._xml.engines[: self.n_engines]):
+            path = f"propulsion/engine[{i}]/n1"
+            if path in n1 and e.n1_pct is not None and f[f"propulsion/engine[{i}]/set-running"] >= 1.0:
+                idle, top = e.n1_pct
+                pos = min(1.0, max(0.0, f[f"fcs/throttle-pos-norm[{i}]"]))
+                f[path] = idle + pos * (top - idle)
+
+    def _turboprops_running(self) -> bool:
+        """A discovered aircraft whose engines are all FGTurboProps, all running: they are not started again.
+
+        ``set-running`` runs JSBSim's engine steady state (``GetSteadyState``: up to 6000 engine steps of 0.5 s),
+        where a light propeller's rpm swings wildly and FGTurboProp's torque limiter (IELU), seeing those torques,
+        winds its remembered throttle far below zero: afterwards the engine stays near or below idle at full
+        throttle (pc7 at 12000 ft: N1 80-89 % instead of 100 % after a few trims on one FDM, every trim failing
+        for thrust). A running FGTurboProp stays running through ``run_ic``."""
+        if not self.config.discovered:
+            return False
+        engines = self._xml.engines[: self.n_engines]
+        return bool(engines) and all(e.kind == "turboprop" for e in engines) and all(
+            self._fdm[f"propulsion/engine[{i}]/set-running"] >= 1.0 for i in range(self.n_engines))
+
+    def _leave_turboprop_trim(self, n1: dict[str, float]) -> None:
+        """``run_ic`` runs the models at dt = 0, which puts FGTurboProp in its trim phase (power 0); at the next
+        step with dt > 0 it drops N1 to idle (``FGTurboProp::Calculate``: ``phase == tpTrim && dt > 0`` ->
+        ``N1 = IdleN1``), so every trim evaluation and every flight began with the engines spooling up from idle
+        (N1 time constant about 1 s). One step of :attr:`TURBOPROP_EXIT_DT_S` takes them out of that phase and the
+        N1 they had is put back; integration, dt and the trim flag are left as they were."""
+        f = self._fdm
+        suspended = f.integration_suspended()
+        if suspended:
+            f.resume_integration()
+        f.set_dt(self.TURBOPROP_EXIT_DT_S)
+        f.run()
+        for path, value in n1.items():
+            f[path] = value
+        f.set_dt(self.dt_s)
+        if suspended:
+            f.suspend_integration()
 
     def _engine_setup(self) -> dict[str, float]:
         """What the engines need to run, from their kinds: magnetos on (piston; the mixture is set per condition by
@@ -533,6 +598,8 @@ class FDM:
                 "fbw_kept": list(meta.get("fbw", [])),
                 "fbw_direct": list(meta.get("fbw_direct", [])),
                 "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
+                "bypassed_engine_limiters": list(meta.get("bypassed_engine_limiters", [])),
+                "zero_lag_actuators": list(meta.get("zero_lag_actuators", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
@@ -707,7 +774,8 @@ class FDM:
             for path in self.CRUISE_CONFIGURATION:
                 if self.has_property(path):
                     f[path] = 0.0
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():  # a restart puts FGTurboProp through its engine steady state
+            f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
             f["gear/gear-pos-norm"] = 0.0
@@ -780,8 +848,8 @@ class FDM:
         JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
         a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
         on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
-        Piston mixtures stay full rich: ``set-running`` puts them back to 1 (leaning them toward best power
-        was tried and undone by every restart), which leaves the B17 and p51d short of power at altitude.
+        ``set-running`` puts every mixture back to 1 (full rich): the piston mixtures are leaned again right after
+        it (:meth:`_set_mixtures`).
         """
         f = self._fdm
         nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
@@ -789,7 +857,8 @@ class FDM:
         for n in nodes:
             n.set_double_value(1.0)
         f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():  # a restart puts FGTurboProp through its engine steady state
+            f["propulsion/set-running"] = -1
         self._set_mixtures()  # set-running puts every mixture back to 1 (full rich)
         starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
         if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
@@ -953,32 +1022,33 @@ class FDM:
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
         """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
         back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
-        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
+        ``seconds``, then on in 0.25 s chunks (up to 8 s in all) until the total thrust changes by less than 0.2 %
         over a chunk (a turbine spooling up takes seconds)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
+        self._spool_turboprops()
         run = self._fdm.run
         thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
                   if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
 
-        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
-
         def march(t_s: float) -> float:
             for k in range(max(1, int(round(t_s / self.dt_s)))):
-                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
-                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
-                if k % 15 == 0 and not turboprop:
+                # back to the condition every 1/8 s (FGTurboProp keeps its N1 through it: _run_ic)
+                if k % 15 == 0:
                     self._run_ic()
                 run()
             return sum(self._fdm[p] for p in thrust)
 
+        # a turboprop's N1 and governor settle with a slow tail (pc7: thrust at one throttle 370, 378, 388 lb
+        # after successive relaxations with the 0.2 % criterion): it is held to 0.02 % per chunk
+        tol = 0.0002 if any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines]) else 0.002
         last = march(seconds)
         elapsed = seconds
-        while elapsed < (3.0 if turboprop else 8.0):
+        while elapsed < 8.0:
             now = march(0.25)
             elapsed += 0.25
-            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+            if abs(now - last) <= tol * max(abs(now), 1.0):
                 break
             last = now
 

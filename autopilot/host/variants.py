@@ -49,7 +49,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 5  # bump when the generated XML or its metadata changes for the same spec
+_TRANSFORM_VERSION = 7  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -506,6 +506,26 @@ def _neutralize(comp: ET.Element) -> None:
         _sub(comp, "output", o)
 
 
+def _drop_zero_lags(root: ET.Element) -> list[ET.Element]:
+    """Remove every ``<lag>`` of 0 from the actuators of ``root``; return those actuators.
+
+    FGActuator (jsbsim 1.3) applies its lag whenever one is given: a first-order lag of cutoff ``lag`` (1/s), so
+    0 holds the output where it is for ever outside trim mode (trim mode passes the input through). The f22's
+    elevator, aileron and rudder actuators carry ``<lag> 0.0 </lag>``, written for JSBSim versions that skipped a
+    zero lag (no lag): its surfaces froze at their first position in flight."""
+    out = []
+    for act in root.iter("actuator"):
+        for lag in act.findall("lag"):
+            try:
+                zero = float((lag.text or "").strip()) == 0.0
+            except ValueError:
+                zero = False
+            if zero:
+                act.remove(lag)
+                out.append(act)
+    return out
+
+
 def _commands_reaching(roots: list[tuple[str, ET.Element]]) -> dict[int, list[str]]:
     """Per FCS component (by ``id``), the primary pilot commands (elevator, aileron, rudder, and their trims) that
     reach it through the FCS, in :data:`PILOT_COMMANDS` order."""
@@ -647,10 +667,11 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         parts = [("main", tree.getroot(), None)] + [(label, ET.parse(p).getroot(), p) for label, p, _ in ax.parts[1:]]
     # FlightGear's engine outputs (/engines/engine[i]/...) read as JSBSim's own properties (FGJSBsim copies them)
     mirrors = sorted({m for _, r, _ in parts for m in AX.rewrite_mirrors(r, ax.engines)})
+    zero_lags = [f"{label}:{_component_property(a)}" for label, r, _ in parts for a in _drop_zero_lags(r)]
     meta.update(variant="bare" if (neutral or dropped or direct) and not fbw else "original",
                 bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
                 fbw_direct=direct if not fbw else [],
-                flightgear_mirrors=mirrors,
+                flightgear_mirrors=mirrors, zero_lag_actuators=zero_lags,
                 source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
                 base=config.base, auto=True)
     tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
@@ -668,6 +689,19 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         dest = tmp / config.base / rel
         dest.parent.mkdir(parents=True, exist_ok=True)
         ET.ElementTree(r).write(dest, encoding="utf-8", xml_declaration=True)
+    # a turboprop torque limiter that caps its engine far below the engine's own rating is bypassed: a copy of
+    # the engine file without it, in the variant's Engines/ (where JSBSim looks before the package's engine/)
+    limiters = []
+    for lim in AX.inconsistent_torque_limiters(ax, root_dir):
+        er = ET.parse(lim["path"]).getroot()
+        for e in er.findall("ielumaxtorque"):
+            er.remove(e)
+        dest = tmp / config.base / "Engines" / f"{lim['file']}.xml"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(er).write(dest, encoding="utf-8", xml_declaration=True)
+        limiters.append(f"{lim['file']}: IELU torque limit {lim['torque_ftlb']:g} ft*lb = {lim['allowed_hp']:.0f} hp "
+                        f"at the propeller's top rpm, of its {lim['maxpower_hp']:g} hp rating")
+    meta["bypassed_engine_limiters"] = limiters
     (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
     try:
         tmp.rename(out_root)
