@@ -279,3 +279,71 @@ def test_scenario_at_another_condition_keeps_gamma_and_retimes_psi():
     new = at_condition(fig, 5000.0, 100.0, 1.5)
     assert [c.rate_deg_s for c in new.commands if c.gamma_deg is not None] == \
         [c.rate_deg_s for c in fig.commands if c.gamma_deg is not None]
+
+
+def test_zero_actuator_lag_is_dropped():
+    """FGActuator (jsbsim 1.3) applies a given lag always: a lag of 0 holds the output for ever outside trim."""
+    import xml.etree.ElementTree as ET
+
+    from autopilot.host.variants import _drop_zero_lags
+
+    root = ET.fromstring("<flight_control><channel><actuator name='a'><input>x</input><lag> 0.0 </lag>"
+                         "<rate_limit>2</rate_limit></actuator><actuator name='b'><input>y</input><lag>12</lag>"
+                         "</actuator></channel></flight_control>")
+    assert [a.get("name") for a in _drop_zero_lags(root)] == ["a"]
+    a, b = root.iter("actuator")
+    assert a.find("lag") is None and a.find("rate_limit") is not None and b.findtext("lag") == "12"
+
+
+@pytest.mark.jsbsim
+def test_f22_surfaces_follow_the_command_in_flight():
+    """f22: its elevator, aileron and rudder actuators carry <lag> 0.0 </lag>; in the derived variant they follow
+    the command outside trim mode (stock: frozen at their first position)."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    for variant, moves in (("original", False), ("bare", True)):
+        fdm = FDM("f22", variant=variant)
+        fdm._ic_raw(20000.0, 400.0, 0.0, 0.0, 0.0)
+        before = fdm.get("fcs/rudder-pos-norm")
+        fdm.command(rudder_norm=0.3)
+        fdm.step(40)  # 1/3 s: the rudder's rate limit allows far more than 0.3
+        moved = abs(fdm.get("fcs/rudder-pos-norm") - before) > 0.1
+        assert moved == moves, variant
+        if variant == "bare":
+            assert fdm.get("fcs/rudder-pos-norm") == pytest.approx(0.3, abs=1e-6)
+            assert any("fcs/rudder-act" in a for a in fdm.discovery_summary()["zero_lag_actuators"])
+
+
+@pytest.mark.jsbsim
+def test_turboprop_limiter_and_propeller_unit_rules_pick_only_inconsistent_files():
+    """fokker50's IELU (640 ft*lb at 1296 rpm = 158 hp of its 2500 hp) is bypassed; the pc7's, DHC6's and L410's
+    limits match their ratings (546, 727, 693 hp of 550, 680, 700) and stay. Only the L410's propeller gives its
+    diameter without a unit (99: read in feet by JSBSim)."""
+    from autopilot.host import aircraft_xml as AX
+    from autopilot.host.jsbsim_adapter import jsbsim_root_dir
+
+    root = jsbsim_root_dir()
+    lim = {n: AX.inconsistent_torque_limiters(AX.read(n, root), root) for n in ("fokker50", "pc7", "DHC6", "L410")}
+    assert [d["file"] for d in lim["fokker50"]] == ["PW125BX"]
+    assert lim["fokker50"][0]["allowed_hp"] == pytest.approx(640.0 * 2 * math.pi * 1296 / 60 / 550, rel=1e-9)
+    assert not lim["pc7"] and not lim["DHC6"] and not lim["L410"]
+    assert [d["file"] for d in AX.unitless_propeller_diameters(AX.read("L410", root), root)] == ["vrtule2"]
+    assert not AX.unitless_propeller_diameters(AX.read("fokker50", root), root)
+
+
+@pytest.mark.jsbsim
+def test_turboprop_keeps_its_spool_through_run_ic():
+    """FGTurboProp drops N1 to idle at the first step after run_ic (its trim phase at dt = 0): the adapter's run_ic
+    keeps the N1 the engine had (pc7, full throttle), and the engines are not restarted once running."""
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("pc7")
+    fdm._ic_raw(12000.0, 150.0, 0.0, 0.0, 0.0)
+    fdm.command(throttle_norm=1.0)
+    fdm.step(int(6.0 / fdm.dt_s))
+    n1 = fdm.get("propulsion/engine/n1")
+    assert n1 > 95.0  # idle is 60
+    assert fdm._turboprops_running()
+    fdm._run_ic()
+    fdm.step(1)
+    assert fdm.get("propulsion/engine/n1") == pytest.approx(n1, abs=0.5)

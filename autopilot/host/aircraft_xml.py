@@ -438,3 +438,36 @@ def inconsistent_torque_limiters(ax: AircraftXML, root_dir: Path) -> list[dict]:
             out.append({"file": f, "path": str(ep), "torque_ftlb": torque, "allowed_hp": allowed,
                         "maxpower_hp": maxpower})
     return out
+
+
+def unitless_propeller_diameters(ax: AircraftXML, root_dir: Path) -> list[dict]:
+    """Propeller files whose ``<diameter>`` has no unit and, read as JSBSim reads it (feet, no conversion), would
+    be wider than half the wing span: written in inches, as every other propeller file of the package gives it
+    (``unit="IN"``). The L410's vrtule2: 99, a 99-ft propeller that no engine turns (its rpm stayed below 1).
+    Each: ``{file, path, value}``."""
+    span = ax.metric("wingspan") or 0.0
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        th = part_engine.find("thruster")
+        f = th.get("file", "") if th is not None else ""
+        if not f or f in seen:
+            continue
+        seen.add(f)
+        tp = engine_file(ax.aircraft_dir, root_dir, f)
+        if tp is None:
+            continue
+        try:
+            tr = ET.parse(tp).getroot()
+        except ET.ParseError:
+            continue
+        d = tr.find("diameter")
+        if tr.tag != "propeller" or d is None or d.get("unit"):
+            continue
+        try:
+            value = float((d.text or "").strip())
+        except ValueError:
+            continue
+        if span > 0.0 and value > 0.5 * span:
+            out.append({"file": f, "path": str(tp), "value": value})
+    return out

@@ -600,6 +600,7 @@ class FDM:
                 "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
                 "bypassed_engine_limiters": list(meta.get("bypassed_engine_limiters", [])),
                 "zero_lag_actuators": list(meta.get("zero_lag_actuators", [])),
+                "unit_repairs": list(meta.get("unit_repairs", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},

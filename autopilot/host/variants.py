@@ -49,7 +49,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 7  # bump when the generated XML or its metadata changes for the same spec
+_TRANSFORM_VERSION = 8  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -702,6 +702,16 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         limiters.append(f"{lim['file']}: IELU torque limit {lim['torque_ftlb']:g} ft*lb = {lim['allowed_hp']:.0f} hp "
                         f"at the propeller's top rpm, of its {lim['maxpower_hp']:g} hp rating")
     meta["bypassed_engine_limiters"] = limiters
+    units = []
+    for prop in AX.unitless_propeller_diameters(ax, root_dir):
+        tr = ET.parse(prop["path"]).getroot()
+        tr.find("diameter").set("unit", "IN")
+        dest = tmp / config.base / "Engines" / f"{prop['file']}.xml"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(tr).write(dest, encoding="utf-8", xml_declaration=True)
+        units.append(f"{prop['file']}: propeller diameter {prop['value']:g} without a unit read in inches "
+                     f"(JSBSim reads it in feet)")
+    meta["unit_repairs"] = units
     (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
     try:
         tmp.rename(out_root)
