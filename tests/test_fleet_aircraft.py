@@ -347,3 +347,23 @@ def test_turboprop_keeps_its_spool_through_run_ic():
     fdm._run_ic()
     fdm.step(1)
     assert fdm.get("propulsion/engine/n1") == pytest.approx(n1, abs=0.5)
+
+
+@pytest.mark.jsbsim
+def test_jet_engine_driving_a_propeller_is_named():
+    """C130: its t56 is a turbine_engine (FGTurbine) with a propeller: JSBSim feeds the propeller 10080 lbf of
+    thrust as 10080 ft*lbf/s of power (18 hp; measured: 26 lbf of thrust per engine at full throttle). Only the
+    C130 of the package is built so; the no-cruise message names it."""
+    from autopilot.host import aircraft_xml as AX
+    from autopilot.host.jsbsim_adapter import jsbsim_root_dir, package_aircraft_names
+
+    root = jsbsim_root_dir()
+    found = {}
+    for n in package_aircraft_names():
+        try:
+            notes = AX.turbine_propeller_mismatch(AX.read(n, root), root)
+        except Exception:  # noqa: BLE001 - an XML the package ships broken
+            continue
+        if notes:
+            found[n] = notes
+    assert list(found) == ["C130"] and "18 hp" in found["C130"][0]

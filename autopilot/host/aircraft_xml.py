@@ -471,3 +471,31 @@ def unitless_propeller_diameters(ax: AircraftXML, root_dir: Path) -> list[dict]:
         if span > 0.0 and value > 0.5 * span:
             out.append({"file": f, "path": str(tp), "value": value})
     return out
+
+
+def turbine_propeller_mismatch(ax: AircraftXML, root_dir: Path) -> list[str]:
+    """Engines modelled as a jet (``<turbine_engine>``, FGTurbine) driving a ``<propeller>``: FGTurbine hands its
+    thrust in lbf to the thruster, which FGPropeller takes as shaft power in ft*lbf/s (``Thruster->Calculate``),
+    so the C130's four t56 (10080 lbf each) drive their propellers with 18 hp each. One line per engine file."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        th = part_engine.find("thruster")
+        if f in seen or th is None:
+            continue
+        seen.add(f)
+        ep, tp = engine_file(ax.aircraft_dir, root_dir, f), engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
+        try:
+            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
+        except (ET.ParseError, TypeError, OSError):
+            continue
+        if er.tag == "turbine_engine" and tr.tag == "propeller":
+            try:
+                lbf = float((er.findtext("milthrust") or "nan").strip())
+            except ValueError:
+                lbf = float("nan")
+            out.append(f"{f} is a jet engine model (turbine_engine) driving a propeller: JSBSim passes its "
+                       f"{lbf:g} lbf of thrust to the propeller as {lbf:g} ft*lbf/s of power "
+                       f"({lbf / 550.0:.0f} hp)")
+    return out
