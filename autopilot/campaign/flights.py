@@ -159,7 +159,7 @@ def _into_wind(fdm, d: Draw) -> None:
                         ("ic/h-sl-ft", h), ("ic/vn-fps", vn + wn), ("ic/ve-fps", ve + we), ("ic/vd-fps", vd),
                         ("ic/p-rad_sec", rates[0]), ("ic/q-rad_sec", rates[1]), ("ic/r-rad_sec", rates[2])):
         fdm.set(path, value)
-    fdm.raw.run_ic()
+    fdm.run_ic()  # quiet; turboprops keep their N1
     _set_atmosphere(fdm, d, turbulence=False)
 
 

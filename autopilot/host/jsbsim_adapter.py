@@ -673,9 +673,22 @@ class FDM:
         return cls.wrap(fdm, aircraft)
 
     def run_ic(self) -> None:
-        """``FGFDMExec.run_ic()`` (quiet)."""
+        """``FGFDMExec.run_ic()`` (quiet); turboprop engines keep their spool (:meth:`restore_engine_spool`)."""
+        spool = self._turboprop_n1()
         with quiet_stdout():
             self._fdm.run_ic()
+        self.restore_engine_spool(spool)
+
+    def engine_spool(self) -> dict[str, float]:
+        """N1 of each FGTurboProp engine (discovered aircraft; empty otherwise), for :meth:`restore_engine_spool`."""
+        return self._turboprop_n1()
+
+    def restore_engine_spool(self, spool: Mapping[str, float]) -> None:
+        """After a ``run_ic`` (dt = 0, FGTurboProp's trim phase): take the turboprops out of that phase with the
+        N1 of ``spool`` (:meth:`engine_spool`), else their N1 drops to idle at the next step
+        (:meth:`_leave_turboprop_trim`)."""
+        if spool:
+            self._leave_turboprop_trim(dict(spool))
 
     def get(self, path: str) -> float:
         return self.node(path).get_double_value()

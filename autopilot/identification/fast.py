@@ -99,6 +99,7 @@ def linearize_central(fdm: FDM, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
 def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: float, dh_ft: float,
                        du_norm: float, n_iter: int) -> Linearization:
     raw = fdm.raw
+    spool = fdm.engine_spool()
     ev = _Evaluator(fdm, n_iter)
     s = fdm.state()
     psi = fdm.get("attitude/psi-rad")
@@ -145,6 +146,7 @@ def _linearize_central(fdm: FDM, dv_fps: float, dangle_rad: float, drate_rad_s: 
     finally:
         ev.at_ic(c0)
         fdm.set_dt(fdm.dt_s)
+        fdm.restore_engine_spool(spool)  # a turboprop's N1 would drop to idle at the next step
     return Linearization(A=A, B=B, x_names=X_NAMES, u_names=U_NAMES, x_units=X_UNITS,
                          u_units=("norm",) * len(U_NAMES))
 
@@ -164,6 +166,7 @@ def pitch_moment_per_alphadot(fdm: FDM, dw_fps: float = 1.0, n_iter: int = 3) ->
     nodes = [fdm.node(n) for n in names]
     adot = fdm.node("aero/alphadot-rad_sec")
     with quiet_stdout():
+        spool = fdm.engine_spool()
         ev = _Evaluator(fdm, n_iter)
         s = fdm.state()
         ev.psi_ic.set_double_value(fdm.get("attitude/psi-rad"))
@@ -180,5 +183,6 @@ def pitch_moment_per_alphadot(fdm: FDM, dw_fps: float = 1.0, n_iter: int = 3) ->
         finally:
             ev.at_ic(c0)
             fdm.set_dt(fdm.dt_s)
+            fdm.restore_engine_spool(spool)
     (m1, a1), (m2, a2) = vals
     return (m1 - m2) / (a1 - a2), iyy
