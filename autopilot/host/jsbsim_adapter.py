@@ -1253,6 +1253,7 @@ class FDM:
         f = self._fdm
         plus: dict[str, float] = {}
         minus: dict[str, float] = {}
+        spool = self._turboprop_n1()  # the runs at dt = 0 put FGTurboProp in its trim phase
         f.suspend_integration()
         f.set_trim_status(True)
         try:
@@ -1274,4 +1275,5 @@ class FDM:
         finally:
             f.set_trim_status(False)
             self.set_dt(self.dt_s)
+            self.restore_engine_spool(spool)
         return plus, minus
