@@ -367,3 +367,25 @@ def test_jet_engine_driving_a_propeller_is_named():
         if notes:
             found[n] = notes
     assert list(found) == ["C130"] and "18 hp" in found["C130"][0]
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_fokker50_turns_within_the_targets(tmp_path):
+    """fokker50, the turboprop whose engines made no power before (IELU limiter wound below zero and bypassed as
+    inconsistent, N1 kept through the dt = 0 runs): a 90-deg turn at about 30 deg of bank at 12000 ft / 145 KCAS
+    meets the issue's turn90 targets (gamma/bank <= 0.002, altitude within 3 ft, |beta| <= 0.5 deg)."""
+    import json
+
+    from autopilot.cli import main
+    from autopilot.host.fleet_catalog import bank_turn_rate_deg_s
+
+    rate = bank_turn_rate_deg_s(145.0, 12000.0)
+    flight = tmp_path / "fk.toml"
+    flight.write_text(f'name = "fk"\naircraft = "fokker50"\nduration_s = {5 + 90 / rate + 15:.1f}\n'
+                      '[initial]\naltitude_ft = 12000\nspeed_kcas = 145\nheading_deg = 30\ngamma_deg = 0\n'
+                      f'[[command]]\nt_s = 5\npsi_deg = 120\nrate_deg_s = {rate:.4f}\n')
+    assert main(["fly", str(flight), "--out", str(tmp_path / "out"), "--no-plots", "--quiet"]) == 0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert 25.0 < s["max_abs_bank_deg"] < 35.0
+    assert s["gamma_per_bank"] <= 0.002 and s["altitude_dev_ft"] <= 3.0 and s["max_abs_beta_deg"] <= 0.5
