@@ -389,3 +389,17 @@ def test_fokker50_turns_within_the_targets(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert 25.0 < s["max_abs_bank_deg"] < 35.0
     assert s["gamma_per_bank"] <= 0.002 and s["altitude_dev_ft"] <= 3.0 and s["max_abs_beta_deg"] <= 0.5
+
+
+@pytest.mark.jsbsim
+def test_unboosted_piston_rated_above_ambient_is_named():
+    """B17: its R-1820-97 is rated at 48 inHg with no supercharger in the model; FGPiston caps the manifold pressure
+    at ambient (measured: 470 hp of 1200 per engine at 2000-5000 ft, 2200 lbf of thrust where level flight at
+    130 KCAS needs about 3700). Only the B17 of the fleet is built so."""
+    from autopilot.host import aircraft_xml as AX
+    from autopilot.host.fleet_catalog import fleet_aircraft
+    from autopilot.host.jsbsim_adapter import jsbsim_root_dir
+
+    root = jsbsim_root_dir()
+    found = [n for n in fleet_aircraft() if AX.unboosted_piston_notes(AX.read(n, root), root)]
+    assert found == ["B17"]

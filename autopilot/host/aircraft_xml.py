@@ -499,3 +499,32 @@ def turbine_propeller_mismatch(ax: AircraftXML, root_dir: Path) -> list[str]:
                        f"{lbf:g} lbf of thrust to the propeller as {lbf:g} ft*lbf/s of power "
                        f"({lbf / 550.0:.0f} hp)")
     return out
+
+
+def unboosted_piston_notes(ax: AircraftXML, root_dir: Path) -> list[str]:
+    """Piston engines rated at a manifold pressure above sea-level ambient (``<maxmp>`` > 29.9 inHg) with no
+    supercharger (no ``<numboostspeeds>``): FGPiston caps their manifold pressure at 29.9 inHg and ambient, so they
+    cannot reach their ``<maxhp>`` (B17's R-1820-97: 48 inHg rated, 1200 hp; measured 470 hp at 2000-5000 ft)."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        if f in seen:
+            continue
+        seen.add(f)
+        ep = engine_file(ax.aircraft_dir, root_dir, f)
+        try:
+            er = ET.parse(ep).getroot()
+        except (ET.ParseError, TypeError, OSError):
+            continue
+        mp = er.find("maxmp")
+        if er.tag != "piston_engine" or mp is None or er.find("numboostspeeds") is not None:
+            continue
+        try:
+            inhg = float((mp.text or "").strip()) * (1.0 if (mp.get("unit") or "INHG").upper() == "INHG" else float("nan"))
+        except ValueError:
+            continue
+        if inhg > 29.9:
+            out.append(f"{f} is rated at {inhg:g} inHg of manifold pressure with no supercharger modelled: JSBSim "
+                       f"caps it at ambient (at most 29.9 inHg), below its {er.findtext('maxhp', '?').strip()} hp")
+    return out

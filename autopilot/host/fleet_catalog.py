@@ -174,7 +174,8 @@ def cruise_condition(name: str, refresh: bool = False) -> tuple[float, float]:
         h = max(bands, key=lambda a: (len(bands[a]), -min((p["throttle"] for p in bands[a]), default=9.0)))
         band = bands[h]
     if not band:
-        why = _xml.turbine_propeller_mismatch(_xml.read(name, _root()), _root())
+        ax = _xml.read(name, _root())
+        why = _xml.turbine_propeller_mismatch(ax, _root()) + _xml.unboosted_piston_notes(ax, _root())
         raise UserInputError(f"aircraft {name!r}: no trimmable band at "
                              f"{', '.join(f'{a:g}' for a, _ in tried)} ft; no cruise condition"
                              + (f" ({'; '.join(why)})" if why else ""))
