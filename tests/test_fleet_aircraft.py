@@ -333,8 +333,9 @@ def test_turboprop_limiter_and_propeller_unit_rules_pick_only_inconsistent_files
 
 @pytest.mark.jsbsim
 def test_turboprop_keeps_its_spool_through_run_ic():
-    """FGTurboProp drops N1 to idle at the first step after run_ic (its trim phase at dt = 0): the adapter's run_ic
-    keeps the N1 the engine had (pc7, full throttle), and the engines are not restarted once running."""
+    """FGTurboProp drops N1 to idle at the first step after run_ic (its trim phase at dt = 0): the adapter's
+    run_ic for trims keeps the N1 the engine had (pc7, full throttle), and the engines are not restarted once
+    running (a restart's engine steady state winds the IELU's throttle memory down)."""
     from autopilot.host.jsbsim_adapter import FDM
 
     fdm = FDM("pc7")
@@ -344,9 +345,12 @@ def test_turboprop_keeps_its_spool_through_run_ic():
     n1 = fdm.get("propulsion/engine/n1")
     assert n1 > 95.0  # idle is 60
     assert fdm._turboprops_running()
-    fdm._run_ic()
+    fdm._run_ic_keeping_engines()
     fdm.step(1)
     assert fdm.get("propulsion/engine/n1") == pytest.approx(n1, abs=0.5)
+    fdm._ic_raw(12000.0, 150.0, 0.0, 0.0, 0.0)  # a new condition: no restart, the limiter not engaged
+    assert fdm.get("propulsion/engine/set-running") == 1.0
+    assert fdm.get("propulsion/engine/ielu_intervent") == 0.0
 
 
 @pytest.mark.jsbsim

@@ -272,8 +272,9 @@ class _Specializer(ast.NodeTransformer):
 
     _MISSING = object()
 
-    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any]):
+    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = ""):
         self.env = env
+        self.self_name = self_name
         self.single = single
         self.globals = globals_
         self.injected: dict[int, str] = {}
@@ -356,8 +357,14 @@ class _Specializer(ast.NodeTransformer):
         return node
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
-        if isinstance(node.ctx, ast.Load) and node.id in self.env and _is_constant(self.env[node.id]):
-            return ast.copy_location(ast.Constant(value=self.env[node.id]), node)
+        if isinstance(node.ctx, ast.Load) and node.id in self.env and node.id != self.self_name:
+            v = self.env[node.id]
+            if _is_constant(v):
+                return ast.copy_location(ast.Constant(value=v), node)
+            if not node.id.startswith("_known"):
+                # a known object (a compiled function, a frozen record): one global lookup, so the local that held
+                # it (e.g. an element of an unpacked configuration tuple) is no longer read and its store drops
+                return ast.copy_location(ast.Name(id=self._global_for(v), ctx=ast.Load()), node)
         return node
 
     def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
@@ -393,6 +400,29 @@ def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) ->
         return MethodType(fn, instance)
 
 
+_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple]] = {}
+"""(the callees are kept in the entry, so their ids in the key stay theirs)"""
+
+
+def _inlined(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.FunctionDef, dict[str, Any]]:
+    """``fn``'s tree with the ``inline`` calls expanded and its globals, a fresh copy of what is cached per
+    ``(fn, inline)`` (the expansion is the same for every instance; a law built per campaign flight reuses it)."""
+    try:  # the sources are part of the key: a file changed under the process is checked again, as on a miss
+        sources = tuple(inspect.getsource(f) for f in (fn, *inline.values()))
+    except (OSError, TypeError):
+        sources = None
+    key = (fn, tuple(sorted((k, id(v)) for k, v in inline.items())), sources)
+    hit = _INLINED.get(key) if sources is not None else None
+    if hit is None:
+        node = _parse_function(fn)
+        node.decorator_list = []
+        g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
+        node.body = _Fuser(inline, g)._block(node.body)
+        # kept as source: parsing it again is cheaper than a deep copy of the tree, and gives the same tree
+        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g, tuple(inline.values()))
+    return ast.parse(hit[0]).body[0], dict(hit[1])
+
+
 def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, instance: Any = None) -> Callable:
     """``fn`` with the calls named in ``inline`` replaced by their callees' bodies, compiled.
 
@@ -415,11 +445,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
     function
         The fused function (same signature); its source is in ``fused.__fused_source__``.
     """
-    node = _parse_function(fn)
-    node.decorator_list = []
-    g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
-    fuser = _Fuser(inline, g)
-    node.body = fuser._block(node.body)
+    node, g = _inlined(fn, inline)
     if instance is not None:
         counts = _stored_counts(node)
         single = {n for n, k in counts.items() if k == 1}
@@ -427,7 +453,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
         known = {self_name: instance}
         # the math module's constants (pi) are known too
         known.update({k: v for k, v in g.items() if v is math and k not in counts})
-        node = _Specializer(known, single - {self_name}, g).visit(node)
+        node = _Specializer(known, single - {self_name}, g, self_name).visit(node)
         _drop_dead(node)
     node.name = name or f"{fn.__name__}_fused"
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))

@@ -55,6 +55,12 @@ class TrimCommands:
     gamma_rad: float = 0.0
     psi_rad: float = 0.0
     alpha_rad: float = 0.0
+    phi_rad: float | None = None
+    """Bank of the trimmed straight flight, rad (None: the law is not started from a trim, e.g. the plugin's
+    engagement in the user's own flight). Where it is given, a law may preset its integrators to hold that trim
+    (:meth:`autopilot.laws.direct.six_dof.HostDirectAutopilot.initial_state`)."""
+    beta_rad: float = 0.0
+    altitude_ft: float = 0.0
 
 
 class SingularityReached(FlightStopped):
@@ -91,7 +97,7 @@ def polynomial_from_poles(poles, what: str = "poles") -> tuple[float, ...]:
 
     Raises :class:`UserInputError` naming ``what`` for a non-finite pole, a pole with real part >= 0, or complex
     poles without their conjugates."""
-    from autopilot.theory.control_law import gains_from_poles
+    from autopilot.theory.numeric import gains_from_poles
 
     poles = tuple(complex(z) for z in poles)
     shown = [complex(z) if complex(z).imag else complex(z).real for z in poles]
