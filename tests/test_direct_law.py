@@ -3,6 +3,8 @@ on the ideal aircraft, and the zero-sideslip rudder for Y_dr = 0."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from autopilot.models import ideal_aircraft as ia
@@ -87,9 +89,10 @@ def test_closed_loop_poles_on_the_ideal_model_are_the_chosen_ones():
     g = law.gains
     want = g.gamma_error_poles + g.psi_error_poles + g.gamma_reference_poles + g.psi_reference_poles
     assert len(ev) == len(want) == 14
-    for z in want:  # match each chosen pole to its nearest closed-loop eigenvalue
-        k = int(np.argmin([abs(e - z) for e in ev]))
-        assert abs(ev.pop(k) - z) < 1e-4, (z, ev)
+    # the characteristic polynomial (the psi error poles are a four-fold pole, whose eigenvalues a 1e-10 error in
+    # the Jacobian spreads by ~1e-2: the polynomial's coefficients are well conditioned)
+    got, exp = np.real(np.poly(ev)), np.real(np.poly(want))
+    np.testing.assert_allclose(got, exp, rtol=1e-5, atol=0)
 
 
 def test_ideal_model_follows_eq31_reference_and_decouples():
@@ -188,6 +191,8 @@ def test_host_direct_step_adds_only_trim_limits_and_antiwindup_to_the_law(ac, ov
                       gamma_rad=0.0, psi_rad=0.3, alpha_rad=0.05)
     limits = (SurfaceLimits(-0.3, 0.2), SurfaceLimits(-0.25, 0.25), SurfaceLimits(-0.3, 0.3))
     cfg = DirectHostConfig.robust() if overrides == "robust" else DirectHostConfig(**overrides)
+    # the track fade and bank protection change the aileron on purpose (tests/test_law_sources.py checks them)
+    cfg = replace(cfg, track_fade=None)
     overrides = {} if overrides == "robust" else overrides
     law = HostDirectAutopilot(d, tc, limits, cfg)
     seen = set()
