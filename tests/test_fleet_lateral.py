@@ -1,6 +1,6 @@
 """Lateral figures of the propeller aircraft without a configuration (issue 10): the trim at zero sideslip with the
 bank free, the direct law's bumpless start from that trim, the turboprops' N1 through FGTurboProp's trim phase, and
-the gamma error poles at half the elevator's right-half-plane zero."""
+the gamma error poles at 0.4 of the elevator's right-half-plane zero for aircraft without a configuration."""
 
 from __future__ import annotations
 
@@ -72,19 +72,19 @@ def test_gamma_error_poles_at_a_fraction_of_the_rhp_zero():
     half = DirectGains.for_aircraft(z, gamma_zero_fraction=0.5)
     radius = lambda ps: max(abs(complex(p)) for p in ps)  # noqa: E731
     assert radius(half.gamma_error_poles) / radius(base.gamma_error_poles) == pytest.approx(1.5, rel=1e-12)
-    assert half.psi_error_poles == base.psi_error_poles  # the psi channel keeps z/3
+    assert half.psi_error_poles == base.psi_error_poles  # the psi channel keeps its z/3-based radius
     assert DirectGains.for_aircraft(None, gamma_zero_fraction=0.5) == DirectGains.for_aircraft(None)
     with pytest.raises(UserInputError, match="omega_B < z/2"):
         DirectGains.for_aircraft(z, gamma_zero_fraction=0.6)
 
 
-def test_discovered_aircraft_fly_half_the_zero_configured_ones_a_third():
+def test_discovered_aircraft_fly_0_4_of_the_zero_configured_ones_a_third():
     from autopilot.host import wiring
 
     d = Derivatives.load(ROOT / "jsbsim_models" / "c172p" / "derivatives.toml")
     assert wiring.discovered_direct_base(d) is None  # a configured aircraft: its validated default
     d.meta["aircraft"] = "c182"
-    assert wiring.discovered_direct_base(d).gamma_zero_fraction == 0.5
+    assert wiring.discovered_direct_base(d).gamma_zero_fraction == wiring.DISCOVERED_GAMMA_ZERO_FRACTION == 0.4
 
 
 # ------------------------------------------------------------------------------------------------ on JSBSim

@@ -122,9 +122,8 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     lift model (A1b) corrected by the measured alpha (``alpha_dot = "blend"``). JSBSim's measured
     ``aero/alphadot-rad_sec`` feels every surface's lift in the same frame; on a model nobody validated it can close
     a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws); the gamma error poles at
-    half the elevator's right-half-plane zero (``gamma_zero_fraction = 1/2``, the classical bandwidth limit, instead
-    of the configured aircraft's validated 1/3: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4). None for a configured
-    aircraft (its own validated default)."""
+    0.4 of the elevator's right-half-plane zero (:data:`DISCOVERED_GAMMA_ZERO_FRACTION`) instead of the configured
+    aircraft's validated 1/3. None for a configured aircraft (its own validated default)."""
     from autopilot.host.jsbsim_adapter import resolve_config
 
     name = nominal.meta.get("aircraft") if hasattr(nominal, "meta") else None
@@ -132,7 +131,24 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
         discovered = bool(name) and resolve_config(str(name)).discovered
     except UserInputError:
         discovered = False
-    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=0.5) if discovered else None
+    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION) if discovered \
+        else None
+
+
+DISCOVERED_GAMMA_ZERO_FRACTION = 0.4
+"""Gamma error-pole radius / elevator RHP zero for aircraft without a configuration (:func:`discovered_direct_base`).
+Between the configured aircraft's 1/3 and the classical bandwidth limit omega_B < z/2. Measured at the fleet cruise
+(turn90 gamma/bank; elevator loop broken with the others closed, ``autopilot margins --fleet``):
+
+=====================  =========================  ==========================  ==========================
+fraction               1/3                        0.4                         1/2
+DHC6 12000 ft/125 KCAS 2.0e-3                     1.2e-3                      6.3e-4
+pa28 5000 ft/95 KCAS   2.8e-3; GM 1.9 dB, PM 22   1.3e-3; GM 3.8 dB, PM 29    5.3e-4; GM 12.2 dB, PM 42
+c182 5000 ft/95 KCAS   5.8e-4; PM 50, DM 0.20 s   PM 48, DM 0.13 s            2.5e-4; PM 32, DM 0.056 s
+=====================  =========================  ==========================  ==========================
+
+At 1/2 the c182's elevator crossover reaches its zero (9.95 rad/s, z = 10): 0.4 keeps it within the 45 deg /
+0.1 s requirements while the DHC6 and pa28 meet issue 10's 0.002."""
 
 
 def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None):
