@@ -144,7 +144,7 @@ Between the configured aircraft's 1/3 and the classical bandwidth limit omega_B 
 fraction               1/3                        0.4                         1/2
 DHC6 12000 ft/125 KCAS 2.0e-3                     1.2e-3                      6.3e-4
 pa28 5000 ft/95 KCAS   2.8e-3; GM 1.9 dB, PM 22   1.3e-3; GM 3.8 dB, PM 29    5.3e-4; GM 12.2 dB, PM 42
-c182 5000 ft/95 KCAS   5.8e-4; PM 50, DM 0.20 s   PM 48, DM 0.13 s            2.5e-4; PM 32, DM 0.056 s
+c182 5000 ft/95 KCAS   5.8e-4; PM 50, DM 0.20 s   4.0e-4; PM 48, DM 0.13 s    2.5e-4; PM 32, DM 0.056 s
 =====================  =========================  ==========================  ==========================
 
 At 1/2 the c182's elevator crossover reaches its zero (9.95 rad/s, z = 10): 0.4 keeps it within the 45 deg /

@@ -119,11 +119,13 @@ class DirectGains:
         1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg).
 
         ``gamma_zero_fraction``: the gamma channel's error-pole radius is ``clip(fraction * z, 1.5, 6)`` (the psi
-        channel's stays at 0.85 of the z/3 radius). At most 1/2, the classical bandwidth limit of a real right-half-plane zero
-        (Skogestad and Postlethwaite, Multivariable Feedback Control, 2nd ed., Sec. 5.6: omega_B < z/2). Measured
-        with 1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 ->
-        2.62), c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37
-        departed laterally."""
+        channel's stays at 0.85 of the z/3 radius). At most 1/2, the classical bandwidth limit of a real
+        right-half-plane zero (Skogestad and Postlethwaite, Multivariable Feedback Control, 2nd ed., Sec. 5.6:
+        omega_B < z/2); aircraft without a configuration fly 0.4
+        (:data:`autopilot.host.wiring.DISCOVERED_GAMMA_ZERO_FRACTION`, with the margins that set it). Measured with
+        1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 -> 2.62),
+        c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37 departed
+        laterally."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
             raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
