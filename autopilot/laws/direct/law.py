@@ -262,7 +262,8 @@ class DirectAutopilot:
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2, gamma_zero_fraction)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2,
+                                                  gamma_zero_fraction)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))
