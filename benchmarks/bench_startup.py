@@ -1,7 +1,8 @@
 """Start-up time of the CLI, end to end in fresh processes: ``autopilot --help`` and a 1-s flight.
 
 Each command runs ``--repeats`` times as a new ``python -m autopilot ...`` process (wall time from spawn to exit,
-the minimum is reported: the least disturbed run on a shared machine). In the same run, and interleaved with them,
+the minimum is reported: the least disturbed run on a shared machine; also the child's CPU time, user + system,
+which a loaded machine disturbs less). In the same run, and interleaved with them,
 the baseline is a bare JSBSim process doing the same flight's FDM work: ``import jsbsim``, load the f16, set the
 initial condition and run 120 steps (1 s at 120 Hz), no autopilot. Printed: seconds and the ratio to that baseline.
 
@@ -15,6 +16,7 @@ commands: ``--duration 1`` on a file whose commands start later is refused), ``-
 from __future__ import annotations
 
 import argparse
+import resource
 import os
 import subprocess
 import sys
@@ -45,13 +47,16 @@ for _ in range(120):
 """
 
 
-def _wall(argv: list[str]) -> float:
+def _wall(argv: list[str]) -> tuple[float, float]:
+    """Wall time and CPU time (user + system of the child) of one run."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({done.returncode}): {done.stderr.strip()[-400:]}")
-    return wall
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main() -> None:
@@ -70,18 +75,21 @@ def main() -> None:
             "autopilot fly (1 s)": [py, "-m", "autopilot", "fly", str(flight), "--no-plots", "--quiet",
                                     "--out", str(Path(tmp) / "out")],
         }
-        times: dict[str, list[float]] = {k: [] for k in cases}
+        times: dict[str, list[tuple[float, float]]] = {k: [] for k in cases}
         _wall(cases["autopilot fly (1 s)"])  # warm the variant cache and the bytecode
         for _ in range(args.repeats):  # interleaved: a loaded machine slows every case alike
             for name, argv in cases.items():
                 times[name].append(_wall(argv))
-    base = min(times["bare JSBSim, 120 steps"])
+    base = min(w for w, _ in times["bare JSBSim, 120 steps"])
+    base_cpu = min(c for _, c in times["bare JSBSim, 120 steps"])
     print("load average after the runs: " + " ".join(f"{v:.1f}" for v in os.getloadavg()))
-    print(f"{'case':26s} {'min s':>7s} {'median s':>9s} {'x bare':>7s}")
+    print(f"{'case':26s} {'min s':>7s} {'median s':>9s} {'x bare':>7s} {'min CPU s':>10s} {'x bare':>7s}")
     for name, ts in times.items():
-        ts = sorted(ts)
-        print(f"{name:26s} {ts[0]:7.3f} {ts[len(ts) // 2]:9.3f} {ts[0] / base:7.2f}")
-    fly = min(times["autopilot fly (1 s)"])
+        walls = sorted(w for w, _ in ts)
+        cpu = min(c for _, c in ts)
+        print(f"{name:26s} {walls[0]:7.3f} {walls[len(walls) // 2]:9.3f} {walls[0] / base:7.2f} {cpu:10.3f} "
+              f"{cpu / base_cpu:7.2f}")
+    fly = min(w for w, _ in times["autopilot fly (1 s)"])
     print(f"1-s flight end to end: {fly:.3f} s (target <= {TARGET_FLY_S} s): "
           f"{'met' if fly <= TARGET_FLY_S else 'NOT met'}")
 

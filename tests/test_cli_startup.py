@@ -61,11 +61,14 @@ def test_a_flight_without_plots_imports_neither_scipy_signal_nor_matplotlib(tmp_
 
 @pytest.mark.slow
 @pytest.mark.jsbsim
-def test_a_flight_whose_analysis_is_cached_imports_no_sympy(tmp_path):
-    """The f16's generated laws (Eq. 21, Eq. 29, Eq. 17) and its zero-dynamics check are in the disk cache after
-    one flight: the next flight (a fresh process, the same cache) imports no sympy, and flies the same."""
+@pytest.mark.parametrize("aircraft, altitude_ft, speed_kcas", [("f16", 10000, 400), ("c172p", 4000, 100)])
+def test_a_flight_whose_analysis_is_cached_imports_no_sympy(tmp_path, aircraft, altitude_ft, speed_kcas):
+    """The generated laws (f16: Eq. 21, Eq. 29, Eq. 17; c172p: the direct law and its sideslip rudder) and the
+    zero-dynamics check are in the disk cache after one flight: the next flight (a fresh process, the same cache)
+    imports no sympy, and flies the same."""
     f = tmp_path / "level.toml"
-    f.write_text('aircraft = "f16"\nduration_s = 0.5\n[initial]\naltitude_ft = 10000\nspeed_kcas = 400\n')
+    f.write_text(f'aircraft = "{aircraft}"\nduration_s = 0.5\n[initial]\naltitude_ft = {altitude_ft}\n'
+                 f'speed_kcas = {speed_kcas}\n')
     env_cache = tmp_path / "cache"
     import os
 

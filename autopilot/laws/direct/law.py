@@ -125,12 +125,21 @@ def _analysis():
 
 @functools.lru_cache(maxsize=64)
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
-    from autopilot.models import ideal_aircraft
+    """The engine's direct law for ``constants`` and the channels' gains, compiled (the compiled source is cached
+    on disk, :mod:`autopilot.theory.codecache`)."""
+    from autopilot.theory.codecache import compiled
+    from autopilot.theory.numeric import as_fast
 
-    an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params)))
+    def build():
+        from autopilot.models import ideal_aircraft
+
+        an = _analysis()
+        (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params))).raw
+
+    key = (tuple(sorted(constants.as_dict().items())), tuple(gamma_abc), tuple(psi_abc))
+    return as_fast(compiled("direct_law", key, build))
 
 
 @dataclass(frozen=True)

@@ -182,8 +182,13 @@ class SideslipRudder:
         if len(g.coefficients) != 3:
             raise UserInputError(f"sideslip rudder needs 3 poles (d = 1 plus the integrator), got {len(poles)}")
         k_int, k0, k1 = g.coefficients
-        law = _analysis().control_law(K=[[-k0, -k1]], Lambda=[k0])
-        return cls(fn=law.bind(param_values(d)), k_int=k_int, k0=k0)
+        from autopilot.theory.codecache import compiled
+        from autopilot.theory.numeric import as_fast
+
+        values = param_values(d)
+        fn = compiled("sideslip_rudder", (tuple(sorted(values.items())), k0, k1),  # cached on disk (codecache)
+                      lambda: _analysis().control_law(K=[[-k0, -k1]], Lambda=[k0]).bind(values).raw)
+        return cls(fn=as_fast(fn), k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
