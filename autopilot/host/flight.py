@@ -110,7 +110,7 @@ class FlightResult:
 # ------------------------------------------------------------------------------------------------ setup
 def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
     spec = plan.derivatives
-    if spec not in ("auto", "identify"):
+    if spec not in ("auto", "identify", "central"):
         p = Path(spec)
         if not p.is_absolute() and plan.source:
             cand = Path(plan.source).parent / p
@@ -132,7 +132,7 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
     # differences (autopilot.identification.fast), and so does any aircraft without a project configuration (within
     # 1 % of FGLinearization on the configured aircraft; the c310 took > 80 s of CPU in FGLinearization, 0.7 s here)
     configured = (MODELS_DIR / fdm.name / "config.toml").is_file()
-    method = "central" if fdm.propeller_driven or not configured else "fglinearization"
+    method = "central" if spec == "central" or fdm.propeller_driven or not configured else "fglinearization"
     point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     return point.derivatives, (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, "
                                f"gamma {plan.gamma_deg:g} deg ({point.method}, {fdm.variant})")
@@ -212,7 +212,9 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       aileron_rad=total["aileron"] * gains["aileron"],
                       rudder_rad=total["rudder"] * gains["rudder"], throttle_norm=trim.throttle_norm,
                       vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
-                      psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad)
+                      psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad,
+                      phi_rad=float(fdm.get("attitude/phi-rad")), beta_rad=float(fdm.get("aero/beta-rad")),
+                      altitude_ft=float(fdm.get("position/h-sl-ft")))
     limits = _limits(fdm, gains, unit)
     law = with_guidance(law_factory(d, tc, limits, config), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
@@ -340,6 +342,15 @@ def fly(host: Host, progress: Callable[[float, float], None] | None = None,
         n_states=len(x), dt_s=dt, psi_rad=unwrap_start(plan.heading_deg * RAD_PER_DEG, psi_raw0),
         psi_raw_prev_rad=psi_raw0, property_writes=prop_w)
     run = fdm.raw.run if pacer is None else pacer.wrap(fdm.raw.run)
+    keep_engines = fdm.engine_state_keeper() if hasattr(fdm, "engine_state_keeper") else None
+    if keep_engines is not None:  # the first step only: turboprops leave JSBSim's trim phase at idle N1
+        run_steady = run
+
+        def run():
+            nonlocal run
+            run_steady()
+            keep_engines()
+            run = run_steady
     snap = out = ()
     ce = ca = cr = 0.0
     # each logged row is packed straight into the recorder's float64 chunk (one C call: snapshot, outputs,

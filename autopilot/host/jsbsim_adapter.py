@@ -350,6 +350,8 @@ class FDM:
         """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
         self.effectors: dict[str, dict[str, float]] = {}
         """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
+        self.interlinked_yaw: tuple[str, ...] = ()
+        """Yaw effectors that follow the roll command only (no independent yaw control; the rudder law is none)."""
         if apply_properties:
             for path, value in self.config.properties.items():
                 self.node(path).set_double_value(value)
@@ -380,6 +382,8 @@ class FDM:
         self.dt_s: float = float(dt_s)
         if set_dt:
             fdm.set_dt(self.dt_s)
+        self._trim_start = (float(fdm["ic/alpha-rad"]), tuple(n.get_double_value() for n in self._throttle_nodes))
+        """Where JSBSim's trim starts on this FDM as loaded (IC alpha, throttles): :meth:`_set_ic` puts them back."""
 
     # -------------------------------------------------------------- discovery (any aircraft)
     def _create_external_properties(self) -> tuple[str, ...]:
@@ -485,6 +489,14 @@ class FDM:
             default = _variants.DEFAULT_SURFACES[axis]
             if not moved:
                 linked = sorted(p for a, e in effectors.items() if a != axis for p in e if axis in p)
+                if axis == "rudder" and linked and effectors["aileron"]:
+                    # the yaw surface moves with the roll command only (wrightFlyer1903: rudder = -0.25 aileron,
+                    # as the 1903 Flyer's hip cradle linked warping and rudder): the combined warp/rudder is the
+                    # roll control and the yaw axis has no independent effector (rudder law "none")
+                    self.interlinked_yaw = tuple(linked)
+                    surfaces[axis] = _variants.SurfaceConfig(command=default.command, trim=default.trim,
+                                                             position_rad=None, position_norm=default.command)
+                    continue
                 raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm"
                                      + (f" ({', '.join(linked)} follow(s) another command: interlinked, no "
                                         f"independent {chan.lower()} control)" if linked else
@@ -521,6 +533,7 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "fuel_feed_added": list(meta.get("fuel_feed_added", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
@@ -632,6 +645,25 @@ class FDM:
             for n in self._throttle_nodes:
                 n.set_double_value(throttle_norm)
 
+    def engine_state_keeper(self):
+        """A function that writes the turboprops' gas-generator speed (``propulsion/engine[i]/n1``) back to its
+        value now, or None without turboprops. JSBSim's FGTurboProp enters its trim phase on any step with dt = 0
+        (``run_ic``, trim, the FCS evaluations) and sets N1 to idle on the next real step (FGTurboProp.cpp,
+        "When trimming is finished"): the DHC6 started each flight at 68 % N1 instead of its trimmed 95 %, thrust
+        halved for 2 s, and the law flew through that (gamma 0.14 deg off, track 0.044 deg). The host calls it
+        after the first step of a flight."""
+        nodes = [self.node(f"propulsion/engine[{i}]/n1") for i, e in enumerate(self._xml.engines[: self.n_engines])
+                 if e.kind == "turboprop" and self.has_property(f"propulsion/engine[{i}]/n1")]
+        if not nodes:
+            return None
+        values = [n.get_double_value() for n in nodes]
+
+        def restore() -> None:
+            for n, v in zip(nodes, values):
+                n.set_double_value(v)
+
+        return restore
+
     def step(self, n: int = 1) -> None:
         """Run ``n`` integration steps of ``dt_s``."""
         run = self._fdm.run
@@ -671,11 +703,24 @@ class FDM:
 
     # -------------------------------------------------------------- trim
     def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
-                phi_deg: float) -> None:
+                phi_deg: float, throttle_norm: float | None = None) -> None:
         for axis in ("elevator", "aileron", "rudder"):
             self._cmd_nodes[axis].set_double_value(0.0)
         for p in self._trim_paths.values():
             self.set(p, 0.0)
+        # JSBSim's trim starts from the IC's attitude and velocity direction and from the current throttles. Left
+        # as the last trim, flight or IC edit left them, a reused FDM failed trims a fresh one passes: the campaign
+        # writes the IC's north/east velocity for the next heading before its psi, and JSBSim's IC keeps that
+        # velocity direction through the later ic/vc-kts and ic/psi (A320 after a turn and a climb: ic/alpha
+        # 170 deg, then no speed at 30000 ft trimmed). Start from wings level on the heading, the velocity along
+        # the body x axis (alpha = beta = 0), and the throttles of the FDM as loaded.
+        f = self._fdm
+        for path, value in (("ic/phi-rad", 0.0), ("ic/theta-rad", 0.0), ("ic/psi-true-deg", heading_deg),
+                            ("ic/u-fps", 100.0), ("ic/v-fps", 0.0), ("ic/w-fps", 0.0)):
+            f[path] = value
+        throttles = getattr(self, "_trim_start", (0.0, ()))[1]
+        for n, v in zip(self._throttle_nodes, throttles):
+            n.set_double_value(throttle_norm if throttle_norm is not None else v)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
 
     CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
@@ -845,7 +890,26 @@ class FDM:
             return None
         if ours_first:
             return None
-        return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        if point is not None or not jsbsim_trim:
+            return point
+        # last: JSBSim's trim from mid throttle (its throttle axis from idle missed the Short S.23 at 6000 ft /
+        # 110 KCAS, udot/g 5.6e-4 left, where from 0.375 it trims)
+        note = self.last_trim_note
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0, throttle_norm=self.TRIM_RETRY_THROTTLE)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if self.config.discovered:
+            with quiet_stdout():
+                self._fdm.reset_to_initial_conditions(0)
+        self.last_trim_note = note
+        return None
+
+    TRIM_RETRY_THROTTLE: float = 0.5
+    """Throttle JSBSim's trim starts from on its second attempt (after ours failed), mid-range."""
 
     # -------------------------------------------------------------- our own trim
     TRIM_TOL: float = 5e-4
@@ -857,12 +921,17 @@ class FDM:
 
     def _set_condition(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> None:
-        """Write a wings-level condition ``x = (alpha_rad, beta_rad, elevator, aileron, rudder)`` (commands in
-        ``fcs/*-cmd-norm``) into the IC and the command properties."""
+        """Write a straight-flight condition ``x = (alpha_rad, phi_rad, elevator, aileron, rudder)`` at zero
+        sideslip (commands in ``fcs/*-cmd-norm``) into the IC and the command properties.
+
+        The side force is balanced by the bank, not by a sideslip, as in JSBSim's own full trim (its ``tHmgt``
+        axis holds the ground track on the heading through beta, ``tVdot`` is trimmed with phi): the laws hold
+        beta = 0, so a trim with the propeller's side force in a sideslip (c182 -0.24 deg, pa28 -0.35, dr1 -0.79
+        wings level) started every flight with a track step of that size as the rudder took the sideslip out."""
         f = self._fdm
-        alpha, beta, de, da, dr = (float(v) for v in x)
+        alpha, phi, de, da, dr = (float(v) for v in x)
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
-                            ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
+                            ("ic/alpha-rad", alpha), ("ic/beta-rad", 0.0), ("ic/phi-rad", phi),
                             ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
                             ("ic/r-rad_sec", 0.0)):
             f[path] = value
@@ -872,18 +941,39 @@ class FDM:
 
     def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> np.ndarray:
-        """Body accelerations at a wings-level condition with the engines as they are (:meth:`_set_condition`):
+        """Body accelerations at a straight, zero-sideslip condition with the engines as they are
+        (:meth:`_set_condition`):
         the IC is initialized and the models run once with integration suspended and the FCS in trim mode
         (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
 
         Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+
+        A turboprop makes no power at dt = 0 (FGTurboProp's trim phase: HP = 0, so no torque reaction on the
+        airframe; the DHC6 trimmed with 0.1 deg of aileron where it flies with 0.8): its forces are read after two
+        steps of 1 us instead, the first leaving the trim phase, N1 written back after it (:meth:`engine_state_keeper`).
         """
         f = self._fdm
         self._set_condition(x, altitude_ft, speed_kcas, gamma_rad, heading_rad)
-        self._run_ic()
+        if self._run_ic_keeping_engines():
+            f.set_dt(1e-6)
+            f.run()
+            f.set_dt(self.dt_s)
         return np.array([f["accelerations/udot-ft_sec2"] / G_FTPS2, f["accelerations/vdot-ft_sec2"] / G_FTPS2,
                          f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
                          f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
+
+    def _run_ic_keeping_engines(self) -> bool:
+        """:meth:`_run_ic`; with turboprops, then a step of 1 us that takes FGTurboProp out of its trim phase, with
+        N1 written back after it (:meth:`engine_state_keeper`). True where that step was taken."""
+        keep = self.engine_state_keeper()
+        self._run_ic()
+        if keep is None:
+            return False
+        self._fdm.set_dt(1e-6)
+        self._fdm.run()
+        keep()
+        self._fdm.set_dt(self.dt_s)
+        return True
 
     ENGINE_RELAX_S: float = 0.75
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
@@ -891,8 +981,10 @@ class FDM:
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
         """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
         back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
-        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
-        over a chunk (a turbine spooling up takes seconds)."""
+        ``seconds``, then on in 0.25 s chunks (up to 20 s in all) until the total thrust changes by less than 0.02 %
+        over a chunk (a turbine spooling up takes seconds; dr1's rotary engine about 10 s). Turboprops march at the
+        frozen airframe too, each return to the condition followed by :meth:`_run_ic_keeping_engines` (FGTurboProp
+        would otherwise restart from idle N1 after every ``run_ic``)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
@@ -900,29 +992,26 @@ class FDM:
         thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
                   if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
 
-        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
-
         def march(t_s: float) -> float:
             for k in range(max(1, int(round(t_s / self.dt_s)))):
-                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
-                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
-                if k % 15 == 0 and not turboprop:
-                    self._run_ic()
+                if k % 15 == 0:  # back to the condition every 1/8 s
+                    self._run_ic_keeping_engines()
                 run()
             return sum(self._fdm[p] for p in thrust)
 
         last = march(seconds)
         elapsed = seconds
-        while elapsed < (3.0 if turboprop else 8.0):
+        while elapsed < 20.0:
             now = march(0.25)
             elapsed += 0.25
-            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+            if abs(now - last) <= 0.0002 * max(abs(now), 1.0):
                 break
             last = now
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
-        """Our own wings-level trim, where JSBSim's fails: least squares over alpha, beta and the three commands
+        """Our own straight-flight trim, where JSBSim's fails: least squares over alpha, the bank (at zero sideslip,
+        as JSBSim's trim) and the three commands
         (``scipy.optimize.least_squares``, bounded trust region) with the body accelerations v/w/p/q/r dot as
         residuals (:meth:`trim_residuals`), inside a secant iteration of the throttle on u dot.
 
@@ -936,7 +1025,7 @@ class FDM:
         Accepted when every residual, after a final second of engine marching, is below :attr:`TRIM_TOL`; the
         condition is then left as the FDM's initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0) and
         returned, else None with the reason in :attr:`last_trim_note`. Bounds: alpha :attr:`TRIM_ALPHA_DEG`,
-        |beta| <= 15 deg, commands -1..1, throttle 0..1.
+        |phi| <= 15 deg, commands -1..1, throttle 0..1.
         """
         from scipy.optimize import least_squares
 
@@ -998,13 +1087,18 @@ class FDM:
                 # u dot rises with throttle: keep the bracket, take the secant step inside it, else bisect
                 below = [t for t, u in hist if u < 0.0]
                 above = [t for t, u in hist if u > 0.0]
+                if below and above and max(below) >= min(above):
+                    # an earlier point was measured before its engines had settled (dr1's rotary engine takes
+                    # about 10 s at the frozen airframe): keep the latest one only
+                    hist = hist[-1:]
+                    below, above = ([thr], []) if res[0] < 0.0 else ([], [thr])
                 a_thr = max(below) if below else 0.0
                 b_thr = min(above) if above else 1.0
                 if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
                     (t0, u0), (t1, u1) = hist[-2], hist[-1]
                     new = t1 - u1 * (t1 - t0) / (u1 - u0)
                 else:
-                    new = thr + (0.15 if res[0] < 0.0 else -0.15)
+                    new = thr + (0.15 if res[0] < 0.0 else -0.15) * (1.0 if len(hist) > 1 or it < 2 else 0.1)
                 if not a_thr <= new <= b_thr:
                     new = 0.5 * (a_thr + b_thr)
                 new = min(1.0, max(0.0, new))
@@ -1023,7 +1117,7 @@ class FDM:
         names = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
         if not r < self.TRIM_TOL:
             worst = int(np.argmax(np.abs(res)))
-            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "phi_rad", "elevator", "aileron",
                                                                    "rudder"), x))
                   if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
             if hist and all(u < 0.0 for _, u in hist) and thr > 0.95:
@@ -1035,6 +1129,11 @@ class FDM:
             return None
         self.last_trim_note = f"residual {r:.2g}"
         self._set_condition(x, *cond)
+        self._run_ic()
+        # banked at zero sideslip, the track is off the heading by about sin(phi) tan(alpha) (dr1: 0.011 deg): turn
+        # the heading so that the track is the one asked for (JSBSim's trim holds it with its tHmgt axis)
+        off = math.remainder(float(f["flight-path/psi-gt-rad"]) - cond[3], 2.0 * math.pi)
+        self._set_condition(x, *cond[:3], cond[3] - off)
         self._run_ic()
         point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
         return dataclasses.replace(point, method="least-squares", residual=r)

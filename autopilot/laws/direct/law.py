@@ -28,11 +28,21 @@ well conditioned.
 
 Pole choice (:meth:`DirectGains.for_aircraft`). The error poles set how hard the law fights the model error; their
 radius is limited by what the model leaves out, chiefly the right-half-plane zero z of the exact elevator -> q_w
-map (a loop much faster than z/3 feels it). Default: both channels' error poles on a radius
-``omega = clip(z / 3, 1.5, 6)`` rad/s (4 where there is no RHP zero, e.g. f16), in a fixed 4-pole pattern (damping
-about 0.62 and 0.94). Measured on JSBSim (Fig. 3c superposition, c172p): omega 4 gives 0.04/0.04 deg, 5-6 gives
-0.02/0.03, 8 (beyond z/2) breaks the pull-up (1.6 deg). Reference poles: gamma -3, -3 +- 3j (the teammates' Eq. 31
-default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
+map (a loop much faster than z/3 feels it). Default: ``omega = clip(z / 3, 1.5, 6)`` rad/s (4 where there is no RHP
+zero, e.g. f16); the gamma error poles on that radius in a fixed 4-pole pattern (damping about 0.62 and 0.94).
+Measured on JSBSim (Fig. 3c superposition, c172p): omega 4 gives 0.04/0.04 deg, 5-6 gives 0.02/0.03, 8 (beyond z/2)
+breaks the pull-up (1.6 deg). The psi error poles are a four-fold real pole at ``0.85 omega``
+(:data:`PSI_PATTERN4`, :data:`PSI_RADIUS_FRACTION`), chosen by the stability margins with the loop broken at the
+aileron (``autopilot margins``): the psi channel's return ratio there is about ``(c s^3 + b s^2 + a s + k) / s^4``
+less the roll damping the inversion cancels, and the gamma pattern's 0.62-damped pair costs it 25-30 deg of phase
+(c172p, on the pattern at omega 5: aileron 36.6 deg at 6.8 rad/s, rudder 21.4 deg, all-loop delay margin 0.047 s).
+A repeated real pole has the largest integral gain ``k`` for a given crossover (``c`` = sum of the poles); the
+radius trades the crossover (delay margin) against the rejection of the pitch channel's coupling, which sets the
+Fig. 3c psi superposition: c172p 0.8 omega 0.050 deg, 0.85 omega 0.040 deg (aileron 66.3 deg at 8.6 rad/s, delay
+margin all loops 0.095 s), omega 0.028 deg (all-loop delay margin 0.076 s). The sideslip rudder's poles stay at
+their default: 0.7 x lifts the c172p's all-loop delay margin to 0.105 s but doubles the turns' peak sideslip
+(0.028 deg) and the 737's and T38's Fig. 3c superposition (0.05-0.06 deg). Reference poles: gamma -3, -3 +- 3j
+(the teammates' Eq. 31 default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
 peak roll acceleration that grows with the square of this radius; at 1 rad/s the 737's ailerons saturate for 3.5 s
 (superposition 0.57 deg), at 0.6 they do not (0.03 deg).
 """
@@ -65,6 +75,13 @@ STATE_NAMES: tuple[str, ...] = (
 _PATTERN4 = (complex(-0.95, 0.35), complex(-0.95, -0.35), complex(-0.75, 0.95), complex(-0.75, -0.95))
 """Unit-radius-ish 4-pole pattern (damping about 0.62 and 0.94) scaled by omega."""
 
+PSI_PATTERN4 = (complex(-1.0), complex(-1.0), complex(-1.0), complex(-1.0))
+"""The psi channel's error-pole pattern: a four-fold real pole (critically damped), scaled by
+:data:`PSI_RADIUS_FRACTION` x omega."""
+
+PSI_RADIUS_FRACTION = 0.85
+"""The psi error poles' radius as a fraction of the gamma channel's omega (:meth:`DirectGains.for_aircraft`)."""
+
 
 def _scaled(pattern: Sequence[complex], omega: float) -> tuple[complex, ...]:
     return tuple(complex(z) * omega for z in pattern)
@@ -93,17 +110,29 @@ class DirectGains:
                 raise UserInputError(f"{name} must all have negative real parts, got {getattr(self, name)}")
 
     @classmethod
-    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None) -> DirectGains:
+    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None,
+                     gamma_zero_fraction: float = 1.0 / 3.0) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
         ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
         ``min(0.6, 0.4 * roll_accel_max)`` rad/s (737 at 20000 ft: 1.47 rad/s^2 -> 0.59; at 30000 ft / 280 KCAS:
-        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg)."""
+        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg).
+
+        ``gamma_zero_fraction``: the gamma channel's error-pole radius is ``clip(fraction * z, 1.5, 6)`` (the psi
+        channel's stays at z/3). At most 1/2, the classical bandwidth limit of a real right-half-plane zero
+        (Skogestad and Postlethwaite, Multivariable Feedback Control, 2nd ed., Sec. 5.6: omega_B < z/2). Measured
+        with 1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 ->
+        2.62), c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37
+        departed laterally."""
+        if not 0.0 < gamma_zero_fraction <= 0.5:
+            raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
+        omega_g = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s * gamma_zero_fraction))
         ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
         if ref <= 0.0:
             raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega), psi_error_poles=_scaled(_PATTERN4, omega),
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega_g),
+                   psi_error_poles=_scaled(PSI_PATTERN4, PSI_RADIUS_FRACTION * omega),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
     @property
@@ -123,23 +152,44 @@ def _analysis():
     return ideal_aircraft.direct_system().decoupling()
 
 
-@functools.lru_cache(maxsize=64)
-def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
-    """The engine's direct law for ``constants`` and the channels' gains, compiled (the compiled source is cached
-    on disk, :mod:`autopilot.theory.codecache`)."""
+GAIN_ARGS: tuple[str, ...] = ("a1", "b1", "c1", "a2", "b2", "c2")
+"""The channel gains of Eq. 28 as run-time arguments of :func:`_generic_law` (gamma a, b, c; psi a, b, c)."""
+
+
+def _generic_law():
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants *and* the channel
+    gains as run-time arguments, compiled once (disk-cached): ``fn(*params, *gains, *x, *v) -> [de, da]`` (params
+    in the order of the system's parameters, gains :data:`GAIN_ARGS`). A law on perturbed derivatives (a campaign
+    flight), whose RHP zero and so its default poles move with them, reuses it instead of compiling its own."""
     from autopilot.theory.codecache import compiled
-    from autopilot.theory.numeric import as_fast
 
     def build():
-        from autopilot.models import ideal_aircraft
+        import sympy as sp
 
         an = _analysis()
-        (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+        a1, b1, c1, a2, b2, c2 = sp.symbols(GAIN_ARGS, real=True)
         law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-        return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params))).raw
+        args = list(an.system.params) + [a1, b1, c1, a2, b2, c2] + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
 
-    key = (tuple(sorted(constants.as_dict().items())), tuple(gamma_abc), tuple(psi_abc))
-    return as_fast(compiled("direct_law", key, build))
+    return compiled("direct_law_generic", (), build)
+
+
+@functools.lru_cache(maxsize=1)
+def _generic():
+    from autopilot.models import ideal_aircraft
+
+    return _generic_law(), tuple(s.name for s in ideal_aircraft.direct_system().params)
+
+
+def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    """Eq. 14 for one derivative set and gain set: ``fast(x, v)`` with ``fast.raw(*x, *v)`` (the generic law with
+    its constants and gains bound)."""
+    from autopilot.theory.numeric import as_fast
+
+    fn, names = _generic()
+    c = constants.as_dict()
+    return as_fast(functools.partial(fn, *(float(c[n]) for n in names), *gamma_abc, *psi_abc))
 
 
 @dataclass(frozen=True)
@@ -190,6 +240,8 @@ class DirectAutopilot:
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
     reference_poles : (gamma, psi), optional
         Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
+    gamma_zero_fraction : float
+        The default choice's gamma error-pole radius as a fraction of the RHP zero (:meth:`DirectGains.for_aircraft`).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -202,12 +254,13 @@ class DirectAutopilot:
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
                  roll_accel_max_rad_s2: float | None = None,
-                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None)):
+                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None),
+                 gamma_zero_fraction: float = 1.0 / 3.0):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2, gamma_zero_fraction)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))
@@ -264,6 +317,14 @@ class DirectAutopilot:
             de, da = self._law.raw(q_w, q, p, phi, gamma, psi, v1, v2)
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
+        dr, bz_dot = self.rudder_at(beta, p, r, phi, da, bz, params)
+        return (float(de), float(da), dr, n, gm, pm,
+                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+
+    def rudder_at(self, beta: float, p: float, r: float, phi: float, da: float, bz: float,
+                  params: tuple | None = None) -> tuple[float, float]:
+        """The rudder (perturbation from trim) and the sideslip integrator's rate for the aileron ``da`` (the
+        yaw-moment form compensates the aileron's yawing moment, so a host that changes the aileron calls it again)."""
         form = self.rudder_choice.form
         if form == "yaw-moment-pid":
             if params is None:
@@ -275,8 +336,7 @@ class DirectAutopilot:
             dr, bz_dot = rudder_beta_hold(self._beta_hold, self.k_beta_1_s, beta, p, r, phi), 0.0
         else:
             dr, bz_dot = 0.0, 0.0
-        return (float(de), float(da), dr, n, gm, pm,
-                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+        return dr, bz_dot
 
     def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
         """Evaluate the law (pure) on a :class:`Snapshot`. Raises :class:`SingularityReached` near zero g."""

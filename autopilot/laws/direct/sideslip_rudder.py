@@ -138,6 +138,8 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
         if D == 0.0:
             raise UserInputError("rudder form 'yaw-moment-pid' needs (alpha0 - Y_p) L_dr - (1 + Y_r) N_dr != 0")
         return RudderChoice("yaw-moment-pid", f"beta loop through N_dr, D = {D:.4g} 1/s^2 (requested)")
+    if d.Y_dr == 0.0 and D == 0.0:  # wrightFlyer1903: the yaw surface follows the roll command only
+        return RudderChoice("none", "no independent yaw effector (Y_dr = 0 and D = 0); rudder held at trim")
     if d.Y_dr == 0.0:
         return RudderChoice("yaw-moment-pid", "Y_dr = 0: Eq. A4 undefined; beta loop through N_dr "
                                           f"(D = {D:.4g} 1/s^2)")
@@ -182,18 +184,31 @@ class SideslipRudder:
         if len(g.coefficients) != 3:
             raise UserInputError(f"sideslip rudder needs 3 poles (d = 1 plus the integrator), got {len(poles)}")
         k_int, k0, k1 = g.coefficients
-        from autopilot.theory.codecache import compiled
+        # the law with the derivatives as run-time arguments, compiled once per pole set (a perturbed campaign
+        # flight binds its own values instead of compiling its own law)
         from autopilot.theory.numeric import as_fast
 
-        values = param_values(d)
-        fn = compiled("sideslip_rudder", (tuple(sorted(values.items())), k0, k1),  # cached on disk (codecache)
-                      lambda: _analysis().control_law(K=[[-k0, -k1]], Lambda=[k0]).bind(values).raw)
-        return cls(fn=as_fast(fn), k_int=k_int, k0=k0)
+        fn, names = _params_first_fn(tuple(complex(z) for z in poles))
+        vals = param_values(d)
+        return cls(fn=as_fast(functools.partial(fn, *(vals[n] for n in names))), k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
         (dr,) = self.fn.raw(beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad, self.k_int / self.k0 * beta_int_rad_s)
         return dr, -beta_rad
+
+
+@functools.lru_cache(maxsize=16)
+def _params_first_fn(poles: tuple[complex, ...]):
+    """The sideslip law as ``fn(*params, beta, p, r, phi, delta_a, v) -> [dr]`` and the parameter names."""
+    g = gains_from_poles(poles)
+    k_int, k0, k1 = g.coefficients
+    an = _analysis()
+    law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+    args = list(an.system.params) + list(an.system.states) + list(law.commands)
+    import sympy as sp
+
+    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
 
 
 @functools.lru_cache(maxsize=16)

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -27,6 +29,7 @@ from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
+from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
 
@@ -47,13 +50,18 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains()
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
+    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
+    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
     gamma_reference_poles: tuple[complex, ...] | None = None
     psi_reference_poles: tuple[complex, ...] | None = None
     """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
+    rudder_poles: tuple[complex, ...] | None = None
+    """Poles of the sideslip rudder's beta loop with its integrator, rad/s (None: the law's default choice)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
@@ -61,10 +69,18 @@ class DirectHostConfig:
     (surface perturbations left out: their lift is what the filter corrects) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
+    gamma_zero_fraction: float = 1.0 / 3.0
+    """Default gains only: the gamma error-pole radius as a fraction of the elevator's right-half-plane zero
+    (:meth:`DirectGains.for_aircraft`; at most 1/2)."""
     det_floor_g: float = 0.0
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
     zero_g_persist_s: float = 0.0
+    track_fade: TrackFade | None = TrackFade()
+    """The track channel's authority faded with the load factor near zero g and the bank protection
+    (:mod:`autopilot.laws.common.track_fade`: the aileron's roll acceleration blends into a roll hold below 0.6 g,
+    the bank stays within 10 deg of the reference's, the elevator keeps gamma''' through the gamma row of D; None:
+    off). Inactive in calm air (n >= 0.6 g and the bank near the reference's)."""
     psi_rate_limit_bandwidth: float = 0.0
     """With default gains and a rate-limited aileron: the psi error poles' radius capped at this fraction of
     rate limit / throw (the highest frequency a full-throw aileron swing follows; 0: off). Measured on the c172x
@@ -78,8 +94,10 @@ class DirectHostConfig:
         are for the default). q_w is the flight path's inertial rotation, which the lift drives: A1b's model on the
         measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
         derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
-        the zero-g stop only after 0.5 s below 0.1 g."""
+        the zero-g stop only after 0.5 s below 0.1 g; the track fade with the bank protection on (bank within 10 deg
+        of the reference's, :mod:`autopilot.laws.common.track_fade`)."""
         kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
+                  track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG),
                   psi_rate_limit_bandwidth=0.6)
         kw.update(changes)
         return cls(**kw)
@@ -128,7 +146,10 @@ class HostDirectAutopilot:
         roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
-                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
+                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
+                  gamma_zero_fraction=cfg.gamma_zero_fraction)
+        if cfg.rudder_poles is not None:
+            kw["rudder_poles"] = tuple(cfg.rudder_poles)
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
@@ -144,6 +165,19 @@ class HostDirectAutopilot:
         self._n_law = len(DIRECT_STATES)
         self._blend = cfg.alpha_dot == "blend"
         self._n_floor = cfg.det_floor_g * self.law.gV
+        self._fade = cfg.track_fade
+        if cfg.track_fade is not None:
+            from autopilot.laws.common.incremental import _rows
+            from autopilot.laws.direct.law import _generic
+
+            _fq, self._fp, rows_params, _b = _rows()
+            names = _generic()[1]
+            if tuple(x.name for x in rows_params) != names:  # one parameter order for the roll row and the law
+                raise RuntimeError(f"direct system parameter orders differ: {rows_params} / {names}")
+            cd = self.law.constants.as_dict()
+            self._law_params = tuple(float(cd[k]) for k in names)
+            self._i_lda = names.index("Lbar_da")
+            self._grow = gamma_row("direct")
         # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
         self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
         self.step = _fused_step(self)  # the fused form of HostDirectAutopilot.step (same floats)
@@ -152,10 +186,43 @@ class HostDirectAutopilot:
         return self.law.describe()
 
     def initial_state(self) -> tuple[float, ...]:
+        """Controller state at engagement. From a trim (``trim.phi_rad`` given) the integrators start where the law
+        outputs the trim surfaces at the trim state (a bumpless start): what the model does not carry at trim is
+        then held from the first frame instead of being found by the integrators in a transient. Measured: the
+        propeller's side force, balanced at zero sideslip by a bank the model reads as a turn (c182 0.19 deg,
+        dr1 0.45 deg of trim bank), rolled the wings towards level in the first second and moved the track by
+        0.019 (c182) and 0.026 deg (dr1)."""
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
-        return self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
+        x = self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
             t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
+        if t.phi_rad is None:
+            return x
+        # the surfaces are affine in the three integrators (Eq. 14's v, the rudder's v): solve for the ones that
+        # give the trim surfaces, with the law's own step at the trim snapshot (least squares: a rudder form
+        # without an integrator leaves its column zero)
+        s0 = (t.phi_rad, 0.0, 0.0, 0.0, t.alpha_rad, 0.0, t.beta_rad, 0.0, t.gamma_rad, t.psi_rad, t.vt_fps,
+              t.altitude_ft)
+        idx = (3, 7, 8)  # gamma_int_rad_s, psi_int_rad_s, beta_int_rad_s (STATE_NAMES of the law)
+
+        def surfaces(z):
+            xs = list(x)
+            for i, v in zip(idx, z):
+                xs[i] = v
+            out = self.step(s0, tuple(xs), t.gamma_rad, t.psi_rad)[0]
+            return np.array([out[0] - t.elevator_rad, out[1] - t.aileron_rad, out[2] - t.rudder_rad])
+
+        base = surfaces((0.0, 0.0, 0.0))
+        h = 1e-4  # small enough that no surface reaches its throw (the clip would break the affine map)
+        jac = np.column_stack([(surfaces(tuple(h if j == k else 0.0 for j in range(3))) - base) / h
+                               for k in range(3)])
+        z = np.linalg.lstsq(jac, -base, rcond=None)[0]
+        if not np.all(np.isfinite(z)):
+            return x
+        xs = list(x)
+        for i, v in zip(idx, z):
+            xs[i] = float(v)
+        return tuple(xs)
 
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:
@@ -193,6 +260,26 @@ class HostDirectAutopilot:
             gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4])
         params = law.schedule.at(h_ft) if cfg.schedule else None
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
+        fade = self._fade
+        if fade is not None:
+            # near zero g the aileron's roll acceleration (the model's roll row) blends into the roll hold and the
+            # bank stays within its margin of the reference's; the elevator keeps gamma''' through the gamma row of
+            # D (gamma''' = ... + D00 de + D01 da); the track integrator slows with the authority
+            P = self._law_params if params is None else params[0]
+            lda = P[self._i_lda]
+            p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
+            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6])
+            if p_dot != p_dot_law:
+                dda = (p_dot - p_dot_law) / lda
+                da += dda
+                if abs(cos_phi) > 0.1:
+                    d00, d01 = self._grow(q_w, q, p, phi, gamma, psi, *P)
+                    de -= d01 * dda / d00
+                # the rudder compensates the aileron's yawing moment: again, for the aileron that flies (measured:
+                # with the law's aileron compensated instead, the t6texan2 departed in sideslip within 4 s)
+                dr, _bz_dot = law.rudder_at(beta, p, r, phi, da, x[8], params)
+            if s_auth < 1.0:
+                xd = xd[:7] + (s_auth * xd[7],) + xd[8:]
         de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
         sat = False
         if cfg.limits:
@@ -217,4 +304,6 @@ def _fused_step(law: HostDirectAutopilot):
     return fused_method(law, HostDirectAutopilot.step, {
         "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
-        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4})
+        "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
+        "fade.roll_command": TrackFade.roll_command, "self.rudder_at": DirectAutopilot.rudder_at,
+        "law.rudder_at": DirectAutopilot.rudder_at})
