@@ -303,7 +303,7 @@ def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_
     fade = cfg.track_fade
     _fq, fp, params, _b = _rows()
     c = law.law.constants.as_dict()
-    P = tuple(float(c[s.name]) for s in params)
+    P = tuple(float(c[n]) for n in params)
     lda = float(c["Lbar_da"])
     an = _analysis()
     row = sp.lambdify(list(an.system.states) + list(an.system.params), list(an.D.row(0)), "math")

@@ -46,17 +46,35 @@ class IncrementalConfig:
 @lru_cache(maxsize=1)
 def _rows():
     """``(f_q, f_p)`` of the direct system's f (the engine's model, not retyped) as float functions of
-    ``(q_w, q, p, phi, *params)``, and the parameter names."""
-    import sympy as sp
+    ``(q_w, q, p, phi, *params)``, the parameter names, and ``(B[1, 0], B[2, 1])`` as float functions of the
+    params (all cached on disk, :mod:`autopilot.theory.codecache`: a flight that finds them needs no sympy)."""
+    from autopilot.theory.codecache import compiled, stored
 
-    from autopilot.models.ideal_aircraft import direct_system
+    def system():
+        from autopilot.models.ideal_aircraft import direct_system
 
-    sys = direct_system()
-    q_w, q, p, phi = sys.states[:4]
-    args = [q_w, q, p, phi] + list(sys.params)
-    fq = sp.lambdify(args, sys.f[1], modules="math")
-    fp = sp.lambdify(args, sys.f[2], modules="math")
-    return fq, fp, tuple(sys.params), (sys.B[1, 0], sys.B[2, 1])
+        return direct_system()
+
+    def row(build_expr):
+        def build():
+            import sympy as sp
+
+            sys = system()
+            return sp.lambdify(list(sys.states[:4]) + list(sys.params), build_expr(sys), modules="math")
+        return build
+
+    def entry(i, j):
+        def build():
+            import sympy as sp
+
+            sys = system()
+            return sp.lambdify(list(sys.params), sys.B[i, j], modules="math")
+        return build
+
+    fq = compiled("incremental_f_q", (), row(lambda sys: sys.f[1]))
+    fp = compiled("incremental_f_p", (), row(lambda sys: sys.f[2]))
+    names = tuple(stored("incremental_params", (), lambda: [x.name for x in system().params]))
+    return fq, fp, names, (compiled("incremental_b_e", (), entry(1, 0)), compiled("incremental_b_a", (), entry(2, 1)))
 
 
 class MomentResidual:
@@ -64,13 +82,12 @@ class MomentResidual:
     as perturbations from trim, in the law's control unit)."""
 
     def __init__(self, constants: IdealConstants):
-        fq, fp, params, (b_e, b_a) = _rows()
+        fq, fp, names, (b_e, b_a) = _rows()
         c = constants.as_dict()
-        self._params = tuple(float(c[s.name]) for s in params)
+        self._params = tuple(float(c[n]) for n in names)
         self._fq, self._fp = fq, fp
-        subs = {s: c[s.name] for s in params}
-        self.M_de = float(b_e.subs(subs))
-        self.L_da = float(b_a.subs(subs))
+        self.M_de = float(b_e(*self._params))
+        self.L_da = float(b_a(*self._params))
         if not (math.isfinite(self.M_de) and math.isfinite(self.L_da) and self.M_de != 0 and self.L_da != 0):
             raise ValueError(f"incremental form needs Mbar_de, Lbar_da != 0 (got {self.M_de}, {self.L_da})")
 

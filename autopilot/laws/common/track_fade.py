@@ -112,17 +112,23 @@ def gamma_row(system_name: str):
     ``system_name``: ``"eq24"`` (the two-loop law's outer plant, inputs (w2, w3)) or ``"direct"`` (the direct law,
     inputs (delta_e, delta_a)). Both analyses are the engine's (``outer_loop._eq24_analysis``,
     ``direct.law._analysis``), the row is not retyped."""
-    import sympy as sp
+    from autopilot.theory.codecache import compiled
 
-    if system_name == "eq24":
-        from autopilot.laws.paper.outer_loop import _eq24_analysis
-
-        an = _eq24_analysis()
-    elif system_name == "direct":
-        from autopilot.laws.direct.law import _analysis
-
-        an = _analysis()
-    else:
+    if system_name not in ("eq24", "direct"):
         raise ValueError(f"gamma_row: unknown system {system_name!r}")
-    args = list(an.system.states) + list(an.system.params)
-    return sp.lambdify(args, [an.D[0, 0], an.D[0, 1]], modules="math")
+
+    def build():
+        import sympy as sp
+
+        if system_name == "eq24":
+            from autopilot.laws.paper.outer_loop import _eq24_analysis
+
+            an = _eq24_analysis()
+        else:
+            from autopilot.laws.direct.law import _analysis
+
+            an = _analysis()
+        args = list(an.system.states) + list(an.system.params)
+        return sp.lambdify(args, [an.D[0, 0], an.D[0, 1]], modules="math")
+
+    return compiled(f"gamma_row_{system_name}", (), build)  # cached on disk: no sympy once it is there

@@ -177,9 +177,15 @@ def _generic_law():
 
 @functools.lru_cache(maxsize=1)
 def _generic():
-    from autopilot.models import ideal_aircraft
+    from autopilot.theory.codecache import stored
 
-    return _generic_law(), tuple(s.name for s in ideal_aircraft.direct_system().params)
+    def names():
+        from autopilot.models import ideal_aircraft
+
+        return [s.name for s in ideal_aircraft.direct_system().params]
+
+    # cached beside the law: a flight whose law is on disk needs no sympy
+    return _generic_law(), tuple(stored("direct_law_generic_params", (), names))
 
 
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):

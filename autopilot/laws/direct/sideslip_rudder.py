@@ -200,15 +200,24 @@ class SideslipRudder:
 
 @functools.lru_cache(maxsize=16)
 def _params_first_fn(poles: tuple[complex, ...]):
-    """The sideslip law as ``fn(*params, beta, p, r, phi, delta_a, v) -> [dr]`` and the parameter names."""
+    """The sideslip law as ``fn(*params, beta, p, r, phi, delta_a, v) -> [dr]`` and the parameter names (both
+    cached on disk, :mod:`autopilot.theory.codecache`: a flight that finds them there needs no sympy)."""
+    from autopilot.theory.codecache import compiled, stored
+
     g = gains_from_poles(poles)
     k_int, k0, k1 = g.coefficients
-    an = _analysis()
-    law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
-    args = list(an.system.params) + list(an.system.states) + list(law.commands)
-    import sympy as sp
+    key = tuple((z.real, z.imag) for z in poles)
 
-    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+        args = list(an.system.params) + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    fn = compiled("sideslip_rudder_generic", key, build)
+    return fn, tuple(stored("sideslip_rudder_generic_params", (), lambda: [s.name for s in _analysis().system.params]))
 
 
 @functools.lru_cache(maxsize=16)

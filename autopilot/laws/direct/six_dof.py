@@ -172,7 +172,7 @@ class HostDirectAutopilot:
 
             _fq, self._fp, rows_params, _b = _rows()
             names = _generic()[1]
-            if tuple(x.name for x in rows_params) != names:  # one parameter order for the roll row and the law
+            if tuple(rows_params) != names:  # one parameter order for the roll row and the law
                 raise RuntimeError(f"direct system parameter orders differ: {rows_params} / {names}")
             cd = self.law.constants.as_dict()
             self._law_params = tuple(float(cd[k]) for k in names)

@@ -68,10 +68,15 @@ def _generic():
         args = list(system.params) + list(law.states) + list(law.commands)
         return sympy.lambdify(args, list(law.expr), modules="math", cse=True)
 
-    from autopilot.models import ideal_aircraft
+    from autopilot.theory.codecache import stored
 
-    # the names from the system itself (Theorem 1's analysis is only needed to build, on a cache miss)
-    return compiled("eq21_generic", (), build), tuple(s.name for s in ideal_aircraft.inner_loop_system().params)
+    def names():
+        from autopilot.models import ideal_aircraft
+
+        return [s.name for s in ideal_aircraft.inner_loop_system().params]
+
+    # the names from the system itself, cached beside the law (neither needs sympy when both are on disk)
+    return compiled("eq21_generic", (), build), tuple(stored("eq21_generic_params", (), names))
 
 
 @functools.lru_cache(maxsize=32)
