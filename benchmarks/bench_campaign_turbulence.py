@@ -6,7 +6,8 @@ f16 turn90 files stretched to 60 s, moderate turbulence from the host's seeded D
 derivative errors, sensor noise and delay, wind, each backend from a fresh run folder (the wall time includes
 starting the workers and loading their FDMs). Also printed: bare JSBSim (``fdm.run()`` only) for the same number of
 frames in this process, so the figures can be read against the machine's load. Run:
-``nice -n 10 .venv/bin/python benchmarks/bench_campaign_turbulence.py [--flights 40] [--no-dask]``.
+``nice -n 10 .venv/bin/python benchmarks/bench_campaign_turbulence.py [--flights 40] [--no-dask] [--cpu N]``
+(``--cpu N``: only the CPU time per flight in one process and the idle-machine estimate from it).
 """
 
 from __future__ import annotations
@@ -40,12 +41,41 @@ def bare_jsbsim_s(frames: int) -> float:
     return time.perf_counter() - t0
 
 
+def cpu_per_flight(spec, n: int) -> None:
+    """CPU seconds per campaign flight in one process (the worker's own cost, whatever the machine's load): the
+    campaign's jobs flown through :func:`autopilot.campaign.flights.fly_job`, one warm-up flight per aircraft
+    (FDM load, imports, compiled-law cache) left out. The idle-machine figure for 1000 flights on 2 cores is
+    ``1000 * cpu / 2`` (two workers that share nothing but the machine)."""
+    from autopilot.campaign.flights import fly_job
+    from autopilot.campaign.perturbations import draw
+
+    by_flight: dict[int, list[int]] = {}
+    for i in range(spec.n_flights):
+        by_flight.setdefault(draw(spec, spec.job(i)[0]).flight_index, []).append(i)
+    total_cpu = total_n = 0
+    for fi, jobs in sorted(by_flight.items()):
+        fly_job(spec, jobs[0])
+        t0 = time.process_time()
+        rows = [fly_job(spec, j) for j in jobs[1:1 + n]]
+        cpu = (time.process_time() - t0) / len(rows)
+        total_cpu += cpu * len(rows)
+        total_n += len(rows)
+        done = sum(r["status"] == "completed" for r in rows)
+        print(f"{rows[0].get('aircraft', fi)}: {cpu:.3f} s CPU per 60-s flight ({len(rows)} flights, {done} completed)")
+    cpu = total_cpu / total_n
+    print(f"mean {cpu:.3f} s CPU per flight; idle 2-core estimate for 1000 flights: {1000 * cpu / 2 / 60:.2f} min "
+          f"(target 2 min); load average {os.getloadavg()[0]:.1f}")
+
+
 def main() -> None:
     from autopilot.scenarios.flight_file import load_flight
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=40, help="flights per backend (half c172p, half f16)")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--cpu", type=int, default=0, metavar="N",
+                    help="only the CPU time per flight: N flights of each aircraft in this process (after one warm-up "
+                         "flight each), and the idle-machine estimate for 1000 flights on 2 cores")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_turb_"))
     files = []
@@ -56,12 +86,15 @@ def main() -> None:
         files.append(str(p))
     spec_path = tmp / "bench.toml"
     spec_path.write_text(tomli_w.dumps({
-        "name": "bench_turbulence", "flights": files, "n_per_flight": max(1, args.flights // 2), "seed": 1,
+        "name": "bench_turbulence", "flights": files, "n_per_flight": max(1, args.flights // 2, args.cpu + 1), "seed": 1,
         "perturbations": {"derivative_error": 0.1, "turbulence": "moderate", "turbulence_source": "host",
                           "wind_kt": 10, "sensor_delay_s": 0.01,
                           "sensor_noise": {"angles_deg": 0.05, "rates_deg_s": 0.1, "vt_fps": 0.3, "h_ft": 1.0}}}))
     spec = load_campaign(spec_path)
     frames = spec.n_flights * 7200
+    if args.cpu:
+        cpu_per_flight(spec, args.cpu)
+        return
     bare = bare_jsbsim_s(min(frames, 200_000)) * frames / min(frames, 200_000)
     print(f"{spec.n_flights} turbulent 60-s flights (c172p + f16 turn90), {os.cpu_count()} CPUs, load average "
           f"{os.getloadavg()[0]:.1f}; bare JSBSim for their {frames} frames in one process: {bare:.1f} s")
