@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -48,13 +50,18 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains()
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
+    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
+    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
     gamma_reference_poles: tuple[complex, ...] | None = None
     psi_reference_poles: tuple[complex, ...] | None = None
     """Eq. 31 reference poles per channel, rad/s (None: the law's default choice, :meth:`DirectGains.for_aircraft`)."""
+    rudder_poles: tuple[complex, ...] | None = None
+    """Poles of the sideslip rudder's beta loop with its integrator, rad/s (None: the law's default choice)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
@@ -62,6 +69,9 @@ class DirectHostConfig:
     (surface perturbations left out: their lift is what the filter corrects) corrected by the measured alpha through a complementary filter of
     ``alpha_blend_tau_s`` (``blend``: where the measured alpha_dot carries fast surface lift, e.g. f16 flaperons)."""
     alpha_blend_tau_s: float = 0.1
+    gamma_zero_fraction: float = 1.0 / 3.0
+    """Default gains only: the gamma error-pole radius as a fraction of the elevator's right-half-plane zero
+    (:meth:`DirectGains.for_aircraft`; at most 1/2)."""
     det_floor_g: float = 0.0
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
@@ -136,7 +146,10 @@ class HostDirectAutopilot:
         roll_accel = abs(nominal.ideal(rudder="yaw-moment" if form in ("yaw-moment-pid", "none") else "A4").Lbar_da) \
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
-                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles))
+                  reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
+                  gamma_zero_fraction=cfg.gamma_zero_fraction)
+        if cfg.rudder_poles is not None:
+            kw["rudder_poles"] = tuple(cfg.rudder_poles)
         if cfg.schedule:
             self.law = ScheduledDirectAutopilot(nominal, cfg.schedule, **kw)
         else:
@@ -173,10 +186,43 @@ class HostDirectAutopilot:
         return self.law.describe()
 
     def initial_state(self) -> tuple[float, ...]:
+        """Controller state at engagement. From a trim (``trim.phi_rad`` given) the integrators start where the law
+        outputs the trim surfaces at the trim state (a bumpless start): what the model does not carry at trim is
+        then held from the first frame instead of being found by the integrators in a transient. Measured: the
+        propeller's side force, balanced at zero sideslip by a bank the model reads as a turn (c182 0.19 deg,
+        dr1 0.45 deg of trim bank), rolled the wings towards level in the first second and moved the track by
+        0.019 (c182) and 0.026 deg (dr1)."""
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
-        return self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
+        x = self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
             t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
+        if t.phi_rad is None:
+            return x
+        # the surfaces are affine in the three integrators (Eq. 14's v, the rudder's v): solve for the ones that
+        # give the trim surfaces, with the law's own step at the trim snapshot (least squares: a rudder form
+        # without an integrator leaves its column zero)
+        s0 = (t.phi_rad, 0.0, 0.0, 0.0, t.alpha_rad, 0.0, t.beta_rad, 0.0, t.gamma_rad, t.psi_rad, t.vt_fps,
+              t.altitude_ft)
+        idx = (3, 7, 8)  # gamma_int_rad_s, psi_int_rad_s, beta_int_rad_s (STATE_NAMES of the law)
+
+        def surfaces(z):
+            xs = list(x)
+            for i, v in zip(idx, z):
+                xs[i] = v
+            out = self.step(s0, tuple(xs), t.gamma_rad, t.psi_rad)[0]
+            return np.array([out[0] - t.elevator_rad, out[1] - t.aileron_rad, out[2] - t.rudder_rad])
+
+        base = surfaces((0.0, 0.0, 0.0))
+        h = 1e-4  # small enough that no surface reaches its throw (the clip would break the affine map)
+        jac = np.column_stack([(surfaces(tuple(h if j == k else 0.0 for j in range(3))) - base) / h
+                               for k in range(3)])
+        z = np.linalg.lstsq(jac, -base, rcond=None)[0]
+        if not np.all(np.isfinite(z)):
+            return x
+        xs = list(x)
+        for i, v in zip(idx, z):
+            xs[i] = float(v)
+        return tuple(xs)
 
     def step(self, s: Sequence[float], x: Sequence[float], gamma_cmd_rad: float,
              psi_cmd_rad: float) -> tuple[tuple, tuple]:

@@ -45,7 +45,7 @@ def engine_inner_law(c: IdealConstants) -> InnerFn:
     engine's law with the ideal constants as run-time arguments (compiled once, its source cached on disk,
     :mod:`autopilot.theory.codecache`), ``c``'s values bound to it (a campaign flight on perturbed derivatives
     compiles nothing)."""
-    from autopilot.theory.control_law import as_fast
+    from autopilot.theory.numeric import as_fast
 
     fn, names = _generic()
     values = c.as_dict()
