@@ -141,14 +141,36 @@ def _analysis():
     return ideal_aircraft.direct_system().decoupling()
 
 
-@functools.lru_cache(maxsize=64)
-def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
-    from autopilot.models import ideal_aircraft
+@functools.lru_cache(maxsize=1)
+def _generic():
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the channel gains and the ideal
+    constants as run-time arguments, compiled once per process: ``fn(*x, *v, a1, b1, c1, a2, b2, c2, *params)``
+    (params in the order of the system's parameters). A law per trim point then costs no compilation (a grid of
+    ``autopilot margins`` builds 25 of them; sympy's lambdify took 0.5-1 s each)."""
+    import sympy as sp
 
     an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    return law.bind(ideal_aircraft.param_values(constants, tuple(an.system.params)))
+    k = sp.symbols("a_1 b_1 c_1 a_2 b_2 c_2", real=True)
+    law = an.control_law(K=[[-k[0], -k[1], -k[2]], [-k[3], -k[4], -k[5]]], Lambda=[k[0], k[3]])
+    args = list(an.system.states) + list(law.commands) + list(k) + list(an.system.params)
+    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(an.system.params)
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
+    """The law for one derivative set and gains: ``raw(*x, *v) -> (delta_e, delta_a)`` (:func:`_generic`)."""
+    from autopilot.models import ideal_aircraft
+
+    fn, params = _generic()
+    values = ideal_aircraft.param_values(constants, params)
+    extra = tuple(float(v) for v in gamma_abc + psi_abc) + tuple(values[p] for p in params)
+
+    class _Bound:
+        @staticmethod
+        def raw(*xv):
+            return fn(*xv, *extra)
+
+    return _Bound
 
 
 @dataclass(frozen=True)

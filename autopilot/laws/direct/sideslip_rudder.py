@@ -156,9 +156,17 @@ class SideslipRudder:
         g = gains_from_poles(poles)
         if len(g.coefficients) != 3:
             raise UserInputError(f"sideslip rudder needs 3 poles (d = 1 plus the integrator), got {len(poles)}")
-        k_int, k0, k1 = g.coefficients
-        law = _analysis().control_law(K=[[-k0, -k1]], Lambda=[k0])
-        return cls(fn=law.bind(param_values(d)), k_int=k_int, k0=k0)
+        # compiled once per pole set with the derivatives as run-time arguments (no lambdify per trim point)
+        fn, k_int, k0 = parametric_fn(tuple(complex(z) for z in poles))
+        vals = param_values(d)
+        extra = tuple(vals[n] for n in _PARAM_NAMES) + (vals["g_over_V"],)
+
+        class _Bound:
+            @staticmethod
+            def raw(*xv):
+                return (fn(*xv, *extra),)
+
+        return cls(fn=_Bound, k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
