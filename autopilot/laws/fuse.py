@@ -393,6 +393,33 @@ def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) ->
         return MethodType(fn, instance)
 
 
+_EXPANDED: dict[Any, tuple[str, dict[str, Any]]] = {}
+"""Expanded syntax trees by (function, inline mapping, the source texts of all of them): a law built per trim point
+(``autopilot margins`` over a grid) specializes a copy instead of inlining again (0.3-0.7 s a law)."""
+
+
+def _expanded(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.FunctionDef, dict[str, Any]]:
+    """``fn``'s syntax tree with the calls of ``inline`` expanded, and the globals it needs (a fresh copy of both;
+    cached while the sources stay the same)."""
+    try:
+        key = (fn, tuple(sorted(inline.items(), key=lambda kv: kv[0])),
+               tuple(inspect.getsource(f) for f in (fn, *inline.values())))
+    except (OSError, TypeError):  # no source: the uncached path raises the FuseError
+        key = None
+    hit = _EXPANDED.get(key) if key is not None else None
+    if hit is None:
+        node = _parse_function(fn)
+        node.decorator_list = []
+        g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
+        node.body = _Fuser(inline, g)._block(node.body)
+        if key is None:
+            return node, g
+        # kept as source text: parsing it again is a fresh tree for a few ms (a deep copy costs 0.1-0.3 s)
+        hit = (ast.unparse(ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))), g)
+        _EXPANDED[key] = hit
+    return ast.parse(hit[0]).body[0], dict(hit[1])
+
+
 def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, instance: Any = None) -> Callable:
     """``fn`` with the calls named in ``inline`` replaced by their callees' bodies, compiled.
 
@@ -415,11 +442,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
     function
         The fused function (same signature); its source is in ``fused.__fused_source__``.
     """
-    node = _parse_function(fn)
-    node.decorator_list = []
-    g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
-    fuser = _Fuser(inline, g)
-    node.body = fuser._block(node.body)
+    node, g = _expanded(fn, inline)
     if instance is not None:
         counts = _stored_counts(node)
         single = {n for n, k in counts.items() if k == 1}
