@@ -5,7 +5,9 @@ Targets (issue 13): margins at one condition <= 2 s, a 5 x 5 envelope grid <= 30
 CLI does per point with the aircraft loaded: prepare as ``autopilot fly`` (trim, derivatives: stored at the
 reference condition, identified by FGLinearization elsewhere, as ``autopilot fly`` does), linearize the loop,
 all margins. For scale, the bare JSBSim trim of the same condition is timed in the same run (``trim ratio``).
-The grid is ``--grid 5`` of the CLI (0.5-1.5 x the reference altitude, 0.8-1.2 x the reference speed).
+The grid is ``--grid 5`` of the CLI (0.5-1.5 x the reference altitude, 0.8-1.2 x the reference speed), its law's
+derivatives identified by central differences at every point (:func:`autopilot.margins.run.margins_grid`); its CPU
+time (this process) is printed beside the wall time, which a shared machine's load inflates.
 
 Run: ``.venv/bin/python benchmarks/bench_margins.py [--aircraft f16,c172p,737,T38] [--no-grid] [--no-checks]``.
 """
@@ -36,7 +38,7 @@ def main() -> None:
     analysis._control()  # the import of python-control (~1 s) is paid once per process, not per condition
     names = args.aircraft.split(",")
     print(f"{'aircraft':8} {'law':6} {'s/condition':>11} {'ratio to 2 s':>12} {'trim s':>7} {'trim ratio':>10} "
-          f"{'5x5 grid s':>10} {'ratio to 30 s':>13} {'trimmed':>7}")
+          f"{'5x5 grid s':>10} {'ratio to 30 s':>13} {'grid CPU s':>10} {'trimmed':>7}")
     fleet_checks = {}
     for name in names:
         plan = mrun.condition_plan(name)
@@ -50,17 +52,17 @@ def main() -> None:
         for _ in range(args.repeat):
             fdm.trim(plan.altitude_ft, plan.speed_kcas)
         trim = (time.perf_counter() - t0) / args.repeat
-        grid_s, trimmed = float("nan"), ""
+        grid_s, grid_cpu_s, trimmed = float("nan"), float("nan"), ""
         if not args.no_grid:
             ref = resolve_config(name).reference
             hs = [round(ref["altitude_ft"] * f, -2) for f in _span(0.5, 1.5, 5)]
             vs = [round(ref["speed_kcas"] * f, 0) for f in _span(0.8, 1.2, 5)]
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             pts, failed = mrun.margins_grid(name, hs, vs)
-            grid_s = time.perf_counter() - t0
+            grid_s, grid_cpu_s = time.perf_counter() - t0, time.process_time() - c0
             trimmed = f"{len(pts)}/25"
         print(f"{name:8} {pt.law:6} {per:11.3f} {per / TARGET_POINT_S:12.2f} {trim:7.3f} {per / trim:10.1f} "
-              f"{grid_s:10.2f} {grid_s / TARGET_GRID_S:13.2f} {trimmed:>7}")
+              f"{grid_s:10.2f} {grid_s / TARGET_GRID_S:13.2f} {grid_cpu_s:10.2f} {trimmed:>7}")
         if not args.no_checks:
             fleet_checks[name] = checks(plan, pt.loop, pt.margins, fdm=pt.extra.get("fdm"))
     for name, cs in fleet_checks.items():
