@@ -53,6 +53,8 @@ class EngineInfo:
     """Blade-angle range of a variable-pitch propeller (``minpitch``, ``maxpitch``), None for a fixed one."""
     rpm: tuple[float, float] | None = None
     """Governed rpm range of a constant-speed propeller (``minrpm``, ``maxrpm``)."""
+    n1_pct: tuple[float, float] | None = None
+    """Idle and maximum N1 of a turboprop engine (``idlen1``, ``maxn1``; FGTurboProp's defaults 30 and 100)."""
 
 
 @dataclass(frozen=True)
@@ -137,8 +139,12 @@ def _engine_info(aircraft_dir: Path, root_dir: Path, e: ET.Element) -> EngineInf
         lo, hi = num(tr, "minrpm"), num(tr, "maxrpm")
         if lo is not None and hi is not None:
             rpm = (lo, hi)
+    n1 = None
+    if er is not None and er.tag == "turboprop_engine":
+        idle, top = num(er, "idlen1"), num(er, "maxn1")
+        n1 = (30.0 if idle is None else idle, 100.0 if top is None else top)
     return EngineInfo(file=e.get("file", ""), kind=(er.tag if er is not None else "?").replace("_engine", ""),
-                      thruster=tr.tag if tr is not None else "?", pitch_deg=pitch, rpm=rpm)
+                      thruster=tr.tag if tr is not None else "?", pitch_deg=pitch, rpm=rpm, n1_pct=n1)
 
 
 @lru_cache(maxsize=128)
@@ -270,24 +276,255 @@ def component_output(elem: ET.Element) -> list[str]:
     return [prop] + [(o.text or "").strip() for o in elem.findall("output") if (o.text or "").strip()]
 
 
+def _writers(ax: AircraftXML) -> dict[str, list[ET.Element]]:
+    """Every FCS component of the aircraft by each property it writes."""
+    out: dict[str, list[ET.Element]] = {}
+    for _, _, root in ax.parts:
+        for ch in root.iter("channel"):
+            for comp in ch:
+                for o in component_output(comp):
+                    out.setdefault(o, []).append(comp)
+    return out
+
+
+def _upstream_external(writers: dict[str, list[ET.Element]], start: list[ET.Element]) -> list[str]:
+    """External (FlightGear-side, absolute ``/...``) properties the given components read, directly or through
+    other FCS components, nearest first."""
+    out: list[str] = []
+    seen: set[int] = set()
+    queue = list(start)
+    while queue:
+        comp = queue.pop(0)
+        if id(comp) in seen:
+            continue
+        seen.add(id(comp))
+        for t in tokens(comp):
+            if t.startswith("/"):
+                if t not in out:
+                    out.append(t)
+            else:
+                queue.extend(writers.get(t, []))
+    return out
+
+
 def throttle_inputs(ax: AircraftXML, n_engines: int) -> list[str]:
     """Per engine, the property that commands its throttle.
 
-    ``fcs/throttle-cmd-norm[i]`` unless an FCS component of the model writes that property (fokker50: its EEC
-    multiplies FlightGear's ``/controls/engines/engine[i]/throttle``): then the external (FlightGear-side, absolute
-    ``/...``) property that component reads.
+    ``fcs/throttle-cmd-norm[i]`` unless an FCS component of the model writes that property or the throttle
+    position ``fcs/throttle-pos-norm[i]`` itself: then the external (FlightGear-side, absolute ``/...``) throttle
+    property that component reads, directly or through the FCS components upstream of it (fokker50: its EEC
+    multiplies FlightGear's ``/controls/engines/engine[i]/throttle``; p51d: a manifold-pressure governor sets the
+    butterfly from a target pressure scheduled on ``/controls/engines/engine/throttle``). A throttle-named
+    external property is preferred; with none, the default command stays.
     """
+    writers = _writers(ax)
     out = []
     for i in range(n_engines):
-        names = {f"fcs/throttle-cmd-norm[{i}]"} | ({"fcs/throttle-cmd-norm"} if i == 0 else set())
-        found = None
-        for _, _, root in ax.parts:
-            for ch in root.iter("channel"):
-                for comp in ch:
-                    outs = {o for o in component_output(comp)[1:]}
-                    if outs & names:
-                        ext = [t for t in tokens(comp) if t.startswith("/")]
-                        if ext:
-                            found = ext[0]
+        names = [f"fcs/throttle-cmd-norm[{i}]", f"fcs/throttle-pos-norm[{i}]"]
+        if i == 0:
+            names += ["fcs/throttle-cmd-norm", "fcs/throttle-pos-norm"]
+        start = [c for n in names for c in writers.get(n, [])]
+        ext = _upstream_external(writers, start)
+        found = next((t for t in ext if "throttle" in t.rsplit("/", 1)[-1]), None)
         out.append(found or f"fcs/throttle-cmd-norm[{i}]")
+    return out
+
+
+# ------------------------------------------------------------------------------------------------ FlightGear mirrors
+FLIGHTGEAR_ENGINE_MIRRORS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "mp-inhg": ("map-inhg", ("piston",)),
+    "rpm": ("engine-rpm", ("piston", "turboprop", "turbine", "electric")),
+    "cht-degf": ("cht-degF", ("piston",)),
+    "egt-degf": ("egt-degF", ("piston",)),
+    "oil-temperature-degf": ("oil-temperature-degF", ("piston",)),
+    "n1": ("n1", ("turboprop", "turbine")),
+    "n2": ("n2", ("turbine",)),
+    "thruster/rpm": ("propeller-rpm", ("propeller",)),
+    "thruster/torque": ("propeller-torque-ftlb", ("propeller",)),
+}
+"""FlightGear's ``/engines/engine[i]/<name>`` outputs that its JSBSim bridge (``FGJSBsim::copy_from_JSBsim``) copies
+from JSBSim's ``propulsion/engine[i]/<name>`` every frame, with the engine (or thruster) kinds that define the
+JSBSim property. Outside FlightGear nothing copies them: a model that reads one (the p51d's manifold-pressure
+governor reads ``/engines/engine/mp-inhg``) reads 0 unless the reference is pointed at JSBSim's own property."""
+
+_MIRROR = re.compile(r"^/engines/engine(\[(\d+)\])?/(.+)$")
+
+
+def mirror_target(prop: str, engines: tuple[EngineInfo, ...]) -> str | None:
+    """JSBSim's property behind a FlightGear engine mirror ``/engines/engine[i]/<name>`` (None if ``prop`` is not
+    one, or engine ``i`` does not define it)."""
+    m = _MIRROR.match(prop.strip())
+    if not m:
+        return None
+    i = int(m.group(2) or 0)
+    spec = FLIGHTGEAR_ENGINE_MIRRORS.get(m.group(3))
+    if spec is None or i >= len(engines):
+        return None
+    name, kinds = spec
+    e = engines[i]
+    if e.kind not in kinds and e.thruster not in kinds:
+        return None
+    return f"propulsion/engine[{i}]/{name}" if i else f"propulsion/engine/{name}"
+
+
+def rewrite_mirrors(root: ET.Element, engines: tuple[EngineInfo, ...]) -> list[str]:
+    """Point every read of a FlightGear engine mirror in ``root`` at JSBSim's own property (in place); the mirror's
+    ``<property>`` declarations are dropped. Returns ``"<mirror> -> <jsbsim property>"`` per name rewritten."""
+    done: dict[str, str] = {}
+    for parent in list(root.iter()):
+        for e in list(parent):
+            if e.tag == "property" and parent.tag in ("system", "flight_control", "autopilot", "fdm_config") \
+                    and mirror_target(e.text or "", engines):
+                parent.remove(e)
+                continue
+            if e.tag in ("input", "property", "independentVar", "test", "min", "max", "gain", "bias",
+                         "setpoint", "kp", "ki", "kd", "trigger"):
+                text = e.text or ""
+
+                def sub(m: re.Match) -> str:
+                    tok = m.group(0)
+                    sign = "-" if tok.startswith("-") else ""
+                    t = mirror_target(tok.lstrip("-"), engines)
+                    if t is None:
+                        return tok
+                    done[tok.lstrip("-")] = t
+                    return sign + t
+                e.text = _TOKEN.sub(sub, text)
+    return [f"{k} -> {v}" for k, v in sorted(done.items())]
+
+
+# ------------------------------------------------------------------------------------------------ engine limiters
+def engine_file(aircraft_dir: Path, root_dir: Path, file: str) -> Path | None:
+    """Where JSBSim finds an engine or thruster file: the aircraft's ``Engines/`` first, then the package's
+    ``engine/``."""
+    for base in (Path(aircraft_dir) / "Engines", Path(root_dir) / "engine", Path(aircraft_dir)):
+        p = base / f"{file}.xml"
+        if p.is_file():
+            return p
+    return None
+
+
+def inconsistent_torque_limiters(ax: AircraftXML, root_dir: Path) -> list[dict]:
+    """Turboprop engines whose torque limiter (``<ielumaxtorque>``, FGTurboProp's IELU, which pulls the throttle
+    back while the propeller torque exceeds it) allows less than half the engine's own rated ``<maxpower>`` at
+    the propeller's highest governed rpm: ``P = T * 2 pi rpm / 60``. The fokker50's PW125BX: 640 ft*lb at
+    1296 rpm is 158 hp of its 2500 hp. Each: ``{file, path, torque_ftlb, allowed_hp, maxpower_hp}``."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        th = part_engine.find("thruster")
+        if f in seen or th is None:
+            continue
+        seen.add(f)
+        ep = engine_file(ax.aircraft_dir, root_dir, f)
+        tp = engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
+        if ep is None or tp is None:
+            continue
+        try:
+            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
+        except ET.ParseError:
+            continue
+        try:
+            torque = float(er.findtext("ielumaxtorque") or "nan")
+            maxpower = float(er.findtext("maxpower") or "nan")
+            rpm = float(tr.findtext("maxrpm") or "nan")
+        except ValueError:
+            continue
+        if er.tag != "turboprop_engine" or not (torque > 0.0 and maxpower > 0.0 and rpm > 0.0):
+            continue
+        allowed = torque * 2.0 * 3.141592653589793 * rpm / 60.0 / 550.0
+        if allowed < 0.5 * maxpower:
+            out.append({"file": f, "path": str(ep), "torque_ftlb": torque, "allowed_hp": allowed,
+                        "maxpower_hp": maxpower})
+    return out
+
+
+def unitless_propeller_diameters(ax: AircraftXML, root_dir: Path) -> list[dict]:
+    """Propeller files whose ``<diameter>`` has no unit and, read as JSBSim reads it (feet, no conversion), would
+    be wider than half the wing span: written in inches, as every other propeller file of the package gives it
+    (``unit="IN"``). The L410's vrtule2: 99, a 99-ft propeller that no engine turns (its rpm stayed below 1).
+    Each: ``{file, path, value}``."""
+    span = ax.metric("wingspan") or 0.0
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        th = part_engine.find("thruster")
+        f = th.get("file", "") if th is not None else ""
+        if not f or f in seen:
+            continue
+        seen.add(f)
+        tp = engine_file(ax.aircraft_dir, root_dir, f)
+        if tp is None:
+            continue
+        try:
+            tr = ET.parse(tp).getroot()
+        except ET.ParseError:
+            continue
+        d = tr.find("diameter")
+        if tr.tag != "propeller" or d is None or d.get("unit"):
+            continue
+        try:
+            value = float((d.text or "").strip())
+        except ValueError:
+            continue
+        if span > 0.0 and value > 0.5 * span:
+            out.append({"file": f, "path": str(tp), "value": value})
+    return out
+
+
+def turbine_propeller_mismatch(ax: AircraftXML, root_dir: Path) -> list[str]:
+    """Engines modelled as a jet (``<turbine_engine>``, FGTurbine) driving a ``<propeller>``: FGTurbine hands its
+    thrust in lbf to the thruster, which FGPropeller takes as shaft power in ft*lbf/s (``Thruster->Calculate``),
+    so the C130's four t56 (10080 lbf each) drive their propellers with 18 hp each. One line per engine file."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        th = part_engine.find("thruster")
+        if f in seen or th is None:
+            continue
+        seen.add(f)
+        ep, tp = engine_file(ax.aircraft_dir, root_dir, f), engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
+        try:
+            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
+        except (ET.ParseError, TypeError, OSError):
+            continue
+        if er.tag == "turbine_engine" and tr.tag == "propeller":
+            try:
+                lbf = float((er.findtext("milthrust") or "nan").strip())
+            except ValueError:
+                lbf = float("nan")
+            out.append(f"{f} is a jet engine model (turbine_engine) driving a propeller: JSBSim passes its "
+                       f"{lbf:g} lbf of thrust to the propeller as {lbf:g} ft*lbf/s of power "
+                       f"({lbf / 550.0:.0f} hp)")
+    return out
+
+
+def unboosted_piston_notes(ax: AircraftXML, root_dir: Path) -> list[str]:
+    """Piston engines rated at a manifold pressure above sea-level ambient (``<maxmp>`` > 29.9 inHg) with no
+    supercharger (no ``<numboostspeeds>``): FGPiston caps their manifold pressure at 29.9 inHg and ambient, so they
+    cannot reach their ``<maxhp>`` (B17's R-1820-97: 48 inHg rated, 1200 hp; measured 470 hp at 2000-5000 ft)."""
+    out = []
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        if f in seen:
+            continue
+        seen.add(f)
+        ep = engine_file(ax.aircraft_dir, root_dir, f)
+        try:
+            er = ET.parse(ep).getroot()
+        except (ET.ParseError, TypeError, OSError):
+            continue
+        mp = er.find("maxmp")
+        if er.tag != "piston_engine" or mp is None or er.find("numboostspeeds") is not None:
+            continue
+        try:
+            inhg = float((mp.text or "").strip()) * (1.0 if (mp.get("unit") or "INHG").upper() == "INHG" else float("nan"))
+        except ValueError:
+            continue
+        if inhg > 29.9:
+            out.append(f"{f} is rated at {inhg:g} inHg of manifold pressure with no supercharger modelled: JSBSim "
+                       f"caps it at ambient (at most 29.9 inHg), below its {er.findtext('maxhp', '?').strip()} hp")
     return out

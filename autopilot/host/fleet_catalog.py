@@ -69,7 +69,7 @@ _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
 _ALT_THROTTLE_MAX = 0.85
-_RULE_VERSION = 4
+_RULE_VERSION = 5  # the cache key: v4 of the rule (climb angle where the climb ends) with the engine set-up of fleet-power (mixtures, turboprops)
 _CLIMB_MARGIN_DEG = 3.0
 """Full-throttle climb angle a cruise speed must give (the climb scenario's gamma, deg)."""
 CLIMB_HOLD_S = 28.0
@@ -371,8 +371,10 @@ def cruise_record(name: str, refresh: bool = False) -> dict:
         d = choose_cruise(kind, lambda h: envelope(name, h, fdm), lambda h, v: thrust_margin(fdm, h, v))
     except UserInputError as exc:
         scan = _variants.FLEET_TRIM_SCAN_KCAS
+        ax = _xml.read(name, _root())  # an engine model that cannot give the power is named
+        why = _xml.turbine_propeller_mismatch(ax, _root()) + _xml.unboosted_piston_notes(ax, _root())
         raise UserInputError(f"aircraft {name!r}: {exc} (speeds {scan[0]:g}-{scan[-1]:g} KCAS, level trim with "
-                             f"alpha <= {_ALPHA_MAX_DEG:g} deg)") from None
+                             f"alpha <= {_ALPHA_MAX_DEG:g} deg)" + (f"; {'; '.join(why)}" if why else "")) from None
     d = {"aircraft": name, "kind": kind, **d, "rule": CRUISE_RULE}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(d, indent=1))
