@@ -223,6 +223,8 @@ def test_cli_fleet_robust(tmp_path):
     (["margins", "--aircraft", "nosuchplane"], "nosuchplane"),
     (["margins", "--aircraft", "f16", "--speed-kcas", "abc"], "--speed-kcas 'abc'"),
     (["margins"], "required"),
+    (["margins", "--fleet", "--grid", "3"], "own cruise condition"),
+    (["margins", "--fleet", "--aircraft", "nosuchplane"], "not in the fleet"),
 ])
 def test_cli_bad_input(argv, text, capsys):
     assert main(argv) == 2
@@ -265,3 +267,18 @@ def test_c172p_lateral_loops_meet_6_db_and_45_deg():
         assert min(lm.gain_margin_db, -lm.gain_reduction_margin_db) >= 6.0, (k, lm)
         assert lm.phase_margin_deg >= 45.0, (k, lm)
         assert lm.delay_margin_s >= 0.1, (k, lm)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_cli_fleet_at_cruise(tmp_path):
+    """``--fleet`` analyses a fleet aircraft at its own cruise condition (the one ``autopilot fleet`` flies)."""
+    from autopilot.campaign.fleet import _cruise
+
+    out = tmp_path / "m"
+    assert main(["margins", "--fleet", "--aircraft", "c172r", "--no-plots", "--out", str(out)]) == 0
+    data = json.loads((out / "margins.json").read_text())
+    (pt,) = data["points"]
+    h, v = _cruise("c172r")
+    assert (pt["aircraft"], pt["altitude_ft"], pt["speed_kcas"]) == ("c172r", h, v)
+    assert set(pt["loops"]) == set(ACTUATORS) and data["failed"] == []
