@@ -44,6 +44,17 @@ JSBSIM_VERSION: str = jsbsim.__version__
 DEFAULT_DT_S: float = 1.0 / 120.0
 """Integration step used by the project (120 Hz)."""
 
+PISTON_MIXTURE_EFFICIENCY: tuple[tuple[float, float], ...] = (
+    (0.05, 0.0), (0.05137, 0.00862), (0.05179, 0.21552), (0.0543, 0.48276), (0.05842, 0.7069),
+    (0.06312, 0.83621), (0.06942, 0.93103), (0.07786, 1.0), (0.08845, 1.0), (0.0927, 0.98276),
+    (0.1012, 0.93103), (0.11455, 0.72414), (0.12158, 0.4569), (0.12435, 0.23276), (0.125, 0.0))
+"""JSBSim's piston-engine mixture efficiency over the fuel/air mass ratio (``FGPiston``'s
+``Mixture_Efficiency_Correlation``, jsbsim 1.3); the indicated power is fuel flow times this efficiency."""
+
+BEST_POWER_FUEL_AIR: float = max(PISTON_MIXTURE_EFFICIENCY, key=lambda p: p[0] * p[1])[0]
+"""Fuel/air ratio of best power in JSBSim's piston model: the breakpoint where fuel flow x efficiency, i.e.
+(fuel/air) x efficiency at a given air flow, is largest (0.1012)."""
+
 
 _PROPERTY_NAME = re.compile(r"^/?[a-z][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-]+(\[[0-9]+\])?)+$")
 _MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
@@ -350,6 +361,8 @@ class FDM:
         """What each engine needs to run, set before every trim (discovered aircraft): magnetos, mixture, ..."""
         self.effectors: dict[str, dict[str, float]] = {}
         """Per axis, every effector position that moves with its command and d(position)/d(command) at 0."""
+        self.interlinked_yaw: tuple[str, ...] = ()
+        """Yaw effectors that follow the roll command only (no independent yaw control; the rudder law is none)."""
         if apply_properties:
             for path, value in self.config.properties.items():
                 self.node(path).set_double_value(value)
@@ -380,6 +393,8 @@ class FDM:
         self.dt_s: float = float(dt_s)
         if set_dt:
             fdm.set_dt(self.dt_s)
+        self._trim_start = (float(fdm["ic/alpha-rad"]), tuple(n.get_double_value() for n in self._throttle_nodes))
+        """Where JSBSim's trim starts on this FDM as loaded (IC alpha, throttles): :meth:`_set_ic` puts them back."""
 
     # -------------------------------------------------------------- discovery (any aircraft)
     def _create_external_properties(self) -> tuple[str, ...]:
@@ -417,16 +432,15 @@ class FDM:
                              f"({', '.join(self.created_properties[-3:])})")
 
     def _engine_setup(self) -> dict[str, float]:
-        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propellers
-        not feathered, cutoff off and the propeller lever forward (turbines)."""
+        """What the engines need to run, from their kinds: magnetos on (piston; the mixture is set per condition by
+        :meth:`_set_mixtures`), propellers not feathered, cutoff off and the propeller lever forward (turbines)."""
         out: dict[str, float] = {}
         kinds = [e.kind for e in self._xml.engines]
         thrusters = [e.thruster for e in self._xml.engines]
         for i in range(self.n_engines):
             k = kinds[i] if i < len(kinds) else ""
             t = thrusters[i] if i < len(thrusters) else ""
-            if k == "piston":
-                out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+            if k == "piston":  # the mixture is leaned to best power at each condition (_set_mixtures)
                 out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
             if t == "propeller":  # the propeller lever is left where the model puts it (pa28: at 1 its
                 out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
@@ -485,6 +499,14 @@ class FDM:
             default = _variants.DEFAULT_SURFACES[axis]
             if not moved:
                 linked = sorted(p for a, e in effectors.items() if a != axis for p in e if axis in p)
+                if axis == "rudder" and linked and effectors["aileron"]:
+                    # the yaw surface moves with the roll command only (wrightFlyer1903: rudder = -0.25 aileron,
+                    # as the 1903 Flyer's hip cradle linked warping and rudder): the combined warp/rudder is the
+                    # roll control and the yaw axis has no independent effector (rudder law "none")
+                    self.interlinked_yaw = tuple(linked)
+                    surfaces[axis] = _variants.SurfaceConfig(command=default.command, trim=default.trim,
+                                                             position_rad=None, position_norm=default.command)
+                    continue
                 raise UserInputError(f"aircraft {self.name!r}: no effector moves with fcs/{axis}-cmd-norm"
                                      + (f" ({', '.join(linked)} follow(s) another command: interlinked, no "
                                         f"independent {chan.lower()} control)" if linked else
@@ -521,6 +543,12 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "fbw_direct": list(meta.get("fbw_direct", [])),
+                "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
+                "bypassed_engine_limiters": list(meta.get("bypassed_engine_limiters", [])),
+                "zero_lag_actuators": list(meta.get("zero_lag_actuators", [])),
+                "unit_repairs": list(meta.get("unit_repairs", [])),
+                "fuel_feed_added": list(meta.get("fuel_feed_added", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
                 "surfaces": {a: s.position_rad or s.position_norm for a, s in self.config.surfaces.items()},
@@ -632,6 +660,25 @@ class FDM:
             for n in self._throttle_nodes:
                 n.set_double_value(throttle_norm)
 
+    def engine_state_keeper(self):
+        """A function that writes the turboprops' gas-generator speed (``propulsion/engine[i]/n1``) back to its
+        value now, or None without turboprops. JSBSim's FGTurboProp enters its trim phase on any step with dt = 0
+        (``run_ic``, trim, the FCS evaluations) and sets N1 to idle on the next real step (FGTurboProp.cpp,
+        "When trimming is finished"): the DHC6 started each flight at 68 % N1 instead of its trimmed 95 %, thrust
+        halved for 2 s, and the law flew through that (gamma 0.14 deg off, track 0.044 deg). The host calls it
+        after the first step of a flight."""
+        nodes = [self.node(f"propulsion/engine[{i}]/n1") for i, e in enumerate(self._xml.engines[: self.n_engines])
+                 if e.kind == "turboprop" and self.has_property(f"propulsion/engine[{i}]/n1")]
+        if not nodes:
+            return None
+        values = [n.get_double_value() for n in nodes]
+
+        def restore() -> None:
+            for n, v in zip(nodes, values):
+                n.set_double_value(v)
+
+        return restore
+
     def step(self, n: int = 1) -> None:
         """Run ``n`` integration steps of ``dt_s``."""
         run = self._fdm.run
@@ -671,11 +718,24 @@ class FDM:
 
     # -------------------------------------------------------------- trim
     def _set_ic(self, altitude_ft: float, speed_kcas: float, gamma_deg: float, heading_deg: float,
-                phi_deg: float) -> None:
+                phi_deg: float, throttle_norm: float | None = None) -> None:
         for axis in ("elevator", "aileron", "rudder"):
             self._cmd_nodes[axis].set_double_value(0.0)
         for p in self._trim_paths.values():
             self.set(p, 0.0)
+        # JSBSim's trim starts from the IC's attitude and velocity direction and from the current throttles. Left
+        # as the last trim, flight or IC edit left them, a reused FDM failed trims a fresh one passes: the campaign
+        # writes the IC's north/east velocity for the next heading before its psi, and JSBSim's IC keeps that
+        # velocity direction through the later ic/vc-kts and ic/psi (A320 after a turn and a climb: ic/alpha
+        # 170 deg, then no speed at 30000 ft trimmed). Start from wings level on the heading, the velocity along
+        # the body x axis (alpha = beta = 0), and the throttles of the FDM as loaded.
+        f = self._fdm
+        for path, value in (("ic/phi-rad", 0.0), ("ic/theta-rad", 0.0), ("ic/psi-true-deg", heading_deg),
+                            ("ic/u-fps", 100.0), ("ic/v-fps", 0.0), ("ic/w-fps", 0.0)):
+            f[path] = value
+        throttles = getattr(self, "_trim_start", (0.0, ()))[1]
+        for n, v in zip(self._throttle_nodes, throttles):
+            n.set_double_value(throttle_norm if throttle_norm is not None else v)
         self._ic_raw(altitude_ft, speed_kcas, gamma_deg, heading_deg, phi_deg)
 
     CRUISE_CONFIGURATION: tuple[str, ...] = ("fcs/flap-cmd-norm", "fcs/speedbrake-cmd-norm", "fcs/spoiler-cmd-norm")
@@ -695,7 +755,8 @@ class FDM:
             for path in self.CRUISE_CONFIGURATION:
                 if self.has_property(path):
                     f[path] = 0.0
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():  # a restart puts FGTurboProp through its engine steady state
+            f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
             f["gear/gear-pos-norm"] = 0.0
@@ -708,7 +769,90 @@ class FDM:
             # are not running otherwise), with what they need to run
             for path, value in self.engine_setup.items():
                 f[path] = value
+            self._set_mixtures()
             self._spin_up()
+
+    def _mixture_paths(self) -> list[tuple[str, str]]:
+        """``(command, position)`` of every piston engine's mixture (discovered aircraft)."""
+        return [(f"fcs/mixture-cmd-norm[{i}]", f"fcs/mixture-pos-norm[{i}]")
+                for i, e in enumerate(self._xml.engines[: self.n_engines])
+                if e.kind == "piston" and self.has_property(f"fcs/mixture-cmd-norm[{i}]")]
+
+    def _set_mixtures(self) -> None:
+        """Lean every piston mixture to best power at the current altitude (what the pilot does), as
+        :data:`BEST_POWER_FUEL_AIR` defines it for JSBSim's piston model.
+
+        FGPiston's fuel/air ratio is ``1.3 mixture p_SL / (14.7 p)`` (``doFuelFlow``), so a full-rich mixture of 1
+        gives 0.088 at sea level but 0.128 at 10000 ft, beyond the end of its efficiency table (0.125): the engine
+        makes no power and stops (the B17 at 10000 ft, started full rich, ran at -130 hp). Where the model's own FCS
+        writes the mixture position (an automatic mixture control: c310, p51d, Camel), the command whose position
+        comes nearest best power is taken, from a scan of the lever with the FCS run at dt = 0; elsewhere the
+        command is the best-power mixture itself (capped at 1)."""
+        paths = self._mixture_paths()
+        if not paths:
+            return
+        f = self._fdm
+        ratio = f["atmosphere/P-psf"] / f["atmosphere/P-sl-psf"]
+        target = min(1.0, BEST_POWER_FUEL_AIR * 14.7 * ratio / 1.3)
+        written = {p for _, _, part in self._xml.parts for ch in part.iter("channel") for c in ch
+                   for p in _xml.component_output(c)}
+        auto = [(c, p) for c, p in paths if p in written or (p.endswith("[0]") and p[:-3] in written)]
+        for c, _ in paths:
+            f[c] = target
+        if not auto:
+            return
+        best: dict[str, tuple[float, float]] = {}
+        suspended = f.integration_suspended()
+        f.suspend_integration()
+        try:
+            for lever in sorted({round(0.05 * k, 2) for k in range(1, 21)} | {target}, reverse=True):
+                for c, _ in auto:
+                    f[c] = lever
+                f.run()
+                for c, p in auto:
+                    far = 1.3 * f[p] / (14.7 * ratio)
+                    err = abs(far - BEST_POWER_FUEL_AIR)
+                    if c not in best or err < best[c][1] - 1e-4:
+                        best[c] = (lever, err)
+        finally:
+            for c, _ in auto:
+                f[c] = best[c][0]
+            if not suspended:
+                self.set_dt(self.dt_s)
+
+    def _turboprops_running(self) -> bool:
+        """A discovered aircraft whose engines are all FGTurboProps, all running: they are not started again.
+
+        ``set-running`` runs JSBSim's engine steady state (``GetSteadyState``: up to 6000 engine steps of 0.5 s),
+        where a light propeller's rpm swings wildly and FGTurboProp's torque limiter (IELU), seeing those torques,
+        winds its remembered throttle far below zero: afterwards the engine stays near or below idle at full
+        throttle (pc7 at 12000 ft: N1 80-89 % instead of 100 % after a few trims on one FDM, every trim failing
+        for thrust). A running FGTurboProp stays running through ``run_ic``."""
+        if not self.config.discovered:
+            return False
+        engines = self._xml.engines[: self.n_engines]
+        return bool(engines) and all(e.kind == "turboprop" for e in engines) and all(
+            self._fdm[f"propulsion/engine[{i}]/set-running"] >= 1.0 for i in range(self.n_engines))
+
+    def _spool_turboprops(self) -> None:
+        """Put every running FGTurboProp's N1 at its steady value for the current throttle position,
+        ``idle + position (max - idle)`` (``FGTurboProp::Run``), so only the propeller governor is left to settle
+        when the engines are marched: N1 follows the throttle with time constants of 1 s up and 2.4 s down, and its
+        slow tail left the pc7's thrust at one throttle 4 lb apart (udot 1e-3 g) from one relaxation to the next.
+        The FCS is run once at dt = 0 first for the throttle position."""
+        if not self.config.discovered:
+            return
+        f = self._fdm
+        engines = [(i, e) for i, e in enumerate(self._xml.engines[: self.n_engines])
+                   if e.kind == "turboprop" and e.n1_pct is not None and self.has_property(f"propulsion/engine[{i}]/n1")]
+        if not engines:
+            return
+        self._run_ic_keeping_engines()
+        for i, e in engines:
+            if f[f"propulsion/engine[{i}]/set-running"] >= 1.0:
+                idle, top = e.n1_pct
+                pos = min(1.0, max(0.0, f[f"fcs/throttle-pos-norm[{i}]"]))
+                f[f"propulsion/engine[{i}]/n1"] = idle + pos * (top - idle)
 
     SPIN_UP_S: float = 2.0
     """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
@@ -719,8 +863,8 @@ class FDM:
         JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
         a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
         on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
-        Piston mixtures stay full rich: ``set-running`` puts them back to 1 (leaning them toward best power
-        was tried and undone by every restart), which leaves the B17 and p51d short of power at altitude.
+        ``set-running`` puts every mixture back to 1 (full rich): the piston mixtures are leaned again right after
+        it (:meth:`_set_mixtures`).
         """
         f = self._fdm
         nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
@@ -728,7 +872,9 @@ class FDM:
         for n in nodes:
             n.set_double_value(1.0)
         f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():
+            f["propulsion/set-running"] = -1
+            self._set_mixtures()  # set-running puts every mixture back to 1 (full rich)
         starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
         if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
             f["propulsion/magneto_cmd"] = 3.0
@@ -845,7 +991,26 @@ class FDM:
             return None
         if ours_first:
             return None
-        return self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        point = self.trim_least_squares(altitude_ft, speed_kcas, gamma_deg, heading_deg)
+        if point is not None or not jsbsim_trim:
+            return point
+        # last: JSBSim's trim from mid throttle (its throttle axis from idle missed the Short S.23 at 6000 ft /
+        # 110 KCAS, udot/g 5.6e-4 left, where from 0.375 it trims)
+        note = self.last_trim_note
+        self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0, throttle_norm=self.TRIM_RETRY_THROTTLE)
+        if self._try_trim(mode):
+            self.set_dt(self.dt_s)
+            point = self.trim_point(altitude_ft, gamma_deg, heading_deg, phi_deg)
+            if abs(point.speed_kcas - speed_kcas) < max(0.5, 0.01 * speed_kcas):
+                return point
+        if self.config.discovered:
+            with quiet_stdout():
+                self._fdm.reset_to_initial_conditions(0)
+        self.last_trim_note = note
+        return None
+
+    TRIM_RETRY_THROTTLE: float = 0.5
+    """Throttle JSBSim's trim starts from on its second attempt (after ours failed), mid-range."""
 
     # -------------------------------------------------------------- our own trim
     TRIM_TOL: float = 5e-4
@@ -857,12 +1022,17 @@ class FDM:
 
     def _set_condition(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> None:
-        """Write a wings-level condition ``x = (alpha_rad, beta_rad, elevator, aileron, rudder)`` (commands in
-        ``fcs/*-cmd-norm``) into the IC and the command properties."""
+        """Write a straight-flight condition ``x = (alpha_rad, phi_rad, elevator, aileron, rudder)`` at zero
+        sideslip (commands in ``fcs/*-cmd-norm``) into the IC and the command properties.
+
+        The side force is balanced by the bank, not by a sideslip, as in JSBSim's own full trim (its ``tHmgt``
+        axis holds the ground track on the heading through beta, ``tVdot`` is trimmed with phi): the laws hold
+        beta = 0, so a trim with the propeller's side force in a sideslip (c182 -0.24 deg, pa28 -0.35, dr1 -0.79
+        wings level) started every flight with a track step of that size as the rudder took the sideslip out."""
         f = self._fdm
-        alpha, beta, de, da, dr = (float(v) for v in x)
+        alpha, phi, de, da, dr = (float(v) for v in x)
         for path, value in (("ic/h-sl-ft", altitude_ft), ("ic/vc-kts", speed_kcas), ("ic/gamma-rad", gamma_rad),
-                            ("ic/alpha-rad", alpha), ("ic/beta-rad", beta), ("ic/phi-rad", 0.0),
+                            ("ic/alpha-rad", alpha), ("ic/beta-rad", 0.0), ("ic/phi-rad", phi),
                             ("ic/psi-true-rad", heading_rad), ("ic/p-rad_sec", 0.0), ("ic/q-rad_sec", 0.0),
                             ("ic/r-rad_sec", 0.0)):
             f[path] = value
@@ -872,18 +1042,39 @@ class FDM:
 
     def trim_residuals(self, x: Any, altitude_ft: float, speed_kcas: float, gamma_rad: float,
                        heading_rad: float) -> np.ndarray:
-        """Body accelerations at a wings-level condition with the engines as they are (:meth:`_set_condition`):
+        """Body accelerations at a straight, zero-sideslip condition with the engines as they are
+        (:meth:`_set_condition`):
         the IC is initialized and the models run once with integration suspended and the FCS in trim mode
         (actuators pass their input through), as JSBSim's FGTrim evaluates an axis.
 
         Returns ``(udot/g, vdot/g, wdot/g, pdot, qdot, rdot)`` (rad/s^2).
+
+        A turboprop makes no power at dt = 0 (FGTurboProp's trim phase: HP = 0, so no torque reaction on the
+        airframe; the DHC6 trimmed with 0.1 deg of aileron where it flies with 0.8): its forces are read after two
+        steps of 1 us instead, the first leaving the trim phase, N1 written back after it (:meth:`engine_state_keeper`).
         """
         f = self._fdm
         self._set_condition(x, altitude_ft, speed_kcas, gamma_rad, heading_rad)
-        self._run_ic()
+        if self._run_ic_keeping_engines():
+            f.set_dt(1e-6)
+            f.run()
+            f.set_dt(self.dt_s)
         return np.array([f["accelerations/udot-ft_sec2"] / G_FTPS2, f["accelerations/vdot-ft_sec2"] / G_FTPS2,
                          f["accelerations/wdot-ft_sec2"] / G_FTPS2, f["accelerations/pdot-rad_sec2"],
                          f["accelerations/qdot-rad_sec2"], f["accelerations/rdot-rad_sec2"]])
+
+    def _run_ic_keeping_engines(self) -> bool:
+        """:meth:`_run_ic`; with turboprops, then a step of 1 us that takes FGTurboProp out of its trim phase, with
+        N1 written back after it (:meth:`engine_state_keeper`). True where that step was taken."""
+        keep = self.engine_state_keeper()
+        self._run_ic()
+        if keep is None:
+            return False
+        self._fdm.set_dt(1e-6)
+        self._fdm.run()
+        keep()
+        self._fdm.set_dt(self.dt_s)
+        return True
 
     ENGINE_RELAX_S: float = 0.75
     """Engine time marched per throttle iteration of :meth:`trim_least_squares` (s)."""
@@ -891,38 +1082,38 @@ class FDM:
     def _relax_engines(self, x: Any, throttle: float, cond: tuple[float, float, float, float], seconds: float) -> None:
         """March the engines (rpm, governor, spool) in real time at a (nearly) frozen airframe: the airframe is put
         back to the condition every 15 steps (1/8 s at 120 Hz), so the engine states evolve there. At least
-        ``seconds``, then on in 0.25 s chunks (up to 8 s in all, 3 s for turboprops) until the total thrust changes by less than 0.2 %
-        over a chunk (a turbine spooling up takes seconds)."""
+        ``seconds``, then on in 0.25 s chunks (up to 20 s in all) until the total thrust changes by less than 0.02 %
+        over a chunk (a turbine spooling up takes seconds; dr1's rotary engine about 10 s). Turboprops march at the
+        frozen airframe too, each return to the condition followed by :meth:`_run_ic_keeping_engines` (FGTurboProp
+        would otherwise restart from idle N1 after every ``run_ic``)."""
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
+        self._spool_turboprops()
         run = self._fdm.run
         thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
                   if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]
 
-        turboprop = any(e.kind == "turboprop" for e in self._xml.engines[: self.n_engines])
-
         def march(t_s: float) -> float:
             for k in range(max(1, int(round(t_s / self.dt_s)))):
-                # back to the condition every 1/8 s; not for a turboprop: FGTurboProp goes to its trim phase at
-                # dt = 0 and drops N1 to idle at the next step, so its engines march with the airframe free
-                if k % 15 == 0 and not turboprop:
-                    self._run_ic()
+                if k % 15 == 0:  # back to the condition every 1/8 s
+                    self._run_ic_keeping_engines()
                 run()
             return sum(self._fdm[p] for p in thrust)
 
         last = march(seconds)
         elapsed = seconds
-        while elapsed < (3.0 if turboprop else 8.0):
+        while elapsed < 20.0:
             now = march(0.25)
             elapsed += 0.25
-            if abs(now - last) <= 0.002 * max(abs(now), 1.0):
+            if abs(now - last) <= 0.0002 * max(abs(now), 1.0):
                 break
             last = now
 
     def trim_least_squares(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0,
                            heading_deg: float = 0.0) -> TrimPoint | None:
-        """Our own wings-level trim, where JSBSim's fails: least squares over alpha, beta and the three commands
+        """Our own straight-flight trim, where JSBSim's fails: least squares over alpha, the bank (at zero sideslip,
+        as JSBSim's trim) and the three commands
         (``scipy.optimize.least_squares``, bounded trust region) with the body accelerations v/w/p/q/r dot as
         residuals (:meth:`trim_residuals`), inside a secant iteration of the throttle on u dot.
 
@@ -936,7 +1127,7 @@ class FDM:
         Accepted when every residual, after a final second of engine marching, is below :attr:`TRIM_TOL`; the
         condition is then left as the FDM's initial condition (commands in ``fcs/*-cmd-norm``, trim commands 0) and
         returned, else None with the reason in :attr:`last_trim_note`. Bounds: alpha :attr:`TRIM_ALPHA_DEG`,
-        |beta| <= 15 deg, commands -1..1, throttle 0..1.
+        |phi| <= 15 deg, commands -1..1, throttle 0..1.
         """
         from scipy.optimize import least_squares
 
@@ -998,13 +1189,18 @@ class FDM:
                 # u dot rises with throttle: keep the bracket, take the secant step inside it, else bisect
                 below = [t for t, u in hist if u < 0.0]
                 above = [t for t, u in hist if u > 0.0]
+                if below and above and max(below) >= min(above):
+                    # an earlier point was measured before its engines had settled (dr1's rotary engine takes
+                    # about 10 s at the frozen airframe): keep the latest one only
+                    hist = hist[-1:]
+                    below, above = ([thr], []) if res[0] < 0.0 else ([], [thr])
                 a_thr = max(below) if below else 0.0
                 b_thr = min(above) if above else 1.0
                 if len(hist) >= 2 and abs(hist[-1][0] - hist[-2][0]) > 1e-9 and hist[-1][1] != hist[-2][1]:
                     (t0, u0), (t1, u1) = hist[-2], hist[-1]
                     new = t1 - u1 * (t1 - t0) / (u1 - u0)
                 else:
-                    new = thr + (0.15 if res[0] < 0.0 else -0.15)
+                    new = thr + (0.15 if res[0] < 0.0 else -0.15) * (1.0 if len(hist) > 1 or it < 2 else 0.1)
                 if not a_thr <= new <= b_thr:
                     new = 0.5 * (a_thr + b_thr)
                 new = min(1.0, max(0.0, new))
@@ -1023,7 +1219,7 @@ class FDM:
         names = ("udot/g", "vdot/g", "wdot/g", "pdot", "qdot", "rdot")
         if not r < self.TRIM_TOL:
             worst = int(np.argmax(np.abs(res)))
-            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "beta_rad", "elevator", "aileron",
+            at = [f"{n} {v:.3g}" for i, (n, v) in enumerate(zip(("alpha_rad", "phi_rad", "elevator", "aileron",
                                                                    "rudder"), x))
                   if abs(v - lo[i]) < 1e-6 or abs(v - hi[i]) < 1e-6]
             if hist and all(u < 0.0 for _, u in hist) and thr > 0.95:
@@ -1035,6 +1231,11 @@ class FDM:
             return None
         self.last_trim_note = f"residual {r:.2g}"
         self._set_condition(x, *cond)
+        self._run_ic()
+        # banked at zero sideslip, the track is off the heading by about sin(phi) tan(alpha) (dr1: 0.011 deg): turn
+        # the heading so that the track is the one asked for (JSBSim's trim holds it with its tHmgt axis)
+        off = math.remainder(float(f["flight-path/psi-gt-rad"]) - cond[3], 2.0 * math.pi)
+        self._set_condition(x, *cond[:3], cond[3] - off)
         self._run_ic()
         point = self.trim_point(altitude_ft, gamma_deg, heading_deg, None)
         return dataclasses.replace(point, method="least-squares", residual=r)

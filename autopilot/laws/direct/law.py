@@ -63,7 +63,7 @@ from autopilot.laws.paper.rudder import RudderCoefficients, rudder_beta_hold
 from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 from autopilot.laws.direct.sideslip_rudder import RudderChoice, SideslipRudder, choose_rudder
 from autopilot.models.derivatives import Derivatives, IdealConstants
-from autopilot.theory.control_law import gains_from_poles
+from autopilot.theory.numeric import gains_from_poles
 
 STATE_NAMES: tuple[str, ...] = (
     "gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2", "gamma_int_rad_s",
@@ -110,17 +110,30 @@ class DirectGains:
                 raise UserInputError(f"{name} must all have negative real parts, got {getattr(self, name)}")
 
     @classmethod
-    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None) -> DirectGains:
+    def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None,
+                     gamma_zero_fraction: float = 1.0 / 3.0) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
         ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
         ``min(0.6, 0.4 * roll_accel_max)`` rad/s (737 at 20000 ft: 1.47 rad/s^2 -> 0.59; at 30000 ft / 280 KCAS:
-        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg)."""
+        1.18 -> 0.47, which takes its Fig. 3c superposition from 0.085 to 0.035 deg).
+
+        ``gamma_zero_fraction``: the gamma channel's error-pole radius is ``clip(fraction * z, 1.5, 6)`` (the psi
+        channel's stays at 0.85 of the z/3 radius). At most 1/2, the classical bandwidth limit of a real
+        right-half-plane zero (Skogestad and Postlethwaite, Multivariable Feedback Control, 2nd ed., Sec. 5.6:
+        omega_B < z/2); aircraft without a configuration fly 0.4
+        (:data:`autopilot.host.wiring.DISCOVERED_GAMMA_ZERO_FRACTION`, with the margins that set it). Measured with
+        1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 -> 2.62),
+        c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37 departed
+        laterally."""
+        if not 0.0 < gamma_zero_fraction <= 0.5:
+            raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
+        omega_g = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s * gamma_zero_fraction))
         ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
         if ref <= 0.0:
             raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
-        return cls(gamma_error_poles=_scaled(_PATTERN4, omega),
+        return cls(gamma_error_poles=_scaled(_PATTERN4, omega_g),
                    psi_error_poles=_scaled(PSI_PATTERN4, PSI_RADIUS_FRACTION * omega),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
@@ -141,36 +154,50 @@ def _analysis():
     return ideal_aircraft.direct_system().decoupling()
 
 
+GAIN_ARGS: tuple[str, ...] = ("a1", "b1", "c1", "a2", "b2", "c2")
+"""The channel gains of Eq. 28 as run-time arguments of :func:`_generic_law` (gamma a, b, c; psi a, b, c)."""
+
+
+def _generic_law():
+    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants *and* the channel
+    gains as run-time arguments, compiled once (disk-cached): ``fn(*params, *gains, *x, *v) -> [de, da]`` (params
+    in the order of the system's parameters, gains :data:`GAIN_ARGS`). A law on perturbed derivatives (a campaign
+    flight), whose RHP zero and so its default poles move with them, reuses it instead of compiling its own."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        a1, b1, c1, a2, b2, c2 = sp.symbols(GAIN_ARGS, real=True)
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        args = list(an.system.params) + [a1, b1, c1, a2, b2, c2] + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    return compiled("direct_law_generic", (), build)
+
+
 @functools.lru_cache(maxsize=1)
 def _generic():
-    """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the channel gains and the ideal
-    constants as run-time arguments, compiled once per process: ``fn(*x, *v, a1, b1, c1, a2, b2, c2, *params)``
-    (params in the order of the system's parameters). A law per trim point then costs no compilation (a grid of
-    ``autopilot margins`` builds 25 of them; sympy's lambdify took 0.5-1 s each)."""
-    import sympy as sp
+    from autopilot.theory.codecache import stored
 
-    an = _analysis()
-    k = sp.symbols("a_1 b_1 c_1 a_2 b_2 c_2", real=True)
-    law = an.control_law(K=[[-k[0], -k[1], -k[2]], [-k[3], -k[4], -k[5]]], Lambda=[k[0], k[3]])
-    args = list(an.system.states) + list(law.commands) + list(k) + list(an.system.params)
-    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(an.system.params)
+    def names():
+        from autopilot.models import ideal_aircraft
+
+        return [s.name for s in ideal_aircraft.direct_system().params]
+
+    # cached beside the law: a flight whose law is on disk needs no sympy
+    return _generic_law(), tuple(stored("direct_law_generic_params", (), names))
 
 
-@functools.lru_cache(maxsize=64)
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
-    """The law for one derivative set and gains: ``raw(*x, *v) -> (delta_e, delta_a)`` (:func:`_generic`)."""
-    from autopilot.models import ideal_aircraft
+    """Eq. 14 for one derivative set and gain set: ``fast(x, v)`` with ``fast.raw(*x, *v)`` (the generic law with
+    its constants and gains bound)."""
+    from autopilot.theory.numeric import as_fast
 
-    fn, params = _generic()
-    values = ideal_aircraft.param_values(constants, params)
-    extra = tuple(float(v) for v in gamma_abc + psi_abc) + tuple(values[p] for p in params)
-
-    class _Bound:
-        @staticmethod
-        def raw(*xv):
-            return fn(*xv, *extra)
-
-    return _Bound
+    fn, names = _generic()
+    c = constants.as_dict()
+    return as_fast(functools.partial(fn, *(float(c[n]) for n in names), *gamma_abc, *psi_abc))
 
 
 @dataclass(frozen=True)
@@ -221,6 +248,8 @@ class DirectAutopilot:
         Roll acceleration the ailerons can give from trim (for the default psi reference, :meth:`DirectGains.for_aircraft`).
     reference_poles : (gamma, psi), optional
         Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
+    gamma_zero_fraction : float
+        The default choice's gamma error-pole radius as a fraction of the RHP zero (:meth:`DirectGains.for_aircraft`).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -233,12 +262,14 @@ class DirectAutopilot:
     def __init__(self, nominal: Derivatives, gains: DirectGains | None = None, rudder: str = "auto",
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
                  roll_accel_max_rad_s2: float | None = None,
-                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None)):
+                 reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None),
+                 gamma_zero_fraction: float = 1.0 / 3.0):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
-        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2)
+        gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2,
+                                                  gamma_zero_fraction)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))
@@ -295,6 +326,14 @@ class DirectAutopilot:
             de, da = self._law.raw(q_w, q, p, phi, gamma, psi, v1, v2)
         else:
             de, da = self._pfn(q_w, q, p, phi, gamma, psi, v1, v2, *params[0])
+        dr, bz_dot = self.rudder_at(beta, p, r, phi, da, bz, params)
+        return (float(de), float(da), dr, n, gm, pm,
+                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+
+    def rudder_at(self, beta: float, p: float, r: float, phi: float, da: float, bz: float,
+                  params: tuple | None = None) -> tuple[float, float]:
+        """The rudder (perturbation from trim) and the sideslip integrator's rate for the aileron ``da`` (the
+        yaw-moment form compensates the aileron's yawing moment, so a host that changes the aileron calls it again)."""
         form = self.rudder_choice.form
         if form == "yaw-moment-pid":
             if params is None:
@@ -306,8 +345,7 @@ class DirectAutopilot:
             dr, bz_dot = rudder_beta_hold(self._beta_hold, self.k_beta_1_s, beta, p, r, phi), 0.0
         else:
             dr, bz_dot = 0.0, 0.0
-        return (float(de), float(da), dr, n, gm, pm,
-                (gm1, gm2, gm3, gm - gamma, pm1, pm2, pm3, pm - psi, bz_dot))
+        return dr, bz_dot
 
     def step(self, s: Snapshot, state: Sequence[float], gamma_cmd_rad: float, psi_cmd_rad: float) -> DirectOutput:
         """Evaluate the law (pure) on a :class:`Snapshot`. Raises :class:`SingularityReached` near zero g."""

@@ -31,35 +31,60 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from autopilot.errors import UserInputError
 from autopilot.models.derivatives import Derivatives
-from autopilot.theory.control_law import gains_from_poles
-from autopilot.theory.system import NonlinearSystem
+from autopilot.theory.numeric import gains_from_poles
+
+if TYPE_CHECKING:
+    from autopilot.theory.system import NonlinearSystem
 
 DEFAULT_POLES: tuple[complex, ...] = (-2.5, complex(-2.5, 2.5), complex(-2.5, -2.5))
 """Closed-loop poles of the sideslip loop with its integrator, 1/s."""
 
 RUDDER_FORMS: tuple[str, ...] = ("auto", "yaw-moment-pid", "beta-hold", "none")
 
-(beta, p, r, phi, delta_a, delta_r) = sp.symbols("beta p r phi delta_a delta_r", real=True)
 _PARAM_NAMES = ("Y_beta", "Y_p", "Y_r", "L_beta", "L_p", "L_r", "L_da", "L_dr", "N_beta", "N_p", "N_r", "N_da",
                 "N_dr", "alpha0_rad")
-_PARAMS = tuple(sp.Symbol(n, real=True) for n in _PARAM_NAMES)
-g_over_V = sp.Symbol("g_over_V", real=True)
+
+
+@functools.lru_cache(maxsize=1)
+def _symbols() -> dict:
+    """The lateral rows' sympy symbols, made on first use (importing this module does not import sympy)."""
+    import sympy as sp
+
+    names = dict(zip(("beta", "p", "r", "phi", "delta_a", "delta_r"),
+                     sp.symbols("beta p r phi delta_a delta_r", real=True)))
+    names["_PARAMS"] = tuple(sp.Symbol(n, real=True) for n in _PARAM_NAMES)
+    names["g_over_V"] = sp.Symbol("g_over_V", real=True)
+    return names
+
+
+def __getattr__(name: str):
+    """``beta``, ``p``, ``r``, ``phi``, ``delta_a``, ``delta_r``, ``g_over_V``, ``_PARAMS``: the symbols (PEP 562)."""
+    if name in ("beta", "p", "r", "phi", "delta_a", "delta_r", "g_over_V", "_PARAMS"):
+        return _symbols()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def lateral_system() -> NonlinearSystem:
     """Lateral rows of Eqs. A1 (folded form) with ``Y_dr dr`` out of the inversion; output beta (module docstring)."""
-    Yb, Yp, Yr, Lb, Lp, Lr, Lda, Ldr, Nb, Np, Nr, Nda, Ndr, a0 = _PARAMS
+    import sympy as sp
+
+    from autopilot.theory.system import NonlinearSystem
+
+    y = _symbols()
+    beta, p, r, phi, delta_a, g_over_V = (y[k] for k in ("beta", "p", "r", "phi", "delta_a", "g_over_V"))
+    Yb, Yp, Yr, Lb, Lp, Lr, Lda, Ldr, Nb, Np, Nr, Nda, Ndr, a0 = y["_PARAMS"]
     f = sp.Matrix([-(1 + Yr) * r + (a0 - Yp) * p + g_over_V * sp.sin(phi) - Yb * beta,
                    Lp * p + Lr * r + Lb * beta + Lda * delta_a,
                    Nr * r + Np * p + Nb * beta + Nda * delta_a,
                    p,
                    0])
     B = sp.Matrix([[0], [Ldr], [Ndr], [0], [0]])
-    return NonlinearSystem([beta, p, r, phi, delta_a], [delta_r], f, B, [beta], params=_PARAMS + (g_over_V,),
+    return NonlinearSystem([beta, p, r, phi, delta_a], [y["delta_r"]], f, B, [beta],
+                           params=y["_PARAMS"] + (g_over_V,),
                            name="lateral rows, Y_dr out of the inversion")
 
 
@@ -113,6 +138,8 @@ def choose_rudder(d: Derivatives, requested: str = "auto", poles: Sequence[compl
         if D == 0.0:
             raise UserInputError("rudder form 'yaw-moment-pid' needs (alpha0 - Y_p) L_dr - (1 + Y_r) N_dr != 0")
         return RudderChoice("yaw-moment-pid", f"beta loop through N_dr, D = {D:.4g} 1/s^2 (requested)")
+    if d.Y_dr == 0.0 and D == 0.0:  # wrightFlyer1903: the yaw surface follows the roll command only
+        return RudderChoice("none", "no independent yaw effector (Y_dr = 0 and D = 0); rudder held at trim")
     if d.Y_dr == 0.0:
         return RudderChoice("yaw-moment-pid", "Y_dr = 0: Eq. A4 undefined; beta loop through N_dr "
                                           f"(D = {D:.4g} 1/s^2)")
@@ -156,22 +183,41 @@ class SideslipRudder:
         g = gains_from_poles(poles)
         if len(g.coefficients) != 3:
             raise UserInputError(f"sideslip rudder needs 3 poles (d = 1 plus the integrator), got {len(poles)}")
-        # compiled once per pole set with the derivatives as run-time arguments (no lambdify per trim point)
-        fn, k_int, k0 = parametric_fn(tuple(complex(z) for z in poles))
+        k_int, k0, k1 = g.coefficients
+        # the law with the derivatives as run-time arguments, compiled once per pole set (a perturbed campaign
+        # flight binds its own values instead of compiling its own law)
+        from autopilot.theory.numeric import as_fast
+
+        fn, names = _params_first_fn(tuple(complex(z) for z in poles))
         vals = param_values(d)
-        extra = tuple(vals[n] for n in _PARAM_NAMES) + (vals["g_over_V"],)
-
-        class _Bound:
-            @staticmethod
-            def raw(*xv):
-                return (fn(*xv, *extra),)
-
-        return cls(fn=_Bound, k_int=k_int, k0=k0)
+        return cls(fn=as_fast(functools.partial(fn, *(vals[n] for n in names))), k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:
         (dr,) = self.fn.raw(beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad, self.k_int / self.k0 * beta_int_rad_s)
         return dr, -beta_rad
+
+
+@functools.lru_cache(maxsize=16)
+def _params_first_fn(poles: tuple[complex, ...]):
+    """The sideslip law as ``fn(*params, beta, p, r, phi, delta_a, v) -> [dr]`` and the parameter names (both
+    cached on disk, :mod:`autopilot.theory.codecache`: a flight that finds them there needs no sympy)."""
+    from autopilot.theory.codecache import compiled, stored
+
+    g = gains_from_poles(poles)
+    k_int, k0, k1 = g.coefficients
+    key = tuple((z.real, z.imag) for z in poles)
+
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+        args = list(an.system.params) + list(an.system.states) + list(law.commands)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    fn = compiled("sideslip_rudder_generic", key, build)
+    return fn, tuple(stored("sideslip_rudder_generic_params", (), lambda: [s.name for s in _analysis().system.params]))
 
 
 @functools.lru_cache(maxsize=16)
@@ -184,4 +230,6 @@ def parametric_fn(poles: tuple[complex, ...] = DEFAULT_POLES):
     an = _analysis()
     law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
     args = list(an.system.states) + list(law.commands) + list(an.system.params)
+    import sympy as sp
+
     return sp.lambdify(args, law.expr[0], modules="math", cse=True), k_int, k0
