@@ -50,10 +50,12 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
-    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
-    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
-    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_p_per_fps=0.03, k_i_per_ft=0.003)
+    """The autothrottle's PI (the two-loop law keeps 0.02 / 0.004). Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.02 / 0.004 the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p
+    38.2 deg at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; 0.03 / 0.003 gives c172p 46.0 deg,
+    737 70.6. A lower integral gain alone (0.02 / 0.002: c172p 52.7 deg) recovers the speed too slowly for the
+    speed protection: the 737's 7-deg climb at 20000 ft loses 9.4 kt and the gamma command (3.5 deg behind)."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
