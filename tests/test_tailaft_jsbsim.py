@@ -46,7 +46,7 @@ def test_turn90(ac):
 @pytest.mark.parametrize("ac", TAIL_AFT)
 def test_climb(ac):
     s = _fly(load_flight(RUNS_DIR / f"{ac}-climb.toml")).summary
-    # issue: psi_dev_deg <= 0.02 (measured 0.0023 c172p, 1.2e-4 737, 6e-5 T38); gamma follows its Eq. 31 reference
+    # issue: psi_dev_deg <= 0.02 (measured 0.0012 c172p, 1.2e-4 737, 6e-5 T38); gamma follows its Eq. 31 reference
     assert s["psi_dev_deg"] <= 0.02 / 4, s
     assert s["gamma_dev_deg"] <= 0.05, s
 
@@ -58,7 +58,7 @@ def test_fig3c_superposition(ac):
     part_b = dataclasses.replace(plan, commands=tuple(c for c in plan.commands if c.gamma_deg is not None))
     logs = [_fly(p).log for p in (plan, part_a, part_b)]
     sup = metrics.superposition_dev_deg(logs[0], logs[1:])
-    # issue: within 0.05 deg per channel (measured 0.016/0.036 c172p, 0.033/0.027 737, 0.023/0.035 T38)
+    # issue: within 0.05 deg per channel (measured 0.016/0.038 c172p, 0.033/0.024 737, 0.023/0.035 T38)
     assert max(sup.values()) <= 0.05, sup
 
 
