@@ -49,7 +49,7 @@ CACHE_DIR: Path = MODELS_DIR / ".cache"
 VARIANTS: tuple[str, ...] = ("original", "bare")
 
 _MOTION_PREFIXES = ("velocities/", "accelerations/", "aero/", "attitude/")
-_TRANSFORM_VERSION = 2  # bump when the generated XML or its metadata changes for the same spec
+_TRANSFORM_VERSION = 9  # bump when the generated XML or its metadata changes for the same spec
 
 
 @dataclass(frozen=True)
@@ -506,6 +506,95 @@ def _neutralize(comp: ET.Element) -> None:
         _sub(comp, "output", o)
 
 
+def _drop_zero_lags(root: ET.Element) -> list[ET.Element]:
+    """Remove every ``<lag>`` of 0 from the actuators of ``root``; return those actuators.
+
+    FGActuator (jsbsim 1.3) applies its lag whenever one is given: a first-order lag of cutoff ``lag`` (1/s), so
+    0 holds the output where it is for ever outside trim mode (trim mode passes the input through). The f22's
+    elevator, aileron and rudder actuators carry ``<lag> 0.0 </lag>``, written for JSBSim versions that skipped a
+    zero lag (no lag): its surfaces froze at their first position in flight."""
+    out = []
+    for act in root.iter("actuator"):
+        for lag in act.findall("lag"):
+            try:
+                zero = float((lag.text or "").strip()) == 0.0
+            except ValueError:
+                zero = False
+            if zero:
+                act.remove(lag)
+                out.append(act)
+    return out
+
+
+def _commands_reaching(roots: list[tuple[str, ET.Element]]) -> dict[int, list[str]]:
+    """Per FCS component (by ``id``), the primary pilot commands (elevator, aileron, rudder, and their trims) that
+    reach it through the FCS, in :data:`PILOT_COMMANDS` order."""
+    from autopilot.host.aircraft_xml import component_output, tokens
+
+    comps = [c for _, _, c in _fcs_components(roots)]
+    writer: dict[str, list[ET.Element]] = {}
+    for c in comps:
+        for o in component_output(c):
+            writer.setdefault(o, []).append(c)
+    memo: dict[int, set[str]] = {}
+
+    def reach(c: ET.Element, stack: set[int]) -> set[str]:
+        if id(c) in memo:
+            return memo[id(c)]
+        if id(c) in stack:
+            return set()
+        stack = stack | {id(c)}
+        out: set[str] = set()
+        for t in tokens(c):
+            if t in PILOT_COMMANDS:
+                out.add(t)
+            for w in writer.get(t, []):
+                if w is not c:
+                    out |= reach(w, stack)
+        memo[id(c)] = out
+        return out
+    return {id(c): [p for p in PILOT_COMMANDS if p in reach(c, set())] for c in comps}
+
+
+def _numeric_clip(comp: ET.Element) -> tuple[float, float] | None:
+    """A component's own ``<clipto>`` range when both ends are numbers with min < 0 <= max, else None."""
+    cl = comp.find("clipto")
+    if cl is None:
+        return None
+    try:
+        lo, hi = float((cl.findtext("min") or "").strip()), float((cl.findtext("max") or "").strip())
+    except ValueError:
+        return None
+    return (lo, hi) if lo < 0.0 <= hi else None
+
+
+def _direct_command(channel: ET.Element, comp: ET.Element, commands: list[str], clip: tuple[float, float]) -> None:
+    """Turn a fly-by-wire law component into its axis's pilot commands (command plus trim) summed, clipped to
+    -1..1 and scaled onto the law's own output range ``clip`` (zero to zero, an ``<aerosurface_scale>``), with the
+    same name and outputs: the surfaces downstream then see the command where the law's output would be."""
+    name = comp.get("name", "")
+    outputs = [o.text for o in comp.findall("output")]
+    summer = ET.Element("summer", {"name": f"{_component_property(comp)}-direct-command"})
+    for c in commands:
+        _sub(summer, "input", c)
+    cl = _sub(summer, "clipto")
+    _sub(cl, "min", "-1")
+    _sub(cl, "max", "1")
+    channel.insert(list(channel).index(comp), summer)
+    comp.clear()
+    comp.tag = "aerosurface_scale"
+    comp.set("name", name)
+    _sub(comp, "input", summer.get("name"))
+    dom = _sub(comp, "domain")
+    _sub(dom, "min", "-1")
+    _sub(dom, "max", "1")
+    rng = _sub(comp, "range")
+    _sub(rng, "min", repr(float(clip[0])))
+    _sub(rng, "max", repr(float(clip[1])))
+    for o in outputs:
+        _sub(comp, "output", o)
+
+
 COLLECTOR_TANK_FRACTION: float = 0.01
 """An engine whose feed tanks hold less than this fraction of the aircraft's fuel capacity is fed by a collector
 tank that a fuel system outside JSBSim keeps full (FlightGear transfer pumps); see :func:`feed_collector_engines`."""
@@ -593,32 +682,49 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
 
     fbw = []
     dropped = []
+    direct = []
+    reach = _commands_reaching([(label, r) for label, r, _ in parts])
     for label, ch, comp in analysis["mixed"]:
         if comp.tag == "summer":
             for inp in list(comp.findall("input")):
                 if MOTION_PATTERN.match((inp.text or "").strip().lstrip("-")):
                     comp.remove(inp)
                     dropped.append(f"{label}:{_component_property(comp)} <- {(inp.text or '').strip()}")
+            continue
+        motion = sorted({t for t in tokens(comp) if MOTION_PATTERN.match(t)})
+        cmds = reach.get(id(comp), [])
+        clip = _numeric_clip(comp)
+        if clip is not None and cmds:
+            # a fly-by-wire law (fcs_function, PID...) clipped to a command range: the pilot command of its axis,
+            # scaled onto that range (zero to zero), stands in for it
+            prop = _component_property(comp)
+            _direct_command(ch, comp, cmds, clip)
+            direct.append(f"{label}:{prop} ({', '.join(motion)} law) -> {' + '.join(cmds)} scaled to "
+                          f"[{clip[0]:g}, {clip[1]:g}]")
         else:
-            motion = sorted({t for t in tokens(comp) if MOTION_PATTERN.match(t)})
             fbw.append(f"{label}:{_component_property(comp)} ({comp.tag} of a pilot command and {', '.join(motion)})")
     neutral = []
     if not fbw:
         for label, ch, comp in analysis["feedback"]:
             neutral.append(f"{label}:{_component_property(comp)}")
             _neutralize(comp)
-    meta.update(variant="bare" if (neutral or dropped) and not fbw else "original",
+    if fbw:  # the stock FCS: the files as shipped (main file without its <input>/<output> directives)
+        tree = ET.ElementTree(ET.fromstring(text))
+        transform(tree.getroot(), "original", {})
+        feed_collector_engines(tree.getroot())
+        parts = [("main", tree.getroot(), None)] + [(label, ET.parse(p).getroot(), p) for label, p, _ in ax.parts[1:]]
+    # FlightGear's engine outputs (/engines/engine[i]/...) read as JSBSim's own properties (FGJSBsim copies them)
+    mirrors = sorted({m for _, r, _ in parts for m in AX.rewrite_mirrors(r, ax.engines)})
+    zero_lags = [f"{label}:{_component_property(a)}" for label, r, _ in parts for a in _drop_zero_lags(r)]
+    meta.update(variant="bare" if (neutral or dropped or direct) and not fbw else "original",
                 bypassed_feedback=neutral, bypassed_inputs=dropped, bypassed_replaced=[], kept=[], fbw=fbw,
+                fbw_direct=direct if not fbw else [],
+                flightgear_mirrors=mirrors, zero_lag_actuators=zero_lags,
                 source_xml=str(src_xml), source_sha256=hashlib.sha256(text).hexdigest(), aircraft=config.name,
                 base=config.base, auto=True, fuel_feed_added=fuel_feed)
     tmp = out_root.with_name(f"{out_root.name}.tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(src_dir, tmp / config.base)
-    if fbw:  # the stock FCS: write the main file without its <input>/<output> directives only
-        tree = ET.ElementTree(ET.fromstring(text))
-        transform(tree.getroot(), "original", {})
-        feed_collector_engines(tree.getroot())
-        parts = parts[:1]
     ET.indent(tree)
     tree.write(tmp / config.base / f"{config.base}.xml", encoding="utf-8", xml_declaration=True)
     for label, r, p in parts[1:]:
@@ -631,6 +737,29 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         dest = tmp / config.base / rel
         dest.parent.mkdir(parents=True, exist_ok=True)
         ET.ElementTree(r).write(dest, encoding="utf-8", xml_declaration=True)
+    # a turboprop torque limiter that caps its engine far below the engine's own rating is bypassed: a copy of
+    # the engine file without it, in the variant's Engines/ (where JSBSim looks before the package's engine/)
+    limiters = []
+    for lim in AX.inconsistent_torque_limiters(ax, root_dir):
+        er = ET.parse(lim["path"]).getroot()
+        for e in er.findall("ielumaxtorque"):
+            er.remove(e)
+        dest = tmp / config.base / "Engines" / f"{lim['file']}.xml"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(er).write(dest, encoding="utf-8", xml_declaration=True)
+        limiters.append(f"{lim['file']}: IELU torque limit {lim['torque_ftlb']:g} ft*lb = {lim['allowed_hp']:.0f} hp "
+                        f"at the propeller's top rpm, of its {lim['maxpower_hp']:g} hp rating")
+    meta["bypassed_engine_limiters"] = limiters
+    units = []
+    for prop in AX.unitless_propeller_diameters(ax, root_dir):
+        tr = ET.parse(prop["path"]).getroot()
+        tr.find("diameter").set("unit", "IN")
+        dest = tmp / config.base / "Engines" / f"{prop['file']}.xml"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(tr).write(dest, encoding="utf-8", xml_declaration=True)
+        units.append(f"{prop['file']}: propeller diameter {prop['value']:g} without a unit read in inches "
+                     f"(JSBSim reads it in feet)")
+    meta["unit_repairs"] = units
     (tmp / "variant.json").write_text(json.dumps(meta, indent=1))
     try:
         tmp.rename(out_root)
