@@ -174,17 +174,23 @@ def test_an_aircraft_rolling_inverted_stops_as_attitude_upset():
 @pytest.mark.jsbsim
 @pytest.mark.slow
 def test_concorde_thrust_limited_turn_is_not_completed():
-    """Issue 10: Concorde at 30000 ft / 350 KCAS in a 30-deg-bank turn lost 8049 ft and read 'completed'."""
+    """Issue 10: Concorde at 30000 ft / 350 KCAS in a 30-deg-bank turn lost 8049 ft and read 'completed'. The thrust
+    was lost for want of fuel: its engines draw on 46-lb collector tanks that FlightGear's pumps refill and JSBSim
+    does not. With the stock fuel system (variant "original") the flight stops with its reason; the auto variant
+    feeds the engines from every tank (``variants.feed_collector_engines``) and holds the same turn."""
     from autopilot.host import flight, wiring
+    from autopilot.host.jsbsim_adapter import FDM
 
     plan = parse_flight({"aircraft": "Concorde", "duration_s": 100,
                          "initial": {"altitude_ft": 30000, "speed_kcas": 350, "heading_deg": 30},
                          "command": [{"t_s": 5, "psi_deg": 120, "rate_deg_s": 1.12}]}, name="concorde")
-    res = flight.fly(wiring.prepare(plan))
+    res = flight.fly(wiring.prepare(plan, fdm=FDM("Concorde", variant="original")))
     s = res.summary
     assert not s["held"]
     assert not res.completed and "lost gamma command" in res.stop_reason, res.stop_reason
     assert s["gamma_dev_deg"] < 6.0  # stopped soon after the deviation passed 3 deg (it reached 12 deg unstopped)
+    fed = flight.fly(wiring.prepare(plan))
+    assert fed.completed and fed.summary["held"] and fed.summary["gamma_dev_deg"] < 0.1, fed.stop_reason
 
 
 def test_a_host_stop_names_the_departure_before_it():
