@@ -136,8 +136,8 @@ def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str | Non
     ``derivatives``: the law's derivatives at each point (the flight plan's ``derivatives``): ``"central"``
     (default; identified by central differences, :mod:`autopilot.identification.fast`, a few ms per point) or
     ``"auto"`` (as ``autopilot fly``: the stored file at the reference condition, FGLinearization elsewhere, 0.1-4 s
-    per point). The margins agree (measured: c172p 0.11 deg, 0.02 dB, 0.07 % of the delay margin; the jets to 1e-6;
-``tests/test_margins.py``)."""
+    per point). The margins agree (measured: c172p 0.7 deg, 0.02 dB, 4 % of the delay margin, the throttle loop's
+45-dB gain margin 3 dB lower; the jets to 1e-6; ``tests/test_margins.py``)."""
     from autopilot.host.jsbsim_adapter import FDM
 
     base = replace(condition_plan(aircraft, altitudes_ft[0], speeds_kcas[0], controller_every),
