@@ -189,6 +189,11 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
                 evaluate(c0)
                 ev.settle()
                 fdm.set_dt(fdm.dt_s)
+        if not (k_T > 0.0 and rms <= ENGINE_FIT_TOL * k_T * ENGINE_STEP_NORM):
+            # e.g. a governed turboprop: its thrust first falls after a throttle step (pc7, DHC6, fokker50, L410)
+            raise UserInputError(f"the engine's response to a {ENGINE_STEP_NORM:g} throttle step is not a "
+                                 f"first-order lag ({k_T:.4g} lbf per unit throttle, tau {tau:.3g} s, fit rms "
+                                 f"{rms:.3g} lbf): no model of the throttle loop")
         n1 = n + 1
         A2 = np.zeros((n1, n1))
         A2[:n, :n], A2[:n, n], A2[n, n] = A, b_T, -1.0 / tau
@@ -208,7 +213,15 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
                       engine=engine)
 
 
-def engine_lag(fdm, read, A: np.ndarray, at_trim, du_norm: float = 0.02,
+ENGINE_STEP_NORM = 0.02
+"""The throttle step of :func:`engine_lag`."""
+
+ENGINE_FIT_TOL = 0.5
+"""A first-order engine lag is used only if its fit's rms is at most this fraction of the step's thrust change
+(and the thrust rises with the throttle); otherwise :func:`linearize_plant` refuses (no throttle-loop model)."""
+
+
+def engine_lag(fdm, read, A: np.ndarray, at_trim, du_norm: float = ENGINE_STEP_NORM,
                duration_s: float = 5.0) -> tuple[np.ndarray, float, float, float]:
     """The engine's small-signal response to the throttle, measured by a flown step from trim.
 
