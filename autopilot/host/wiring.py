@@ -123,7 +123,8 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     ``aero/alphadot-rad_sec`` feels every surface's lift in the same frame; on a model nobody validated it can close
     a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws); the gamma error poles at
     0.4 of the elevator's right-half-plane zero (:data:`DISCOVERED_GAMMA_ZERO_FRACTION`) instead of the configured
-    aircraft's validated 1/3. None for a configured aircraft (its own validated default)."""
+    aircraft's validated 1/3; the psi poles limited by the roll rate the rudder can coordinate
+    (``coordinated_roll``: :func:`autopilot.laws.direct.law.coordinated_roll_rate`). None for a configured aircraft (its own validated default)."""
     from autopilot.host.jsbsim_adapter import resolve_config
 
     name = nominal.meta.get("aircraft") if hasattr(nominal, "meta") else None
@@ -131,8 +132,8 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
         discovered = bool(name) and resolve_config(str(name)).discovered
     except UserInputError:
         discovered = False
-    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION) if discovered \
-        else None
+    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION,
+                            coordinated_roll=True) if discovered else None
 
 
 DISCOVERED_GAMMA_ZERO_FRACTION = 0.4

@@ -82,6 +82,35 @@ PSI_PATTERN4 = (complex(-1.0), complex(-1.0), complex(-1.0), complex(-1.0))
 PSI_RADIUS_FRACTION = 0.85
 """The psi error poles' radius as a fraction of the gamma channel's omega (:meth:`DirectGains.for_aircraft`)."""
 
+COORDINATED_ROLL_REFERENCE = 1.0
+"""With a coordination limit (:func:`coordinated_roll_rate`, aircraft without a configuration): the psi reference
+radius at most this times the coordinated roll rate p_c, rad/s per rad/s. The reference's peak roll rate in a
+30-deg-bank turn entry is tan(30 deg) x 0.416 x radius = 0.24 radius (the impulse response of the poles
+-w, -w(1 +- j) peaks at 0.416 w), so at most a quarter of what the rudder coordinates: the rest is the error loop's and
+the sideslip loop's. Measured on the fokker50 at 12000 ft / 123 KCAS (p_c = 0.064 rad/s), psi error poles at 0.6
+rad/s: radius 0.141 (the aileron rule) gamma/bank 3.5e-3, 0.1 1.9e-3, 0.07 9.0e-4."""
+
+COORDINATED_ROLL_ERROR = 8.0
+"""With a coordination limit: the psi error poles' radius at most this times p_c. Measured on the fokker50 at
+12000 ft / 123 KCAS (p_c = 0.064 rad/s, reference 0.07 rad/s): error poles at 1.275 rad/s (0.85 x 1.5) diverge
+laterally (stopped, aileron at its stop), 0.9 saturate the rudder (gamma/bank 8.8e-3, beta 3.1 deg), 0.75 fly
+2.2e-3, 0.6 9.0e-4 (beta 0.011 deg); 8 p_c = 0.52."""
+
+
+def coordinated_roll_rate(d: Derivatives, rudder_travel_rad: float) -> float | None:
+    """The roll rate whose adverse yaw the rudder's travel from trim just cancels, rad/s:
+    ``p_c = |N_dr| * travel / (-N_p)`` where ``N_p < 0`` (a right roll swings the nose left, out of the turn).
+    None where the roll-rate yaw is proverse or the rudder has no travel or no yawing moment. Measured: several
+    rad/s on typical airframes (c172r 5000 ft / 85 KCAS 5.2, DHC6 2600 ft / 106 KCAS 3.2); the pc7 at 12000 ft / 89 KCAS 0.36 (N_p -3.7 1/s); the fokker50 below
+    its model's Reynolds-number stall initiator (12000 ft / 123 KCAS: N_p -2.41 1/s against -0.20 at 145 KCAS,
+    |N_dr| 0.45 1/s^2, 0.34 rad of rudder): 0.064 rad/s. The aileron's own yaw (``N_da da``, which the rudder's
+    yaw-moment form cancels from the aileron command it is given) is not counted: counted (``N_p - N_da L_p / L_da``,
+    the yaw of a steady roll) it made the Camel (aileron yaw 17 times its proverse N_p) a 0.27 rad/s airframe, and
+    its climb's psi_dev went 0.027 -> 0.085 deg."""
+    if rudder_travel_rad <= 0.0 or d.N_dr == 0.0 or d.N_p >= 0.0:
+        return None
+    return abs(d.N_dr) * rudder_travel_rad / -d.N_p
+
 
 def _scaled(pattern: Sequence[complex], omega: float) -> tuple[complex, ...]:
     return tuple(complex(z) * omega for z in pattern)
@@ -111,7 +140,8 @@ class DirectGains:
 
     @classmethod
     def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None,
-                     gamma_zero_fraction: float = 1.0 / 3.0) -> DirectGains:
+                     gamma_zero_fraction: float = 1.0 / 3.0,
+                     coordinated_roll_rate_rad_s: float | None = None) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
         ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
@@ -125,7 +155,12 @@ class DirectGains:
         (:data:`autopilot.host.wiring.DISCOVERED_GAMMA_ZERO_FRACTION`, with the margins that set it). Measured with
         1/2 on the gamma channel only: DHC6 turn90 gamma/bank 2.4e-3 -> 7.6e-4 (z = 5.24 1/s, radius 1.75 -> 2.62),
         c182 5.0e-4 -> 2.3e-4, T37 4.7e-4 -> 2.8e-4; with 1/2 on the psi channel too the c182 and T37 departed
-        laterally."""
+        laterally.
+
+        ``coordinated_roll_rate_rad_s`` (:func:`coordinated_roll_rate`; aircraft without a configuration): the psi
+        reference radius is at most :data:`COORDINATED_ROLL_REFERENCE` and the psi error poles' radius at most
+        :data:`COORDINATED_ROLL_ERROR` times it, so that the roll rates the psi channel asks for stay within what the
+        rudder can coordinate (on typical airframes neither binds)."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
             raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
@@ -133,8 +168,14 @@ class DirectGains:
         ref = 0.6 if roll_accel_max_rad_s2 is None else min(0.6, 0.4 * abs(roll_accel_max_rad_s2))
         if ref <= 0.0:
             raise UserInputError(f"roll acceleration {roll_accel_max_rad_s2!r} rad/s^2 leaves no psi reference")
+        omega_p = PSI_RADIUS_FRACTION * omega
+        if coordinated_roll_rate_rad_s is not None:
+            if not coordinated_roll_rate_rad_s > 0.0:
+                raise UserInputError(f"coordinated roll rate {coordinated_roll_rate_rad_s!r} rad/s must be > 0")
+            ref = min(ref, COORDINATED_ROLL_REFERENCE * coordinated_roll_rate_rad_s)
+            omega_p = min(omega_p, COORDINATED_ROLL_ERROR * coordinated_roll_rate_rad_s)
         return cls(gamma_error_poles=_scaled(_PATTERN4, omega_g),
-                   psi_error_poles=_scaled(PSI_PATTERN4, PSI_RADIUS_FRACTION * omega),
+                   psi_error_poles=_scaled(PSI_PATTERN4, omega_p),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
 
     @property
@@ -250,6 +291,9 @@ class DirectAutopilot:
         Eq. 31 reference poles (3 per channel, rad/s) in place of the default choice's (None: keep it).
     gamma_zero_fraction : float
         The default choice's gamma error-pole radius as a fraction of the RHP zero (:meth:`DirectGains.for_aircraft`).
+    coordinated_roll_rate_rad_s : float, optional
+        The roll rate the rudder can coordinate (:func:`coordinated_roll_rate`; the default choice's psi poles are
+        limited by it, :meth:`DirectGains.for_aircraft`; None: no limit).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -263,13 +307,13 @@ class DirectAutopilot:
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
                  roll_accel_max_rad_s2: float | None = None,
                  reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None),
-                 gamma_zero_fraction: float = 1.0 / 3.0):
+                 gamma_zero_fraction: float = 1.0 / 3.0, coordinated_roll_rate_rad_s: float | None = None):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
         gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2,
-                                                  gamma_zero_fraction)
+                                                  gamma_zero_fraction, coordinated_roll_rate_rad_s)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))

@@ -26,7 +26,7 @@ from autopilot.laws.fuse import fused_method
 from autopilot.laws.interface import clip
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
-from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot
+from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot, coordinated_roll_rate
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import SpeedProtection
 from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
@@ -74,6 +74,10 @@ class DirectHostConfig:
     gamma_zero_fraction: float = 1.0 / 3.0
     """Default gains only: the gamma error-pole radius as a fraction of the elevator's right-half-plane zero
     (:meth:`DirectGains.for_aircraft`; at most 1/2)."""
+    coordinated_roll: bool = False
+    """Default gains only: limit the psi poles by the roll rate the rudder can coordinate from trim
+    (:func:`~autopilot.laws.direct.law.coordinated_roll_rate`, :meth:`DirectGains.for_aircraft`; aircraft without a
+    configuration, :func:`autopilot.host.wiring.discovered_direct_base`)."""
     det_floor_g: float = 0.0
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
@@ -150,6 +154,11 @@ class HostDirectAutopilot:
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
                   reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
                   gamma_zero_fraction=cfg.gamma_zero_fraction)
+        if cfg.coordinated_roll and form != "none":
+            # the roll rate whose yaw the rudder's travel left from trim cancels (it limits the default psi poles)
+            lr = limits[2]
+            kw["coordinated_roll_rate_rad_s"] = coordinated_roll_rate(
+                nominal, min(lr.max_rad - trim.rudder_rad, trim.rudder_rad - lr.min_rad))
         if cfg.rudder_poles is not None:
             kw["rudder_poles"] = tuple(cfg.rudder_poles)
         if cfg.schedule:
