@@ -124,7 +124,8 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     a loop at the frame rate (the OV10's elevator chattered at 27 Hz between its throws); the gamma error poles at
     0.4 of the elevator's right-half-plane zero (:data:`DISCOVERED_GAMMA_ZERO_FRACTION`) instead of the configured
     aircraft's validated 1/3; the psi poles limited by the roll rate the rudder can coordinate
-    (``coordinated_roll``: :func:`autopilot.laws.direct.law.coordinated_roll_rate`). None for a configured aircraft (its own validated default)."""
+    (``coordinated_roll``: :func:`autopilot.laws.direct.law.coordinated_roll_rate`) and the psi reference at most
+    :data:`DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION` of the gamma error poles' radius. None for a configured aircraft (its own validated default)."""
     from autopilot.host.jsbsim_adapter import resolve_config
 
     name = nominal.meta.get("aircraft") if hasattr(nominal, "meta") else None
@@ -133,8 +134,20 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     except UserInputError:
         discovered = False
     return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION,
-                            coordinated_roll=True) if discovered else None
+                            coordinated_roll=True,
+                            psi_reference_gamma_fraction=DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION) if discovered else None
 
+
+DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION = 1.0 / 6.0
+"""Psi reference radius / gamma error-pole radius at most, for aircraft without a configuration
+(:func:`discovered_direct_base`, :meth:`autopilot.laws.direct.law.DirectGains.for_aircraft`): the turn's lift demand
+a factor 6 slower than the gamma channel. Measured on the DHC6 at 2600 ft / 106 KCAS (85 % of its cruise KCAS; gamma
+error poles 2.25 rad/s): its trim elevator is +1.3 deg and the turn needs -1.1 deg, across the 0-deg breakpoint of
+its CmDe table where the effectiveness changes by 10-13 % (0.40 per 0.2269 rad below, 0.19 per 0.1222 rad above): the
+gamma error changes sign against cruise (turn entry +0.037 deg, exit -0.085 deg; at 125 KCAS, elevator 2.2 to 4.2
+deg on one segment, -0.034 and +0.042). Turn90 gamma/bank with the psi reference at 0.6 rad/s (ratio 0.27, the
+aileron rule): 2.84e-3; 0.45: 2.07e-3; 0.405: 1.84e-3; 0.38: 1.71e-3; 0.3: 1.32e-3; with the gamma fraction at 1/2
+instead (0.6): 1.33e-3. Not thrust: throttle 0.70-0.72, speed protection never active, airspeed within 0.4 kt."""
 
 DISCOVERED_GAMMA_ZERO_FRACTION = 0.4
 """Gamma error-pole radius / elevator RHP zero for aircraft without a configuration (:func:`discovered_direct_base`).

@@ -141,7 +141,8 @@ class DirectGains:
     @classmethod
     def for_aircraft(cls, rhp_zero_1_s: float | None, roll_accel_max_rad_s2: float | None = None,
                      gamma_zero_fraction: float = 1.0 / 3.0,
-                     coordinated_roll_rate_rad_s: float | None = None) -> DirectGains:
+                     coordinated_roll_rate_rad_s: float | None = None,
+                     psi_reference_gamma_fraction: float | None = None) -> DirectGains:
         """The default pole choice (module docstring) from the RHP zero of the exact elevator -> q_w map (None if
         that map is minimum phase) and, when known, the largest roll acceleration the ailerons give from trim,
         ``|Lbar_da| * (aileron travel left)`` in rad/s^2: the psi reference radius is then
@@ -160,7 +161,13 @@ class DirectGains:
         ``coordinated_roll_rate_rad_s`` (:func:`coordinated_roll_rate`; aircraft without a configuration): the psi
         reference radius is at most :data:`COORDINATED_ROLL_REFERENCE` and the psi error poles' radius at most
         :data:`COORDINATED_ROLL_ERROR` times it, so that the roll rates the psi channel asks for stay within what the
-        rudder can coordinate (on typical airframes neither binds)."""
+        rudder can coordinate (on typical airframes neither binds).
+
+        ``psi_reference_gamma_fraction`` (aircraft without a configuration:
+        :data:`autopilot.host.wiring.DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION`): the psi reference radius at most this
+        fraction of the gamma error poles' radius. The bank a turn needs is a lift (load-factor) demand on the gamma
+        channel at the psi reference's pace; a model error in that lift (an elevator whose effectiveness changes
+        within the deflections of the turn) is rejected the better the further apart the two are."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
             raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
         omega = 4.0 if rhp_zero_1_s is None else min(6.0, max(1.5, rhp_zero_1_s / 3.0))
@@ -174,6 +181,11 @@ class DirectGains:
                 raise UserInputError(f"coordinated roll rate {coordinated_roll_rate_rad_s!r} rad/s must be > 0")
             ref = min(ref, COORDINATED_ROLL_REFERENCE * coordinated_roll_rate_rad_s)
             omega_p = min(omega_p, COORDINATED_ROLL_ERROR * coordinated_roll_rate_rad_s)
+        if psi_reference_gamma_fraction is not None:
+            if not 0.0 < psi_reference_gamma_fraction <= 1.0:
+                raise UserInputError(f"psi_reference_gamma_fraction = {psi_reference_gamma_fraction!r} must be in "
+                                     "(0, 1]")
+            ref = min(ref, psi_reference_gamma_fraction * omega_g)
         return cls(gamma_error_poles=_scaled(_PATTERN4, omega_g),
                    psi_error_poles=_scaled(PSI_PATTERN4, omega_p),
                    psi_reference_poles=(-ref, complex(-ref, ref), complex(-ref, -ref)))
@@ -294,6 +306,9 @@ class DirectAutopilot:
     coordinated_roll_rate_rad_s : float, optional
         The roll rate the rudder can coordinate (:func:`coordinated_roll_rate`; the default choice's psi poles are
         limited by it, :meth:`DirectGains.for_aircraft`; None: no limit).
+    psi_reference_gamma_fraction : float, optional
+        The default choice's psi reference radius at most this fraction of the gamma error poles' radius
+        (:meth:`DirectGains.for_aircraft`; None: no limit).
 
     :meth:`step` is pure: snapshot, controller state (:data:`STATE_NAMES`) and commands in; surfaces and the state
     derivative out. Surfaces are perturbations from trim in the derivatives' control unit.
@@ -307,13 +322,15 @@ class DirectAutopilot:
                  rudder_poles: Sequence[complex] = RUDDER_POLES, singular_tol_g: float = 0.1,
                  roll_accel_max_rad_s2: float | None = None,
                  reference_poles: tuple[Sequence[complex] | None, Sequence[complex] | None] = (None, None),
-                 gamma_zero_fraction: float = 1.0 / 3.0, coordinated_roll_rate_rad_s: float | None = None):
+                 gamma_zero_fraction: float = 1.0 / 3.0, coordinated_roll_rate_rad_s: float | None = None,
+                 psi_reference_gamma_fraction: float | None = None):
         self.nominal = nominal
         self.rudder_choice: RudderChoice = choose_rudder(nominal, rudder, rudder_poles)
         form = "yaw-moment" if self.rudder_choice.form in ("yaw-moment-pid", "none") else "A4"
         self.constants: IdealConstants = nominal.ideal(rudder=form)
         gains = gains or DirectGains.for_aircraft(rhp_zero(self.constants), roll_accel_max_rad_s2,
-                                                  gamma_zero_fraction, coordinated_roll_rate_rad_s)
+                                                  gamma_zero_fraction, coordinated_roll_rate_rad_s,
+                                                  psi_reference_gamma_fraction)
         g_ref, p_ref = reference_poles
         if g_ref is not None:
             gains = replace(gains, gamma_reference_poles=tuple(g_ref))

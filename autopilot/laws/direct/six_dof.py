@@ -78,6 +78,9 @@ class DirectHostConfig:
     """Default gains only: limit the psi poles by the roll rate the rudder can coordinate from trim
     (:func:`~autopilot.laws.direct.law.coordinated_roll_rate`, :meth:`DirectGains.for_aircraft`; aircraft without a
     configuration, :func:`autopilot.host.wiring.discovered_direct_base`)."""
+    psi_reference_gamma_fraction: float | None = None
+    """Default gains only: the psi reference radius at most this fraction of the gamma error poles' radius
+    (:meth:`DirectGains.for_aircraft`; aircraft without a configuration; None: no limit)."""
     det_floor_g: float = 0.0
     """det D = Lbar_da Mbar_de Z_alpha n is inverted with |n| saturated from below at ``det_floor_g * g/V0`` (the
     sign kept; the host still sees the measured n): a transient near zero g stays survivable (0: off)."""
@@ -153,7 +156,8 @@ class HostDirectAutopilot:
             * travel if travel > 0 else None
         kw = dict(gains=cfg.gains, rudder=cfg.rudder, singular_tol_g=1e-3, roll_accel_max_rad_s2=roll_accel,
                   reference_poles=(cfg.gamma_reference_poles, cfg.psi_reference_poles),
-                  gamma_zero_fraction=cfg.gamma_zero_fraction)
+                  gamma_zero_fraction=cfg.gamma_zero_fraction,
+                  psi_reference_gamma_fraction=cfg.psi_reference_gamma_fraction)
         if cfg.coordinated_roll and form != "none":
             # the roll rate whose yaw the rudder's travel left from trim cancels (it limits the default psi poles)
             lr = limits[2]
