@@ -165,7 +165,7 @@ class DirectGains:
 
         ``psi_reference_gamma_fraction`` (aircraft without a configuration:
         :data:`autopilot.host.wiring.DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION`): the psi reference radius at most this
-        fraction of the gamma error poles' radius. The bank a turn needs is a lift (load-factor) demand on the gamma
+        fraction of the gamma error poles' scale ``omega_g`` (above). The bank a turn needs is a lift (load-factor) demand on the gamma
         channel at the psi reference's pace; a model error in that lift (an elevator whose effectiveness changes
         within the deflections of the turn) is rejected the better the further apart the two are."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
