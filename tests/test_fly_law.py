@@ -3,6 +3,8 @@ off, trim folding (zero transient), anti-windup, autothrottle."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 
 import hand_forms
@@ -52,7 +54,8 @@ def test_starts_in_trim(cfg):
 
 def test_paper_form_equals_eq21_eq29_a4():
     """With every extension off the host law is Eq. 29 (teammate's hand form), Eq. 21 and A4, to rounding."""
-    law = HostAutopilot(D, TRIM, LIMITS, PAPER)
+    # the track fade off: random states reach below 0.6 g, where it blends w2 on purpose (tests/test_law_sources.py)
+    law = HostAutopilot(D, TRIM, LIMITS, replace(PAPER, track_fade=None))
     c = D.ideal(rudder="A4")
     gains = outer_loop.OuterGains.from_poles(PAPER.gamma_poles, PAPER.psi_poles)
     kq = QFeedback.for_damping(c, 0.7).k_q_s

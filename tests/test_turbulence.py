@@ -46,7 +46,8 @@ def test_det_d_floor_keeps_the_inversion_finite_and_the_sign():
     for sign in (1.0, -1.0):
         w2s = {}
         for floor in (0.0, 0.2):
-            law = _f16_law(HostConfig(alpha_dot="measured", det_floor_g=floor))
+            # the track fade off: this is the inversion's floor alone (the fade: tests/test_law_sources.py)
+            law = _f16_law(HostConfig(alpha_dot="measured", det_floor_g=floor, track_fade=None))
             gv = law.nominal.g_over_V
             phi, q = 0.3, 0.01
             n = sign * 0.01 * gv

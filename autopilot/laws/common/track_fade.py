@@ -105,24 +105,66 @@ TURBULENCE_BANK_MARGIN_DEG: float = 10.0
 bank-beyond-command stop (the need + 15 deg for 2 s)."""
 
 
+def _analysis_of(system_name: str):
+    if system_name == "eq24":
+        from autopilot.laws.paper.outer_loop import _eq24_analysis
+
+        return _eq24_analysis()
+    if system_name == "direct":
+        from autopilot.laws.direct.law import _analysis
+
+        return _analysis()
+    raise ValueError(f"unknown system {system_name!r}")
+
+
 @functools.lru_cache(maxsize=4)
 def gamma_row(system_name: str):
     """The gamma row of D of a decoupling analysis, compiled: ``fn(*states, *params) -> (D[0, 0], D[0, 1])``.
 
-    ``system_name``: ``"eq24"`` (the two-loop law's outer plant, inputs (w2, w3)) or ``"direct"`` (the direct law,
-    inputs (delta_e, delta_a)). Both analyses are the engine's (``outer_loop._eq24_analysis``,
-    ``direct.law._analysis``), the row is not retyped."""
-    import sympy as sp
+    ``system_name``: ``"eq24"`` (the two-loop law's outer plant, states (phi, p, q_w, w1, gamma, psi), param
+    g_over_V, inputs (w2, w3)) or ``"direct"`` (the direct law: states (q_w, q, p, phi, gamma, psi), the direct
+    system's parameters in their order, inputs (delta_e, delta_a)). Both analyses are the engine's
+    (``outer_loop._eq24_analysis``, ``direct.law._analysis``), the row is not retyped; the compiled source is
+    disk-cached (:mod:`autopilot.theory.codecache`), so a cached flight imports no sympy."""
+    from autopilot.theory.codecache import compiled
 
-    if system_name == "eq24":
-        from autopilot.laws.paper.outer_loop import _eq24_analysis
-
-        an = _eq24_analysis()
-    elif system_name == "direct":
-        from autopilot.laws.direct.law import _analysis
-
-        an = _analysis()
-    else:
+    if system_name not in ("eq24", "direct"):
         raise ValueError(f"gamma_row: unknown system {system_name!r}")
-    args = list(an.system.states) + list(an.system.params)
-    return sp.lambdify(args, [an.D[0, 0], an.D[0, 1]], modules="math")
+
+    def build():
+        import sympy as sp
+
+        an = _analysis_of(system_name)
+        args = list(an.system.states) + list(an.system.params)
+        return sp.lambdify(args, [an.D[0, 0], an.D[0, 1]], modules="math")
+
+    return compiled(f"gamma_row_{system_name}", (), build)
+
+
+@functools.lru_cache(maxsize=1)
+def direct_roll_row():
+    """The direct system's roll row ``p_dot = f_p(x) + Lbar_da delta_a``: ``f_p`` compiled as
+    ``fn(q_w, q, p, phi, *params)`` (params in the direct system's order; disk-cached, no sympy on a hit)."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        from autopilot.models.ideal_aircraft import direct_system
+
+        sys = direct_system()
+        return sp.lambdify(list(sys.states[:4]) + list(sys.params), sys.f[2], modules="math")
+
+    return compiled("direct_roll_row", (), build)
+
+
+def leading_params(fn, first_other: str) -> tuple[str, ...]:
+    """The names of a generated function's leading arguments, up to ``first_other`` (the parameters of a law
+    compiled as ``fn(*params, first_other, ...)``), read from the function itself (no sympy needed)."""
+    names = fn.__code__.co_varnames[:fn.__code__.co_argcount]
+    return tuple(names[:names.index(first_other)])
+
+
+def trailing_params(fn, n_leading: int) -> tuple[str, ...]:
+    """The names of a generated function's arguments after the first ``n_leading`` ones."""
+    return tuple(fn.__code__.co_varnames[n_leading:fn.__code__.co_argcount])

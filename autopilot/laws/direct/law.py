@@ -177,9 +177,11 @@ def _generic_law():
 
 @functools.lru_cache(maxsize=1)
 def _generic():
-    from autopilot.models import ideal_aircraft
+    from autopilot.laws.common.track_fade import leading_params
 
-    return _generic_law(), tuple(s.name for s in ideal_aircraft.direct_system().params)
+    fn = _generic_law()
+    # the parameter names from the generated function's own arguments (no sympy on a cache hit)
+    return fn, leading_params(fn, GAIN_ARGS[0])
 
 
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):

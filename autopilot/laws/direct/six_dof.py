@@ -167,13 +167,13 @@ class HostDirectAutopilot:
         self._n_floor = cfg.det_floor_g * self.law.gV
         self._fade = cfg.track_fade
         if cfg.track_fade is not None:
-            from autopilot.laws.common.incremental import _rows
+            from autopilot.laws.common.track_fade import direct_roll_row, trailing_params
             from autopilot.laws.direct.law import _generic
 
-            _fq, self._fp, rows_params, _b = _rows()
+            self._fp = direct_roll_row()
             names = _generic()[1]
-            if tuple(x.name for x in rows_params) != names:  # one parameter order for the roll row and the law
-                raise RuntimeError(f"direct system parameter orders differ: {rows_params} / {names}")
+            if trailing_params(self._fp, 4) != names:  # one parameter order for the roll row and the law
+                raise RuntimeError(f"direct system parameter orders differ: {trailing_params(self._fp, 4)} / {names}")
             cd = self.law.constants.as_dict()
             self._law_params = tuple(float(cd[k]) for k in names)
             self._i_lda = names.index("Lbar_da")

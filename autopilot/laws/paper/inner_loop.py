@@ -68,10 +68,11 @@ def _generic():
         args = list(system.params) + list(law.states) + list(law.commands)
         return sympy.lambdify(args, list(law.expr), modules="math", cse=True)
 
-    from autopilot.models import ideal_aircraft
+    from autopilot.laws.common.track_fade import leading_params
 
-    # the names from the system itself (Theorem 1's analysis is only needed to build, on a cache miss)
-    return compiled("eq21_generic", (), build), tuple(s.name for s in ideal_aircraft.inner_loop_system().params)
+    # the parameter names from the generated function's own arguments (no sympy on a cache hit)
+    fn = compiled("eq21_generic", (), build)
+    return fn, leading_params(fn, "q_w")
 
 
 @functools.lru_cache(maxsize=32)
