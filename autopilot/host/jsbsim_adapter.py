@@ -44,6 +44,17 @@ JSBSIM_VERSION: str = jsbsim.__version__
 DEFAULT_DT_S: float = 1.0 / 120.0
 """Integration step used by the project (120 Hz)."""
 
+PISTON_MIXTURE_EFFICIENCY: tuple[tuple[float, float], ...] = (
+    (0.05, 0.0), (0.05137, 0.00862), (0.05179, 0.21552), (0.0543, 0.48276), (0.05842, 0.7069),
+    (0.06312, 0.83621), (0.06942, 0.93103), (0.07786, 1.0), (0.08845, 1.0), (0.0927, 0.98276),
+    (0.1012, 0.93103), (0.11455, 0.72414), (0.12158, 0.4569), (0.12435, 0.23276), (0.125, 0.0))
+"""JSBSim's piston-engine mixture efficiency over the fuel/air mass ratio (``FGPiston``'s
+``Mixture_Efficiency_Correlation``, jsbsim 1.3); the indicated power is fuel flow times this efficiency."""
+
+BEST_POWER_FUEL_AIR: float = max(PISTON_MIXTURE_EFFICIENCY, key=lambda p: p[0] * p[1])[0]
+"""Fuel/air ratio of best power in JSBSim's piston model: the breakpoint where fuel flow x efficiency, i.e.
+(fuel/air) x efficiency at a given air flow, is largest (0.1012)."""
+
 
 _PROPERTY_NAME = re.compile(r"^/?[a-z][A-Za-z0-9_\-]*(/[A-Za-z0-9_\-]+(\[[0-9]+\])?)+$")
 _MISSING = re.compile(r"[Tt]he property (\S+) does not exist")
@@ -421,16 +432,15 @@ class FDM:
                              f"({', '.join(self.created_properties[-3:])})")
 
     def _engine_setup(self) -> dict[str, float]:
-        """What the engines need to run, from their kinds: magnetos on and full-rich mixture (piston), propellers
-        not feathered, cutoff off and the propeller lever forward (turbines)."""
+        """What the engines need to run, from their kinds: magnetos on (piston; the mixture is set per condition by
+        :meth:`_set_mixtures`), propellers not feathered, cutoff off and the propeller lever forward (turbines)."""
         out: dict[str, float] = {}
         kinds = [e.kind for e in self._xml.engines]
         thrusters = [e.thruster for e in self._xml.engines]
         for i in range(self.n_engines):
             k = kinds[i] if i < len(kinds) else ""
             t = thrusters[i] if i < len(thrusters) else ""
-            if k == "piston":
-                out[f"fcs/mixture-cmd-norm[{i}]"] = 1.0
+            if k == "piston":  # the mixture is leaned to best power at each condition (_set_mixtures)
                 out[f"propulsion/engine[{i}]/magneto_cmd"] = 3.0
             if t == "propeller":  # the propeller lever is left where the model puts it (pa28: at 1 its
                 out[f"fcs/feather-cmd-norm[{i}]"] = 0.0  # engine quits at the start); our trim sets it after
@@ -533,6 +543,11 @@ class FDM:
                 "bypassed_feedback": list(meta.get("bypassed_feedback", [])),
                 "bypassed_inputs": list(meta.get("bypassed_inputs", [])),
                 "fbw_kept": list(meta.get("fbw", [])),
+                "fbw_direct": list(meta.get("fbw_direct", [])),
+                "flightgear_mirrors": list(meta.get("flightgear_mirrors", [])),
+                "bypassed_engine_limiters": list(meta.get("bypassed_engine_limiters", [])),
+                "zero_lag_actuators": list(meta.get("zero_lag_actuators", [])),
+                "unit_repairs": list(meta.get("unit_repairs", [])),
                 "fuel_feed_added": list(meta.get("fuel_feed_added", [])),
                 "created_properties": list(self.created_properties),
                 "effectors": {a: sorted(e) for a, e in self.effectors.items()},
@@ -740,7 +755,8 @@ class FDM:
             for path in self.CRUISE_CONFIGURATION:
                 if self.has_property(path):
                     f[path] = 0.0
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():  # a restart puts FGTurboProp through its engine steady state
+            f["propulsion/set-running"] = -1
         f["gear/gear-cmd-norm"] = 0.0
         if self.has_property("gear/gear-pos-norm"):
             f["gear/gear-pos-norm"] = 0.0
@@ -753,7 +769,90 @@ class FDM:
             # are not running otherwise), with what they need to run
             for path, value in self.engine_setup.items():
                 f[path] = value
+            self._set_mixtures()
             self._spin_up()
+
+    def _mixture_paths(self) -> list[tuple[str, str]]:
+        """``(command, position)`` of every piston engine's mixture (discovered aircraft)."""
+        return [(f"fcs/mixture-cmd-norm[{i}]", f"fcs/mixture-pos-norm[{i}]")
+                for i, e in enumerate(self._xml.engines[: self.n_engines])
+                if e.kind == "piston" and self.has_property(f"fcs/mixture-cmd-norm[{i}]")]
+
+    def _set_mixtures(self) -> None:
+        """Lean every piston mixture to best power at the current altitude (what the pilot does), as
+        :data:`BEST_POWER_FUEL_AIR` defines it for JSBSim's piston model.
+
+        FGPiston's fuel/air ratio is ``1.3 mixture p_SL / (14.7 p)`` (``doFuelFlow``), so a full-rich mixture of 1
+        gives 0.088 at sea level but 0.128 at 10000 ft, beyond the end of its efficiency table (0.125): the engine
+        makes no power and stops (the B17 at 10000 ft, started full rich, ran at -130 hp). Where the model's own FCS
+        writes the mixture position (an automatic mixture control: c310, p51d, Camel), the command whose position
+        comes nearest best power is taken, from a scan of the lever with the FCS run at dt = 0; elsewhere the
+        command is the best-power mixture itself (capped at 1)."""
+        paths = self._mixture_paths()
+        if not paths:
+            return
+        f = self._fdm
+        ratio = f["atmosphere/P-psf"] / f["atmosphere/P-sl-psf"]
+        target = min(1.0, BEST_POWER_FUEL_AIR * 14.7 * ratio / 1.3)
+        written = {p for _, _, part in self._xml.parts for ch in part.iter("channel") for c in ch
+                   for p in _xml.component_output(c)}
+        auto = [(c, p) for c, p in paths if p in written or (p.endswith("[0]") and p[:-3] in written)]
+        for c, _ in paths:
+            f[c] = target
+        if not auto:
+            return
+        best: dict[str, tuple[float, float]] = {}
+        suspended = f.integration_suspended()
+        f.suspend_integration()
+        try:
+            for lever in sorted({round(0.05 * k, 2) for k in range(1, 21)} | {target}, reverse=True):
+                for c, _ in auto:
+                    f[c] = lever
+                f.run()
+                for c, p in auto:
+                    far = 1.3 * f[p] / (14.7 * ratio)
+                    err = abs(far - BEST_POWER_FUEL_AIR)
+                    if c not in best or err < best[c][1] - 1e-4:
+                        best[c] = (lever, err)
+        finally:
+            for c, _ in auto:
+                f[c] = best[c][0]
+            if not suspended:
+                self.set_dt(self.dt_s)
+
+    def _turboprops_running(self) -> bool:
+        """A discovered aircraft whose engines are all FGTurboProps, all running: they are not started again.
+
+        ``set-running`` runs JSBSim's engine steady state (``GetSteadyState``: up to 6000 engine steps of 0.5 s),
+        where a light propeller's rpm swings wildly and FGTurboProp's torque limiter (IELU), seeing those torques,
+        winds its remembered throttle far below zero: afterwards the engine stays near or below idle at full
+        throttle (pc7 at 12000 ft: N1 80-89 % instead of 100 % after a few trims on one FDM, every trim failing
+        for thrust). A running FGTurboProp stays running through ``run_ic``."""
+        if not self.config.discovered:
+            return False
+        engines = self._xml.engines[: self.n_engines]
+        return bool(engines) and all(e.kind == "turboprop" for e in engines) and all(
+            self._fdm[f"propulsion/engine[{i}]/set-running"] >= 1.0 for i in range(self.n_engines))
+
+    def _spool_turboprops(self) -> None:
+        """Put every running FGTurboProp's N1 at its steady value for the current throttle position,
+        ``idle + position (max - idle)`` (``FGTurboProp::Run``), so only the propeller governor is left to settle
+        when the engines are marched: N1 follows the throttle with time constants of 1 s up and 2.4 s down, and its
+        slow tail left the pc7's thrust at one throttle 4 lb apart (udot 1e-3 g) from one relaxation to the next.
+        The FCS is run once at dt = 0 first for the throttle position."""
+        if not self.config.discovered:
+            return
+        f = self._fdm
+        engines = [(i, e) for i, e in enumerate(self._xml.engines[: self.n_engines])
+                   if e.kind == "turboprop" and e.n1_pct is not None and self.has_property(f"propulsion/engine[{i}]/n1")]
+        if not engines:
+            return
+        self._run_ic_keeping_engines()
+        for i, e in engines:
+            if f[f"propulsion/engine[{i}]/set-running"] >= 1.0:
+                idle, top = e.n1_pct
+                pos = min(1.0, max(0.0, f[f"fcs/throttle-pos-norm[{i}]"]))
+                f[f"propulsion/engine[{i}]/n1"] = idle + pos * (top - idle)
 
     SPIN_UP_S: float = 2.0
     """Engine spin-up before a discovered aircraft's trim (s of simulated time at full throttle)."""
@@ -764,8 +863,8 @@ class FDM:
         JSBSim's engine steady state starts from the engine's current state, and a piston engine at idle rpm behind
         a coarse propeller settles on its low-rpm branch (c310: -53 lb of thrust at full throttle against 728 lb
         on the branch it reaches from a running engine). ``run_ic`` resets the airframe but not the engines.
-        Piston mixtures stay full rich: ``set-running`` puts them back to 1 (leaning them toward best power
-        was tried and undone by every restart), which leaves the B17 and p51d short of power at altitude.
+        ``set-running`` puts every mixture back to 1 (full rich): the piston mixtures are leaned again right after
+        it (:meth:`_set_mixtures`).
         """
         f = self._fdm
         nodes = [self._pm.get_node(p, False) for p in self.throttle_paths]
@@ -773,7 +872,9 @@ class FDM:
         for n in nodes:
             n.set_double_value(1.0)
         f.run()  # the FCS passes the throttle on before the start: a piston engine started at idle may quit
-        f["propulsion/set-running"] = -1
+        if not self._turboprops_running():
+            f["propulsion/set-running"] = -1
+            self._set_mixtures()  # set-running puts every mixture back to 1 (full rich)
         starter = self.has_property("propulsion/starter_cmd") and any(e.kind == "piston" for e in self._xml.engines)
         if starter:  # p51d, Boeing314: set-running alone leaves them stopped; magnetos and starter start them
             f["propulsion/magneto_cmd"] = 3.0
@@ -988,6 +1089,7 @@ class FDM:
         for n in self._throttle_nodes:
             n.set_double_value(throttle)
         self._set_condition(x, *cond)
+        self._spool_turboprops()
         run = self._fdm.run
         thrust = [f"propulsion/engine[{i}]/thrust-lbs" for i in range(self.n_engines)
                   if self.has_property(f"propulsion/engine[{i}]/thrust-lbs")]

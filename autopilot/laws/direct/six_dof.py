@@ -50,10 +50,12 @@ class DirectHostConfig:
     gains: DirectGains | None = None
     rudder: str = "auto"
     autothrottle: bool = True
-    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_i_per_ft=0.002)
-    """The autothrottle's PI: half the two-loop law's integral gain. Measured (``autopilot margins``, loop broken at
-    the throttle): with 0.004 1/ft the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p 38.2 deg
-    at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; with 0.002 c172p 52.7 deg, 737 63.5, T38 80.2."""
+    autothrottle_gains: AutothrottleGains = AutothrottleGains(k_p_per_fps=0.03, k_i_per_ft=0.003)
+    """The autothrottle's PI (the two-loop law keeps 0.02 / 0.004). Measured (``autopilot margins``, loop broken at
+    the throttle): with 0.02 / 0.004 the integrator's zero (k_i / k_p = 0.2 rad/s) sits at the crossover, c172p
+    38.2 deg at 0.38 rad/s against its engine's 1.74-s lag, 737 49.6 deg; 0.03 / 0.003 gives c172p 46.0 deg,
+    737 70.6. A lower integral gain alone (0.02 / 0.002: c172p 52.7 deg) recovers the speed too slowly for the
+    speed protection: the 737's 7-deg climb at 20000 ft loses 9.4 kt and the gamma command (3.5 deg behind)."""
     limits: bool = True
     singular_tol_g: float = 0.1
     speed_protection: SpeedProtection | None = SpeedProtection()
@@ -167,13 +169,13 @@ class HostDirectAutopilot:
         self._n_floor = cfg.det_floor_g * self.law.gV
         self._fade = cfg.track_fade
         if cfg.track_fade is not None:
-            from autopilot.laws.common.track_fade import direct_roll_row, trailing_params
+            from autopilot.laws.common.incremental import _rows
             from autopilot.laws.direct.law import _generic
 
-            self._fp = direct_roll_row()
+            _fq, self._fp, rows_params, _b = _rows()
             names = _generic()[1]
-            if trailing_params(self._fp, 4) != names:  # one parameter order for the roll row and the law
-                raise RuntimeError(f"direct system parameter orders differ: {trailing_params(self._fp, 4)} / {names}")
+            if tuple(rows_params) != names:  # one parameter order for the roll row and the law
+                raise RuntimeError(f"direct system parameter orders differ: {rows_params} / {names}")
             cd = self.law.constants.as_dict()
             self._law_params = tuple(float(cd[k]) for k in names)
             self._i_lda = names.index("Lbar_da")
