@@ -86,6 +86,21 @@ def test_sensor_chain_delay_and_noise_level():
     assert np.all(m[:, 1] == 0.0)  # no rate noise asked for
 
 
+def test_sensed_law_reads_through_to_the_wrapped_law():
+    """The sensors are transparent to the host: a baseline that lags the Eq. 31 reference by design
+    (``follows_reference = False``) keeps saying so behind them, so the loss-of-control monitor spares it the
+    tracking stops (before: every classical c172p flight of a moderate campaign stopped as "lost track")."""
+    from autopilot.host.monitor import LossOfControlMonitor
+
+    class Lagging(_Echo):
+        follows_reference = False
+
+    law = SensedLaw(Lagging(), {"angles_deg": 0.1}, 1, delay_s=0.01, dt_s=1 / 120)
+    assert law.follows_reference is False
+    cmds = [0.0] * 240
+    assert LossOfControlMonitor(law, (), 1 / 120, cmds, cmds, 200.0).tracking is False
+
+
 def test_torn_last_line_is_ignored(tmp_path):
     p = tmp_path / "results.jsonl"
     p.write_text('{"index": 0, "status": "completed"}\n{"index": 1, "stat')

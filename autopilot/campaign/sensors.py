@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.conventions import RAD_PER_DEG
+from autopilot.laws.interface import LawWrapper
 
 _CLASS_OF: tuple[str, ...] = ("angles_deg", "rates_deg_s", "rates_deg_s", "rates_deg_s", "angles_deg",
                               "rates_deg_s", "angles_deg", "rates_deg_s", "angles_deg", "angles_deg", "vt_fps",
@@ -29,20 +30,18 @@ _TO_INTERNAL: dict[str, float] = {"angles_deg": RAD_PER_DEG, "rates_deg_s": RAD_
                                   "h_ft": 1.0}
 
 
-class SensedLaw:
+class SensedLaw(LawWrapper):
     """``inner`` behind noise (1-sigma per class, ``noise``) and a delay of ``delay_s`` (whole frames of ``dt_s``).
 
-    The first ``delay`` frames see the first snapshot (the sensor starts settled at trim).
+    The first ``delay`` frames see the first snapshot (the sensor starts settled at trim). Every other attribute is
+    the wrapped law's (:class:`~autopilot.laws.interface.LawWrapper`): e.g. ``follows_reference``, without which
+    the classical baseline behind sensors got the loss-of-control monitor's tracking stops meant for laws that
+    follow the Eq. 31 reference (c172p moderate campaign: 0 of 25 completed).
     """
 
     def __init__(self, inner: Any, noise: dict[str, float], noise_seed: int, delay_s: float, dt_s: float,
                  block: int = 4096):
-        self.inner = inner
-        self.state_names = inner.state_names
-        self.output_names = inner.output_names
-        for attr in ("config", "nominal", "trim", "limits", "selection"):
-            if hasattr(inner, attr):
-                setattr(self, attr, getattr(inner, attr))
+        super().__init__(inner)
         self.sigma = np.array([noise.get(c, 0.0) * _TO_INTERNAL[c] for c in _CLASS_OF])
         self._noisy = bool(np.any(self.sigma > 0))
         self._rng = np.random.default_rng(noise_seed)
@@ -51,9 +50,6 @@ class SensedLaw:
         self._i = 0
         self.delay_frames = int(round(delay_s / dt_s)) if delay_s > 0 else 0
         self._line: deque | None = deque(maxlen=self.delay_frames + 1) if self.delay_frames else None
-
-    def initial_state(self):
-        return self.inner.initial_state()
 
     def _noise(self) -> np.ndarray:
         if self._i >= len(self._buf):
