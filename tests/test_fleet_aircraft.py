@@ -244,7 +244,10 @@ def test_own_trim_where_jsbsim_trim_fails_c310(speed_kcas):
     assert abs(s1.h_ft - s0.h_ft) < 1.0
     assert abs(s1.vc_kts - s0.vc_kts) < 0.3
     assert abs(math.degrees(s1.gamma_rad - s0.gamma_rad)) < 0.05
-    assert abs(math.degrees(s1.phi_rad)) < 0.05 and abs(math.degrees(s1.beta_rad)) < 0.2
+    # the trim is straight flight at zero sideslip, the propellers' side force balanced by a small bank (as JSBSim's
+    # trim): the bank holds, the sideslip stays small
+    assert abs(math.degrees(s0.beta_rad)) < 1e-4
+    assert abs(math.degrees(s1.phi_rad - s0.phi_rad)) < 0.05 and abs(math.degrees(s1.beta_rad)) < 0.2
 
 
 @pytest.mark.jsbsim
