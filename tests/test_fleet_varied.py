@@ -83,3 +83,17 @@ def test_host_applies_the_coordination_limit_only_when_configured_to():
     assert _radius(lim.psi_error_poles) == pytest.approx(min(_radius(plain.psi_error_poles), 8.0 * pc), rel=1e-9)
     assert _radius(lim.psi_error_poles) < _radius(plain.psi_error_poles)
     assert not math.isclose(_ref(lim), _ref(plain))
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_fokker50_turns_below_its_stall_initiator():
+    """fokker50 turn90 at 85 % of its cruise KCAS (12000 ft / 123 KCAS, Re 9.3e6: its model's low-Reynolds lateral
+    derivatives): stopped with the aileron at its stop before the coordination limit; now within issue 10's
+    targets (measured 6.0e-4, 0.17 ft, beta 0.007 deg)."""
+    from autopilot.campaign import fleet
+
+    row = fleet.fly_fleet_flight(fleet.FleetFlight("fokker50", "turn90", speed_factor=0.85), 0)
+    assert row["status"] == "completed", row["reason"]
+    assert row["meets_targets"], row["target_miss"]
+    assert row["max_abs_beta_deg"] < 0.1
