@@ -87,7 +87,9 @@ def compiled(name: str, key: Any, build: Callable[[], Callable]) -> Callable:
         namespace: dict[str, Any] = {k: getattr(math, k) for k in dir(math) if not k.startswith("_")}
         try:
             exec(compile(source, str(path), "exec"), namespace)  # noqa: S102 - our own generated source
-            return namespace["_lambdifygenerated"]
+            fn = namespace["_lambdifygenerated"]
+            fn.__lambdified_source__ = source  # for :func:`autopilot.theory.specialize.bind_leading`
+            return fn
         except Exception:  # noqa: BLE001 - a damaged entry: derive again
             pass
     fn = build()
@@ -96,4 +98,5 @@ def compiled(name: str, key: Any, build: Callable[[], Callable]) -> Callable:
     except OSError:
         return fn
     _store(path, src)
+    fn.__lambdified_source__ = src
     return fn

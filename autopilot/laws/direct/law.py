@@ -192,12 +192,13 @@ def _generic():
 
 def _compiled(constants: IdealConstants, gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
     """Eq. 14 for one derivative set and gain set: ``fast(x, v)`` with ``fast.raw(*x, *v)`` (the generic law with
-    its constants and gains bound)."""
+    its constants and gains folded into its source, :func:`~autopilot.theory.specialize.bind_leading`)."""
     from autopilot.theory.numeric import as_fast
+    from autopilot.theory.specialize import bind_leading
 
     fn, names = _generic()
     c = constants.as_dict()
-    return as_fast(functools.partial(fn, *(float(c[n]) for n in names), *gamma_abc, *psi_abc))
+    return as_fast(bind_leading(fn, (*(float(c[n]) for n in names), *gamma_abc, *psi_abc)))
 
 
 @dataclass(frozen=True)

@@ -187,10 +187,11 @@ class SideslipRudder:
         # the law with the derivatives as run-time arguments, compiled once per pole set (a perturbed campaign
         # flight binds its own values instead of compiling its own law)
         from autopilot.theory.numeric import as_fast
+        from autopilot.theory.specialize import bind_leading
 
         fn, names = _params_first_fn(tuple(complex(z) for z in poles))
         vals = param_values(d)
-        return cls(fn=as_fast(functools.partial(fn, *(vals[n] for n in names))), k_int=k_int, k0=k0)
+        return cls(fn=as_fast(bind_leading(fn, tuple(vals[n] for n in names))), k_int=k_int, k0=k0)
 
     def rudder(self, beta_rad: float, p_rad_s: float, r_rad_s: float, phi_rad: float, aileron_rad: float,
                beta_int_rad_s: float) -> tuple[float, float]:

@@ -46,10 +46,11 @@ def engine_inner_law(c: IdealConstants) -> InnerFn:
     :mod:`autopilot.theory.codecache`), ``c``'s values bound to it (a campaign flight on perturbed derivatives
     compiles nothing)."""
     from autopilot.theory.numeric import as_fast
+    from autopilot.theory.specialize import bind_leading
 
     fn, names = _generic()
     values = c.as_dict()
-    return as_fast(functools.partial(fn, *(float(values[n]) for n in names)))
+    return as_fast(bind_leading(fn, tuple(float(values[n]) for n in names)))
 
 
 @functools.lru_cache(maxsize=1)
