@@ -27,6 +27,8 @@ import textwrap
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from autopilot.theory.specialize import bind_args, can_bind
+
 __all__ = ["fuse", "fused_method", "FuseError"]
 
 
@@ -376,6 +378,31 @@ class _Specializer(ast.NodeTransformer):
                 return ast.copy_location(ast.Name(id=self._global_for(v), ctx=ast.Load()), node)
         self.generic_visit(node)
         return node
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        # a compiled law (known) called with some arguments known: those folded into its generated source
+        # (:func:`autopilot.theory.specialize.bind_args`, the same floats), e.g. the parameter tuple ``*P``
+        self.generic_visit(node)
+        fn = self.value_of(node.func)
+        if fn is self._MISSING or node.keywords or not can_bind(fn):
+            return node
+        args: list[ast.expr] = []
+        for a in node.args:
+            if isinstance(a, ast.Starred):
+                if not (isinstance(a.value, ast.Constant) and isinstance(a.value.value, tuple)):
+                    return node
+                args.extend(ast.Constant(value=v) for v in a.value.value)
+            else:
+                args.append(a)
+        values = {i: a.value for i, a in enumerate(args) if isinstance(a, ast.Constant)}
+        code = getattr(fn, "__code__", None)
+        if not values or code is None or code.co_argcount != len(args):
+            return node
+        bound = bind_args(fn, values)
+        if bound is None:
+            return node
+        return ast.copy_location(ast.Call(func=ast.Name(id=self._global_for(bound), ctx=ast.Load()),
+                                          args=[a for i, a in enumerate(args) if i not in values], keywords=[]), node)
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
         node.test = self.visit(node.test)

@@ -21,7 +21,7 @@ import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["bind_leading"]
+__all__ = ["bind_leading", "bind_args", "can_bind"]
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
            ast.Pow: operator.pow, ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod}
@@ -88,11 +88,23 @@ class _Fold(ast.NodeTransformer):
         return node
 
 
+def can_bind(fn: Any) -> bool:
+    """Whether :func:`bind_args` can specialize ``fn`` (a compiled law whose generated source is known)."""
+    return callable(fn) and getattr(fn, "__lambdified_source__", None) is not None
+
+
 def bind_leading(fn: Callable, values: Sequence[Any]) -> Callable:
     """``fn`` with its first ``len(values)`` parameters fixed to ``values``: the same floats as
     ``functools.partial(fn, *values)``, compiled with the values folded into ``fn``'s source (``fn``: a generated
     straight-line function, e.g. a ``lambdify`` result). The partial where the source cannot be specialized."""
     values = tuple(values)
+    out = bind_args(fn, dict(enumerate(values)))
+    return functools.partial(fn, *values) if out is None else out
+
+
+def bind_args(fn: Callable, values: dict[int, Any]) -> Callable | None:
+    """``fn`` with the parameters at the positions ``values`` names fixed to their values (the others keep their
+    order), compiled from ``fn``'s source with the values folded in; None where it cannot be specialized."""
     src = source_of(fn)
     g = getattr(fn, "__globals__", None)
     try:
@@ -100,15 +112,15 @@ def bind_leading(fn: Callable, values: Sequence[Any]) -> Callable:
             raise ValueError("no source")
         node = ast.parse(src).body[0]
         if not isinstance(node, ast.FunctionDef) or node.args.vararg or node.args.kwonlyargs or \
-                node.args.defaults or len(node.args.args) < len(values):
+                node.args.defaults or node.args.posonlyargs or not all(0 <= i < len(node.args.args) for i in values):
             raise ValueError("not a plain positional function")
-        if any(type(v) not in _FOLDED_TYPES for v in values):
+        if any(type(v) not in _FOLDED_TYPES for v in values.values()):
             raise ValueError("a value that is not a Python int or float")
         if any(isinstance(n, (ast.Lambda, ast.comprehension, ast.Global, ast.Nonlocal)) or
                (isinstance(n, ast.FunctionDef) and n is not node) for n in ast.walk(node)):
             raise ValueError("not straight-line code")
         params = [a.arg for a in node.args.args]
-        known = dict(zip(params, values))
+        known = {params[i]: v for i, v in values.items()}
         stores: dict[str, int] = {}
         for n in ast.walk(node):
             if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load):
@@ -124,7 +136,7 @@ def bind_leading(fn: Callable, values: Sequence[Any]) -> Callable:
                 known[stmt.targets[0].id] = stmt.value.value  # a common subexpression of constants only
                 continue
             body.append(stmt)
-        node.args.args = node.args.args[len(values):]
+        node.args.args = [a for i, a in enumerate(node.args.args) if i not in values]
         node.body = body or [ast.Pass()]
         node.decorator_list = []
         module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))
@@ -133,6 +145,6 @@ def bind_leading(fn: Callable, values: Sequence[Any]) -> Callable:
         exec(compile(module, f"<{node.name} specialized>", "exec"), g, ns)  # noqa: S102 - our own source
         out = ns[node.name]
     except (SyntaxError, ValueError, TypeError):
-        return functools.partial(fn, *values)
+        return None
     out.__specialized_from__ = fn
     return out

@@ -78,23 +78,25 @@ class TrackFade:
         x = (abs(n_rad_s) / g_over_V - self.lo_g) / (self.hi_g - self.lo_g)
         x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
         s = x * x * (3.0 - 2.0 * x)
-        u = psi_ref_rate_rad_s / g_over_V
-        phi_ref = math.atan(u)
-        phi_ref_rate = psi_ref_acc_rad_s2 / g_over_V / (1.0 + u * u)
-        e, e_dot = phi_rad - phi_ref, p_rad_s - phi_ref_rate
         p_dot = p_dot_track
-        if s < 1.0:
-            w = self.roll_omega_rad_s
-            p_dot = s * p_dot_track + (1.0 - s) * (-2.0 * self.roll_zeta * w * e_dot - w * w * e)
-        m = self.bank_margin_deg * _RAD_PER_DEG
-        if m > 0.0:
-            # barrier phi_rel'' <= -om^2 (phi_rel - m) - 2 om phi_rel' and its mirror: |phi_rel| stays within m,
-            # approached critically damped (both bounds at once: measured on the f16 in severe gusts, bounds that
-            # act only on their own side let the roll back towards the reference overshoot to 81 deg of bank)
-            om = self.bank_omega_rad_s
-            hi = -om * om * (e - m) - 2.0 * om * e_dot
-            lo = -om * om * (e + m) - 2.0 * om * e_dot
-            p_dot = hi if p_dot > hi else (lo if p_dot < lo else p_dot)
+        protect = self.bank_margin_deg > 0.0
+        if s < 1.0 or protect:  # (else: full authority and no bank protection, the track channel's command as is)
+            u = psi_ref_rate_rad_s / g_over_V
+            phi_ref = math.atan(u)
+            phi_ref_rate = psi_ref_acc_rad_s2 / g_over_V / (1.0 + u * u)
+            e, e_dot = phi_rad - phi_ref, p_rad_s - phi_ref_rate
+            if s < 1.0:
+                w = self.roll_omega_rad_s
+                p_dot = s * p_dot_track + (1.0 - s) * (-2.0 * self.roll_zeta * w * e_dot - w * w * e)
+            m = self.bank_margin_deg * _RAD_PER_DEG
+            if m > 0.0:
+                # barrier phi_rel'' <= -om^2 (phi_rel - m) - 2 om phi_rel' and its mirror: |phi_rel| stays within m,
+                # approached critically damped (both bounds at once: measured on the f16 in severe gusts, bounds that
+                # act only on their own side let the roll back towards the reference overshoot to 81 deg of bank)
+                om = self.bank_omega_rad_s
+                hi = -om * om * (e - m) - 2.0 * om * e_dot
+                lo = -om * om * (e + m) - 2.0 * om * e_dot
+                p_dot = hi if p_dot > hi else (lo if p_dot < lo else p_dot)
         return p_dot, s
 
 
