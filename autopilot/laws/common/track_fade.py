@@ -68,6 +68,14 @@ class TrackFade:
         if not 0.0 <= self.bank_margin_deg <= 45.0:
             raise UserInputError(f"bank_margin_deg = {self.bank_margin_deg!r}; allowed: 0 (off) to 45")
 
+    def authority(self, n_rad_s: float, g_over_V: float) -> float:
+        """The track channel's authority ``s`` in [0, 1] from ``n = q_w + (g/V0) cos(phi)`` (rad/s): 0 below
+        ``lo_g``, 1 above ``hi_g``, a smoothstep between (a host checks it first: at ``s = 1`` without the bank
+        protection :meth:`roll_command` returns the track channel's command unchanged)."""
+        x = (abs(n_rad_s) / g_over_V - self.lo_g) / (self.hi_g - self.lo_g)
+        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        return x * x * (3.0 - 2.0 * x)
+
     def roll_command(self, p_dot_track: float, n_rad_s: float, g_over_V: float, p_rad_s: float, phi_rad: float,
                      psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float) -> tuple[float, float]:
         """``(p_dot, s)``: the roll acceleration command from the track channel's ``p_dot_track`` (rad/s^2) and the
@@ -75,9 +83,7 @@ class TrackFade:
 
         The reference bank is the level turn's at the Eq. 31 reference's psi rate (Eq. 17 with ``n = (g/V0) /
         cos(phi)``: ``psi_dot = (g/V0) tan(phi)``), and its rate from the reference's psi acceleration."""
-        x = (abs(n_rad_s) / g_over_V - self.lo_g) / (self.hi_g - self.lo_g)
-        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
-        s = x * x * (3.0 - 2.0 * x)
+        s = self.authority(n_rad_s, g_over_V)
         p_dot = p_dot_track
         protect = self.bank_margin_deg > 0.0
         if s < 1.0 or protect:  # (else: full authority and no bank protection, the track channel's command as is)

@@ -264,9 +264,12 @@ class HostDirectAutopilot:
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
         fade = self._fade
         if fade is not None:
+            s_auth = fade.authority(n_meas, gV)
+        if fade is not None and (s_auth < 1.0 or fade.bank_margin_deg > 0.0):
             # near zero g the aileron's roll acceleration (the model's roll row) blends into the roll hold and the
             # bank stays within its margin of the reference's; the elevator keeps gamma''' through the gamma row of
-            # D (gamma''' = ... + D00 de + D01 da); the track integrator slows with the authority
+            # D (gamma''' = ... + D00 de + D01 da); the track integrator slows with the authority (at full
+            # authority without the bank protection nothing changes: not evaluated)
             P = self._law_params if params is None else params[0]
             lda = P[self._i_lda]
             p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
@@ -307,5 +310,6 @@ def _fused_step(law: HostDirectAutopilot):
         "at.step": Autothrottle.step, "sp.limit": SpeedProtection.limit, "law.core": DirectAutopilot.core,
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
         "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
-        "fade.roll_command": TrackFade.roll_command, "self.rudder_at": DirectAutopilot.rudder_at,
+        "fade.roll_command": TrackFade.roll_command, "fade.authority": TrackFade.authority,
+        "self.authority": TrackFade.authority, "self.rudder_at": DirectAutopilot.rudder_at,
         "law.rudder_at": DirectAutopilot.rudder_at})

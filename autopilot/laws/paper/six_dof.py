@@ -450,4 +450,5 @@ def _fused_step(law: HostAutopilot):
     (:func:`autopilot.laws.fuse.fuse`)."""
     return fused_method(law, HostAutopilot.step, {
         "alpha_dot_a1b": alpha_dot_a1b, "reference_jerk": reference_jerk, "guard.limit": ZeroGGuard.limit, "fade.roll_command": TrackFade.roll_command,
+        "self.authority": TrackFade.authority,
         "rudder_a4": rudder_a4, "rudder_beta_hold": rudder_beta_hold, "clip": clip, "at.step": Autothrottle.step})
