@@ -343,8 +343,23 @@ class _Specializer(ast.NodeTransformer):
             return ast.copy_location(ast.Constant(value=eval(compile(expr, "<fold>", "eval"), {})), node)  # noqa: S307
         return node
 
+    @staticmethod
+    def _truth(node: ast.expr) -> ast.expr:
+        """A test (only its truth is used) without the constant operands of ``and`` / ``or`` that cannot decide it
+        (``True and x`` -> ``x``, ``x or False`` -> ``x``)."""
+        if isinstance(node, ast.BoolOp):
+            neutral = isinstance(node.op, ast.And)
+            values = [_Specializer._truth(v) for v in node.values]
+            values = [v for v in values if not (isinstance(v, ast.Constant) and bool(v.value) is neutral)]
+            if not values:
+                return ast.copy_location(ast.Constant(value=neutral), node)
+            if len(values) == 1:
+                return values[0]
+            node.values = values
+        return node
+
     def visit_If(self, node: ast.If) -> Any:
-        node.test = self.visit(node.test)
+        node.test = self._truth(self.visit(node.test))
         if isinstance(node.test, ast.Constant):
             kept = node.body if node.test.value else node.orelse
             out = []
