@@ -8,7 +8,8 @@ step. :func:`bind_leading` instead writes the constants into the function's gene
 every sub-expression whose operands are all known (Python arithmetic on the same floats, in the same order: the
 same result to the bit as evaluating it at run time) and compiles the remaining function of ``(*x, *v)``: a
 ``compile`` of a few lines, no sympy. Where the source is not available the partial is returned (slower, never
-different).
+different). :func:`bind_args` fixes parameters at any positions (``fn(*x, *params)`` with the params known: the
+fused steps' calls of the compiled rows with a known parameter tuple, :mod:`autopilot.laws.fuse`).
 """
 
 from __future__ import annotations
