@@ -112,3 +112,21 @@ def test_fused_steps_call_the_laws_without_a_constant_parameter_tuple(ac, cls, c
     g = host.step.__func__.__globals__
     used = [n for n in g if n.startswith("_known") and n in src]
     assert not any(isinstance(g[n], functools.partial) for n in used)
+
+
+class _NegativeBase:
+    def __init__(self, base: float):
+        self.base = base
+
+    def step(self, x: float) -> float:
+        b = self.base
+        return b ** x
+
+
+def test_a_negative_known_constant_under_a_power_keeps_its_sign():
+    """fuse writes the instance's -2.0 into the code as a constant: compiled from the tree it is (-2.0) ** x, not
+    the -(2.0 ** x) its printed source would parse to."""
+    from autopilot.laws.fuse import fuse
+
+    fused = fuse(_NegativeBase.step, {}, instance=_NegativeBase(-2.0))
+    assert fused(_NegativeBase(-2.0), 2.0) == 4.0 == _NegativeBase(-2.0).step(2.0)

@@ -501,7 +501,8 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))
     source = ast.unparse(module)
     ns: dict[str, Any] = {}
-    exec(compile(source, f"<fused {fn.__qualname__}>", "exec"), g, ns)  # noqa: S102 - our own source, rewritten
+    # compiled from the tree (the source is for reading): a negative constant stays one constant, ``(-2.0) ** x``
+    exec(compile(module, f"<fused {fn.__qualname__}>", "exec"), g, ns)  # noqa: S102 - our own source, rewritten
     out = ns[node.name]
     out.__fused_source__ = source
     out.__doc__ = fn.__doc__
