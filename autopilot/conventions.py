@@ -11,6 +11,13 @@ Units
   ``q_rad_s``, ``vt_fps``, ``h_ft``, ``elevator_cmd_norm``.
 * Normalized JSBSim commands (``fcs/*-cmd-norm``) are dimensionless, suffix ``_norm``; surface deflections are
   radians, suffix ``_rad``.
+* Control derivatives and the law's surface outputs are per unit of the surface POSITION the host measures
+  (``SurfaceConfig.position_rad``: rad; on a model whose aerodynamics reads normalized positions only, e.g. the
+  T38, ``position_norm``: ``control_unit = "norm-position"``), never per unit command. Identification divides
+  JSBSim's B (per ``fcs/*-cmd-norm``) by the surface gain d(position)/d(command) measured at trim, and the host
+  divides the law's outputs by the same gain to write the commands, so the two agree whatever the FCS gain
+  (T38 aileron 0.862 position per command at 10000 ft / 350 KCAS). ``control_unit = "cmd-norm"`` (derivatives
+  per command with the gains taken as 1, identifications before this rule) is refused: re-identify.
 
 Frames and angles
 -----------------
@@ -66,6 +73,9 @@ KT_TO_FPS: float = 1.6878098571011957
 
 DEG_PER_RAD: float = 180.0 / math.pi
 RAD_PER_DEG: float = math.pi / 180.0
+
+NORM_POSITION: str = "norm-position"
+"""``control_unit`` of derivatives per unit of normalized surface position (models without a deflection in rad)."""
 
 EULER_ORDER: str = "ZYX"
 """psi (heading), then theta (pitch), then phi (bank)."""

@@ -1,4 +1,4 @@
-"""Aircraft whose derivatives are per unit of normalized surface position (T38, ``control_unit = "cmd-norm"``) go
+"""Aircraft whose derivatives are per unit of normalized surface position (T38, ``control_unit = "norm-position"``) go
 through the one :func:`autopilot.host.flight.prepare` (wiring.prepare asks for it with ``control_units``): the
 ``[guidance]`` table, surface limits from the channel (range in normalized units, rate from travel_time_s) and a
 single FDM load, like every other aircraft."""
@@ -22,7 +22,7 @@ def test_limits_in_normalized_units_use_the_channel():
         "Roll": {"clip_norm": [-0.5, 1.0]},                            # a negative gain flips the clip
         "Yaw": {"clip_norm": [-0.5, 1.0], "travel_time_s": 4.0}}))
     gains = {"elevator": 0.9, "aileron": -0.8, "rudder": 1.0}
-    e, a, r = flight._limits(fdm, gains, "cmd-norm")
+    e, a, r = flight._limits(fdm, gains, "norm-position")
     assert (e.min_rad, e.max_rad, e.rate_rad_s) == (pytest.approx(-0.9), pytest.approx(0.9), pytest.approx(0.45))
     assert (a.min_rad, a.max_rad, a.rate_rad_s) == (pytest.approx(-0.8), pytest.approx(0.4), math.inf)
     assert (r.min_rad, r.max_rad, r.rate_rad_s) == (pytest.approx(-0.5), pytest.approx(1.0), pytest.approx(0.25))
@@ -62,8 +62,8 @@ def test_t38_guidance_and_one_fdm(monkeypatch):
 
 @pytest.mark.jsbsim
 def test_host_law_still_refuses_normalized_units():
-    """The paper's two-loop law (rad only) refuses cmd-norm derivatives, naming the unit."""
+    """The paper's two-loop law (rad only) refuses norm-position derivatives, naming the unit."""
     from autopilot.scenarios.flight_file import parse_flight
 
-    with pytest.raises(UserInputError, match="control_unit 'cmd-norm'"):
+    with pytest.raises(UserInputError, match="control_unit 'norm-position'"):
         wiring.prepare(parse_flight(T38_BASE, name="t38"), inner_loop="paper")

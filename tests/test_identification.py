@@ -69,7 +69,7 @@ def test_control_derivatives_per_rad_and_per_command(points, name):
     p = points[name]
     for k, g_axis in (("M_de", "elevator"), ("L_da", "aileron"), ("N_dr", "rudder")):
         assert getattr(p.derivatives, k) * p.surface_gains[g_axis] == pytest.approx(p.per_cmd_norm[f"{k}_per_norm"])
-    assert p.control_unit == ("cmd-norm" if name == "T38" else "rad")
+    assert p.control_unit == ("norm-position" if name == "T38" else "rad")
 
 
 # ------------------------------------------------------------------------------------------------ modes

@@ -32,7 +32,7 @@ from autopilot.laws.interface import LawWrapper
 from autopilot.campaign.perturbations import Draw, draw
 from autopilot.campaign.sensors import SensedLaw
 from autopilot.campaign.spec import TURBULENCE, TURBULENCE_MODELS, TURBULENCE_WIND_20FT_KT, CampaignSpec
-from autopilot.conventions import KT_TO_FPS, RAD_PER_DEG
+from autopilot.conventions import KT_TO_FPS, NORM_POSITION, RAD_PER_DEG
 
 _FDMS: dict[str, Any] = {}
 _TANKS: dict[str, list[tuple[str, float]]] = {}
@@ -290,7 +290,7 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
         host = flight.prepare(plan, fdm=fdm, law_factory=make,
                               config=_host_config(plan, robust, incremental=autopilot == "incremental"),
-                              control_units=("rad",) if autopilot == "classical" else ("rad", "cmd-norm"))
+                              control_units=("rad",) if autopilot == "classical" else ("rad", NORM_POSITION))
     if d.wind_speed_kt > 0:
         # trimmed in still air (run_ic zeroes the wind): into the wind in trim, the law restarted on the
         # drifted ground track

@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"autopilot identify: skipped {h:g} ft {v:g} KCAS: {msg}", file=sys.stderr)
     p0 = result.points[0]
     print(f"{p0.aircraft} ({p0.variant}, jsbsim {p0.jsbsim_version}, {p0.method}, M_alphadot {args.alphadot}); derivatives in the paper's signs "
-          f"(Eqs. A1), control per {'rad' if p0.control_unit == 'rad' else 'unit command'}; "
+          f"(Eqs. A1), control per {'rad' if p0.control_unit == 'rad' else 'unit of normalized position'}; "
           f"ideal constants: {p0.ideal.rudder_form if p0.ideal else 'undefined'} rudder form")
     print(format_table(result.points))
     for p in result.points:

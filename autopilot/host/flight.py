@@ -50,7 +50,7 @@ import numpy as np
 import pandas as pd
 
 from autopilot import metrics
-from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
+from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, NORM_POSITION, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
 from autopilot.host import interrupts
 from autopilot.host.frame import SIGNAL_PATHS, SNAPSHOT_SIGNALS, frame_stepper, unwrap_start
@@ -186,9 +186,14 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
         fdm.node(path)
     d, source = _derivatives(plan, fdm)
     unit = d.meta.get("control_unit", "rad")
+    if unit == "cmd-norm":
+        raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives per normalized command (control_unit "
+                             f"'cmd-norm', {source}): the host converts the law's output through the measured "
+                             f"surface position gain, so they must be per {NORM_POSITION!r}; re-identify "
+                             f"(autopilot identify --aircraft {plan.aircraft})")
     if unit not in control_units:
-        raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives are per normalized command "
-                             f"(control_unit {unit!r}); the host law needs them per rad")
+        raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives are per normalized surface "
+                             f"position (control_unit {unit!r}); the host law needs them per rad")
     if unit != "rad":
         source = f"{source} (normalized surface units: control_unit {unit!r})"
     trim = fdm.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)

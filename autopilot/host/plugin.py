@@ -316,7 +316,7 @@ class Autopilot:
         else:
             make = wiring.selecting_factory(cfg.inner_loop, cfg.direct_config)
         if unit != "rad" and cfg.inner_loop == "paper":
-            raise EngagementRefused(f"derivatives per normalized command (control_unit {unit!r}); the paper's law "
+            raise EngagementRefused(f"derivatives per normalized surface position (control_unit {unit!r}); the paper's law "
                                     "needs them per rad")
         limits = flight._limits(f, gains, unit)
         trim_norm = tuple(n.get_double_value() if n is not None else 0.0 for n in self._trim_nodes)

@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
+from autopilot.conventions import NORM_POSITION
 from autopilot.errors import UserInputError
 from autopilot.host import flight
 from autopilot.host.selection import select_inner_loop
@@ -214,14 +215,14 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     The flight file's ``[autopilot]`` table goes on top of ``config`` (the two-loop law's base) or
     ``direct_config`` (the direct law's), whichever flies; the returned host's ``plan`` records the table of what
     flew (:func:`effective_table`). The direct law also takes derivatives per unit of normalized surface position
-    (T38, ``control_unit = "cmd-norm"``): its outputs are then normalized positions and the host's surface gains
+    (T38, ``control_unit = "norm-position"``): its outputs are then normalized positions and the host's surface gains
     convert them the same way (``control_units``)."""
     choice = inner_loop_of(plan, inner_loop)
     if choice == "direct":
         make = factory(direct_config, plan.autopilot)
     else:
         make = selecting_factory(choice, direct_config, report, plan.autopilot)
-    units = ("rad",) if choice == "paper" else ("rad", "cmd-norm")
+    units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
     host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units)
     host.plan = dataclasses.replace(plan, autopilot=effective_table(host.law))
     return host

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.conventions import DEG_PER_RAD
+from autopilot.conventions import DEG_PER_RAD, NORM_POSITION
 from autopilot.errors import TrimError, UserInputError
 from autopilot.host.jsbsim_adapter import FDM, JSBSIM_VERSION, Linearization, TrimPoint
 from autopilot.identification.fast import linearize_central, pitch_moment_per_alphadot
@@ -52,15 +52,17 @@ class IdentifiedPoint:
     trim : TrimPoint
     derivatives : Derivatives
         Paper form (Eqs. A1; M_alphadot separated or folded as ``meta["alphadot_form"]`` says, the other
-        rate-of-change terms folded), control derivatives per rad of surface deflection (per unit command when
-        ``control_unit == "cmd-norm"``).
+        rate-of-change terms folded), control derivatives per rad of surface deflection (per unit of normalized
+        surface position when ``control_unit == "norm-position"``): the unit the host converts the law's surface
+        outputs from, through the same measured ``surface_gains`` (:mod:`autopilot.conventions`).
     per_cmd_norm : dict
         Control derivatives per unit of ``fcs/*-cmd-norm`` (``Z_de_per_norm`` ...), in the same form as
         ``derivatives`` (the raw B is in ``linearization``).
     surface_gains : dict
-        Surface deflection per unit command at trim, rad (``elevator``, ``aileron``, ``rudder``).
+        Surface deflection per unit command at trim (``elevator``, ``aileron``, ``rudder``): rad, or normalized
+        position (``fcs/*-pos-norm``) per unit command when ``control_unit == "norm-position"``.
     control_unit : str
-        ``rad`` or ``cmd-norm`` (a model whose aero reads normalized positions only, e.g. T38).
+        ``rad`` or ``norm-position`` (a model whose aero reads normalized positions only, e.g. T38).
     ideal : IdealConstants or None
         Eqs. A6/A7 constants with the rudder form in ``ideal.rudder_form``; None if undefined.
     ideal_note : str
@@ -219,10 +221,11 @@ def identify(aircraft: str | FDM, altitude_ft: float, speed_kcas: float, gamma_d
     trim = fdm.trim(altitude_ft, speed_kcas, gamma_deg)
     g_plus, g_minus = fdm.surface_gains_one_sided()
     gains = {a: 0.5 * (g_plus[a] + g_minus[a]) for a in g_plus}
+    # the control derivatives are per unit of the measured surface position (rad, else the normalized position):
+    # the host divides the law's surface outputs by these same gains to command the FCS (autopilot.conventions)
     control_unit = "rad"
     if any(fdm.config.surfaces[a].position_rad is None for a in ("elevator", "aileron", "rudder")):
-        control_unit = "cmd-norm"
-        gains = {a: 1.0 for a in gains}
+        control_unit = NORM_POSITION
     if method == "fglinearization":
         lin = fdm.linearize()
     else:

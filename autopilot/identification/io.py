@@ -7,7 +7,7 @@ Layout (read back by :meth:`autopilot.models.derivatives.Derivatives.load`, whic
     failed = [{altitude_ft, speed_kcas, error}, ...]
     [[points]]
     aircraft, variant, jsbsim_version, method, control_unit, alpha_q_coefficient, beta_phi_coefficient, ...
-    [points.derivatives]              # Eqs. A1, paper signs, per rad of surface (per unit cmd if control_unit)
+    [points.derivatives]              # Eqs. A1, paper signs, per rad of surface (per normalized position if control_unit = norm-position)
     [points.derivatives_per_cmd_norm] # control derivatives per unit fcs/*-cmd-norm
     [points.surface_gains_rad_per_norm]
     [points.ideal]                    # Eqs. A6/A7 constants, rudder_form, note

@@ -8,7 +8,7 @@ A law is a pure function of a measured snapshot and its explicit controller stat
   them); the 5-DOF study uses the :class:`Snapshot` record instead.
 * ``state``: a float tuple in the order of ``law.state_names``; ``law.initial_state()`` gives it at trim.
 * ``outputs``: a tuple in the order of ``law.output_names``, whose first four entries are always the elevator,
-  aileron and rudder commands (rad of deflection, or normalized where the law's derivatives are per cmd-norm) and
+  aileron and rudder commands (rad of deflection, or normalized position where the law's derivatives are per norm-position) and
   the throttle (0..1); ``state_dot`` is the state's time derivative. Integrating it per frame is the host's job.
 
 What the host hands a law at construction: the identified :class:`~autopilot.models.derivatives.Derivatives`, the

@@ -167,7 +167,7 @@ class SideslipRudder:
 
     :meth:`rudder` is pure: ``(beta_rad, p_rad_s, r_rad_s, phi_rad, aileron_rad, beta_int_rad_s) ->
     (rudder_rad, beta_int_dot_rad)``, rudder as a perturbation from trim (same unit as the derivatives' control
-    derivatives: rad, or normalized position on a ``cmd-norm`` aircraft).
+    derivatives: rad, or normalized position on a ``norm-position`` aircraft).
     """
 
     fn: RudderFn
