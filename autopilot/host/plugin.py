@@ -335,9 +335,8 @@ class Autopilot:
         # surfaces, not its fly-by-wire) change what a command means: then start from the measured surface positions
         switch = {k: v for k, v in f.config.properties.items() if f.get(k) != v}
         if switch and carry is None:
+            # in the law's units already: rad, or the normalized position on models without rad (conventions)
             pos = {a: r_pos() for a, r_pos in zip(_AXES, self._pos_reads)}
-            if any(f.config.surfaces[a].position_rad is None for a in _AXES):
-                pos = {a: v * gains[a] for a, v in pos.items()}  # normalized positions on models without rad
             for k, v in switch.items():
                 f.set(k, v)
             cmd_now = tuple(pos[a] / gains[a] - t for a, t in zip(_AXES, trim_norm))

@@ -82,9 +82,12 @@ def compare(point: IdentifiedPoint, fdm: FDM, maneuver: str, amplitude_norm: flo
     else:
         Ad, Bd = np.eye(6) + dt * A, dt * B
     s = fdm.config.surfaces
-    pos = [fdm.node(s[a].position_rad or s[a].command) for a in ("elevator", "aileron", "rudder")]
-    if point.control_unit == "cmd-norm":  # derivatives per unit command: drive with the command itself
-        pos = [fdm.node(s[a].command) for a in ("elevator", "aileron", "rudder")]
+    axes = ("elevator", "aileron", "rudder")
+    pos = [fdm.node(s[a].position_rad or s[a].command) for a in axes]
+    # where the model has no deflection in rad the law's unit is the command times the position gain at trim (the
+    # host's conversion, autopilot.conventions): not one surface's position, which may kink where the roll moment
+    # does not (T38: left aileron 0.739 / 0.986 per command, the differential 0.862 / 0.813)
+    unit_per_cmd = np.array([point.surface_gains[a] if s[a].position_rad is None else 1.0 for a in axes])
     cmd0 = {a: fdm.get(s[a].command) for a in ("elevator", "aileron")}  # trim may sit in the commands
     u0 = np.array([p.get_double_value() for p in pos])
     x0 = fdm.state()
@@ -103,7 +106,7 @@ def compare(point: IdentifiedPoint, fdm: FDM, maneuver: str, amplitude_norm: flo
             c = amplitude_norm if k < k_w else (-amplitude_norm if k < 2 * k_w else 0.0)
             fdm.command(elevator_norm=cmd0["elevator"] + c)
         fdm.step()
-        u = np.array([p.get_double_value() for p in pos]) - u0
+        u = (np.array([p.get_double_value() for p in pos]) - u0) * unit_per_cmd
         x = Ad @ x + Bd @ u_prev  # JSBSim integrates with the previous frame's accelerations: one step late
         u_prev = u
         st = fdm.state()
