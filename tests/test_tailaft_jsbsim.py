@@ -33,7 +33,7 @@ def test_turn90(ac):
     msg = f"{ac} turn90: {s}"
     assert s["max_abs_bank_deg"] == pytest.approx(30.0, abs=2.0), msg
     # issue: gamma_per_bank <= 0.002, altitude_dev_ft <= 3, max_abs_beta_deg <= 0.3
-    # measured: c172p 1.7e-4 / 0.04 ft / 0.016 deg; 737 4e-5 / 0.09 / 0.008; T38 3e-5 / 0.04 / 0.008
+    # measured: c172p 1.7e-4 / 0.04 ft / 0.016 deg; 737 4e-5 / 0.09 / 0.008; T38 3e-5 / 0.03 / 0.006
     assert s["gamma_per_bank"] <= 0.002 / 4, msg
     assert s["altitude_dev_ft"] <= 3.0 / 10, msg
     assert s["max_abs_beta_deg"] <= 0.3 / 10, msg
@@ -58,7 +58,7 @@ def test_fig3c_superposition(ac):
     part_b = dataclasses.replace(plan, commands=tuple(c for c in plan.commands if c.gamma_deg is not None))
     logs = [_fly(p).log for p in (plan, part_a, part_b)]
     sup = metrics.superposition_dev_deg(logs[0], logs[1:])
-    # issue: within 0.05 deg per channel (measured 0.016/0.038 c172p, 0.033/0.024 737, 0.023/0.035 T38)
+    # issue: within 0.05 deg per channel (measured 0.016/0.038 c172p, 0.033/0.024 737, 0.025/0.036 T38)
     assert max(sup.values()) <= 0.05, sup
 
 
