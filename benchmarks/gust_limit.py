@@ -61,7 +61,7 @@ def fly(spec, ac: str, kind: str):
     plan = F.offset_initial_condition(plan, d)
     F._clean_ic(fdm, plan)  # noqa: SLF001
     host = flight.prepare(plan, fdm=fdm, law_factory=lambda nom, tc, lim, *r: FixedControls(tc),
-                          control_units=("rad", "cmd-norm"))
+                          control_units=("rad", "norm-position"))
     host.law = GustedLaw(host.law, series=F.gust_series(spec, d, plan, host))
     res = flight.fly(host)
     return res.log, host

@@ -175,7 +175,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
         :mod:`autopilot.host.wiring` (its ``prepare`` is what the CLI, compare and campaigns call).
     control_units : tuple of str
         Control-derivative units the law accepts (``Derivatives.meta["control_unit"]``): ``"rad"`` (default), or
-        also ``"cmd-norm"`` for a law that works in normalized surface positions (the T38's aero model has no rad
+        also ``"norm-position"`` for a law that works in normalized surface positions (the T38's aero model has no rad
         deflection; :func:`autopilot.host.wiring.prepare`). The trim commands, the limits and the law's
         outputs are then normalized positions, converted by the same surface gains.
     """
