@@ -316,7 +316,7 @@ class Autopilot:
         else:
             make = wiring.selecting_factory(cfg.inner_loop, cfg.direct_config)
         if unit != "rad" and cfg.inner_loop == "paper":
-            raise EngagementRefused(f"derivatives per normalized command (control_unit {unit!r}); the paper's law "
+            raise EngagementRefused(f"derivatives per normalized surface position (control_unit {unit!r}); the paper's law "
                                     "needs them per rad")
         limits = flight._limits(f, gains, unit)
         trim_norm = tuple(n.get_double_value() if n is not None else 0.0 for n in self._trim_nodes)
@@ -335,9 +335,8 @@ class Autopilot:
         # surfaces, not its fly-by-wire) change what a command means: then start from the measured surface positions
         switch = {k: v for k, v in f.config.properties.items() if f.get(k) != v}
         if switch and carry is None:
+            # in the law's units already: rad, or the normalized position on models without rad (conventions)
             pos = {a: r_pos() for a, r_pos in zip(_AXES, self._pos_reads)}
-            if any(f.config.surfaces[a].position_rad is None for a in _AXES):
-                pos = {a: v * gains[a] for a, v in pos.items()}  # normalized positions on models without rad
             for k, v in switch.items():
                 f.set(k, v)
             cmd_now = tuple(pos[a] / gains[a] - t for a, t in zip(_AXES, trim_norm))

@@ -27,6 +27,8 @@ import textwrap
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from autopilot.theory.specialize import bind_args, can_bind
+
 __all__ = ["fuse", "fused_method", "FuseError"]
 
 
@@ -341,8 +343,23 @@ class _Specializer(ast.NodeTransformer):
             return ast.copy_location(ast.Constant(value=eval(compile(expr, "<fold>", "eval"), {})), node)  # noqa: S307
         return node
 
+    @staticmethod
+    def _truth(node: ast.expr) -> ast.expr:
+        """A test (only its truth is used) without the constant operands of ``and`` / ``or`` that cannot decide it
+        (``True and x`` -> ``x``, ``x or False`` -> ``x``)."""
+        if isinstance(node, ast.BoolOp):
+            neutral = isinstance(node.op, ast.And)
+            values = [_Specializer._truth(v) for v in node.values]
+            values = [v for v in values if not (isinstance(v, ast.Constant) and bool(v.value) is neutral)]
+            if not values:
+                return ast.copy_location(ast.Constant(value=neutral), node)
+            if len(values) == 1:
+                return values[0]
+            node.values = values
+        return node
+
     def visit_If(self, node: ast.If) -> Any:
-        node.test = self.visit(node.test)
+        node.test = self._truth(self.visit(node.test))
         if isinstance(node.test, ast.Constant):
             kept = node.body if node.test.value else node.orelse
             out = []
@@ -376,6 +393,31 @@ class _Specializer(ast.NodeTransformer):
                 return ast.copy_location(ast.Name(id=self._global_for(v), ctx=ast.Load()), node)
         self.generic_visit(node)
         return node
+
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        # a compiled law (known) called with some arguments known: those folded into its generated source
+        # (:func:`autopilot.theory.specialize.bind_args`, the same floats), e.g. the parameter tuple ``*P``
+        self.generic_visit(node)
+        fn = self.value_of(node.func)
+        if fn is self._MISSING or node.keywords or not can_bind(fn):
+            return node
+        args: list[ast.expr] = []
+        for a in node.args:
+            if isinstance(a, ast.Starred):
+                if not (isinstance(a.value, ast.Constant) and isinstance(a.value.value, tuple)):
+                    return node
+                args.extend(ast.Constant(value=v) for v in a.value.value)
+            else:
+                args.append(a)
+        values = {i: a.value for i, a in enumerate(args) if isinstance(a, ast.Constant)}
+        code = getattr(fn, "__code__", None)
+        if not values or code is None or code.co_argcount != len(args):
+            return node
+        bound = bind_args(fn, values)
+        if bound is None:
+            return node
+        return ast.copy_location(ast.Call(func=ast.Name(id=self._global_for(bound), ctx=ast.Load()),
+                                          args=[a for i, a in enumerate(args) if i not in values], keywords=[]), node)
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
         node.test = self.visit(node.test)
@@ -459,7 +501,8 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))
     source = ast.unparse(module)
     ns: dict[str, Any] = {}
-    exec(compile(source, f"<fused {fn.__qualname__}>", "exec"), g, ns)  # noqa: S102 - our own source, rewritten
+    # compiled from the tree (the source is for reading): a negative constant stays one constant, ``(-2.0) ** x``
+    exec(compile(module, f"<fused {fn.__qualname__}>", "exec"), g, ns)  # noqa: S102 - our own source, rewritten
     out = ns[node.name]
     out.__fused_source__ = source
     out.__doc__ = fn.__doc__
