@@ -404,26 +404,36 @@ def engine_file(aircraft_dir: Path, root_dir: Path, file: str) -> Path | None:
     return None
 
 
+def _engine_files(ax: AircraftXML, root_dir: Path):
+    """Each distinct engine file of the aircraft, once: ``(file, engine_path, engine_root, thruster_path,
+    thruster_root)``, a path or root None where the file is missing or does not parse."""
+    seen = set()
+    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
+        f = part_engine.get("file", "")
+        if f in seen:
+            continue
+        seen.add(f)
+        th = part_engine.find("thruster")
+        ep = engine_file(ax.aircraft_dir, root_dir, f)
+        tp = engine_file(ax.aircraft_dir, root_dir, th.get("file", "")) if th is not None else None
+
+        def root(path):
+            try:
+                return ET.parse(path).getroot() if path is not None else None
+            except (ET.ParseError, OSError):
+                return None
+
+        yield f, ep, root(ep), tp, root(tp)
+
+
 def inconsistent_torque_limiters(ax: AircraftXML, root_dir: Path) -> list[dict]:
     """Turboprop engines whose torque limiter (``<ielumaxtorque>``, FGTurboProp's IELU, which pulls the throttle
     back while the propeller torque exceeds it) allows less than half the engine's own rated ``<maxpower>`` at
     the propeller's highest governed rpm: ``P = T * 2 pi rpm / 60``. The fokker50's PW125BX: 640 ft*lb at
     1296 rpm is 158 hp of its 2500 hp. Each: ``{file, path, torque_ftlb, allowed_hp, maxpower_hp}``."""
     out = []
-    seen = set()
-    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
-        f = part_engine.get("file", "")
-        th = part_engine.find("thruster")
-        if f in seen or th is None:
-            continue
-        seen.add(f)
-        ep = engine_file(ax.aircraft_dir, root_dir, f)
-        tp = engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
-        if ep is None or tp is None:
-            continue
-        try:
-            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
-        except ET.ParseError:
+    for f, ep, er, _tp, tr in _engine_files(ax, root_dir):
+        if er is None or tr is None:
             continue
         try:
             torque = float(er.findtext("ielumaxtorque") or "nan")
@@ -478,17 +488,8 @@ def turbine_propeller_mismatch(ax: AircraftXML, root_dir: Path) -> list[str]:
     thrust in lbf to the thruster, which FGPropeller takes as shaft power in ft*lbf/s (``Thruster->Calculate``),
     so the C130's four t56 (10080 lbf each) drive their propellers with 18 hp each. One line per engine file."""
     out = []
-    seen = set()
-    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
-        f = part_engine.get("file", "")
-        th = part_engine.find("thruster")
-        if f in seen or th is None:
-            continue
-        seen.add(f)
-        ep, tp = engine_file(ax.aircraft_dir, root_dir, f), engine_file(ax.aircraft_dir, root_dir, th.get("file", ""))
-        try:
-            er, tr = ET.parse(ep).getroot(), ET.parse(tp).getroot()
-        except (ET.ParseError, TypeError, OSError):
+    for f, _ep, er, _tp, tr in _engine_files(ax, root_dir):
+        if er is None or tr is None:
             continue
         if er.tag == "turbine_engine" and tr.tag == "propeller":
             try:
@@ -506,16 +507,8 @@ def unboosted_piston_notes(ax: AircraftXML, root_dir: Path) -> list[str]:
     supercharger (no ``<numboostspeeds>``): FGPiston caps their manifold pressure at 29.9 inHg and ambient, so they
     cannot reach their ``<maxhp>`` (B17's R-1820-97: 48 inHg rated, 1200 hp; measured 470 hp at 2000-5000 ft)."""
     out = []
-    seen = set()
-    for part_engine in (e for _, _, part in ax.parts for e in part.iter("engine")):
-        f = part_engine.get("file", "")
-        if f in seen:
-            continue
-        seen.add(f)
-        ep = engine_file(ax.aircraft_dir, root_dir, f)
-        try:
-            er = ET.parse(ep).getroot()
-        except (ET.ParseError, TypeError, OSError):
+    for f, _ep, er, _tp, _tr in _engine_files(ax, root_dir):
+        if er is None:
             continue
         mp = er.find("maxmp")
         if er.tag != "piston_engine" or mp is None or er.find("numboostspeeds") is not None:
