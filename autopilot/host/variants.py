@@ -641,6 +641,14 @@ def feed_collector_engines(root: ET.Element) -> list[str]:
     return changed
 
 
+def _write_engine_copy(aircraft_root: Path, file: str, root: ET.Element) -> None:
+    """An edited engine or thruster file in the variant's ``Engines/`` (where JSBSim looks before the package's
+    ``engine/``)."""
+    dest = aircraft_root / "Engines" / f"{file}.xml"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    ET.ElementTree(root).write(dest, encoding="utf-8", xml_declaration=True)
+
+
 def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DIR) -> VariantInfo:
     """The bare-airframe variant of any aircraft, derived from its XML and its system files.
 
@@ -744,9 +752,7 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
         er = ET.parse(lim["path"]).getroot()
         for e in er.findall("ielumaxtorque"):
             er.remove(e)
-        dest = tmp / config.base / "Engines" / f"{lim['file']}.xml"
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        ET.ElementTree(er).write(dest, encoding="utf-8", xml_declaration=True)
+        _write_engine_copy(tmp / config.base, lim["file"], er)
         limiters.append(f"{lim['file']}: IELU torque limit {lim['torque_ftlb']:g} ft*lb = {lim['allowed_hp']:.0f} hp "
                         f"at the propeller's top rpm, of its {lim['maxpower_hp']:g} hp rating")
     meta["bypassed_engine_limiters"] = limiters
@@ -754,9 +760,7 @@ def auto_bare(config: AircraftConfig, root_dir: Path, cache_dir: Path = CACHE_DI
     for prop in AX.unitless_propeller_diameters(ax, root_dir):
         tr = ET.parse(prop["path"]).getroot()
         tr.find("diameter").set("unit", "IN")
-        dest = tmp / config.base / "Engines" / f"{prop['file']}.xml"
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        ET.ElementTree(tr).write(dest, encoding="utf-8", xml_declaration=True)
+        _write_engine_copy(tmp / config.base, prop["file"], tr)
         units.append(f"{prop['file']}: propeller diameter {prop['value']:g} without a unit read in inches "
                      f"(JSBSim reads it in feet)")
     meta["unit_repairs"] = units
