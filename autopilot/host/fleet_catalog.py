@@ -42,7 +42,7 @@ CRUISE_RULE = """\
 Cruise condition of a fleet aircraft (documented rule, version 4):
 1. Start altitude by kind: piston-single 5000 ft, piston-twin 8000, piston-multi 10000, turboprop 12000,
    jet-light 15000, fighter 20000, jet-transport 30000, elevon-delta 35000 ft.
-2. At that altitude, trim wings-level at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
+2. At that altitude, trim straight (zero sideslip, the bank free) at the speeds of the fleet scan (45-480 KCAS, about 15 % apart; JSBSim's
    trim, else our least-squares trim; ours only for constant-speed propellers). The trimmable band is [v_min, v_max] of the speeds that trim with
    alpha <= 12 deg. If fewer than three speeds trim, or none with a throttle at or below 0.85 (no power margin
    there), try 0.6 times the altitude (down to 2000 ft); if none qualifies, take the altitude with the most
@@ -69,7 +69,7 @@ _MACH_CAP = {"piston-single": 0.45, "piston-twin": 0.45, "piston-multi": 0.45, "
 _CRUISE_THROTTLE = 0.75
 _ALPHA_MAX_DEG = 12.0
 _ALT_THROTTLE_MAX = 0.85
-_RULE_VERSION = 5  # the cache key: v4 of the rule (climb angle where the climb ends) with the engine set-up of fleet-power (mixtures, turboprops)
+_RULE_VERSION = 6  # the cache key: v4 of the rule with the engine set-up of fleet-power (5), the thrust margin at the trim's bank (6)
 _CLIMB_MARGIN_DEG = 3.0
 """Full-throttle climb angle a cruise speed must give (the climb scenario's gamma, deg)."""
 CLIMB_HOLD_S = 28.0
@@ -279,11 +279,11 @@ def choose_cruise(kind: str, envelope_at, margin_at) -> dict:
 
 
 def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, float] | None:
-    """Step 4's measurement: ``(gamma_full_deg, turn_need_deg)``, or None where a wings-level trim fails.
+    """Step 4's measurement: ``(gamma_full_deg, turn_need_deg)``, or None where a straight-flight trim fails.
 
     ``gamma_full_deg`` is the steady climb angle at full throttle at ``speed_kcas`` at the altitude the climb
     scenario ends at, ``altitude_ft + V sin(3 deg) * CLIMB_HOLD_S`` (the engines lapse on the way up: A320 at
-    30000 ft / 260 KCAS 3.04 deg, 2.85 at 31000 ft, where its climb was not held). There, after a wings-level trim,
+    30000 ft / 260 KCAS 3.04 deg, 2.85 at 31000 ft, where its climb was not held). There, after a straight trim (zero sideslip, the bank free),
     the throttle goes to full and the engines are marched at the frozen airframe (``FDM._relax_engines``: rpm,
     governors, spools settle in real time, 2-8 s); the body accelerations at the trim attitude give the along-path
     acceleration ``vt_dot / g = sin(gamma_full)`` (the quantity the speed protection computes in flight).
@@ -307,8 +307,10 @@ def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, fl
     p = fdm._trim_any(top_ft, speed_kcas, 0.0, jsbsim_trim=not gov)
     if p is None:
         return None
-    x = np.array([p.alpha_rad, p.beta_rad] + [p.commands_norm[fdm._cmd_paths[a]]
-                                              for a in ("elevator", "aileron", "rudder")])
+    # the state as the trim left it, in the layout FDM._set_condition writes (alpha, bank, surfaces) at zero
+    # sideslip: the bank that balances the side force is the FDM's (TrimPoint.phi_rad is the *requested* bank)
+    x = np.array([p.alpha_rad, fdm.get("attitude/phi-rad")] + [p.commands_norm[fdm._cmd_paths[a]]
+                                                                for a in ("elevator", "aileron", "rudder")])
     cond = (top_ft, speed_kcas, 0.0, 0.0)
     fdm.raw.set_trim_status(True)
     try:
@@ -317,8 +319,8 @@ def thrust_margin(fdm, altitude_ft: float, speed_kcas: float) -> tuple[float, fl
     finally:
         fdm.raw.set_trim_status(False)
         fdm.set_dt(fdm.dt_s)
-    a, b = p.alpha_rad, p.beta_rad
-    vt_dot_g = math.cos(a) * math.cos(b) * r[0] + math.sin(b) * r[1] + math.sin(a) * math.cos(b) * r[2]
+    a = p.alpha_rad  # body accelerations to the along-path one at beta = 0 (the condition written)
+    vt_dot_g = math.cos(a) * r[0] + math.sin(a) * r[2]
     return math.degrees(math.asin(max(-1.0, min(1.0, float(vt_dot_g))))), float(need)
 
 

@@ -33,9 +33,6 @@ summary's ``held`` says whether the commands were held within :data:`~autopilot.
 
 from __future__ import annotations
 
-import dataclasses
-
-import functools
 import gc
 import math
 import sys
@@ -251,20 +248,6 @@ def log_columns(law: Any) -> tuple[str, ...]:
             + ("elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm",
                "rudder_cmd_norm", "throttle_pos_norm")
             + tuple(f"ctl_{n}" for n in law.state_names))
-
-
-@functools.lru_cache(maxsize=32)
-def _euler(n: int) -> Callable[[tuple, tuple, float], tuple]:
-    """``euler(x, x_dot, dt) -> tuple(x + dt * x_dot)`` for ``n`` states, unrolled (0.33 us against 0.75 us for the
-    comprehension over zip at 14 states; same operations, so the same floats)."""
-    if n == 0:
-        return lambda x, x_dot, dt: ()
-    a = "".join(f"a{i}, " for i in range(n))
-    b = "".join(f"b{i}, " for i in range(n))
-    body = "".join(f"a{i} + dt * b{i}, " for i in range(n))
-    ns: dict[str, Any] = {}
-    exec(f"def euler(x, x_dot, dt):\n    {a}= x\n    {b}= x_dot\n    return ({body})\n", ns)
-    return ns["euler"]
 
 
 _MISC = ("vc_kts", "theta_rad", "elevator_rad", "aileron_rad", "rudder_rad", "elevator_cmd_norm", "aileron_cmd_norm",

@@ -15,7 +15,7 @@ is chosen when it is built, not tested per frame:
   returned snapshot is the measured one.
 
 ``advance(x, gamma_cmd_rad, psi_cmd_rad[, off]) -> (snapshot, outputs, x_next, ce, ca, cr)``: ``x_next`` is the
-controller state integrated over the frame (the same operations as :func:`autopilot.host.flight._euler`); the
+controller state integrated over the frame (explicit Euler, ``x + dt * x_dot`` per state, unrolled); the
 caller keeps ``x`` for the log and adopts ``x_next`` once its stop checks pass. The FDM is not run here: each host
 runs it after its own checks. ``state() -> (psi_rad, psi_raw_prev_rad)``: the unwrapped track and the last raw
 reading, for a host that rebuilds the stepper (the plugin after a re-identification).

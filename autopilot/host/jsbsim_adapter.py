@@ -204,7 +204,9 @@ class TrimPoint:
     Attributes
     ----------
     altitude_ft, speed_kcas, gamma_rad, heading_rad, phi_rad : float
-        The requested condition (``phi_rad`` 0 for wings-level trim); ``speed_kcas`` as reached.
+        The requested condition (``phi_rad`` 0 for a straight trim; the bank a straight trim settles at, which
+        balances the propeller's side force at zero sideslip, is ``attitude/phi-rad`` after it);
+        ``speed_kcas`` as reached.
     vt_fps, mach : float
         True airspeed (ft/s) and Mach number at trim.
     alpha_rad, beta_rad, theta_rad : float
@@ -967,7 +969,8 @@ class FDM:
 
     def _trim_any(self, altitude_ft: float, speed_kcas: float, gamma_deg: float = 0.0, heading_deg: float = 0.0,
                   phi_deg: float | None = None, jsbsim_trim: bool = True) -> TrimPoint | None:
-        """JSBSim's trim, then (wings level) :meth:`trim_least_squares`; None if neither finds a steady flight.
+        """JSBSim's trim, then :meth:`trim_least_squares` (straight, zero sideslip, the bank free); None if neither
+        finds a steady flight.
 
         On a discovered aircraft with a governed (constant-speed) propeller the order is reversed
         (:meth:`_governed_propeller`), and ``jsbsim_trim=False`` leaves JSBSim's trim out (an envelope scan)."""
@@ -995,7 +998,7 @@ class FDM:
         if point is not None or not jsbsim_trim:
             return point
         # last: JSBSim's trim from mid throttle (its throttle axis from idle missed the Short S.23 at 6000 ft /
-        # 110 KCAS, udot/g 5.6e-4 left, where from 0.375 it trims)
+        # 110 KCAS, udot/g 5.6e-4 left, where from 0.375 it trims; TRIM_RETRY_THROTTLE)
         note = self.last_trim_note
         self._set_ic(altitude_ft, speed_kcas, gamma_deg, heading_deg, 0.0, throttle_norm=self.TRIM_RETRY_THROTTLE)
         if self._try_trim(mode):

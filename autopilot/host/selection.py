@@ -89,7 +89,18 @@ def paper_zero_dynamics(derivs: Derivatives) -> ZeroDynamics:
     c = derivs.ideal(rudder="auto")
     if c.Z_de == 0.0:
         raise UserInputError("Eq. 21 divides by Z_de, which is 0 for this derivative set; use the direct law")
-    return _result(codecache.stored("eq18_zero_dynamics", tuple(sorted(c.as_dict().items())), lambda: _analyse(c)))
+    key = (tuple(sorted(c.as_dict().items())), _builder_digest())
+    return _result(codecache.stored("eq18_zero_dynamics", key, lambda: _analyse(c)))
+
+
+@functools.lru_cache(maxsize=1)
+def _builder_digest() -> str:
+    """Digest of the host code that builds and reads the cached analysis (:func:`_analyse`, :func:`_result`): the
+    code cache's own key covers theory/, models/ and laws/ only, so an edit here must change the key too."""
+    import hashlib
+    import inspect
+
+    return hashlib.sha256((inspect.getsource(_analyse) + inspect.getsource(_result)).encode()).hexdigest()[:16]
 
 
 def select_inner_loop(derivs: Derivatives, requested: str = "auto", warn: bool = True) -> Selection:
