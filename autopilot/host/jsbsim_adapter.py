@@ -795,7 +795,12 @@ class FDM:
             return
         f = self._fdm
         ratio = f["atmosphere/P-psf"] / f["atmosphere/P-sl-psf"]
-        target = min(1.0, BEST_POWER_FUEL_AIR * 14.7 * ratio / 1.3)
+
+        def fuel_air(mixture: float) -> float:
+            """FGPiston's fuel/air ratio at a mixture position: 1.3 * mixture * p_SL / (14.7 p)."""
+            return 1.3 * mixture / (14.7 * ratio)
+
+        target = min(1.0, BEST_POWER_FUEL_AIR / fuel_air(1.0))
         written = {p for _, _, part in self._xml.parts for ch in part.iter("channel") for c in ch
                    for p in _xml.component_output(c)}
         auto = [(c, p) for c, p in paths if p in written or (p.endswith("[0]") and p[:-3] in written)]
@@ -812,13 +817,12 @@ class FDM:
                     f[c] = lever
                 f.run()
                 for c, p in auto:
-                    far = 1.3 * f[p] / (14.7 * ratio)
-                    err = abs(far - BEST_POWER_FUEL_AIR)
+                    err = abs(fuel_air(f[p]) - BEST_POWER_FUEL_AIR)
                     if c not in best or err < best[c][1] - 1e-4:
                         best[c] = (lever, err)
         finally:
-            for c, _ in auto:
-                f[c] = best[c][0]
+            for c, _ in auto:  # (a run that raised before any lever was scored leaves the best-power command)
+                f[c] = best[c][0] if c in best else target
             if not suspended:
                 self.set_dt(self.dt_s)
 

@@ -88,8 +88,9 @@ class DirectHostConfig:
     track_fade: TrackFade | None = TrackFade()
     """The track channel's authority faded with the load factor near zero g and the bank protection
     (:mod:`autopilot.laws.common.track_fade`: the aileron's roll acceleration blends into a roll hold below 0.6 g,
-    the bank stays within 10 deg of the reference's, the elevator keeps gamma''' through the gamma row of D; None:
-    off). Inactive in calm air (n >= 0.6 g and the bank near the reference's)."""
+    the elevator keeps gamma''' through the gamma row of D; with ``bank_margin_deg`` > 0, as in the turbulence
+    configurations' ``TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG)``, the bank also stays within that margin of the reference's; None: off).
+    Inactive in calm air (n >= 0.6 g; the default has no bank protection)."""
     psi_rate_limit_bandwidth: float = 0.0
     """With default gains and a rate-limited aileron: the psi error poles' radius capped at this fraction of
     rate limit / throw (the highest frequency a full-throw aileron swing follows; 0: off). Measured on the c172x
