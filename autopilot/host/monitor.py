@@ -263,23 +263,22 @@ class LossOfControlMonitor:
             self._dev0 = (dg, dp)
         dg -= self._dev0[0]
         dp -= self._dev0[1]
-        if abs(dg) > GAMMA_DEV_MAX_DEG * RAD_PER_DEG:
-            c["gamma"] += 1
-            if c["gamma"] >= n["gamma"]:
-                return (f"lost gamma command: gamma {abs(dg) * DEG_PER_RAD:.1f} deg "
-                        f"{'below' if dg < 0 else 'above'} its reference (> {GAMMA_DEV_MAX_DEG:g} deg) for "
-                        f"{c['gamma'] * period:.1f} s" + self._throttle_note(thr))
-        else:
-            c["gamma"] = 0
-        if abs(dp) > PSI_DEV_MAX_DEG * RAD_PER_DEG:
-            c["psi"] += 1
-            if c["psi"] >= n["psi"]:
-                return (f"lost track command: track {abs(dp) * DEG_PER_RAD:.1f} deg "
-                        f"{'left' if dp < 0 else 'right'} of its reference (> {PSI_DEV_MAX_DEG:g} deg) for "
-                        f"{c['psi'] * period:.1f} s" + self._throttle_note(thr))
-        else:
-            c["psi"] = 0
-        return None
+        return (self._lost("gamma", dg, GAMMA_DEV_MAX_DEG, "gamma", ("below", "above"), thr, period)
+                or self._lost("psi", dp, PSI_DEV_MAX_DEG, "track", ("left of", "right of"), thr, period))
+
+    def _lost(self, key: str, dev_rad: float, limit_deg: float, what: str, sides: tuple[str, str], thr: float,
+              period: float) -> str | None:
+        """The sustained tracking check of one channel: its counter, and the stop reason once it has run out."""
+        c = self._count
+        if abs(dev_rad) <= limit_deg * RAD_PER_DEG:
+            c[key] = 0
+            return None
+        c[key] += 1
+        if c[key] < self._n[key]:
+            return None
+        return (f"lost {what} command: {what} {abs(dev_rad) * DEG_PER_RAD:.1f} deg "
+                f"{sides[0] if dev_rad < 0 else sides[1]} its reference (> {limit_deg:g} deg) for "
+                f"{c[key] * period:.1f} s" + self._throttle_note(thr))
 
     def _throttle_note(self, thr: float) -> str:
         n = self._count["throttle"]
