@@ -86,6 +86,14 @@ def test_folder_device_and_symlink_loop_are_named_as_what_they_are(tmp_path, cap
 
 
 # ------------------------------------------------------------------ values
+def test_mistyped_derivatives_keyword_names_the_keywords(tmp_path, capsys):
+    """``derivatives = "centrl"`` read as a missing file: the message now also lists the keywords it may be."""
+    f = tmp_path / "f.toml"
+    f.write_text('aircraft = "c172p"\nduration_s = 1\nderivatives = "centrl"\n'
+                 '[initial]\naltitude_ft = 4000\nspeed_kcas = 100\n')
+    one_line_exit_2(capsys, ["fly", f, "--out", tmp_path / "o"], "'centrl'", '"central"', '"identify"')
+
+
 def test_negative_seed_is_refused(capsys, tmp_path):
     """Root cause: --seed went straight to numpy.random.default_rng, which raises on negative seeds."""
     one_line_exit_2(capsys, ["paper", "--figure", "3a", "--offset-sign", "random", "--seed", "-1", "--out",

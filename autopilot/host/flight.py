@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -112,6 +113,9 @@ def _derivatives(plan: FlightPlan, fdm: FDM) -> tuple[Derivatives, str]:
         if not p.is_absolute() and plan.source:
             cand = Path(plan.source).parent / p
             p = cand if cand.is_file() else p
+        if not os.path.lexists(p):  # a mistyped keyword reads as a missing file: name the keywords too
+            raise UserInputError(f"derivatives = {spec!r}: no such file; allowed: \"auto\", \"identify\", "
+                                 f"\"central\" or the path of a derivative file (TOML/JSON)")
         return Derivatives.load(p), str(p)
     stored = MODELS_DIR / fdm.name / "derivatives.toml"
     if spec == "auto" and stored.is_file():
