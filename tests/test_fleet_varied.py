@@ -79,8 +79,8 @@ def test_host_applies_the_coordination_limit_only_when_configured_to():
     plain = HostDirectAutopilot(f50, tc, limits).law.gains
     lim = HostDirectAutopilot(f50, tc, limits, DirectHostConfig(coordinated_roll=True)).law.gains
     pc = 0.4511 * (0.35 - 0.0005) / 2.4098
-    assert _ref(lim) == pytest.approx(min(_ref(plain), pc), rel=1e-9)
-    assert _radius(lim.psi_error_poles) == pytest.approx(min(_radius(plain.psi_error_poles), 8.0 * pc), rel=1e-9)
+    assert _ref(lim) == pytest.approx(min(_ref(plain), COORDINATED_ROLL_REFERENCE * pc), rel=1e-9)
+    assert _radius(lim.psi_error_poles) == pytest.approx(min(_radius(plain.psi_error_poles), COORDINATED_ROLL_ERROR * pc), rel=1e-9)
     assert _radius(lim.psi_error_poles) < _radius(plain.psi_error_poles)
     assert not math.isclose(_ref(lim), _ref(plain))
 
