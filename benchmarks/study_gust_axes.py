@@ -14,11 +14,14 @@ Printed per aircraft and variant, over the draws: coupling_gamma_per_bank p50 / 
 
     nice -n 10 .venv/bin/python benchmarks/study_gust_axes.py [--draws 8] [--aircraft c172p,f16,737]
         [--autopilot decoupling|incremental] [--variants calm,ned:uvw,...] [--workers 2]
-        [--tweak psi_radius_fraction=0.5,gamma_zero_fraction=0.45,bank_margin_deg=5,calm_speed_protection=1]
+        [--tweak psi_radius_fraction=0.5,gamma_zero_fraction=0.45,bank_margin_deg=5,calm_speed_protection=1,
+                 alpha_blend_tau_s=0.5,gamma_error_radius=3.5,gamma_error_zeta=0.7]
 
 ``--tweak`` changes the direct law's robust configuration for a trial (the psi error-pole radius fraction
 ``PSI_RADIUS_FRACTION``, ``gamma_zero_fraction``, the bank protection's margin, the calm configuration's speed
-protection instead of the turbulence one); measured against the same twins.
+protection instead of the turbulence one, the direct law's alpha blend, a configured aircraft's gamma error poles as
+two pairs of that radius and damping); measured against the same twins. ``--aircraft NAME=FLIGHT.toml`` adds a
+flight file under a name of its own (e.g. the f16 with ``inner_loop = "paper"``).
 
 The component masking is done here (by wrapping :func:`autopilot.campaign.flights.gust_series` in the worker
 processes); it is a study, not a campaign option.
@@ -86,8 +89,9 @@ def _apply_tweaks(tweaks: dict[str, float]) -> None:
     if "psi_radius_fraction" in tweaks:
         direct_law.PSI_RADIUS_FRACTION = tweaks["psi_radius_fraction"]
     changes: dict = {}
-    if "gamma_zero_fraction" in tweaks:
-        changes["gamma_zero_fraction"] = tweaks["gamma_zero_fraction"]
+    for key in ("gamma_zero_fraction", "alpha_blend_tau_s"):
+        if key in tweaks:
+            changes[key] = tweaks[key]
     if "bank_margin_deg" in tweaks:
         from autopilot.laws.common.track_fade import TrackFade
 
@@ -96,6 +100,20 @@ def _apply_tweaks(tweaks: dict[str, float]) -> None:
         from autopilot.laws.common.speed_protection import SpeedProtection
 
         changes["speed_protection"] = SpeedProtection()   # the calm configuration's, not the turbulence one
+    if "gamma_error_radius" in tweaks:
+        # the aircraft's configured gamma error poles (its config.toml [autopilot]) replaced by two pairs at this
+        # radius and damping gamma_error_zeta (a trial of the turbulence configuration)
+        from autopilot.host import aircraft_law
+
+        r, z = tweaks["gamma_error_radius"], tweaks.get("gamma_error_zeta", 0.7)
+        pair = [[-r * z, r * math.sqrt(1 - z * z)], [-r * z, -r * math.sqrt(1 - z * z)]]
+        orig_table = aircraft_law.aircraft_table
+
+        def aircraft_table(aircraft):
+            t = orig_table(aircraft)
+            return {**t, "gamma_error_poles": pair + pair} if t.get("inner_loop") == "direct" else t
+
+        aircraft_law.aircraft_table = aircraft_table
     if changes:
         orig = six_dof.DirectHostConfig.robust.__func__
 
@@ -120,6 +138,7 @@ def _job(args):
     spec = spec_for(variant, aircraft, draws, autopilot)
     row = F.fly_job(spec, index)
     row["variant"] = variant
+    row["aircraft"] = aircraft[index // draws]   # the study's name (two flight files may fly one aircraft)
     return row
 
 
@@ -135,6 +154,10 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     tweaks = {k: float(v) for k, v in (kv.split("=") for kv in a.tweak.split(",") if kv)}
     aircraft = a.aircraft.split(",")
+    for ac in aircraft:
+        if "=" in ac:   # NAME=flight file (e.g. f16paper=runs/turn90_paper.toml)
+            FLIGHTS[ac.split("=")[0]] = str(Path(ac.split("=")[1]).resolve())
+    aircraft = [ac.split("=")[0] for ac in aircraft]
     variants = a.variants.split(",")
     jobs = [(v, aircraft, a.draws, a.autopilot, i, tweaks) for v in variants for i in range(a.draws * len(aircraft))]
     t0 = time.perf_counter()

@@ -55,11 +55,14 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False, reference=None, table=None):
-    """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
-    two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
-    configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
-    from autopilot.host import wiring
+def base_factory(autopilot: str, robust: bool = False, reference=None, table=None, aircraft: str | None = None):
+    """The law factory of a campaign ``autopilot``: ``decoupling`` = the aircraft's configured law
+    (:mod:`autopilot.host.aircraft_law`, as ``autopilot fly`` flies it: the f16's direct law) where it has one and
+    the flight file does not choose, else the host's selection between the paper's two-loop law and the direct law
+    (:func:`autopilot.host.wiring.selecting_factory`), in their robust configurations when ``robust`` (see
+    :func:`robust_environment`; the aircraft's and the flight file's ``[autopilot]`` keys go on top),
+    ``classical`` = :mod:`autopilot.laws.baseline.classical`. ``aircraft`` None: the selection alone."""
+    from autopilot.host import aircraft_law, wiring
 
     if autopilot == "classical":
         if reference:
@@ -67,14 +70,21 @@ def base_factory(autopilot: str, robust: bool = False, reference=None, table=Non
 
             return wiring.classical_factory(ClassicalConfig(reference=reference))
         return wiring.classical_factory()
+    choice, table = aircraft_law.resolve(aircraft, table or {}, turbulence=robust) if aircraft \
+        else ("auto", dict(table or {}))
     if autopilot == "incremental":
-        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
+        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental): that source
+        # wins over an aircraft's alpha_dot key (the f16's "blend")
+        table = {k: v for k, v in table.items() if k != "alpha_dot"}
         cfg = wiring.DirectHostConfig.robust(alpha_dot="measured") if robust else \
             wiring.DirectHostConfig(alpha_dot="measured")
-        return wiring.selecting_factory(config=cfg, table=table)
+    else:
+        cfg = wiring.DirectHostConfig.robust() if robust else None
+    if choice == "direct":
+        return wiring.factory(cfg, table)
     # the flight file's [autopilot] table (``table``) goes on top of the chosen law's base: the direct law's
     # robust configuration here, the two-loop law's through prepare(config=...) (see fly_draw)
-    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
+    return wiring.selecting_factory(choice, config=cfg, table=table)
 
 
 def _fdm(aircraft: str, dt_s: float):
@@ -285,7 +295,7 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         host = stock_autopilot.prepare(plan, fdm=fdm, config=stock_autopilot.StockConfig(reference=reference)
                                        if reference else None)
     else:
-        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot), d, law_dt_s,
+        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot, plan.aircraft), d, law_dt_s,
                                  incremental_fdm=fdm if autopilot == "incremental" else None)
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
         host = flight.prepare(plan, fdm=fdm, law_factory=make,
@@ -338,6 +348,20 @@ class BankGuard(LawWrapper):
         return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
 
 
+def _law_kind(law, default: str) -> str:
+    """``"direct"`` / ``"paper"`` for the decoupling law inside the host's wrappers (an aircraft's configured law
+    carries no selection report), else ``default``."""
+    from autopilot.host import wiring
+
+    for _ in range(8):
+        if isinstance(law, (wiring.HostAutopilot, wiring.HostDirectAutopilot)):
+            return "direct" if isinstance(law, wiring.HostDirectAutopilot) else "paper"
+        law = getattr(law, "inner", None)
+        if law is None:
+            break
+    return default
+
+
 def twin_plan(plan):
     """The flight's straight twin: the same flight file without its commands (no turn, no climb)."""
     return replace(plan, commands=())
@@ -384,7 +408,7 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         elif hasattr(getattr(host.law, "inner", None), "selection"):
             row["law"] = host.law.inner.selection.representation
         else:
-            row["law"] = autopilot
+            row["law"] = _law_kind(host.law, autopilot)
         if spec.twins:
             res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
             st = res_t.summary

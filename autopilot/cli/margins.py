@@ -11,7 +11,7 @@ Examples::
     autopilot margins --fleet [--aircraft c172r,A320]                 # fleet aircraft at their cruise conditions
 
 The law is the one ``autopilot fly`` flies there (the aircraft's configured law, else the zero-dynamics selection;
-``--inner-loop`` overrides; ``--robust``: the campaigns' choice, the zero-dynamics selection). For
+``--inner-loop`` overrides; ``--robust``: the turbulence configurations, on the law campaigns fly: the aircraft's configured law). For
 each condition: the loop broken at elevator, aileron, rudder and throttle with the others closed (gain margins
 up and down in dB, phase margin, crossovers, delay margin) and all loops at once (disk margin, the delay margin
 with the same delay in every loop); see :mod:`autopilot.margins`. Writes ``margins.json`` (``points``: each

@@ -39,11 +39,23 @@ _DIRECT_POLE_FIELDS = ("gamma_error_poles", "psi_error_poles", "rudder_poles")
 """The direct law's loop poles (:class:`DirectHostConfig` fields of the same names; None there: the default choice)."""
 
 LAW_KEYS: dict[str, tuple[str, ...]] = {
-    "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles"),
+    "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles", "bank_margin_deg"),
     "direct": ("inner_loop",) + _DIRECT_FIELDS + ("speed_protection", "gamma_poles", "psi_poles")
-    + _DIRECT_POLE_FIELDS,
+    + _DIRECT_POLE_FIELDS + ("gamma_zero_fraction", "bank_margin_deg"),
 }
-"""The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles)."""
+"""The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles;
+``gamma_zero_fraction``: the direct law's default gamma error-pole radius over the elevator's RHP zero;
+``bank_margin_deg``: the bank protection's margin, :class:`~autopilot.laws.common.track_fade.TrackFade`, 0 off)."""
+
+
+def _bank_margin(base, value):
+    """``base.track_fade`` with the bank protection's margin ``value`` deg (None stays None at 0: no fade asked)."""
+    from autopilot.laws.common.track_fade import TrackFade
+
+    tf = base.track_fade if base is not None else TrackFade()
+    if tf is None and not value:
+        return None
+    return replace(tf or TrackFade(), bank_margin_deg=float(value))
 
 
 def _poles(value) -> tuple[complex, ...]:
@@ -73,6 +85,8 @@ def paper_config(table: Mapping[str, Any], base: HostConfig | None = None) -> Ho
     for k in ("gamma_poles", "psi_poles"):
         if k in table:
             kw[k] = _poles(table[k])
+    if "bank_margin_deg" in table:
+        kw["track_fade"] = _bank_margin(base if base is not None else HostConfig(), table["bank_margin_deg"])
     if "zero_g_guard" in table:
         kw["guard"] = (base.guard if base is not None and base.guard is not None else HostConfig().guard) \
             if table["zero_g_guard"] else None
@@ -91,6 +105,10 @@ def direct_config(table: Mapping[str, Any], base: DirectHostConfig | None = None
     for k in _DIRECT_POLE_FIELDS:
         if k in table:
             kw[k] = _poles(table[k])
+    if "gamma_zero_fraction" in table:
+        kw["gamma_zero_fraction"] = float(table["gamma_zero_fraction"])
+    if "bank_margin_deg" in table:
+        kw["track_fade"] = _bank_margin(base if base is not None else DirectHostConfig(), table["bank_margin_deg"])
     if "speed_protection" in table:
         from autopilot.laws.common.speed_protection import SpeedProtection
 
@@ -116,6 +134,7 @@ def effective_table(law: Any) -> dict[str, Any]:
         out.update({k: getattr(cfg, k) for k in _PAPER_FIELDS})
         out["zero_g_guard"] = cfg.guard is not None
         out["gamma_poles"], out["psi_poles"] = _pole_table(cfg.gamma_poles), _pole_table(cfg.psi_poles)
+        out["bank_margin_deg"] = cfg.track_fade.bank_margin_deg if cfg.track_fade is not None else 0.0
         return out
     if isinstance(law, HostDirectAutopilot):
         out = {"inner_loop": "direct"}
@@ -129,6 +148,8 @@ def effective_table(law: Any) -> dict[str, Any]:
         from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 
         out["rudder_poles"] = _pole_table(cfg.rudder_poles or RUDDER_POLES)  # the yaw-moment-pid form's
+        out["gamma_zero_fraction"] = cfg.gamma_zero_fraction
+        out["bank_margin_deg"] = cfg.track_fade.bank_margin_deg if cfg.track_fade is not None else 0.0
         return out
     return {}
 
@@ -240,7 +261,7 @@ def inner_loop_of(plan, inner_loop: str | None = None) -> str:
 
 
 def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | None = None, report=None,
-            direct_config: DirectHostConfig | None = None):
+            direct_config: DirectHostConfig | None = None, turbulence: bool = False):
     """Load, trim and build the law that flies ``plan``: the zero-dynamics selection (``inner_loop="auto"``, what
     ``autopilot fly`` does), or the ``"paper"`` or ``"direct"`` law when asked for (default: the flight file's
     ``[autopilot] inner_loop``, else the aircraft's configured law, :mod:`autopilot.host.aircraft_law`: the f16's
@@ -255,7 +276,8 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
 
     inner_loop_of(plan, inner_loop)  # validates the choice asked for
     # the aircraft's configured law (jsbsim_models/<aircraft>/config.toml [autopilot]) where nothing else chooses
-    choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop)
+    # ``turbulence``: its [autopilot.turbulence] keys too (the turbulence configuration, e.g. margins --robust)
+    choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop, turbulence=turbulence)
     if choice == "direct":
         make = factory(direct_config, table)
         if report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):

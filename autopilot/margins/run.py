@@ -119,11 +119,11 @@ def margins_at(plan, inner_loop: str | None = None, fdm=None, omega=None, robust
 
 
 def law_choice(inner_loop: str | None, robust: bool) -> str | None:
-    """The law choice for :func:`autopilot.host.wiring.prepare`: ``inner_loop`` when given; with ``robust`` (as a
-    campaign in turbulence flies) the zero-dynamics selection ``"auto"``, which campaigns make (they do not take an
-    aircraft's configured law, :mod:`autopilot.host.aircraft_law`: on the f16 they fly the paper's two loops);
-    else None (as ``autopilot fly``)."""
-    return inner_loop if inner_loop is not None else ("auto" if robust else None)
+    """The law choice for :func:`autopilot.host.wiring.prepare`: ``inner_loop`` when given, else None: the
+    aircraft's configured law or the zero-dynamics selection (:mod:`autopilot.host.aircraft_law`), as ``autopilot
+    fly`` and, with ``robust``, as a campaign in turbulence flies (:func:`autopilot.campaign.flights.base_factory`:
+    on the f16 its configured direct law)."""
+    return inner_loop
 
 
 def law_configs(plan, robust: bool) -> dict:
@@ -134,7 +134,8 @@ def law_configs(plan, robust: bool) -> dict:
     from autopilot.laws.direct.six_dof import DirectHostConfig
     from autopilot.laws.paper.six_dof import HostConfig
 
-    return {"config": HostConfig.robust(), "direct_config": DirectHostConfig.robust()}
+    # the aircraft's [autopilot.turbulence] keys too, as campaigns fly them (autopilot.host.aircraft_law)
+    return {"config": HostConfig.robust(), "direct_config": DirectHostConfig.robust(), "turbulence": True}
 
 
 def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str | None = None,
