@@ -15,12 +15,12 @@ Printed per aircraft and variant, over the draws: coupling_gamma_per_bank p50 / 
     nice -n 10 .venv/bin/python benchmarks/study_gust_axes.py [--draws 8] [--aircraft c172p,f16,737]
         [--autopilot decoupling|incremental] [--variants calm,ned:uvw,...] [--workers 2]
         [--tweak psi_radius_fraction=0.5,gamma_zero_fraction=0.45,bank_margin_deg=5,calm_speed_protection=1,
-                 alpha_blend_tau_s=0.5,gamma_error_radius=3.5,gamma_error_zeta=0.7]
+                 alpha_blend_tau_s=0.5,gamma_error_radius=3.5,gamma_error_zeta=0.7,no_turbulence_table=1]
 
 ``--tweak`` changes the direct law's robust configuration for a trial (the psi error-pole radius fraction
 ``PSI_RADIUS_FRACTION``, ``gamma_zero_fraction``, the bank protection's margin, the calm configuration's speed
 protection instead of the turbulence one, the direct law's alpha blend, a configured aircraft's gamma error poles as
-two pairs of that radius and damping); measured against the same twins. ``--aircraft NAME=FLIGHT.toml`` adds a
+two pairs of that radius and damping, the aircraft's ``[autopilot.turbulence]`` keys left out); measured against the same twins. ``--aircraft NAME=FLIGHT.toml`` adds a
 flight file under a name of its own (e.g. the f16 with ``inner_loop = "paper"``).
 
 The component masking is done here (by wrapping :func:`autopilot.campaign.flights.gust_series` in the worker
@@ -100,6 +100,11 @@ def _apply_tweaks(tweaks: dict[str, float]) -> None:
         from autopilot.laws.common.speed_protection import SpeedProtection
 
         changes["speed_protection"] = SpeedProtection()   # the calm configuration's, not the turbulence one
+    if tweaks.get("no_turbulence_table"):
+        # the aircraft's [autopilot.turbulence] keys left out (the turbulence configuration before them)
+        from autopilot.host import aircraft_law
+
+        aircraft_law.turbulence_table = lambda aircraft: {}
     if "gamma_error_radius" in tweaks:
         # the aircraft's configured gamma error poles (its config.toml [autopilot]) replaced by two pairs at this
         # radius and damping gamma_error_zeta (a trial of the turbulence configuration)
