@@ -51,7 +51,8 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, NORM_POSITION, RAD_PER_DEG
 from autopilot.errors import FlightStopped, UserInputError
-from autopilot.host import interrupts
+from autopilot.host import derivatives_provider, interrupts
+from autopilot.host.derivatives_provider import DerivativesProvider
 from autopilot.host.cframe import stepper
 from autopilot.host.frame import SIGNAL_PATHS, SNAPSHOT_SIGNALS, unwrap_start
 from autopilot.host.jsbsim_adapter import FDM, TrimPoint
@@ -110,7 +111,8 @@ class FlightResult:
 
 
 # ------------------------------------------------------------------------------------------------ setup
-def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None) -> tuple[Derivatives, str]:
+def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None,
+                 provider: DerivativesProvider | None = None) -> tuple[Derivatives, str]:
     spec = plan.derivatives
     if spec not in ("auto", "identify", "central"):
         p = Path(spec)
@@ -130,7 +132,7 @@ def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None) -> t
                 and abs(float(m.get("gamma_deg", 0.0)) - plan.gamma_deg) < 0.01
                 and m.get("variant", fdm.variant) == fdm.variant):
             return d, str(stored)
-    from autopilot.identification.identify import identify
+    provider = derivatives_provider.resolve(provider)  # identification's, injected from above (no upward import)
 
     # FGLinearization settles the engines with JSBSim's steady state, which can run for minutes on a propeller
     # (Boeing314's governors, Short S.23's manual-pitch propellers): discovered propeller aircraft use central
@@ -138,15 +140,14 @@ def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None) -> t
     # 1 % of FGLinearization on the configured aircraft; the c310 took > 80 s of CPU in FGLinearization, 0.7 s here)
     configured = (MODELS_DIR / fdm.name / "config.toml").is_file()
     method = "central" if spec == "central" or fdm.propeller_driven or not configured else "fglinearization"
-    point = identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
+    point = provider.identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     source = (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, gamma {plan.gamma_deg:g} deg "
               f"({point.method}, {fdm.variant})")
     if not configured:
         # the gamma error poles of an aircraft without a configuration, chosen by the elevator loop's margins at
-        # trim and stored with its derivatives (autopilot.identification.pole_rule; wiring.discovered_direct_base)
-        from autopilot.identification.pole_rule import with_pole_choice
-
-        return with_pole_choice(plan, fdm, point.derivatives, source, law_choice), source
+        # trim and stored with its derivatives (the provider's pole rule, autopilot.identification.pole_rule;
+        # wiring.discovered_direct_base)
+        return provider.choose_gamma_poles(plan, fdm, point.derivatives, source, law_choice), source
     return point.derivatives, source
 
 
@@ -172,7 +173,8 @@ def _limits(fdm: FDM, gains: dict[str, float], control_unit: str = "rad") -> tup
 
 def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None = None, *,
             law_factory: Callable[..., Any], control_units: tuple[str, ...] = ("rad",),
-            derivatives: tuple[Derivatives, str] | None = None, law_choice: str | None = None) -> Host:
+            derivatives: tuple[Derivatives, str] | None = None, law_choice: str | None = None,
+            provider: DerivativesProvider | None = None) -> Host:
     """Load, get derivatives, trim and build the law for ``plan``.
 
     Parameters
@@ -197,13 +199,16 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
     law_choice : str, optional
         The resolved law choice (``"paper"``, ``"direct"`` or ``"auto"``; :func:`autopilot.host.wiring.prepare`),
         for the pole rule of an aircraft identified here (default: the flight file's ``inner_loop``).
+    provider : DerivativesProvider, optional
+        Identifies where no stored derivative file covers the plan (:mod:`autopilot.host.derivatives_provider`;
+        default: the one the package registers, identification's).
     """
     fdm = fdm or FDM(plan.aircraft, dt_s=plan.dt_s)
     if abs(fdm.dt_s - plan.dt_s) > 1e-12:
         fdm.set_dt(plan.dt_s)
     for path in SIGNAL_PATHS.values():
         fdm.node(path)
-    d, source = _derivatives(plan, fdm, law_choice) if derivatives is None else derivatives
+    d, source = _derivatives(plan, fdm, law_choice, provider) if derivatives is None else derivatives
     unit = d.meta.get("control_unit", "rad")
     if unit == "cmd-norm":
         raise UserInputError(f"aircraft {plan.aircraft!r}: derivatives per normalized command (control_unit "

@@ -64,7 +64,7 @@ import pandas as pd
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, KT_TO_FPS, RAD_PER_DEG
 from autopilot.errors import FlightStopped, TrimError, UserInputError
-from autopilot.host import flight
+from autopilot.host import derivatives_provider, flight
 from autopilot.host.frame import frame_stepper
 from autopilot.host.law_backend import select_step
 from autopilot.host.jsbsim_adapter import FDM
@@ -107,6 +107,9 @@ class AttachConfig:
     (the track rate at engagement), ``arrest`` (the measured rate less ``gamma_dot tan(phi)``, what arresting the
     gamma rate at constant bank leaves; the reference then starts at the measured rate). Measured on the c172p: bank
     transient 1.26 / 2.34 / 2.06 deg in a held 30-deg bank, 2.76 / 1.13 / 1.17 deg rolling into 28 deg.
+    ``derivatives_provider``: what identifies on the copy (a
+    :class:`~autopilot.host.derivatives_provider.DerivativesProvider`; default None: the registered one,
+    identification's).
     """
 
     inner_loop: str = "auto"
@@ -125,6 +128,7 @@ class AttachConfig:
     beta_fade_s: float = 2.0
     turn_rate: str = "bank"
     prefix: str = PREFIX
+    derivatives_provider: Any = None
 
     def __post_init__(self):
         for name, allowed in (("inner_loop", ("auto", "paper", "direct")),
@@ -137,6 +141,10 @@ class AttachConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise UserInputError(f"{name} = {v!r}; allowed: a positive number")
+        p = self.derivatives_provider
+        if p is not None and not isinstance(p, derivatives_provider.DerivativesProvider):
+            raise UserInputError(f"derivatives_provider = {p!r}; allowed: None or an object with identify, "
+                                 f"linearize_here and choose_gamma_poles (autopilot.host.derivatives_provider)")
 
 
 class Autopilot:
@@ -193,35 +201,32 @@ class Autopilot:
 
     def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float) -> tuple[Any, str, dict[str, float]]:
         """Derivatives, their source line and the surface gains at the measured condition (module docstring)."""
-        from autopilot.identification.identify import identify
-
         cfg = self.config
+        provider = derivatives_provider.resolve(cfg.derivatives_provider)  # identification's, injected from above
         copy = self._copy_fdm()
         t0 = time.perf_counter()
         gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
         try:
             try:
-                point = identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
+                point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
             except TrimError:
-                point = identify(copy, h_ft, vc_kts, 0.0, method=cfg.method)  # the thrust may not give that gamma
+                # the thrust may not give that gamma
+                point = provider.identify(copy, h_ft, vc_kts, 0.0, method=cfg.method)
         except TrimError as exc:
             raise EngagementRefused(f"outside the identified envelope: {exc}") from None
         d, gains = point.derivatives, dict(point.surface_gains)
         src = (f"identified at {point.trim.altitude_ft:.0f} ft, {point.trim.speed_kcas:.1f} KCAS, gamma "
                f"{point.trim.gamma_rad * DEG_PER_RAD:.2f} deg on a copy ({cfg.method}, {copy.variant})")
         if cfg.identification == "state-copy":
-            d, gains = self._identify_state_copy(copy, point)
+            d, gains = self._identify_state_copy(copy, point, provider)
             src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
                    f"({copy.variant})")
         self.identify_s.append(time.perf_counter() - t0)
         self.identified_at = {"h_ft": h_ft, "vc_kts": vc_kts}
         return d, src, gains
 
-    def _identify_state_copy(self, copy: FDM, point: Any) -> tuple[Any, dict[str, float]]:
+    def _identify_state_copy(self, copy: FDM, point: Any, provider: Any) -> tuple[Any, dict[str, float]]:
         """The user's exact state and commands copied into ``copy`` (no trim) and linearized there."""
-        from autopilot.identification.fast import linearize_central
-        from autopilot.identification.mapping import derivatives_from_linearization
-
         f = self.fdm
         for src, dst in (("velocities/u-aero-fps", "ic/u-fps"), ("velocities/v-aero-fps", "ic/v-fps"),
                          ("velocities/w-aero-fps", "ic/w-fps"), ("attitude/theta-rad", "ic/theta-rad"),
@@ -237,11 +242,8 @@ class Autopilot:
         copy.command(throttle_norm=self._thr_nodes[0].get_double_value())
         copy.run_ic()
         gains = copy.surface_gains()
-        lin = linearize_central(copy)
-        s = copy.state()
-        mapped = derivatives_from_linearization(lin.A, lin.B, lin.x_names, lin.u_names, gains, s.alpha_rad, s.vt_fps,
-                                                meta=dict(point.derivatives.meta, identification="state-copy"))
-        return mapped.derivatives, gains
+        d = provider.linearize_here(copy, gains, dict(point.derivatives.meta, identification="state-copy"))
+        return d, gains
 
     # ------------------------------------------------------------------ engagement
     def _refusal(self) -> str | None:
