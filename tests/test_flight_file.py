@@ -42,6 +42,25 @@ def test_shipped_scenarios_validate():
         assert load_scenario(n).duration_s > 0
 
 
+def test_the_papers_figure_files_fly_the_papers_law_on_the_f16_only():
+    """runs/fig3a-c.toml reproduce the paper's Fig. 3 with the paper's two loops (the f16's configured law is the
+    direct law); flown by another aircraft (``--aircraft A320 --scenario fig3c``) the pin goes and that aircraft's
+    own choice flies (the paper's inner loop diverges on a tail-aft aircraft)."""
+    from autopilot.host import aircraft_law
+
+    for name in ("fig3a", "fig3b", "fig3c"):
+        p = load_scenario(name)
+        assert p.aircraft == "f16" and dict(p.autopilot) == {"inner_loop": "paper"}
+        assert aircraft_law.resolve(p.aircraft, p.autopilot)[0] == "paper"
+        other = load_scenario(name, "c172p")
+        assert "inner_loop" not in dict(other.autopilot)
+        assert aircraft_law.resolve(other.aircraft, other.autopilot)[0] == "auto"
+    for name in ("turn90", "climb"):  # the f16's configured law (jsbsim_models/f16/config.toml [autopilot])
+        p = load_scenario(name)
+        assert "inner_loop" not in dict(p.autopilot)
+        assert aircraft_law.resolve(p.aircraft, p.autopilot)[0] == "direct"
+
+
 def test_resolved_file_round_trips(tmp_path):
     p = load_scenario("fig3c")
     f = tmp_path / "x.toml"

@@ -38,10 +38,13 @@ REF_ATOL_DEFAULT = 1e-8
 @pytest.fixture(scope="module", params=[None, "paper"], ids=["configured", "paper"])
 def flights(request):
     """The flights of the f16's configured law (the direct law shaped by its margins, jsbsim_models/f16/config.toml)
-    and of the paper's two loops (``inner_loop = "paper"``): both are held to the same figures."""
+    and of the paper's two loops (``inner_loop = "paper"``): both are held to the same figures. The paper's figure
+    files pin the paper's law (``runs/fig3*.toml``), so the configured law flies them as ``--inner-loop direct``
+    (the aircraft's table applies whenever its law flies, :mod:`autopilot.host.aircraft_law`)."""
     out = {}
     for name in ("turn90", "climb", "fig3a", "fig3b", "fig3c"):
-        out[name] = wiring.fly_plan(load_scenario(name), inner_loop=request.param)[0]
+        choice = request.param or ("direct" if name.startswith("fig3") else None)
+        out[name] = wiring.fly_plan(load_scenario(name), inner_loop=choice)[0]
     left = load_scenario("turn90")
     left = replace(left, name="turn90-left", commands=tuple(replace(c, psi_deg=-c.psi_deg) for c in left.commands))
     out["turn90-left"] = wiring.fly_plan(left, inner_loop=request.param)[0]

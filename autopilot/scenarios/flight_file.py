@@ -493,7 +493,11 @@ def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_ra
 
 
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
-    """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft."""
+    """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft. A scenario's
+    ``[autopilot] inner_loop`` pins the law for its own aircraft (the paper's figures ``fig3a``-``fig3c`` fly the
+    paper's two loops on the f16): flown by another aircraft, the pin is dropped and that aircraft's own choice
+    flies (its configured law, else the zero-dynamics selection; the paper's inner loop would diverge on a tail-aft
+    aircraft)."""
     import difflib
 
     path = RUNS_DIR / f"{name}.toml"
@@ -504,5 +508,6 @@ def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
                              + (f" (close: {', '.join(close)})" if close else ""))
     plan = load_flight(path)
     if aircraft is not None and aircraft != plan.aircraft:
-        plan = replace(plan, aircraft=aircraft)
+        plan = replace(plan, aircraft=aircraft,
+                       autopilot={k: v for k, v in dict(plan.autopilot).items() if k != "inner_loop"})
     return plan
