@@ -82,3 +82,67 @@ def test_cached_zero_dynamics_equal_the_engine(tmp_path, monkeypatch):
             np.testing.assert_array_equal(z.matrix, direct.matrix)
             np.testing.assert_array_equal(z.basis, direct.basis)
             assert z.state_names == direct.state_names and z.describe() == direct.describe()
+
+
+# ------------------------------------------------------------------------------------------------ bounded caches
+def _entry_files(folder, names_mtimes):
+    import os
+
+    for name, mtime in names_mtimes:
+        f = folder / name
+        f.write_text(name)
+        os.utime(f, (mtime, mtime))
+
+
+def test_prune_removes_the_least_recently_used_entries_beyond_the_cap(tmp_path):
+    """LRU by mtime: with a cap of 3 of 5 modules (each a .so and its .c, one entry), the two oldest go with both
+    files; an interrupted build older than STALE_S goes, a fresh one and a subfolder stay."""
+    import os
+    import time
+
+    from autopilot.theory.compiled import _module_of
+
+    now = time.time()
+    for k in range(5):  # module k used k hours ago ... the .c written earlier than the .so
+        t = now - 3600.0 * (5 - k)
+        _entry_files(tmp_path, [(f"_aplaw_{k}.cpython-311-x86_64-linux-gnu.so", t),
+                                (f"_aplaw_{k}.cpython-311-x86_64-linux-gnu.c", t - 10.0)])
+    stale, fresh = tmp_path / ".build-old", tmp_path / ".build-new"
+    stale.mkdir()
+    fresh.mkdir()
+    os.utime(stale, (now - 2 * codecache.STALE_S, now - 2 * codecache.STALE_S))
+    _entry_files(tmp_path, [("tmpab12.tmp", now - 2 * codecache.STALE_S)])
+    (tmp_path / "c").mkdir()
+    assert codecache.prune(tmp_path, 3, _module_of) == 2
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == sorted([".build-new", "c"] + [f"_aplaw_{k}.cpython-311-x86_64-linux-gnu.{x}"
+                                                 for k in (2, 3, 4) for x in ("so", "c")]), left
+    assert codecache.prune(tmp_path, 3, _module_of) == 0  # at the cap: nothing more
+
+
+def test_code_cache_store_prunes_and_a_hit_keeps_an_entry(tmp_path, monkeypatch):
+    """Cap 3: entries a, b, c stored; a is read (a hit refreshes it); d's store removes b, the least recently used,
+    not a (its next read is a hit, b's a miss)."""
+    import os
+
+    monkeypatch.setenv("ASSEO_AUTOPILOT_CACHE", str(tmp_path))
+    monkeypatch.setattr(codecache, "MAX_ENTRIES", 3)
+    monkeypatch.setattr(codecache, "PRUNE_EVERY", 1)
+    built: list[str] = []
+
+    def value(name):
+        return lambda: built.append(name) or {"v": name}
+
+    for name in "abc":
+        codecache.stored("demo", name, value(name))
+    paths = {name: codecache._entry("demo", name, ".json") for name in "abc"}
+    for k, name in enumerate("abc"):  # written in that order, 10 minutes apart
+        t = 1_000_000_000.0 + 600.0 * k
+        os.utime(paths[name], (t, t))
+    assert codecache.stored("demo", "a", value("a")) == {"v": "a"} and built == ["a", "b", "c"]  # a hit
+    codecache.stored("demo", "d", value("d"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        codecache._entry("demo", n, ".json").name for n in "acd")
+    codecache.stored("demo", "a", value("a"))
+    codecache.stored("demo", "b", value("b"))
+    assert built == ["a", "b", "c", "d", "b"]

@@ -444,3 +444,45 @@ def test_a_non_bool_constant_in_a_value_producing_and_or_is_refused():
     py = fuse(B.step, {}, instance=law).__get__(law)
     with pytest.raises(compiled.Refused, match="value-producing and/or"):
         compiled.compiled_step(py, (None,))
+
+
+_TINY = """#include <Python.h>
+static struct PyModuleDef m = {PyModuleDef_HEAD_INIT, "@NAME@", NULL, -1, NULL};
+PyMODINIT_FUNC PyInit_@NAME@(void) { PyObject *o = PyModule_Create(&m); if (o) PyModule_AddIntConstant(o, "k", @K@);
+return o; }
+"""
+
+
+@needs_cc
+def test_the_extension_cache_is_bounded_least_recently_loaded_first(tmp_path, monkeypatch):
+    """Cap 2 modules: a, b compiled; a loaded again from disk by a new process (refreshing its mtime); c's compile
+    removes b (the least recently loaded) with its .c, not a; a module already loaded still works after its files
+    went, and a pruned one compiles again."""
+    import os
+
+    monkeypatch.setenv("ASSEO_AUTOPILOT_CACHE", str(tmp_path))
+    monkeypatch.setattr(compiled, "MAX_MODULES", 2)
+    names = {k: f"_aptest_{os.getpid()}_{k}" for k in "abcd"}
+    src = {k: _TINY.replace("@NAME@", n).replace("@K@", str(i)) for i, (k, n) in enumerate(names.items())}
+    mods = {k: compiled.build_module(names[k], src[k]) for k in "ab"}
+    folder = compiled.cache_dir()
+
+    def entries():
+        return sorted({compiled._module_of(p.name) for p in folder.iterdir() if not p.name.startswith(".")})
+
+    assert entries() == sorted(names[k] for k in "ab")
+    for k, age_s in (("a", 600.0), ("b", 300.0)):  # a compiled before b
+        for p in folder.glob(names[k] + ".*"):
+            os.utime(p, (p.stat().st_mtime - age_s,) * 2)
+    compiled._LOADED.pop(names["a"])  # a new process loads a from disk (no compiler needed: a hit)
+    monkeypatch.setattr(compiled, "compiler", lambda: None)
+    assert compiled.build_module(names["a"], src["a"]).k == 0
+    monkeypatch.undo()
+    monkeypatch.setenv("ASSEO_AUTOPILOT_CACHE", str(tmp_path))
+    monkeypatch.setattr(compiled, "MAX_MODULES", 2)
+    compiled.build_module(names["c"], src["c"])
+    assert entries() == sorted(names[k] for k in "ac")
+    assert mods["b"].k == 1  # loaded before its files went
+    compiled._LOADED.pop(names["b"])
+    assert compiled.build_module(names["b"], src["b"]).k == 1  # compiled again (a is now the oldest: it goes)
+    assert entries() == sorted(names[k] for k in "bc")

@@ -51,6 +51,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Union
 
+from autopilot.theory import codecache
+
 __all__ = ["Refused", "CompileFailed", "Translation", "translate", "compiled_step", "compiler", "unavailable",
            "cache_dir"]
 
@@ -1147,8 +1149,21 @@ PyMODINIT_FUNC PyInit_@MODNAME@(void) {{
 
 
 # ---------------------------------------------------------------------------------------------- build, cache
+MAX_MODULES = 256
+"""Compiled extensions the disk cache keeps (about 80 KB each with their ``.c``: about 20 MB); a new one removes
+the least recently loaded beyond this (:func:`autopilot.theory.codecache.prune`; a load from disk refreshes the
+module's mtime). A campaign or the fleet needs one per law structure (a handful), so the cap only drops modules
+of older sources."""
+
+
+def _module_of(filename: str) -> str:
+    """The cache entry of a file in :func:`cache_dir`: the module name (the ``.so`` and its ``.c`` are one)."""
+    return filename.split(".", 1)[0]
+
+
 def cache_dir() -> Path:
-    """Next to the theory engine's code cache (:func:`autopilot.theory.codecache.cache_dir`), in ``c/``."""
+    """Next to the theory engine's code cache (:func:`autopilot.theory.codecache.cache_dir`), in ``c/``; bounded
+    to :data:`MAX_MODULES` modules, least recently loaded first."""
     from autopilot.theory.codecache import cache_dir as base
 
     return base() / "c"
@@ -1206,9 +1221,10 @@ def build_module(modname: str, source: str) -> Any:
         if path.exists():
             try:
                 mod = _LOADED[modname] = _load(path, modname)
+                codecache.touch(path)  # used now: the last to be pruned
                 return mod
             except ImportError:
-                pass  # damaged entry: compile again
+                pass  # damaged entry (or pruned by another process meanwhile): compile again
         cc = compiler()
         if cc is None:
             raise CompileFailed("no C compiler found ($CC, cc, gcc)")
@@ -1237,6 +1253,7 @@ def build_module(modname: str, source: str) -> Any:
             except OSError:
                 path = out
             mod = _LOADED[modname] = _load(path, modname)
+            codecache.prune(cache_dir(), MAX_MODULES, _module_of)
             return mod
         finally:
             shutil.rmtree(work, ignore_errors=True)
