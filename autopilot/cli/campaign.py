@@ -140,6 +140,9 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError(f"--limit {args.limit}; allowed: an integer >= 1 (omit it to fly every flight)")
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
+    from autopilot.host.law_backend import enabled
+
+    enabled()  # a bad $AUTOPILOT_COMPILED: one line, not a campaign of failed flights
     spec = load_campaign(args.campaign)
     if getattr(args, "gust_axes", None) is not None:
         spec = with_gust_axes(spec, args.gust_axes)

@@ -40,7 +40,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                         "[perturbations] table is used (turbulence, wind, noise, derivative errors); the rows "
                         "then fly identical seeds. 'incremental' may be named in --autopilots")
     p.add_argument("--seed", type=int, help="with --perturbations: the campaign seed (default: the file's)")
-    p.add_argument("--draw", type=int, default=0, help="with --perturbations: which draw (default 0)")
+    p.add_argument("--draw", type=int, default=None, help="with --perturbations: which draw (default 0)")
     return p
 
 
@@ -59,9 +59,13 @@ def run(args: argparse.Namespace) -> int:
     if args.perturbations and args.variant:
         raise UserInputError("--variant and --perturbations: allowed: one of the two (a campaign draw flies the "
                              "aircraft's configured variant)")
+    for flag, value in (("--seed", args.seed), ("--draw", args.draw)):
+        if value is not None and not args.perturbations:
+            raise UserInputError(f"{flag} {value} without --perturbations: it chooses a campaign draw's air; "
+                                 f"allowed: {flag} with --perturbations FILE")
     if args.seed is not None and args.seed < 0:
         raise UserInputError(f"--seed {args.seed}; allowed: an integer >= 0")
-    if args.draw < 0:
+    if args.draw is not None and args.draw < 0:
         raise UserInputError(f"--draw {args.draw}; allowed: an integer >= 0")
     plan = load_flight(args.flight)
     if args.duration is not None:
@@ -79,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         if args.perturbations:
             from autopilot.compare import compare_perturbed
 
-            result = compare_perturbed(plan, args.perturbations, kinds, args.seed, args.draw)
+            result = compare_perturbed(plan, args.perturbations, kinds, args.seed, args.draw or 0)
         else:
             result = compare(plan, kinds, args.variant)
     print(format_table(result.rows))

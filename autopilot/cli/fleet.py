@@ -53,6 +53,9 @@ def run(args: argparse.Namespace) -> int:
         raise UserInputError(f"--workers {args.workers}; allowed: an integer >= 1")
     if args.conditions not in fleet.CONDITION_SETS:
         raise UserInputError(f"--conditions {args.conditions!r}; allowed: {', '.join(fleet.CONDITION_SETS)}")
+    from autopilot.host.law_backend import enabled
+
+    enabled()  # a bad $AUTOPILOT_COMPILED: one line, not a fleet of failed flights
     names = None
     if args.aircraft is not None:
         names = [n.strip() for n in args.aircraft.split(",") if n.strip()]

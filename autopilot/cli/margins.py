@@ -29,6 +29,7 @@ import math
 import sys
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 
 FLEET: tuple[str, ...] = ("f16", "c172p", "737", "T38")
@@ -54,7 +55,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--robust", action="store_true",
                    help="the laws' robust configurations (what campaigns in turbulence fly) instead of the default")
     p.add_argument("--verify", action="store_true", help="fly the delay and gain checks (first condition per aircraft)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/margins-<name>-<time>/)")
+    p.add_argument("--out", type=out_folder, default=None,
+                   help="output folder (default runs/out/margins-<name>-<time>/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     return p
 
@@ -153,6 +155,9 @@ def run(args: argparse.Namespace) -> int:
                                  "--altitude-ft or --speed-kcas")
         fleet = catalog().fleet_aircraft()
         names = [a.strip() for a in args.aircraft.split(",") if a.strip()] if args.aircraft else list(fleet)
+        if not names:
+            raise UserInputError(f"--aircraft {args.aircraft!r} names no aircraft; allowed: a,b,... (fleet names), "
+                                 "or no --aircraft for the whole fleet")
         for a in names:
             if a not in fleet:
                 raise UserInputError(f"aircraft {a!r} is not in the fleet ({len(fleet)} powered fixed-wing "
