@@ -176,3 +176,16 @@ def test_plugin_engagement_identifies_through_the_injected_provider():
         ap = autopilot.attach(fdm, identification=mode, derivatives_provider=rec)
         assert ap.engage(), ap.status_reason
         assert [c[0] for c in rec.calls] == expect, rec.calls
+
+
+def test_only_the_cli_imports_the_cli():
+    """The CLI is the top: no package below it imports ``autopilot.cli`` (its modules import each other)."""
+    bad = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        if rel.parts[1] in ("cli", "__main__.py"):
+            continue
+        package = ".".join(rel.with_suffix("").parts[:-1])
+        bad += [f"{rel}:{line} {m}" for line, m in imported_modules(path.read_text(), package)
+                if m == "autopilot.cli" or m.startswith("autopilot.cli.")]
+    assert bad == [], bad
