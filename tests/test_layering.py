@@ -149,13 +149,13 @@ class Recording:
 def test_prepare_identifies_through_the_injected_provider():
     """The f16 away from its stored reference condition (12000 ft / 380 KCAS): ``prepare`` identifies through
     the provider handed in (configured aircraft: no pole rule), and the law flies on what it returned."""
-    from autopilot.host import wiring
+    from autopilot.host import flight, wiring
     from autopilot.identification.provider import PROVIDER
     from autopilot.scenarios.flight_file import FlightPlan
 
     rec = Recording(PROVIDER)
     plan = FlightPlan(name="t", aircraft="f16", altitude_ft=12000.0, speed_kcas=380.0, duration_s=1.0)
-    host = wiring.prepare(plan, provider=rec)
+    host = flight.prepare(plan, law_factory=wiring.factory(), provider=rec)
     assert rec.calls == [("identify", "f16", 12000.0, 380.0, "fglinearization")]
     assert host.derivatives_source.startswith("identified at 12000 ft, 380 KCAS")
 

@@ -7,8 +7,8 @@ gamma error poles from the elevator loop's margins at trim), and the plugin
 *above* the host (``identification -> host``: they trim and linearize through the adapter and fly the host's law),
 so the host must not import them. It calls a :class:`DerivativesProvider` instead:
 
-* passed explicitly (``flight.prepare(..., provider=...)``, ``wiring.prepare(..., provider=...)``,
-  ``autopilot.attach(fdm, derivatives_provider=...)``), or else
+* passed explicitly (``flight.prepare(..., provider=...)``, ``autopilot.attach(fdm, derivatives_provider=...)``),
+  or else
 * the default registered with :func:`register_default` by the package's top level (``autopilot/__init__.py``
   registers :mod:`autopilot.identification.provider`'s, resolved on first use so ``import autopilot`` stays
   light). Every import of a host module imports the package's top level first, so the default is always there for

@@ -240,7 +240,7 @@ def inner_loop_of(plan, inner_loop: str | None = None) -> str:
 
 
 def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | None = None, report=None,
-            direct_config: DirectHostConfig | None = None, provider=None):
+            direct_config: DirectHostConfig | None = None):
     """Load, trim and build the law that flies ``plan``: the zero-dynamics selection (``inner_loop="auto"``, what
     ``autopilot fly`` does), or the ``"paper"`` or ``"direct"`` law when asked for (default: the flight file's
     ``[autopilot] inner_loop``, else the aircraft's configured law, :mod:`autopilot.host.aircraft_law`: the f16's
@@ -250,8 +250,7 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     ``direct_config`` (the direct law's), whichever flies; the returned host's ``plan`` records the table of what
     flew (:func:`effective_table`). The direct law also takes derivatives per unit of normalized surface position
     (T38, ``control_unit = "norm-position"``): its outputs are then normalized positions and the host's surface gains
-    convert them the same way (``control_units``). ``provider``: where derivatives to identify come from
-    (:mod:`autopilot.host.derivatives_provider`; default: the registered one, identification's)."""
+    convert them the same way (``control_units``)."""
     from autopilot.host import aircraft_law
 
     inner_loop_of(plan, inner_loop)  # validates the choice asked for
@@ -265,8 +264,7 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     else:
         make = selecting_factory(choice, direct_config, report, table)
     units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
-    host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units, law_choice=choice,
-                          provider=provider)
+    host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units, law_choice=choice)
     host.plan = dataclasses.replace(plan, autopilot=effective_table(host.law))
     return host
 

@@ -48,11 +48,10 @@ engine, :func:`autopilot.margins.loop.linearize_plant`) or is unstable at every 
 reason is recorded.
 
 The choice is stored with the identified derivatives (``meta["gamma_error_radius_rad_s"]``, ``meta["pole_rule"]``),
-which :func:`autopilot.host.wiring.discovered_direct_base` reads. Layering: the host's ``flight.prepare`` reaches
-this module, when it identifies an aircraft nobody configured, only through the derivatives provider handed in from
-above (:mod:`autopilot.host.derivatives_provider`; the default, :mod:`autopilot.identification.provider`, is
-registered by ``autopilot/__init__.py``): the host imports neither identification nor the margins and reads only
-the stored choice.
+which :func:`autopilot.host.wiring.discovered_direct_base` reads. Layering: the host's ``flight.prepare`` calls
+this module (lazily) when it identifies an aircraft nobody configured, as it already called ``identify``: an
+upward call (host -> identification -> margins) kept because the plugin and ``prepare`` identify on demand; the
+host reads only the stored choice.
 """
 
 from __future__ import annotations
