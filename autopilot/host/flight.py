@@ -238,7 +238,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad,
                       phi_rad=float(fdm.get("attitude/phi-rad")), beta_rad=float(fdm.get("aero/beta-rad")),
-                      altitude_ft=float(fdm.get("position/h-sl-ft")))
+                      altitude_ft=float(fdm.get("position/h-sl-ft")), qbar_psf=float(fdm.get("aero/qbar-psf")))
     limits = _limits(fdm, gains, unit)
     law = with_guidance(law_factory(d, tc, limits, config), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(

@@ -345,7 +345,8 @@ class Autopilot:
         psi = carry["psi_rad"] if carry is not None else psi_raw
         vt_hold = carry["vt_fps"] if carry is not None else vt  # the autothrottle holds the engagement's airspeed
         tc = TrimCommands(elevator_rad=pos["elevator"], aileron_rad=pos["aileron"], rudder_rad=pos["rudder"],
-                          throttle_norm=thr_now, vt_fps=vt_hold, gamma_rad=gamma, psi_rad=psi, alpha_rad=alpha)
+                          throttle_norm=thr_now, vt_fps=vt_hold, gamma_rad=gamma, psi_rad=psi, alpha_rad=alpha,
+                          qbar_psf=float(f.get("aero/qbar-psf")))
         law = make(d, tc, limits, cfg.host_config)
         names = tuple(law.state_names)
         x = list(law.initial_state())

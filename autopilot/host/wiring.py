@@ -41,7 +41,7 @@ _DIRECT_POLE_FIELDS = ("gamma_error_poles", "psi_error_poles", "rudder_poles")
 LAW_KEYS: dict[str, tuple[str, ...]] = {
     "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles"),
     "direct": ("inner_loop",) + _DIRECT_FIELDS + ("speed_protection", "gamma_poles", "psi_poles")
-    + _DIRECT_POLE_FIELDS,
+    + _DIRECT_POLE_FIELDS + ("pole_schedule",),
 }
 """The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles)."""
 
@@ -91,6 +91,10 @@ def direct_config(table: Mapping[str, Any], base: DirectHostConfig | None = None
     for k in _DIRECT_POLE_FIELDS:
         if k in table:
             kw[k] = _poles(table[k])
+    if "pole_schedule" in table:  # the loop bandwidths over the envelope (an empty table: none)
+        from autopilot.laws.direct.pole_schedule import PoleSchedule
+
+        kw["pole_schedule"] = PoleSchedule.from_table(table["pole_schedule"])
     if "speed_protection" in table:
         from autopilot.laws.common.speed_protection import SpeedProtection
 
@@ -129,6 +133,9 @@ def effective_table(law: Any) -> dict[str, Any]:
         from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 
         out["rudder_poles"] = _pole_table(cfg.rudder_poles or RUDDER_POLES)  # the yaw-moment-pid form's
+        # the poles above are the scheduled ones that flew (not scaled again); the autothrottle's scale, if any
+        k = (getattr(law, "pole_scales", None) or {}).get("autothrottle", 1.0)
+        out["pole_schedule"] = {} if k == 1.0 else {"qbar_psf": [1.0], "autothrottle": [k]}
         return out
     return {}
 

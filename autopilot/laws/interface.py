@@ -61,6 +61,9 @@ class TrimCommands:
     (:meth:`autopilot.laws.direct.six_dof.HostDirectAutopilot.initial_state`)."""
     beta_rad: float = 0.0
     altitude_ft: float = 0.0
+    qbar_psf: float | None = None
+    """Dynamic pressure at trim, psf (None: not known; a scheduled law then flies unscaled,
+    :mod:`autopilot.laws.direct.pole_schedule`)."""
 
 
 class SingularityReached(FlightStopped):

@@ -109,7 +109,7 @@ _AUTOPILOT = {"inner_loop": str, "rudder": str, "integral": bool, "rates": str, 
               "limits": bool, "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
               "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
               "psi_integral_pole_rad_s": (int, float), "speed_protection": bool, "alpha_blend_tau_s": (int, float),
-              "gamma_error_poles": list, "psi_error_poles": list, "rudder_poles": list}
+              "gamma_error_poles": list, "psi_error_poles": list, "rudder_poles": list, "pole_schedule": dict}
 """Every key of the [autopilot] table; which of them the law that flies takes is checked when it is built
 (:data:`autopilot.host.wiring.LAW_KEYS`: a key of the other law is a one-line error)."""
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}

@@ -27,6 +27,8 @@ from autopilot.laws.interface import clip
 from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot, coordinated_roll_rate
+from autopilot.laws.direct.pole_schedule import PoleSchedule, scaled
+from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G, SpeedProtection
 from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
@@ -69,6 +71,9 @@ class DirectHostConfig:
     """The error dynamics' poles per channel (4: d = 2 plus the integrator), rad/s, in place of the default choice's
     (:meth:`DirectGains.for_aircraft`; None: keep it). The f16's configuration sets them from its stability margins
     (``jsbsim_models/f16/config.toml``, :mod:`autopilot.host.aircraft_law`)."""
+    pole_schedule: PoleSchedule | None = None
+    """The loop bandwidths scheduled on the dynamic pressure at trim: the gamma and psi error poles' and the
+    sideslip rudder's radii scaled (:mod:`autopilot.laws.direct.pole_schedule`; None: unscaled)."""
     schedule: tuple | None = None
     """Gain scheduling: ``((altitude_ft, Derivatives), ...)`` from an identified grid (None: fixed derivatives)."""
     alpha_dot: str = "measured"
@@ -190,6 +195,16 @@ class HostDirectAutopilot:
             kw["gains"] = replace(g, gamma_error_poles=tuple(cfg.gamma_error_poles or g.gamma_error_poles),
                                   psi_error_poles=tuple(cfg.psi_error_poles or g.psi_error_poles))
             self.law = type(self.law)(nominal, cfg.schedule, **kw) if cfg.schedule else DirectAutopilot(nominal, **kw)
+        self.pole_scales = None
+        if cfg.pole_schedule is not None and getattr(trim, "qbar_psf", None) is not None:
+            # the loop bandwidths scheduled on the dynamic pressure at trim (autopilot.laws.direct.pole_schedule)
+            sc = self.pole_scales = cfg.pole_schedule.scales_at(trim.qbar_psf)
+            g = self.law.gains
+            kw["gains"] = replace(g, gamma_error_poles=scaled(g.gamma_error_poles, sc["gamma"]),
+                                  psi_error_poles=scaled(g.psi_error_poles, sc["psi"]))
+            kw["rudder_poles"] = scaled(kw.get("rudder_poles", RUDDER_POLES), sc["rudder"])
+            cfg = replace(cfg, rudder_poles=kw["rudder_poles"])
+            self.law = type(self.law)(nominal, cfg.schedule, **kw) if cfg.schedule else DirectAutopilot(nominal, **kw)
         cap = cfg.psi_rate_limit_bandwidth * la.rate_rad_s / max(la.max_rad, -la.min_rad)
         radius = max(abs(complex(z)) for z in self.law.gains.psi_error_poles)
         if cfg.gains is None and radius > cap > 0:
@@ -197,6 +212,12 @@ class HostDirectAutopilot:
                                                                         for z in self.law.gains.psi_error_poles))
             self.law = type(self.law)(nominal, cfg.schedule, **kw) if cfg.schedule else DirectAutopilot(nominal, **kw)
         self.config = replace(cfg, gains=self.law.gains)
+        if self.pole_scales is not None and self.pole_scales["autothrottle"] != 1.0:
+            k = self.pole_scales["autothrottle"]
+            cfg = replace(cfg, autothrottle_gains=replace(cfg.autothrottle_gains,
+                                                          k_p_per_fps=k * cfg.autothrottle_gains.k_p_per_fps,
+                                                          k_i_per_ft=k * cfg.autothrottle_gains.k_i_per_ft))
+            self.config = replace(self.config, autothrottle_gains=cfg.autothrottle_gains)
         self.autothrottle = Autothrottle(cfg.autothrottle_gains, trim.vt_fps) if cfg.autothrottle else None
         self._n_law = len(DIRECT_STATES)
         self._blend = cfg.alpha_dot == "blend"
