@@ -263,15 +263,15 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     inner_loop_of(plan, inner_loop)  # validates the choice asked for
     # the aircraft's configured law (jsbsim_models/<aircraft>/config.toml [autopilot]) where nothing else chooses
     choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop)
-    if choice == "direct":
-        make = factory(direct_config, table)
-        if report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):
-            report(f"the direct law, {plan.aircraft}'s configured law (jsbsim_models/{plan.aircraft}/config.toml "
-                   "[autopilot]; --inner-loop paper or auto flies the paper's two loops where they apply)")
-    else:
-        make = selecting_factory(choice, direct_config, report, table)
+    make = factory(direct_config, table) if choice == "direct" else \
+        selecting_factory(choice, direct_config, report, table)
     units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
     host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units, law_choice=choice)
+    if choice == "direct" and report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):
+        # after the trim, as the selection reports (an untrimmable condition stays a one-line error)
+        report(f"the direct law, {plan.aircraft}'s configured law (jsbsim_models/{plan.aircraft}/config.toml "
+               "[autopilot]; --inner-loop auto flies the zero-dynamics selection's law with its defaults, "
+               "--inner-loop paper the paper's two loops)")
     host.plan = dataclasses.replace(plan, autopilot=effective_table(host.law))
     return host
 
