@@ -141,3 +141,16 @@ def test_recorded_table_flies_the_scheduled_law_again():
     assert again.law.law.gains.gamma_error_poles == pytest.approx(first.law.law.gains.gamma_error_poles, rel=1e-12)
     assert again.law.config.rudder_poles == pytest.approx(first.law.config.rudder_poles, rel=1e-12)
     assert again.law.config.autothrottle_gains == first.law.config.autothrottle_gains
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["--channel", "yaw:aileron"], "channel 'yaw' unknown"),
+    (["--channel", "psi:wing"], "loops ['wing']"),
+    (["--channel", "psi"], "CHANNEL:LOOP"),
+])
+def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
+    from autopilot.margins.schedule import main
+
+    rc = main(["--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and text in err, err
