@@ -18,7 +18,9 @@ paper's two loops; their turbulence figures were measured with them).
 
 The f16's table (its stability margins, ``autopilot margins``): the direct law with its error poles and sideslip
 rudder shaped for the bare airframe's delay margin (README, ``autopilot margins``); the paper's two loops stay one
-``inner_loop = "paper"`` away.
+``inner_loop = "paper"`` away. The c172p's and the T38's tables name the direct law (the zero-dynamics selection's
+choice there too) with a bandwidth schedule over their envelopes (``[autopilot.pole_schedule]``,
+:mod:`autopilot.laws.direct.pole_schedule`); the f16's adds one to its poles.
 """
 
 from __future__ import annotations
