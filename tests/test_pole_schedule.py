@@ -154,3 +154,23 @@ def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
     rc = main(["--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and text in err, err
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_the_rule_takes_the_largest_scale_that_meets_the_margins():
+    """The derivation on the T38 at 10000 ft, 350 and 420 KCAS (psi for the aileron and all loops): scale 1 where
+    the margins are met (350 KCAS), below 1 where they are not (420 KCAS: measured 0.925), every point meeting with
+    the derived schedule, and one ladder step more (the next larger scale) missing again: the rule takes no more
+    bandwidth out than the margins ask for."""
+    pytest.importorskip("control")
+    from autopilot.margins.schedule import derive, misses
+
+    d = derive("T38", [10000.0], [350.0, 420.0], {"psi": ("aileron", "all")})
+    psi = d.schedule.psi
+    assert psi[0] == 1.0 and 0.6 <= psi[1] < 1.0, psi
+    assert all(not misses(p, ("aileron", "all")) for p in d.points)
+    q = d.qbar_psf[(10000.0, 420.0)]
+    up = _margins("T38", 10000.0, 420.0, {"inner_loop": "direct",
+                                          "pole_schedule": {"qbar_psf": [q], "psi": [psi[1] + 0.025]}})
+    assert misses(up, ("aileron", "all")), up.shortfalls()
