@@ -149,7 +149,7 @@ def test_recorded_table_flies_the_scheduled_law_again():
     (["--channel", "psi"], "CHANNEL:LOOP"),
 ])
 def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
-    from autopilot.margins.schedule import main
+    from autopilot.cli.schedule import main
 
     rc = main(["--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
     err = capsys.readouterr().err.strip()
