@@ -10,6 +10,7 @@ poles chosen by the elevator loop's margins at trim.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -122,6 +123,83 @@ def test_prediction_and_flight_agree_on_a_discovered_aircraft():
     plan = _cruise_plan("A320")
     pt = margins_at(plan)
     cs = checks(plan, pt.loop, pt.margins, actuators=("elevator",), fdm=pt.extra.get("fdm"))
+    assert {("delay", True), ("delay", False)} <= {(c.kind, c.predicted_holds) for c in cs}
+    bad = [c.as_dict() for c in cs if not c.agrees]
+    assert not bad, bad
+
+
+# ------------------------------------------------------------------------------------------------ the law shape
+def test_shape_meta_builds_the_law_it_names():
+    """What the rule stores (:func:`pole_rule._shape_meta`) is what the host builds
+    (:func:`autopilot.host.wiring.discovered_direct_base`): the gamma pattern x the radius, the alpha_dot source,
+    the psi error poles and the autothrottle's PI; the default shape stores no poles (the law's own pattern)."""
+    from autopilot.host import wiring
+    from autopilot.laws.direct.law import _PATTERN4
+    from autopilot.models.derivatives import Derivatives
+
+    assert pole_rule.GAMMA_PATTERNS["pattern"] == _PATTERN4
+    d = Derivatives(**{n: 0.0 for n in Derivatives.field_names()}, meta={"aircraft": "pa28"})
+    psi = (complex(-1.5), complex(-1.5), complex(-1.5), complex(-1.5))
+    meta = pole_rule._shape_meta("real4", "measured", 2.5, psi, (0.02, 0.002))  # noqa: SLF001
+    cfg = wiring.discovered_direct_base(dataclasses.replace(d, meta={**d.meta, **meta}))
+    assert cfg.gamma_radius_rad_s == 2.5 and cfg.alpha_dot == "measured"
+    assert cfg.gamma_error_poles == (complex(-2.5),) * 4 and cfg.psi_error_poles == psi
+    assert (cfg.autothrottle_gains.k_p_per_fps, cfg.autothrottle_gains.k_i_per_ft) == (0.02, 0.002)
+    plain = wiring.discovered_direct_base(dataclasses.replace(
+        d, meta={**d.meta, **pole_rule._shape_meta("pattern", "blend", 2.5)}))  # noqa: SLF001
+    assert plain.gamma_error_poles is None and plain.psi_error_poles is None and plain.alpha_dot == "blend"
+    assert wiring.discovered_direct_base(d).gamma_radius_rad_s is None
+
+
+def test_score_orders_the_requirements():
+    """Every requirement met ranks first; then the count of the nine (four loops' gain and phase, the all-loop
+    delay)."""
+    ok = {"stable": True, "gain_ok": True, "phase_margin_deg": 50.0, "delay_margin_s": 0.2}
+    low = dict(ok, phase_margin_deg=40.0)
+    full = {"loops": [ok] * 4, "delay_s": 0.12, "stable": True}
+    assert pole_rule._score(full) == (1, 9, 4)  # noqa: SLF001
+    assert pole_rule._score(dict(full, delay_s=0.09)) == (0, 8, 4)  # noqa: SLF001
+    assert pole_rule._score(dict(full, loops=[ok, low, ok, ok])) == (0, 8, 3)  # noqa: SLF001
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+@pytest.mark.parametrize("aircraft, shape", [
+    ("pa28", "pattern real4"),          # the short period at its zero: no radius of the default pattern kept 45 deg
+    ("t6texan2", "psi x0."),            # the aileron loop set the all-loop delay margin (0.060 s)
+    ("c172r", "autothrottle"),          # the throttle loop (43.6 deg against the engine's lag)
+])
+def test_chosen_shape_meets_every_target(aircraft, shape):
+    """At the fleet cruise the rule's law shape gives every loop >= 6 dB both ways and >= 45 deg, and all loops
+    together >= 0.1 s of delay margin, by ``autopilot margins`` (python-control), where the radius alone left
+    pa28 39.1 deg (elevator), t6texan2 0.060 s (all loops) and c172r 43.6 deg (throttle)."""
+    pytest.importorskip("control")
+    from autopilot.margins.run import REQUIREMENTS, margins_at
+
+    pt = margins_at(_cruise_plan(aircraft))
+    record = pt.extra.get("pole_rule", "")
+    assert shape in record and "meets every target" in record, record
+    assert not pt.shortfalls(), pt.shortfalls()
+    for a, lm in pt.margins.loops.items():
+        assert min(lm.gain_margin_db, -lm.gain_reduction_margin_db) >= REQUIREMENTS["gain_margin_db"], (a, lm)
+        assert lm.phase_margin_deg >= REQUIREMENTS["phase_margin_deg"], (a, lm)
+    assert pt.margins.simultaneous.delay_margin_s >= REQUIREMENTS["delay_margin_s"]
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_prediction_and_flight_agree_on_a_shaped_aircraft():
+    """The pa28 with the rule's shape (four-fold real gamma error pole): behind a delay of 0.7 and 1.5 x the
+    all-loop delay margin the flight holds or departs as the linear loop predicts (the delay checks only: the
+    elevator's gain checks are the A320's above; with them measured 95 s on the loaded machine)."""
+    pytest.importorskip("control")
+    from autopilot.margins.run import margins_at
+    from autopilot.margins.verify import checks
+
+    plan = _cruise_plan("pa28")
+    pt = margins_at(plan)
+    assert "pattern real4" in pt.extra.get("pole_rule", "")
+    cs = checks(plan, pt.loop, pt.margins, actuators=(), fdm=pt.extra.get("fdm"))
     assert {("delay", True), ("delay", False)} <= {(c.kind, c.predicted_holds) for c in cs}
     bad = [c.as_dict() for c in cs if not c.agrees]
     assert not bad, bad

@@ -151,11 +151,33 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
         discovered = False
     # the gamma error poles' scale chosen at identification time by the elevator loop's margins at trim, where the
     # derivatives carry that choice (autopilot.identification.pole_rule), else the default fraction of the zero
-    radius = nominal.meta.get("gamma_error_radius_rad_s") if hasattr(nominal, "meta") else None
-    return DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION,
-                            gamma_radius_rad_s=None if radius is None else float(radius),
-                            coordinated_roll=True,
-                            psi_reference_gamma_fraction=DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION) if discovered else None
+    meta = nominal.meta if hasattr(nominal, "meta") else {}
+    radius = meta.get("gamma_error_radius_rad_s")
+    if not discovered:
+        return None
+    cfg = DirectHostConfig(alpha_dot="blend", gamma_zero_fraction=DISCOVERED_GAMMA_ZERO_FRACTION,
+                           gamma_radius_rad_s=None if radius is None else float(radius),
+                           coordinated_roll=True,
+                           psi_reference_gamma_fraction=DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION)
+    return _shaped(cfg, meta)
+
+
+def _shaped(cfg: DirectHostConfig, meta: Mapping[str, Any]) -> DirectHostConfig:
+    """``cfg`` with the law shape the identification-time rule stored in the derivatives' ``meta``
+    (:mod:`autopilot.identification.pole_rule`): the alpha_dot source, explicit gamma / psi error poles, the
+    autothrottle's PI; keys absent keep ``cfg``'s."""
+    from autopilot.laws.common.autothrottle import AutothrottleGains
+
+    kw: dict[str, Any] = {}
+    if "alpha_dot" in meta:
+        kw["alpha_dot"] = str(meta["alpha_dot"])
+    for key in ("gamma_error_poles", "psi_error_poles"):
+        if key in meta:
+            kw[key] = _poles(meta[key])
+    if "autothrottle_k_p_per_fps" in meta:
+        kw["autothrottle_gains"] = AutothrottleGains(k_p_per_fps=float(meta["autothrottle_k_p_per_fps"]),
+                                                     k_i_per_ft=float(meta["autothrottle_k_i_per_ft"]))
+    return replace(cfg, **kw) if kw else cfg
 
 
 DISCOVERED_PSI_REFERENCE_GAMMA_FRACTION = 1.0 / 6.0
@@ -185,13 +207,18 @@ At 1/2 the c182's elevator crossover reaches its zero (9.95 rad/s, z = 10): 0.4 
 0.1 s requirements while the DHC6 and pa28 meet issue 10's 0.002."""
 
 
-def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None):
+def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | None = None,
+            discovered_base: bool = False):
     """A ``law_factory`` for :func:`autopilot.host.flight.prepare` that builds the direct law (``config`` over
-    ``table``; the host's two-loop configuration argument is not used)."""
-    cfg = direct_config({k: v for k, v in dict(table or {}).items() if k != "inner_loop"}, config)
+    ``table``; the host's two-loop configuration argument is not used). ``discovered_base`` (:func:`prepare`):
+    without ``config``, an aircraft without a configuration flies :func:`discovered_direct_base` (the law shape
+    its derivatives carry, as the zero-dynamics selection builds it) instead of the default."""
+    tbl = {k: v for k, v in dict(table or {}).items() if k != "inner_loop"}
+    cfg = direct_config(tbl, config)
 
     def make(nominal, trim, limits, _host_config=None):
-        return HostDirectAutopilot(nominal, trim, limits, cfg)
+        c = cfg if config is not None or not discovered_base else direct_config(tbl, discovered_direct_base(nominal))
+        return HostDirectAutopilot(nominal, trim, limits, c)
 
     return make
 
@@ -210,6 +237,12 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
 
     def make(nominal, trim, limits, host_config=None):
         sel = select_inner_loop(nominal, inner_loop)
+        if (inner_loop == "auto" and sel.representation == "paper" and hasattr(nominal, "meta")
+                and nominal.meta.get("inner_loop") == "direct" and discovered_direct_base(nominal) is not None):
+            # an aircraft without a configuration whose identification-time rule found the direct law's margins at
+            # trim better than the paper's (autopilot.identification.pole_rule)
+            sel = dataclasses.replace(sel, representation="direct", report=sel.report + "; the direct law flies "
+                                      "instead: its stability margins at trim meet more requirements (pole rule)")
         if sel.representation == "direct":
             base = config if config is not None else discovered_direct_base(nominal)
             law = HostDirectAutopilot(nominal, trim, limits, direct_config(table, base))
@@ -257,7 +290,7 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     # the aircraft's configured law (jsbsim_models/<aircraft>/config.toml [autopilot]) where nothing else chooses
     choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop)
     if choice == "direct":
-        make = factory(direct_config, table)
+        make = factory(direct_config, table, discovered_base=True)
         if report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):
             report(f"the direct law, {plan.aircraft}'s configured law (jsbsim_models/{plan.aircraft}/config.toml "
                    "[autopilot]; --inner-loop paper or auto flies the paper's two loops where they apply)")

@@ -282,6 +282,29 @@ def _balanced_bound(M: np.ndarray, iterations: int = 8) -> np.ndarray:
     return np.linalg.norm(Ms, ord=2, axis=(1, 2))
 
 
+def common_delay_margin(loop: LoopAtTrim, L_w: np.ndarray, omega: np.ndarray) -> tuple[float, float, int]:
+    """The delay margin with the same delay in every loop, s, its crossover, rad/s, and the whole frames of delay
+    the closed loop keeps stable (-1: no crossing): the eigenvalue loci of the 4 x 4 return ratio ``L_w`` crossing
+    the unit circle, confirmed by the eigenvalues of the delayed closed loop (numpy only: the pole rule of
+    :mod:`autopilot.identification.pole_rule` uses it without python-control)."""
+    cross = _eigen_crossings(L_w, omega)
+    if cross:
+        tau, wc = min(cross)
+    else:
+        tau, wc = math.inf, math.nan
+    frames = -1
+    if math.isfinite(tau):
+        # the closed loop with that delay in every channel, in whole frames: stable below, unstable above
+        m = int(math.floor(tau / loop.dt_s + 1e-9))
+        frames = m
+        if not is_stable(loop, delayed_closed_loop(loop, m)):
+            while m > 0 and not is_stable(loop, delayed_closed_loop(loop, m)):
+                m -= 1
+            frames = m
+            tau = m * loop.dt_s
+    return float(tau), float(wc), frames
+
+
 def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
     ct = _control()
     L_w = -_freqresp(loop, loop.Bg, loop.Cg, loop.Ag, omega)
@@ -309,21 +332,7 @@ def simultaneous_margins(loop: LoopAtTrim, omega: np.ndarray) -> Simultaneous:
         omega_d = omega
         method = "unstructured 1/sigma_max(S - I/2) (no slycot: a lower bound)"
     k = int(np.argmin(dm))
-    cross = _eigen_crossings(L_w, omega)
-    if cross:
-        tau, wc = min(cross)
-    else:
-        tau, wc = math.inf, math.nan
-    frames = -1
-    if math.isfinite(tau):
-        # the closed loop with that delay in every channel, in whole frames: stable below, unstable above
-        m = int(math.floor(tau / loop.dt_s + 1e-9))
-        frames = m
-        if not is_stable(loop, delayed_closed_loop(loop, m)):
-            while m > 0 and not is_stable(loop, delayed_closed_loop(loop, m)):
-                m -= 1
-            frames = m
-            tau = m * loop.dt_s
+    tau, wc, frames = common_delay_margin(loop, L_w, omega)
     return Simultaneous(disk_margin=float(dm[k]), disk_gain_margin_db=float(dgm[k]),
                         disk_phase_margin_deg=float(dpm[k]), disk_frequency_rad_s=float(omega_d[k]),
                         delay_margin_s=float(tau), delay_crossover_rad_s=float(wc), delay_margin_frames=frames,
