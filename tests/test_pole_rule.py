@@ -149,6 +149,10 @@ def test_shape_meta_builds_the_law_it_names():
         d, meta={**d.meta, **pole_rule._shape_meta("pattern", "blend", 2.5)}))  # noqa: SLF001
     assert plain.gamma_error_poles is None and plain.psi_error_poles is None and plain.alpha_dot == "blend"
     assert wiring.discovered_direct_base(d).gamma_radius_rad_s is None
+    slow = wiring.discovered_direct_base(dataclasses.replace(
+        d, meta={**d.meta, **pole_rule._shape_meta("real4", "blend-2s", 2.5)}))  # noqa: SLF001
+    assert slow.alpha_dot == "blend" and slow.alpha_blend_tau_s == 2.0
+    assert plain.alpha_blend_tau_s == 0.1  # the discovered base's default filter
 
 
 def test_score_orders_the_requirements():

@@ -164,13 +164,15 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
 
 def _shaped(cfg: DirectHostConfig, meta: Mapping[str, Any]) -> DirectHostConfig:
     """``cfg`` with the law shape the identification-time rule stored in the derivatives' ``meta``
-    (:mod:`autopilot.identification.pole_rule`): the alpha_dot source, explicit gamma / psi error poles, the
+    (:mod:`autopilot.identification.pole_rule`): the alpha_dot source and its filter, explicit gamma / psi error poles, the
     autothrottle's PI; keys absent keep ``cfg``'s."""
     from autopilot.laws.common.autothrottle import AutothrottleGains
 
     kw: dict[str, Any] = {}
     if "alpha_dot" in meta:
         kw["alpha_dot"] = str(meta["alpha_dot"])
+    if "alpha_blend_tau_s" in meta:
+        kw["alpha_blend_tau_s"] = float(meta["alpha_blend_tau_s"])
     for key in ("gamma_error_poles", "psi_error_poles"):
         if key in meta:
             kw[key] = _poles(meta[key])

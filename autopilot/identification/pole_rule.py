@@ -43,7 +43,8 @@ rule already served keeps its law unchanged:
    phase margin, delay margin). If none does, the first in that order that keeps 6 dB and 45 deg, else the one
    with the largest phase margin among those keeping +-6 dB (ties: the first shape, the scale nearest the default).
 2. *The psi channel's error poles, by every loop.* Where the shape of 1 leaves any loop or the all-loop delay
-   margin short, the default psi error poles scaled by :data:`PSI_SCALES` (1 down to 0.5): the first meeting
+   margin short, the default psi error poles scaled by :data:`PSI_SCALES` (1 down to 0.5, then 1.25 and 1.5 within the rudder's
+   coordination limit): the first meeting
    every requirement, else the best by :func:`_score` (ties: the larger scale).
 3. *The autothrottle's PI, by the throttle loop*, where it misses 45 deg or 6 dB: :data:`AUTOTHROTTLE_GAINS`.
 4. *The law.* Where the zero-dynamics selection would fly the paper's two loops (stable Eq. 21 zero dynamics: the
@@ -189,18 +190,27 @@ GAMMA_PATTERNS: dict[str, tuple[complex, ...]] = {
 integral gain for a given sum of the poles, so the crossover for a given low-frequency gain), and two pairs at damping
 0.55 (the f16's configured shape: the smallest sum of the poles, so the lowest crossover, for a given radius)."""
 
+ALPHA_DOT_SOURCES: dict[str, tuple[str, float | None]] = {
+    "blend": ("blend", None), "measured": ("measured", None), "blend-2s": ("blend", 2.0)}
+"""The alpha_dot sources the rule tries: (``DirectHostConfig.alpha_dot``, ``alpha_blend_tau_s``; None: the default
+0.1 s). ``blend-2s``: the lift model corrected by the measured alpha over 2 s (the robust configuration's filter)."""
+
 LONGITUDINAL_SHAPES: tuple[tuple[str, str], ...] = (
     ("pattern", "blend"), ("real4", "blend"), ("pairs-0.55", "blend"),
-    ("pattern", "measured"), ("real4", "measured"), ("pairs-0.55", "measured"))
-"""(gamma pattern, alpha_dot source) in the order tried, each over the radii of :func:`candidate_radii`; the first
-whose elevator loop meets :data:`REQUIREMENTS` is taken. The discovered aircraft's alpha_dot is the lift model's
-(``blend``) first, JSBSim's measured ``aero/alphadot-rad_sec`` second: it carries every surface's lift within the frame
-(the OV10's elevator chattered at 27 Hz with it), which the gain checks at +-6 dB see."""
+    ("pattern", "measured"), ("real4", "measured"), ("pairs-0.55", "measured"),
+    ("pattern", "blend-2s"), ("real4", "blend-2s"), ("pairs-0.55", "blend-2s"))
+"""(gamma pattern, alpha_dot source of :data:`ALPHA_DOT_SOURCES`) in the order tried, each over the radii of
+:func:`candidate_radii`; the first whose elevator loop meets :data:`REQUIREMENTS` is taken. The discovered
+aircraft's alpha_dot is the lift model's (``blend``) first, JSBSim's measured ``aero/alphadot-rad_sec`` second: it
+carries every surface's lift within the frame (the OV10's elevator chattered at 27 Hz with it), which the gain checks
+at +-6 dB see; the lift model over 2 s last."""
 
-PSI_SCALES: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5)
+PSI_SCALES: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 1.25, 1.5)
 """Psi error poles (the default choice's, :meth:`autopilot.laws.direct.law.DirectGains.for_aircraft`) scaled by these,
 in this order: the aileron loop's crossover is about the sum of those poles less the roll damping the inversion
-cancels, and the all-loop delay margin of the fast-rolling aircraft is set there."""
+cancels, and the all-loop delay margin of the fast-rolling aircraft is set there (slower poles); an aircraft whose
+aileron loop crosses over low (DHC6, 1.9 rad/s) needs faster ones. Faster only within the coordination limit
+(:data:`autopilot.laws.direct.law.COORDINATED_ROLL_ERROR` x the roll rate the rudder coordinates)."""
 
 AUTOTHROTTLE_GAINS: tuple[tuple[float, float], ...] = ((0.03, 0.003), (0.02, 0.002), (0.015, 0.0015), (0.01, 0.001))
 """The autothrottle's PI (throttle per ft/s, per ft) in the order tried where the throttle loop misses 45 deg: the
@@ -211,8 +221,11 @@ an engine's lag."""
 def _shape_meta(pattern: str, alpha_dot: str, w: float, psi_poles=None, autothrottle=None) -> dict[str, Any]:
     """The ``meta`` keys of one candidate shape (what :func:`autopilot.host.wiring.discovered_direct_base` reads)."""
     meta: dict[str, Any] = {"gamma_error_radius_rad_s": float(w), "gamma_error_pattern": pattern}
-    if alpha_dot != "blend":
-        meta["alpha_dot"] = alpha_dot
+    source, tau = ALPHA_DOT_SOURCES[alpha_dot]
+    if source != "blend":
+        meta["alpha_dot"] = source
+    if tau is not None:
+        meta["alpha_blend_tau_s"] = float(tau)
     if pattern != "pattern":
         meta["gamma_error_poles"] = [[float(z.real * w), float(z.imag * w)] for z in GAMMA_PATTERNS[pattern]]
     if psi_poles is not None:
@@ -246,7 +259,7 @@ def _describe(full: dict[str, Any]) -> str:
     return f"{', '.join(parts)}; all loops delay {full['delay_s']:.3f} s"
 
 
-RULE_VERSION = 2
+RULE_VERSION = 3
 """Bumped when the rule's choices change (part of the cache key, :func:`with_pole_choice`)."""
 
 
@@ -337,7 +350,16 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
     n_full = 1
     if _score(full)[0] == 0:
         best = (_score(full), 1.0, full)
+        # faster psi poles only within the rudder's coordination limit (what DirectGains.for_aircraft caps them at)
+        from autopilot.laws.direct.law import COORDINATED_ROLL_ERROR, coordinated_roll_rate
+
+        lr = law0.limits[2]
+        p_c = coordinated_roll_rate(derivatives, min(lr.max_rad - law0.trim.rudder_rad,
+                                                     law0.trim.rudder_rad - lr.min_rad))
+        cap = math.inf if p_c is None else COORDINATED_ROLL_ERROR * p_c / max(abs(complex(z)) for z in psi0)
         for s in PSI_SCALES[1:]:
+            if s > cap:
+                continue
             f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, tuple(z * s for z in psi0))))
             n_full += 1
             if _score(f) > best[0]:
