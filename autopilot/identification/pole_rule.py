@@ -52,15 +52,18 @@ rule already served keeps its law unchanged:
    nine requirements (``meta["inner_loop"] = "direct"``, read by :func:`autopilot.host.wiring.selecting_factory`).
 
 Measured (``autopilot margins --fleet``, 36 analysable flying aircraft at their cruise; before: the radius alone):
-every loop >= 6 dB 34 -> 36, >= 45 deg 22 -> 33, all-loop delay margin >= 0.1 s 25 -> 34, all three 16 -> 32
-(README, ``autopilot margins``). Why each shape: the pa28's short period sits at its zero, and a four-fold real
-pole has the largest integral gain for a given crossover (elevator 39.1 -> 47.6 deg); the fast-rolling aircraft
+every loop >= 6 dB 34 -> 36, >= 45 deg 22 -> 35, all-loop delay margin >= 0.1 s 25 -> 35, all three 16 -> 34
+(README, ``autopilot margins``, with the flights). Why each shape: the pa28's short period sits at its zero, and a
+four-fold real pole reaches 45 deg where no radius of the default pattern does (elevator 39.1 -> 47.6 deg; also
+Boeing314, F4N, f15, L410, T37, whose elevator's lift costs 12-23 deg at the crossover); the fast-rolling aircraft
 (A4, dr1, OV10, pc7, pogo, t6texan2, f22) cross over in the aileron loop at 15-20 rad/s, near the sum of the psi
-error poles, where 0.1 s is 90-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.123 s); the c172r's and dr1's
-throttle loops cross at 0.4 rad/s next to their engines' lag (lower PI gains: 43.6 -> 48, 29.4 -> 50 deg); the
-f22's elevator loop needs the measured alpha_dot (the lift model's blend costs it 40 deg at its crossover).
-Not reached by any candidate: Concorde and XB-70 (elevons; best elevator 37 and 20 deg), DHC6 (aileron 39.7 deg
-at 1.9 rad/s, the same at every psi scale), and c172x (configured, not the rule's).
+error poles at their 6-rad/s cap, where 0.1 s is 90-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.123 s); the
+DHC6's aileron loop crosses over at 1.9 rad/s (psi x 1.25: 39.7 -> 46.2 deg); the c172r's and dr1's throttle loops
+cross at 0.4 rad/s next to their engines' lag (lower PI gains: 43.6 -> 48.3, 29.4 -> 49.8 deg); the f22's elevator
+loop needs the measured alpha_dot; the Concorde's the lift model over 2 s (20.7 -> 49.1 deg); the c310 flies the
+direct law (the paper's elevator loop 33.7 deg, all loops 0.057 s). Not reached: XB-70 (statically unstable in
+pitch at its cruise, poles +0.79 and +1.35 1/s, with its zero at 7.0 1/s: 34.1 deg at best), and c172x (configured,
+not the rule's).
 
 Tolerances: the scale is resolved to :data:`RADIUS_RATIO` (10 %), the psi scale to 0.1; the margins are those of the
 margins tool's discrete model, computed here without python-control (numpy: the frequency response at
