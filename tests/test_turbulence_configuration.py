@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_turbulence_keys_go_on_top_only_in_the_turbulence_configuration():
     """f16 (configured direct law): calm air keeps its [autopilot] poles, the turbulence configuration takes the
-    [autopilot.turbulence] ones, a flight file's key still wins; c172p (no configured law): the keys go on the law
-    the selection gives (``auto``), only in turbulence; another law asked for gets none of them."""
+    [autopilot.turbulence] ones, a flight file's key still wins; c172p: its gamma_zero_fraction only in turbulence;
+    another law asked for gets none of them."""
     calm_choice, calm = aircraft_law.resolve("f16", {})
     turb_choice, turb = aircraft_law.resolve("f16", {}, turbulence=True)
     assert calm_choice == turb_choice == "direct"
@@ -34,10 +34,26 @@ def test_turbulence_keys_go_on_top_only_in_the_turbulence_configuration():
         {k: v for k, v in calm.items() if k != "gamma_error_poles"}
     poles = [[-1.0, 1.0], [-1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]
     assert aircraft_law.resolve("f16", {"gamma_error_poles": poles}, turbulence=True)[1]["gamma_error_poles"] == poles
-    assert aircraft_law.resolve("c172p", {})[1] == {"inner_loop": "auto"}
-    assert aircraft_law.resolve("c172p", {}, turbulence=True)[1] == {"inner_loop": "auto",
-                                                                     "gamma_zero_fraction": 0.364}
+    calm = aircraft_law.resolve("c172p", {})[1]
+    assert "gamma_zero_fraction" not in calm
+    assert aircraft_law.resolve("c172p", {}, turbulence=True)[1] == {**calm, "gamma_zero_fraction": 0.364}
     assert aircraft_law.resolve("c172p", {}, "paper", turbulence=True)[1] == {"inner_loop": "paper"}
+
+
+def test_turbulence_keys_of_an_aircraft_without_a_named_law_go_on_the_selection(monkeypatch):
+    """An aircraft whose config.toml has ``[autopilot.turbulence]`` alone: its keys go on the law the zero-dynamics
+    selection gives (``auto``), only in turbulence."""
+    from autopilot.host import jsbsim_adapter
+
+    class _Cfg:
+        path = "jsbsim_models/x/config.toml"
+        autopilot = {"turbulence": {"gamma_zero_fraction": 0.4}}
+
+    monkeypatch.setattr(jsbsim_adapter, "resolve_config", lambda name: _Cfg)
+    assert aircraft_law.resolve("x", {}) == ("auto", {"inner_loop": "auto"})
+    assert aircraft_law.resolve("x", {}, turbulence=True) == ("auto", {"inner_loop": "auto",
+                                                                        "gamma_zero_fraction": 0.4})
+    assert aircraft_law.resolve("x", {}, "paper", turbulence=True) == ("paper", {"inner_loop": "paper"})
 
 
 def test_turbulence_table_keys_are_validated(monkeypatch):
