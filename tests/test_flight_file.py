@@ -54,7 +54,9 @@ def test_the_papers_figure_files_fly_the_papers_law_on_the_f16_only():
         assert aircraft_law.resolve(p.aircraft, p.autopilot)[0] == "paper"
         other = load_scenario(name, "c172p")
         assert "inner_loop" not in dict(other.autopilot)
-        assert aircraft_law.resolve(other.aircraft, other.autopilot)[0] == "auto"
+        # the c172p's own choice (its config.toml's [autopilot] table: the direct law with its schedule), not the pin
+        assert aircraft_law.resolve(other.aircraft, other.autopilot)[0] == aircraft_law.resolve("c172p", {})[0]
+        assert aircraft_law.resolve(other.aircraft, other.autopilot)[0] != "paper"
     for name in ("turn90", "climb"):  # the f16's configured law (jsbsim_models/f16/config.toml [autopilot])
         p = load_scenario(name)
         assert "inner_loop" not in dict(p.autopilot)
