@@ -78,6 +78,7 @@ def main() -> None:
                          "flight each), and the idle-machine estimate for 1000 flights on 2 cores")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_turb_"))
+    print("run folders:", tmp)
     files = []
     for src in ("runs/compare/c172p_turn90.toml", "runs/turn90.toml"):
         plan = replace(load_flight(ROOT / src), duration_s=60.0)

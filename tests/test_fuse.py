@@ -102,6 +102,7 @@ def test_a_source_that_does_not_match_the_loaded_function_is_refused_and_the_law
     from autopilot.theory import fuse as fuse_mod
 
     real = _inspect.getsource
+    monkeypatch.setattr(fuse_mod, "_INLINED", {})  # an edited file misses the cache (its size / mtime changed)
     monkeypatch.setattr(fuse_mod.inspect, "getsource",
                         lambda fn: real(_early_return) if getattr(fn, "__name__", "") == "limit" else real(fn))
     d = Derivatives.load(MODELS / "f16" / "derivatives.toml")

@@ -12,9 +12,11 @@ costs exactly that flight: it is recorded with the exit signal as its reason and
 Killed from outside (SIGKILL/SIGTERM) the flight is ``lost`` (flown again by ``--resume``); any other death is the
 flight's own ``failed`` result.
 
-Dask backend (:func:`run_dask`): ``client.map`` over the indices on a scheduler address, or on a
-``LocalCluster(n_workers=workers, threads_per_worker=1)`` (processes, so each has its own FDM). Needs the optional
-``distributed`` package.
+Dask backend (:func:`run_dask`): ``client.map`` over batches of up to :data:`DASK_BATCH_MAX` consecutive indices
+(:func:`dask_batches`) on a scheduler address, or on a ``LocalCluster(n_workers=workers, threads_per_worker=1)``
+(processes, forked where the platform can, so each has its own FDM); the spec is scattered to the workers once. A
+batch whose worker dies is ``lost`` as a whole (flown again by ``--resume``). Needs the optional ``distributed``
+package.
 """
 
 from __future__ import annotations
@@ -132,12 +134,27 @@ def run_local(spec: CampaignSpec, indices: Sequence[int], workers: int = 2,
                 w.proc.join(timeout=2)
 
 
-def _dask_fly(spec: CampaignSpec, index: int) -> dict[str, Any]:
+def _dask_fly(spec: CampaignSpec, indices: Sequence[int]) -> list[dict[str, Any]]:
+    """One Dask task: the flights ``indices`` one after the other in this worker (its FDMs and compiled laws kept
+    between tasks, as in a local worker)."""
     from autopilot.campaign.flights import fly_job
     from autopilot.host.jsbsim_adapter import quiet_stdout
 
     with quiet_stdout():
-        return spec.fly_job(index) if hasattr(spec, "fly_job") else fly_job(spec, index)
+        return [spec.fly_job(i) if hasattr(spec, "fly_job") else fly_job(spec, i) for i in indices]
+
+
+DASK_BATCH_MAX: int = 4
+"""Flights per Dask task at most. A task costs the scheduler, the worker and the client a few ms (measured: 300
+empty tasks on a 2-worker LocalCluster took 0.8 s), a 60-s campaign flight about 0.2 s; batches of up to 4 take
+that to about 1 % while keeping at least 8 tasks per worker for the balance at the end of the campaign."""
+
+
+def dask_batches(indices: Sequence[int], workers: int) -> list[list[int]]:
+    """``indices`` in consecutive batches of ``max(1, min(DASK_BATCH_MAX, len // (8 workers)))`` flights."""
+    idx = list(indices)
+    k = max(1, min(DASK_BATCH_MAX, len(idx) // (8 * max(1, workers))))
+    return [idx[i:i + k] for i in range(0, len(idx), k)]
 
 
 def import_distributed():
@@ -156,8 +173,14 @@ def run_dask(spec: CampaignSpec, indices: Sequence[int], scheduler: str | None =
     distributed = import_distributed()
     cluster = None
     if scheduler in (None, "", "local"):
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=40)
+        import dask
+
+        # forked workers start with this process's imports (as the local backend's): spawned ones import numpy,
+        # scipy, jsbsim and the package again (measured: 1.5 s of a 2-worker cluster's start, 0.2 s forked)
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                               dashboard_address=None, silence_logs=40)
         client = distributed.Client(cluster)
     else:
         try:
@@ -165,14 +188,18 @@ def run_dask(spec: CampaignSpec, indices: Sequence[int], scheduler: str | None =
         except (OSError, TimeoutError) as exc:
             raise UserInputError(f"--scheduler {scheduler!r}: cannot connect ({exc})") from None
     try:
-        futures = client.map(_dask_fly, [spec] * len(indices), list(indices), pure=False)
-        by_key = {f.key: i for f, i in zip(futures, indices)}
+        n_workers = workers if cluster is not None else max(1, sum(client.nthreads().values()))
+        batches = dask_batches(indices, n_workers)
+        spec_f = client.scatter(spec, broadcast=True)  # sent once per worker, not with every task
+        futures = client.map(_dask_fly, [spec_f] * len(batches), batches, pure=False)
+        by_key = {f.key: b for f, b in zip(futures, batches)}
         for fut in distributed.as_completed(futures):
             try:
-                yield fut.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the flight is lost, not failed
-                yield {"index": by_key[fut.key], "status": "lost",
-                       "reason": f"dask: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"}
+                rows = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the flights are lost, not failed
+                reason = f"dask: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+                rows = [{"index": i, "status": "lost", "reason": reason} for i in by_key[fut.key]]
+            yield from rows
     finally:
         client.close()
         if cluster is not None:

@@ -287,8 +287,10 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
     else:
         make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot), d, law_dt_s,
                                  incremental_fdm=fdm if autopilot == "incremental" else None)
+        # in wind the law prepare() builds is replaced below before it flies: not built at all (DEFER_LAW)
+        deferred = DEFER_LAW and d.wind_speed_kt > 0 and not plan.guidance
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
-        host = flight.prepare(plan, fdm=fdm, law_factory=make,
+        host = flight.prepare(plan, fdm=fdm, law_factory=_Deferred.factory(make) if deferred else make,
                               config=_host_config(plan, robust, incremental=autopilot == "incremental"),
                               control_units=("rad",) if autopilot == "classical" else ("rad", NORM_POSITION))
     if d.wind_speed_kt > 0:
@@ -313,6 +315,30 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         host.law = GustedLaw(host.law, fdm=fdm)   # JSBSim's own turbulence, logged
     host.law = BankGuard(host.law)
     return flight.fly(host), host
+
+
+DEFER_LAW: bool = True
+"""In wind, the law :func:`autopilot.host.flight.prepare` would build at the still-air trim is not built
+(:class:`_Deferred`): :func:`fly_draw` builds the one that flies after :func:`_into_wind`. Building a law costs
+10-30 ms (its fused step, :mod:`autopilot.theory.fuse`); building it twice was a quarter of a campaign flight's
+set-up. False builds both, as before (``tests/test_campspeed.py`` checks the campaign's table is the same to the
+bit either way)."""
+
+
+class _Deferred:
+    """A law not built: holds the factory's arguments; only ``trim`` (the trim commands the factory was given) is
+    read from it before :func:`fly_draw` replaces it. Any other attribute is an error (it never flies)."""
+
+    def __init__(self, make, args):
+        self._make, self._args = make, args
+        self.trim = args[1]
+
+    @classmethod
+    def factory(cls, make):
+        return lambda *args: cls(make, args)
+
+    def __getattr__(self, name: str):
+        raise AttributeError(f"{name!r} of a law that is not built (campaign.flights._Deferred)")
 
 
 BANK_LOSS_OF_CONTROL_DEG: float = 90.0

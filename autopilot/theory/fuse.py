@@ -23,6 +23,7 @@ import copy
 import inspect
 import itertools
 import math
+import os
 import textwrap
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -244,28 +245,45 @@ def _pure(node: ast.expr) -> bool:
 
 
 def _drop_dead(fn_node: ast.FunctionDef) -> None:
-    """Remove assignments to names never read whose value reads only names, attributes and constants (no call)."""
-    while True:
-        loads = {n.id for n in ast.walk(fn_node) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
-        removed = False
+    """Remove assignments to names never read whose value reads only names, attributes and constants (no call).
 
-        def keep(stmt: ast.stmt) -> bool:
-            nonlocal removed
-            if isinstance(stmt, ast.Assign) and _pure(stmt.value) and all(
-                    isinstance(tn, ast.Name) and tn.id not in loads
-                    for tg in stmt.targets for tn in (tg.elts if isinstance(tg, ast.Tuple) else [tg])):
-                removed = True
-                return False
-            return True
-
-        for n in ast.walk(fn_node):
-            for field in ("body", "orelse"):
-                block = getattr(n, field, None)
-                if isinstance(block, list) and block and isinstance(block[0], ast.stmt):
-                    kept = [s for s in block if keep(s)]
-                    setattr(n, field, kept or [ast.Pass()])
-        if not removed:
-            return
+    Repeated until none is left (a removal can leave another assignment unread). One walk of the tree counts the
+    loads of each name; a removal then takes its own loads off the counts, so the repetition runs over the
+    candidate assignments only, not the tree (the fixed point is the same whatever the order: a removal only
+    lowers counts; ``tests/test_campspeed.py`` checks the trees against the sweep-the-tree form)."""
+    loads: dict[str, int] = {}
+    blocks: list[tuple[ast.AST, str, list]] = []
+    for n in ast.walk(fn_node):
+        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load):
+            loads[n.id] = loads.get(n.id, 0) + 1
+        for field in ("body", "orelse"):
+            block = getattr(n, field, None)
+            if isinstance(block, list) and block and isinstance(block[0], ast.stmt):
+                blocks.append((n, field, block))
+    candidates = []
+    for _, _, block in blocks:
+        for stmt in block:
+            if isinstance(stmt, ast.Assign) and _pure(stmt.value):
+                names = [tn for tg in stmt.targets for tn in (tg.elts if isinstance(tg, ast.Tuple) else [tg])]
+                if all(isinstance(tn, ast.Name) for tn in names):
+                    value_loads = [v.id for v in ast.walk(stmt.value) if isinstance(v, ast.Name)
+                                   and isinstance(v.ctx, ast.Load)]
+                    candidates.append((stmt, [tn.id for tn in names], value_loads))
+    removed: set[int] = set()
+    changed = True
+    while changed:
+        changed = False
+        for stmt, targets, value_loads in candidates:
+            if id(stmt) not in removed and all(loads.get(t, 0) == 0 for t in targets):
+                removed.add(id(stmt))
+                for name in value_loads:
+                    loads[name] -= 1
+                changed = True
+    if removed:
+        for n, field, block in blocks:
+            kept = [s for s in block if id(s) not in removed]
+            if len(kept) != len(block):
+                setattr(n, field, kept or [ast.Pass()])
 
 
 class _Specializer(ast.NodeTransformer):
@@ -459,13 +477,27 @@ _INLINED: dict[tuple, tuple[str, dict[str, Any], tuple]] = {}
 """(the callees are kept in the entry, so their ids in the key stay theirs)"""
 
 
+def _stamps(fns) -> tuple | None:
+    """``(file, mtime_ns, size)`` of the files the functions ``fns`` were loaded from; None if one has none."""
+    out = set()
+    for f in fns:
+        code = getattr(inspect.unwrap(f), "__code__", None)
+        if code is None:
+            return None
+        try:
+            st = os.stat(code.co_filename)
+        except OSError:
+            return None
+        out.add((code.co_filename, st.st_mtime_ns, st.st_size))
+    return tuple(sorted(out))
+
+
 def _inlined(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.FunctionDef, dict[str, Any]]:
     """``fn``'s tree with the ``inline`` calls expanded and its globals, a fresh copy of what is cached per
     ``(fn, inline)`` (the expansion is the same for every instance; a law built per campaign flight reuses it)."""
-    try:  # the sources are part of the key: a file changed under the process is checked again, as on a miss
-        sources = tuple(inspect.getsource(f) for f in (fn, *inline.values()))
-    except (OSError, TypeError):
-        sources = None
+    # the source files' size and modification time are part of the key: a file changed under the process is
+    # checked again, as on a miss (what inspect's line cache looks at; reading the sources each time cost 5 ms)
+    sources = _stamps((fn, *inline.values()))
     key = (fn, tuple(sorted((k, id(v)) for k, v in inline.items())), sources)
     hit = _INLINED.get(key) if sources is not None else None
     if hit is None:
