@@ -33,10 +33,38 @@ from autopilot.errors import UserInputError
 EXTERNAL_SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
 
 
-def _worker_main(conn, spec: CampaignSpec) -> None:
+class _Settled:
+    """The worker's long-lived objects out of the cyclic garbage collector's way: after its 1st, 2nd, 4th, 8th, ...
+    flight, ``gc.collect()`` then ``gc.freeze()`` (imports, FDM-independent caches, compiled laws). A full collection
+    otherwise walked those 100 000 objects once every few flights (measured, c172p and f16 60-s flights: 9 ms of
+    garbage collection per flight, 1 ms after the freeze). Nothing a flight computes changes."""
+
+    def __init__(self):
+        self.flights = 0
+
+    def after_flight(self) -> None:
+        import gc
+
+        self.flights += 1
+        if self.flights & (self.flights - 1) == 0 and self.flights <= 64:
+            gc.collect()
+            gc.freeze()
+
+
+_SETTLED = _Settled()
+
+
+def _fly_one(spec: CampaignSpec, index: int) -> dict[str, Any]:
     from autopilot.campaign.flights import fly_job
     from autopilot.host.jsbsim_adapter import quiet_stdout
 
+    with quiet_stdout():
+        row = spec.fly_job(index) if hasattr(spec, "fly_job") else fly_job(spec, index)
+    _SETTLED.after_flight()
+    return row
+
+
+def _worker_main(conn, spec: CampaignSpec) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     while True:
         try:
@@ -45,9 +73,7 @@ def _worker_main(conn, spec: CampaignSpec) -> None:
             return
         if index is None:
             return
-        with quiet_stdout():
-            row = spec.fly_job(index) if hasattr(spec, "fly_job") else fly_job(spec, index)
-        conn.send(row)
+        conn.send(_fly_one(spec, index))
 
 
 def _died_row(index: int, exitcode: int | None, pid: int | None) -> dict[str, Any]:
@@ -137,11 +163,7 @@ def run_local(spec: CampaignSpec, indices: Sequence[int], workers: int = 2,
 def _dask_fly(spec: CampaignSpec, indices: Sequence[int]) -> list[dict[str, Any]]:
     """One Dask task: the flights ``indices`` one after the other in this worker (its FDMs and compiled laws kept
     between tasks, as in a local worker)."""
-    from autopilot.campaign.flights import fly_job
-    from autopilot.host.jsbsim_adapter import quiet_stdout
-
-    with quiet_stdout():
-        return [spec.fly_job(i) if hasattr(spec, "fly_job") else fly_job(spec, i) for i in indices]
+    return [_fly_one(spec, i) for i in indices]
 
 
 DASK_BATCH_MAX: int = 4

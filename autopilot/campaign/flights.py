@@ -1,10 +1,11 @@
 """One perturbed campaign flight through the host's flight runner (:mod:`autopilot.host.flight`).
 
-This is what a worker process runs (:func:`fly_job`). Each process builds its own
-:class:`~autopilot.host.jsbsim_adapter.FDM` per aircraft and keeps it for the flights that follow (``FGFDMExec`` is
-not picklable, and loading costs more than a flight); every perturbation property is written again for each
-flight so that nothing carries over. The order per flight (a reused FDM gets its fuel tanks refilled first: measured, 0.14 lb of fuel per 12-s c172p flight
-otherwise changed the next flight's altitude deviation by 1e-4 relative):
+This is what a worker process runs (:func:`fly_job`). Each flight loads a fresh
+:class:`~autopilot.host.jsbsim_adapter.FDM` (3-5 ms; ``FGFDMExec`` is not picklable), so a flight's figures do not
+depend on what its worker flew before (:data:`REUSE_FDM`); every perturbation property is written for each flight.
+The fleet (:mod:`autopilot.campaign.fleet`) reuses the worker's FDM per aircraft (a reused FDM gets its fuel tanks
+refilled first: measured, 0.14 lb of fuel per 12-s c172p flight otherwise changed the next flight's altitude
+deviation by 1e-4 relative). The order per flight:
 
 1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
 2. :func:`autopilot.host.flight.prepare` (trim in still air, turbulence off) with a law factory that gives the law
@@ -77,10 +78,22 @@ def base_factory(autopilot: str, robust: bool = False, reference=None, table=Non
     return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
 
 
-def _fdm(aircraft: str, dt_s: float):
+REUSE_FDM: bool = False
+"""Whether a campaign flight (:func:`fly_draw`) reuses its worker's FDM of the aircraft (reset and refilled,
+:func:`_fdm`) instead of loading a fresh one. Off: a reused FDM does not start its trim from a fresh one's state
+(propeller rpm, the heading's 2 pi wrap, ...), so its flight differs from the same flight on a fresh FDM in the
+14th digit (measured: c172p and f16 turn90 in moderate turbulence, gamma_dev_deg 0.3566741323279838 vs
+0.35667413232797174), and a campaign's figures depended on which flights a worker had flown before (the number of
+workers, the backend, a resume). Loading costs 3 ms CPU (c172p) to 5 ms (f16), about 2 % of a 60-s flight; every
+flight is then the same whatever flew before it (``tests/test_campspeed.py``)."""
+
+
+def _fdm(aircraft: str, dt_s: float, fresh: bool = False):
+    """The worker's FDM of ``aircraft``: reused (reset, turbulence off, tanks refilled), or with ``fresh`` a newly
+    loaded one (kept as the worker's FDM of the aircraft)."""
     from autopilot.host.jsbsim_adapter import FDM
 
-    f = _FDMS.get(aircraft)
+    f = None if fresh else _FDMS.get(aircraft)
     if f is None:
         f = _FDMS[aircraft] = FDM(aircraft, dt_s=dt_s)
         tanks, i = [], 0
@@ -266,7 +279,7 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
     from autopilot.host import flight
     from autopilot.host.gusts import GustedLaw
 
-    fdm = _fdm(plan.aircraft, plan.dt_s)
+    fdm = _fdm(plan.aircraft, plan.dt_s, fresh=not REUSE_FDM)
     _set_atmosphere(fdm, None, False)
     _stock_holds_off(fdm, plan.aircraft)
     # the nominal derivatives are those of the flight file's own initial condition

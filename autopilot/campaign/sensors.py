@@ -46,14 +46,16 @@ class SensedLaw(LawWrapper):
         self._noisy = bool(np.any(self.sigma > 0))
         self._rng = np.random.default_rng(noise_seed)
         self._block = block
-        self._buf = np.empty((0, len(_CLASS_OF)))
+        self._buf: list = []
         self._i = 0
         self.delay_frames = int(round(delay_s / dt_s)) if delay_s > 0 else 0
         self._line: deque | None = deque(maxlen=self.delay_frames + 1) if self.delay_frames else None
 
-    def _noise(self) -> np.ndarray:
+    def _noise(self) -> list[float]:
+        # a block of rows as Python floats: the per-frame sum is then 12 float additions, not an array round trip
+        # (the same IEEE double sums as numpy's, so the same floats; 4 us of a 10-us frame)
         if self._i >= len(self._buf):
-            self._buf = self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma
+            self._buf = (self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma).tolist()
             self._i = 0
         n = self._buf[self._i]
         self._i += 1
@@ -62,7 +64,10 @@ class SensedLaw(LawWrapper):
     def measure(self, s: tuple[float, ...]) -> tuple[float, ...]:
         """The measured snapshot for the true snapshot ``s`` (advances the noise and the delay line)."""
         if self._noisy:
-            s = tuple((np.asarray(s) + self._noise()).tolist())
+            n = self._noise()
+            if len(s) != len(n):
+                raise ValueError(f"snapshot of {len(s)} signals; the sensors measure {len(n)}")
+            s = tuple([float(a) + b for a, b in zip(s, n)])
         if self._line is not None:
             if not self._line:
                 for _ in range(self.delay_frames):
@@ -73,6 +78,6 @@ class SensedLaw(LawWrapper):
 
     def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
         m = self.measure(s)
-        if not all(math.isfinite(v) for v in m):
+        if not all(map(math.isfinite, m)):
             m = s
         return self.inner.step(m, x, gamma_cmd_rad, psi_cmd_rad)
