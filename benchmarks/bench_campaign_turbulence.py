@@ -43,10 +43,10 @@ def bare_jsbsim_s(frames: int) -> float:
 
 def cpu_per_flight(spec, n: int) -> None:
     """CPU seconds per campaign flight in one process (the worker's own cost, whatever the machine's load): the
-    campaign's jobs flown through :func:`autopilot.campaign.flights.fly_job`, one warm-up flight per aircraft
+    campaign's jobs flown as a worker flies them (:func:`autopilot.campaign.backends._fly_one`), one warm-up flight per aircraft
     (FDM load, imports, compiled-law cache) left out. The idle-machine figure for 1000 flights on 2 cores is
     ``1000 * cpu / 2`` (two workers that share nothing but the machine)."""
-    from autopilot.campaign.flights import fly_job
+    from autopilot.campaign.backends import _fly_one as fly_job  # what a worker runs per flight (GC settled)
     from autopilot.campaign.perturbations import draw
 
     by_flight: dict[int, list[int]] = {}

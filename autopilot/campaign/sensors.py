@@ -14,6 +14,7 @@ gamma, psi (``angles_deg``); rates p, q, r, alpha_dot, beta_dot (``rates_deg_s``
 from __future__ import annotations
 
 import math
+import operator
 from collections import deque
 from typing import Any
 
@@ -52,8 +53,8 @@ class SensedLaw(LawWrapper):
         self._line: deque | None = deque(maxlen=self.delay_frames + 1) if self.delay_frames else None
 
     def _noise(self) -> list[float]:
-        # a block of rows as Python floats: the per-frame sum is then 12 float additions, not an array round trip
-        # (the same IEEE double sums as numpy's, so the same floats; 4 us of a 10-us frame)
+        # a block of rows as Python floats: the per-frame sum is then 12 float additions, not a numpy round trip
+        # (the same IEEE double sums, so the same floats; 2 us of the campaign's 17-us frame)
         if self._i >= len(self._buf):
             self._buf = (self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma).tolist()
             self._i = 0
@@ -67,17 +68,21 @@ class SensedLaw(LawWrapper):
             n = self._noise()
             if len(s) != len(n):
                 raise ValueError(f"snapshot of {len(s)} signals; the sensors measure {len(n)}")
-            s = tuple([float(a) + b for a, b in zip(s, n)])
-        if self._line is not None:
-            if not self._line:
-                for _ in range(self.delay_frames):
-                    self._line.append(s)
-            self._line.append(s)
-            s = self._line[0]
+            s = tuple(map(_add, s, n))
+        line = self._line
+        if line is not None:
+            if not line:
+                line.extend([s] * self.delay_frames)
+            line.append(s)
+            s = line[0]
         return s
 
     def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
         m = self.measure(s)
-        if not all(map(math.isfinite, m)):
+        if not all(map(_isfinite, m)):
             m = s
         return self.inner.step(m, x, gamma_cmd_rad, psi_cmd_rad)
+
+
+_add = operator.add
+_isfinite = math.isfinite
