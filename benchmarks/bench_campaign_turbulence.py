@@ -100,22 +100,37 @@ def main() -> None:
     print(f"{spec.n_flights} turbulent 60-s flights (c172p + f16 turn90), {os.cpu_count()} CPUs, load average "
           f"{os.getloadavg()[0]:.1f}; bare JSBSim for their {frames} frames in one process: {bare:.1f} s")
     print(f"{'backend':8} {'workers':>7} {'wall_s':>8} {'flights/min':>12} {'speed-up':>9} "
-          f"{'1000 flights min':>17} {'wall / bare':>12}")
+          f"{'1000 flights min':>17} {'wall / bare':>12} {'cpu_s':>7} {'cpu_s/flight':>13}")
     base = None
-    rates = {}
+    rates, cpus = {}, {}
     for backend, workers in [("local", 1), ("local", 2)] + ([] if args.no_dask else [("dask", 2)]):
         t0 = time.perf_counter()
+        c0 = _cpu_s()
         res = run_campaign(spec, tmp / f"{backend}{workers}", workers=workers, backend=backend, progress=False)
         wall = time.perf_counter() - t0
+        cpu = _cpu_s() - c0
         rate = 60.0 * spec.n_flights / wall
         base = base or rate
         rates[(backend, workers)] = rate
+        cpus[(backend, workers)] = cpu
         assert res.report["completed"] == spec.n_flights, res.report
         print(f"{backend:8} {workers:7d} {wall:8.1f} {rate:12.1f} {rate / base:9.2f} {1000 / rate:17.2f} "
-              f"{wall * workers / bare:12.2f}")
+              f"{wall * workers / bare:12.2f} {cpu:7.1f} {cpu / spec.n_flights:13.3f}")
     print(f"targets: 1000 flights <= 2 min on 2 workers: {1000 / rates[('local', 2)]:.2f} min; 2 workers / 1: "
           f"{rates[('local', 2)] / rates[('local', 1)]:.2f} (>= 1.8)"
           + ("" if args.no_dask else f"; dask / local: {rates[('dask', 2)] / rates[('local', 2)]:.2f} (>= 0.85)"))
+    c2 = cpus[("local", 2)] / spec.n_flights
+    print(f"load-free (CPU seconds of this process and its workers): {c2:.3f} s per flight with 2 local workers, "
+          f"1000 flights on 2 idle cores {1000 * c2 / 2 / 60:.2f} min"
+          + ("" if args.no_dask else f"; local CPU / dask CPU {cpus[('local', 2)] / cpus[('dask', 2)]:.2f}"))
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its children that have ended (the workers, once joined)."""
+    import resource
+
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
 
 
 if __name__ == "__main__":
