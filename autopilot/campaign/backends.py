@@ -189,6 +189,25 @@ def import_distributed():
     return distributed
 
 
+def local_cluster_config() -> dict[str, Any]:
+    """Dask settings of the LocalCluster :func:`run_dask` starts (its workers keep them; a ``--scheduler`` cluster
+    keeps its own):
+
+    * workers forked where the platform can: they start with this process's imports, as the local backend's
+      (spawned ones import numpy, scipy, jsbsim and the package again; measured: 1.5 s of a 2-worker cluster's
+      start, 0.2 s forked);
+    * no statistical profiler in the workers (a stack sample of the flying thread every 10 ms) and the event-loop
+      health check, system and memory monitors at 0.5-2 s instead of 20-500 ms: measured in one worker, c172p and
+      f16 60-s flights at load average 10, 164 ms CPU per flight (157 in the flying thread) against 153 in a
+      forked local worker; 154 with these settings.
+    """
+    return {"distributed.worker.multiprocessing-method": "fork" if "fork" in mp.get_all_start_methods() else "spawn",
+            "distributed.worker.profile.enabled": False,
+            "distributed.admin.tick.interval": "500ms",
+            "distributed.admin.system-monitor.interval": "2s",
+            "distributed.worker.memory.monitor-interval": "500ms"}
+
+
 def run_dask(spec: CampaignSpec, indices: Sequence[int], scheduler: str | None = None,
              workers: int = 2) -> Iterator[dict[str, Any]]:
     """Fly ``indices`` on a Dask cluster (``scheduler`` address, or a LocalCluster of ``workers`` processes)."""
@@ -197,10 +216,7 @@ def run_dask(spec: CampaignSpec, indices: Sequence[int], scheduler: str | None =
     if scheduler in (None, "", "local"):
         import dask
 
-        # forked workers start with this process's imports (as the local backend's): spawned ones import numpy,
-        # scipy, jsbsim and the package again (measured: 1.5 s of a 2-worker cluster's start, 0.2 s forked)
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        with dask.config.set(local_cluster_config()):
             cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=40)
         client = distributed.Client(cluster)
