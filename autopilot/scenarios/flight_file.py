@@ -109,7 +109,7 @@ _AUTOPILOT = {"inner_loop": str, "rudder": str, "integral": bool, "rates": str, 
               "limits": bool, "autothrottle": bool, "zero_g_guard": bool, "gamma_poles": list, "psi_poles": list,
               "rate_blend_tau_s": (int, float), "k_beta_1_s": (int, float), "gamma_integral_pole_rad_s": (int, float),
               "psi_integral_pole_rad_s": (int, float), "speed_protection": bool, "alpha_blend_tau_s": (int, float),
-              "gamma_error_poles": list, "psi_error_poles": list, "rudder_poles": list}
+              "gamma_error_poles": list, "psi_error_poles": list, "rudder_poles": list, "pole_schedule": dict}
 """Every key of the [autopilot] table; which of them the law that flies takes is checked when it is built
 (:data:`autopilot.host.wiring.LAW_KEYS`: a key of the other law is a one-line error)."""
 _STOP = {"alpha_max_deg": (int, float), "min_altitude_agl_ft": (int, float)}
@@ -493,7 +493,11 @@ def at_condition(plan: FlightPlan, altitude_ft: float, speed_kcas: float, psi_ra
 
 
 def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
-    """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft."""
+    """A shipped scenario by name (``runs/<name>.toml``), optionally flown by another aircraft. A scenario's
+    ``[autopilot] inner_loop`` pins the law for its own aircraft (the paper's figures ``fig3a``-``fig3c`` fly the
+    paper's two loops on the f16): flown by another aircraft, the pin is dropped and that aircraft's own choice
+    flies (its configured law, else the zero-dynamics selection; the paper's inner loop would diverge on a tail-aft
+    aircraft)."""
     import difflib
 
     path = RUNS_DIR / f"{name}.toml"
@@ -504,5 +508,6 @@ def load_scenario(name: str, aircraft: str | None = None) -> FlightPlan:
                              + (f" (close: {', '.join(close)})" if close else ""))
     plan = load_flight(path)
     if aircraft is not None and aircraft != plan.aircraft:
-        plan = replace(plan, aircraft=aircraft)
+        plan = replace(plan, aircraft=aircraft,
+                       autopilot={k: v for k, v in dict(plan.autopilot).items() if k != "inner_loop"})
     return plan
