@@ -182,6 +182,7 @@ def perturbed_factory(base, d: Draw, dt_s: float, incremental_fdm=None):
             law = SensedLaw(law, d.noise, d.noise_seed, d.sensor_delay_s, dt_s)
         return law
 
+    make.wants_stall_speed = getattr(base, "wants_stall_speed", False)  # the host measures it for the base law
     return make
 
 

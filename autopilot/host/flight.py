@@ -238,12 +238,23 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
                       vt_fps=trim.vt_fps, gamma_rad=float(fdm.get("flight-path/gamma-rad")),
                       psi_rad=plan.heading_deg * RAD_PER_DEG, alpha_rad=trim.alpha_rad,
                       phi_rad=float(fdm.get("attitude/phi-rad")), beta_rad=float(fdm.get("aero/beta-rad")),
-                      altitude_ft=float(fdm.get("position/h-sl-ft")))
+                      altitude_ft=float(fdm.get("position/h-sl-ft")),
+                      stall_speed_fps=_stall_speed(fdm, law_factory))
     limits = _limits(fdm, gains, unit)
     law = with_guidance(law_factory(d, tc, limits, config), plan, fdm, tc.psi_rad)
     terrain = fdm.get("position/terrain-elevation-asl-ft") if fdm.has_property(
         "position/terrain-elevation-asl-ft") else 0.0
     return Host(plan, fdm, law, trim, d, source, gains, limits, terrain)
+
+
+def _stall_speed(fdm: FDM, law_factory: Callable[..., Any]) -> float:
+    """The trim's 1-g stall speed (ft/s, :meth:`FDM.stall_point`) for a law factory that asks for it
+    (``law_factory.wants_stall_speed``: a speed protection on the stall margin), else 0. Only then: the measurement
+    runs the model at dt = 0 away from trim, which leaves ``aero/alphadot`` up to 1e-4 rad/s off its trim value
+    (c172x) for the first frame, and every other flight stays bit-identical."""
+    if not getattr(law_factory, "wants_stall_speed", False):
+        return 0.0
+    return fdm.stall_point().stall_speed_fps
 
 
 def with_guidance(law: Any, plan: FlightPlan, fdm: FDM, psi0_rad: float) -> Any:

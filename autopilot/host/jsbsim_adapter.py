@@ -244,6 +244,29 @@ class TrimPoint:
 
 
 @dataclass(frozen=True)
+class StallPoint:
+    """The stall of the aircraft as flown at a trim (:meth:`FDM.stall_point`): its measured lift curve.
+
+    Attributes
+    ----------
+    alpha_rad : float
+        Stall angle of attack: the first maximum of the lift coefficient above the trim alpha, or the model's own
+        stall onset (``<alphalimits>`` max, ``aero/alpha-max-rad``) where that comes first, or the end of the sweep.
+    cl_max, cl_trim : float
+        Lift coefficient (aerodynamic lift / qbar S) at ``alpha_rad`` and at trim.
+    stall_speed_fps : float
+        1-g stall speed, true airspeed at the trim's altitude, weight and configuration:
+        ``vt_trim sqrt(cl_trim / cl_max)`` (the trim's lift is one g times cos(gamma); the thrust's share of the lift
+        is left out, so it errs high).
+    """
+
+    alpha_rad: float
+    cl_max: float
+    cl_trim: float
+    stall_speed_fps: float
+
+
+@dataclass(frozen=True)
 class Linearization:
     """JSBSim's ``FGLinearization`` at a trim point: ``x_dot = A x + B u`` (inputs are ``fcs/*-cmd-norm``)."""
 
@@ -1326,6 +1349,60 @@ class FDM:
                          alpha_rad=float(f["aero/alpha-rad"]), beta_rad=float(f["aero/beta-rad"]),
                          theta_rad=float(f["attitude/theta-rad"]), throttle_norm=float(np.mean(thr)),
                          commands_norm=cmds, surfaces=surf)
+
+    def stall_point(self, alpha_end_rad: float = 25.0 * RAD_PER_DEG, step_rad: float = 0.25 * RAD_PER_DEG) -> StallPoint:
+        """The stall at the current (trimmed) condition, measured on the model's own aerodynamics.
+
+        With integration suspended the air's vertical motion (``atmosphere/gust-down-fps``) sets the angle of attack
+        from the trim alpha to ``alpha_end_rad`` in ``step_rad`` steps (the surfaces, airspeed and rates as trimmed);
+        at each, JSBSim's aerodynamic lift ``forces/fwz-aero-lbs`` over ``aero/qbar-psf`` x ``metrics/Sw-sqft``
+        gives C_L. The lift's alpha_dot term sees the acceleration the change of alpha gives (each point is
+        run three times, so the accelerations belong to it): measured on the c172x, 1 % of C_L at 16 deg. The gust and
+        the integration are restored and the model run three times at the trim state, so what follows flies from
+        the same trim (measured: calm-air flights bit-identical). A model whose lift keeps rising to
+        ``alpha_end_rad`` (the c172x's table plus its linear C_L_alpha term) gets its ``<alphalimits>`` max or the
+        end of the sweep."""
+        f = self._fdm
+        suspended = f.integration_suspended()
+        gust = self.node("atmosphere/gust-down-fps")
+        w0 = gust.get_double_value()
+        alpha = self.node("aero/alpha-rad")
+        vt = self.node("velocities/vt-fps")
+        lift, qbar = self.node("forces/fwz-aero-lbs"), self.node("aero/qbar-psf")
+        area = self.get("metrics/Sw-sqft")
+        a_model = self.get("aero/alpha-max-rad") if self.has_property("aero/alpha-max-rad") else 0.0
+        a_end = min(alpha_end_rad, a_model) if a_model > 0.0 else alpha_end_rad
+
+        def cl_at(target: float) -> tuple[float, float]:
+            w = gust.get_double_value()
+            for _ in range(3):
+                w -= (target - alpha.get_double_value()) * vt.get_double_value()
+                gust.set_double_value(w)
+                f.run()
+            q = qbar.get_double_value()
+            return alpha.get_double_value(), lift.get_double_value() / (q * area) if q > 0 else math.nan
+
+        try:
+            f.suspend_integration()
+            a_trim = alpha.get_double_value()
+            f.run()
+            cl_trim = lift.get_double_value() / (qbar.get_double_value() * area)
+            best_a, best_cl = a_trim, cl_trim
+            n = max(1, int(math.ceil((a_end - a_trim) / step_rad)))
+            for i in range(1, n + 1):
+                a, cl = cl_at(min(a_end, a_trim + i * step_rad))
+                if not cl > best_cl:
+                    break  # the first maximum of the lift curve
+                best_a, best_cl = a, cl
+        finally:
+            gust.set_double_value(w0)
+            for _ in range(3):  # the accelerations (and alpha_dot, computed from them) back to the trim's
+                f.run()
+            if not suspended:
+                f.resume_integration()
+        vs = self.get("velocities/vt-fps") * math.sqrt(cl_trim / best_cl) if best_cl > 0 and cl_trim > 0 else 0.0
+        return StallPoint(alpha_rad=float(best_a), cl_max=float(best_cl), cl_trim=float(cl_trim),
+                          stall_speed_fps=float(vs))
 
     # -------------------------------------------------------------- linearization helpers
     def linearize(self) -> Linearization:

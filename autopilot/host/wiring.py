@@ -193,7 +193,15 @@ def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | N
     def make(nominal, trim, limits, _host_config=None):
         return HostDirectAutopilot(nominal, trim, limits, cfg)
 
+    make.wants_stall_speed = _wants_stall_speed(cfg)
     return make
+
+
+def _wants_stall_speed(cfg: DirectHostConfig | None) -> bool:
+    """Whether the direct law of ``cfg`` needs the trim's measured stall speed (its speed protection on the stall
+    margin, :attr:`~autopilot.laws.common.speed_protection.SpeedProtection.stall_factor`)."""
+    sp = cfg.speed_protection if cfg is not None else None
+    return sp is not None and sp.stall_factor > 0.0 and sp.stall_speed_fps == 0.0
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
@@ -227,6 +235,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
             report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
         return law
 
+    make.wants_stall_speed = _wants_stall_speed(config)
     return make
 
 

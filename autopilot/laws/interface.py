@@ -61,6 +61,10 @@ class TrimCommands:
     (:meth:`autopilot.laws.direct.six_dof.HostDirectAutopilot.initial_state`)."""
     beta_rad: float = 0.0
     altitude_ft: float = 0.0
+    stall_speed_fps: float = 0.0
+    """1-g stall speed at the trim (true airspeed, ft/s), measured on the model's lift curve when the law asks for
+    it (:meth:`autopilot.host.jsbsim_adapter.FDM.stall_point`; a speed protection on the stall margin); 0: not
+    measured."""
 
 
 class SingularityReached(FlightStopped):

@@ -8,7 +8,7 @@ limited to::
     sin(gamma_max) = sin(gamma) + [vt_dot + k_v (vt - (vt_ref - margin))] / g
 
 so that, once the limit acts, the airspeed settles ``margin`` below the reference (time constant 1/k_v) instead of
-decaying for as long as the command lasts; at idle (:attr:`throttle_min_norm`) a descent is limited the same way
+decaying for as long as the command lasts (the *stall-based* form, :attr:`SpeedProtection.stall_factor`, below); at idle (:attr:`throttle_min_norm`) a descent is limited the same way
 above ``vt_ref + margin``. ``vt_dot`` comes from a first-order filter of the measured airspeed.
 
 The climb bound only acts once the aircraft is also more than half the margin slow (the descent bound: fast), so a
@@ -19,6 +19,28 @@ zero g on a jet, where g/V0 is 0.05 rad/s); away from the limit they sit :attr:`
 and commanded gamma (and apply only while the limit condition holds), and they relax without a rate limit. The limited command goes into the law's reference
 model, and the host logs it with the flag. Pure: state ``(vt_filt_fps, gamma_hi_rad, gamma_lo_rad)`` in, its
 derivative out.
+
+**The stall-based form** (:attr:`SpeedProtection.stall_factor` > 0 with the aircraft's measured 1-g stall speed
+:attr:`SpeedProtection.stall_speed_fps`; the turbulence configurations, :data:`TURBULENCE_STALL_FACTOR`). A speed
+protection is there to keep a stall margin, not the reference speed. The climb bound's floor is then
+
+    vt_floor = stall_factor V_s sqrt(n),    n = 1 / cos(phi)  (a level turn's load factor; cos clipped at 0.5)
+
+i.e. the 1-g lift coefficient at most ``C_Lmax / stall_factor^2`` at the current bank (V >= k V_s(n) is a mean-alpha
+margin below the stall alpha, measured from the model's own lift curve, :meth:`autopilot.host.jsbsim_adapter.FDM.stall_point`),
+and, at the throttle stop once the airspeed is the trigger below the reference (:attr:`SpeedProtection.trigger_fraction`
+of the margin, as in the reference form: the airspeed's rate carries the horizontal gusts, and near a thin stall margin,
+the global5000's 1.05 of its floor in the turn90's bank, an always-on bound measured p99 472 ft of altitude in severe
+gusts against 8 ft), the bound is:
+
+    sin(gamma_max) = sin(gamma) + [vt_dot + k_v (vt - vt_floor)] / g
+
+which allows the airspeed to decay at most at ``k_v (vt - vt_floor)``. A mild downdraft (the excess thrust short
+by a little) meets no limit until the speed is near the floor, and the aircraft holds its altitude like an autopilot
+that lets the speed go; a downdraft far beyond the excess thrust meets it as soon as the trigger is passed, because
+the decay it asks for is larger than the allowance (an energy limit: how fast the speed may still fall, scaled by
+what is left of the margin). The bound sits at the lower of that and its clearance above gamma and the command, and
+tightens at :attr:`SpeedProtection.stall_rate_g` of normal load at the current airspeed.
 """
 
 from __future__ import annotations
@@ -68,6 +90,16 @@ class SpeedProtection:
         the condition for a moment (the airspeed back above the margin), and the command's step back (measured,
         global5000 in severe gusts: 4 deg in 0.2 s) pulled the elevator to its stop and alpha from 8 to 25 deg in
         1 s. A commanded step of gamma beyond ``clearance_deg`` is then also flown at that rate.
+    stall_factor : float
+        When > 0 and :attr:`stall_speed_fps` is known, the climb bound is the stall-based form (module docstring):
+        its floor is ``stall_factor`` times the stall speed at the load factor, ``margin_kt``/``margin_fraction`` and
+        ``trigger_fraction`` then apply to the descent bound only.
+    stall_speed_fps : float
+        The aircraft's 1-g stall speed (true airspeed at the trim altitude), ft/s; 0: unknown, the reference-margin
+        form flies. The host sets it per flight from the trim (:class:`~autopilot.laws.interface.TrimCommands`).
+    stall_rate_g : float
+        With the stall-based form, the climb bound moves at ``stall_rate_g g / V`` (V the current airspeed while
+        below the reference; 0: as ``rate_g``). The turbulence configurations: :data:`TURBULENCE_STALL_RATE_G`.
     """
 
     margin_kt: float = 3.0
@@ -81,6 +113,9 @@ class SpeedProtection:
     smooth_release: bool = False
     margin_fraction: float = 0.0
     trigger_fraction: float = 0.5
+    stall_factor: float = 0.0
+    stall_speed_fps: float = 0.0
+    stall_rate_g: float = 0.0
 
     def __post_init__(self):
         if self.margin_kt < 0:
@@ -93,6 +128,13 @@ class SpeedProtection:
         if not 0.0 <= self.margin_fraction < 0.5:
             raise UserInputError(f"speed protection margin_fraction = {self.margin_fraction!r}: allowed 0 (off: "
                                  "margin_kt) to 0.5")
+        if not (self.stall_factor == 0.0 or 1.0 < self.stall_factor <= 3.0):
+            raise UserInputError(f"speed protection stall_factor = {self.stall_factor!r}: allowed 0 (off) or "
+                                 "(1, 3] times the stall speed")
+        if not self.stall_speed_fps >= 0.0:
+            raise UserInputError(f"speed protection stall_speed_fps = {self.stall_speed_fps!r}: must be >= 0")
+        if not 0.0 <= self.stall_rate_g <= 1.0:
+            raise UserInputError(f"speed protection stall_rate_g = {self.stall_rate_g!r}: allowed 0 (rate_g) to 1")
         if not 0.0 <= self.rate_g <= 1.0:
             raise UserInputError(f"speed protection rate_g = {self.rate_g!r}: allowed 0 (off: rate_deg_s) to 1")
 
@@ -106,21 +148,36 @@ class SpeedProtection:
         return (vt_fps, gamma_rad + c, gamma_rad - c)
 
     def limit(self, gamma_cmd_rad: float, gamma_rad: float, vt_fps: float, vt_ref_fps: float, throttle_norm: float,
-              state: tuple[float, float, float]) -> tuple[float, bool, tuple[float, float, float]]:
-        """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``."""
+              state: tuple[float, float, float], phi_rad: float = 0.0) -> tuple[float, bool, tuple[float, float, float]]:
+        """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``
+        (``phi_rad``, the bank, sets the stall-based floor's load factor)."""
         vt_filt, g_hi, g_lo = state
         vt_dot = (vt_fps - vt_filt) / self.tau_s
         margin, clear, rate = self._constants
+        stall_based = self.stall_factor > 0.0 and self.stall_speed_fps > 0.0
         if self.rate_g > 0.0:
             rate = self.rate_g * G_FTPS2 / vt_ref_fps
         if self.margin_fraction > 0.0:
             margin = self.margin_fraction * vt_ref_fps
         trig = self.trigger_fraction * margin
         climb_lim = throttle_norm >= self.throttle_max_norm and vt_fps < vt_ref_fps - trig
+        rate_hi = rate
+        if stall_based and climb_lim and self.stall_rate_g > 0.0:
+            # the climb bound while it limits: stall_rate_g of normal load at the current airspeed (below the
+            # reference); elsewhere it moves as the reference form's
+            rate_hi = self.stall_rate_g * G_FTPS2 / (vt_fps if vt_fps < vt_ref_fps else vt_ref_fps)
         descent_lim = throttle_norm <= self.throttle_min_norm and vt_fps > vt_ref_fps + trig
         target_hi = max(gamma_rad, gamma_cmd_rad) + clear
         target_lo = min(gamma_rad, gamma_cmd_rad) - clear
-        if climb_lim:
+        if stall_based:
+            # the stall-based floor: k V_s sqrt(n) at the level turn's load factor; the decay allowed above it
+            cos_phi = abs(math.cos(phi_rad))
+            floor = self.stall_factor * self.stall_speed_fps / math.sqrt(cos_phi if cos_phi > 0.5 else 0.5)
+            if climb_lim:
+                s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - floor)) / G_FTPS2
+                t_stall = math.asin(max(-1.0, min(1.0, s)))
+                target_hi = t_stall if t_stall < target_hi else target_hi
+        elif climb_lim:
             s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps - margin))) / G_FTPS2
             target_hi = math.asin(max(-1.0, min(1.0, s)))
         if descent_lim:
@@ -128,8 +185,8 @@ class SpeedProtection:
             target_lo = math.asin(max(-1.0, min(1.0, s)))
         # tightening is rate limited, relaxing is not (smooth_release: both)
         hi_dot = (target_hi - g_hi) / self.tau_s
-        if hi_dot < -rate:
-            hi_dot = -rate
+        if hi_dot < -rate_hi:
+            hi_dot = -rate_hi
         lo_dot = (target_lo - g_lo) / self.tau_s
         if lo_dot > rate:
             lo_dot = rate
@@ -138,8 +195,8 @@ class SpeedProtection:
             # the bounds always apply (parked clearance_deg beyond gamma and the command they do not limit) and
             # move at most `rate` either way, so the limited command never steps; if they cross, the bound of the
             # limit that holds wins
-            if hi_dot > rate:
-                hi_dot = rate
+            if hi_dot > rate_hi:
+                hi_dot = rate_hi
             if lo_dot < -rate:
                 lo_dot = -rate
             if descent_lim:
@@ -158,6 +215,16 @@ class SpeedProtection:
 
 TURBULENCE_RATE_G: float = 0.3
 """The speed protection's tightening rate in the turbulence configurations, in load factor (:attr:`SpeedProtection.rate_g`)."""
+
+TURBULENCE_STALL_FACTOR: float = 1.3
+"""The turbulence configurations' climb-bound floor in stall speeds at the load factor
+(:attr:`SpeedProtection.stall_factor`; 1.3 V_s, the usual approach-speed margin: C_L at most 59 % of C_Lmax)."""
+
+TURBULENCE_STALL_RATE_G: float = 0.5
+"""The stall-based climb bound's rate in the turbulence configurations (:attr:`SpeedProtection.stall_rate_g`), in
+load factor at the current airspeed. Measured, c172x severe draw 45: with 0.3 g at the reference airspeed the bound
+moved 2.6 deg/s against a downdraft that built up 5 deg/s of air-mass flight-path angle (20 to 60 ft/s in 3 s at
+150 ft/s) and the flight stalled at 74 ft/s; with 0.5 g at the current airspeed it completes."""
 
 TURBULENCE_MARGIN_FRACTION: float = 0.2
 """The speed protection's margin in the turbulence configurations, as a fraction of the reference airspeed

@@ -77,19 +77,25 @@ class TrackFade:
         return x * x * (3.0 - 2.0 * x)
 
     def roll_command(self, p_dot_track: float, n_rad_s: float, g_over_V: float, p_rad_s: float, phi_rad: float,
-                     psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float) -> tuple[float, float]:
+                     psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float,
+                     g_over_vt_rad_s: float = 0.0) -> tuple[float, float]:
         """``(p_dot, s)``: the roll acceleration command from the track channel's ``p_dot_track`` (rad/s^2) and the
         authority ``s`` in [0, 1] (from ``n = q_w + (g/V0) cos(phi)``, rad/s; ``n / (g/V0)`` is the load factor).
 
         The reference bank is the level turn's at the Eq. 31 reference's psi rate (Eq. 17 with ``n = (g/V0) /
-        cos(phi)``: ``psi_dot = (g/V0) tan(phi)``), and its rate from the reference's psi acceleration."""
+        cos(phi)``: ``psi_dot = (g/V0) tan(phi)``), and its rate from the reference's psi acceleration; with
+        ``g_over_vt_rad_s`` > 0 (g over the current true airspeed) the level turn's at that airspeed,
+        ``psi_dot = (g/V) tan(phi)``: a c172x slowed to half its trim speed by a severe downdraft turns at the
+        reference's rate with half the trim's tan(phi), where the trim's bank (kept within the margin) turned it
+        at twice the rate (measured, severe draw 45: the track 12 deg past its reference, stopped as lost)."""
         s = self.authority(n_rad_s, g_over_V)
         p_dot = p_dot_track
         protect = self.bank_margin_deg > 0.0
         if s < 1.0 or protect:  # (else: full authority and no bank protection, the track channel's command as is)
-            u = psi_ref_rate_rad_s / g_over_V
+            g_v = g_over_vt_rad_s if g_over_vt_rad_s > 0.0 else g_over_V
+            u = psi_ref_rate_rad_s / g_v
             phi_ref = math.atan(u)
-            phi_ref_rate = psi_ref_acc_rad_s2 / g_over_V / (1.0 + u * u)
+            phi_ref_rate = psi_ref_acc_rad_s2 / g_v / (1.0 + u * u)
             e, e_dot = phi_rad - phi_ref, p_rad_s - phi_ref_rate
             if s < 1.0:
                 w = self.roll_omega_rad_s

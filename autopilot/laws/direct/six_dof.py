@@ -28,7 +28,9 @@ from autopilot.laws.common.autothrottle import Autothrottle, AutothrottleGains
 from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot, coordinated_roll_rate
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
-from autopilot.laws.common.speed_protection import TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G, SpeedProtection
+from autopilot.laws.common.speed_protection import (TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G,
+                                                     TURBULENCE_STALL_FACTOR, TURBULENCE_STALL_RATE_G,
+                                                     SpeedProtection)
 from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
@@ -114,15 +116,17 @@ class DirectHostConfig:
         measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
         derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
         the zero-g stop only after 0.5 s below 0.1 g; the track fade with the bank protection on (bank within 10 deg
-        of the reference's, :mod:`autopilot.laws.common.track_fade`); the speed protection for severe gusts (at the
-        throttle stop 20 % below the reference airspeed, tightening and releasing at 0.3 g: a c172 in a 40-65 ft/s
-        downdraft descends with the air instead of holding altitude into a stall, README "Flight in
-        turbulence")."""
+        of the reference's, :mod:`autopilot.laws.common.track_fade`); the speed protection for severe gusts, on the
+        stall margin (at the throttle stop, 20 % below the reference airspeed, the airspeed may decay at most at
+        k_v (V - 1.3 V_s(n)), V_s the aircraft's measured 1-g stall speed; tightening and releasing at 0.5 g: a c172 in a 40-65 ft/s downdraft
+        descends with the air instead of holding altitude into a stall, and holds altitude in a moderate one,
+        README "Flight in turbulence"; without a measured stall speed: 20 % below the reference)."""
         kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
                   track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG),
                   psi_rate_limit_bandwidth=0.6, speed_protection=SpeedProtection(
                       rate_g=TURBULENCE_RATE_G, smooth_release=True, margin_fraction=TURBULENCE_MARGIN_FRACTION,
-                      trigger_fraction=1.0))
+                      trigger_fraction=1.0, stall_factor=TURBULENCE_STALL_FACTOR,
+                      stall_rate_g=TURBULENCE_STALL_RATE_G))
         kw.update(changes)
         return cls(**kw)
 
@@ -214,7 +218,11 @@ class HostDirectAutopilot:
             self._law_params = tuple(float(cd[k]) for k in names)
             self._grow = gamma_row("direct")
         # the speed protection needs the autothrottle's throttle (it acts at the throttle stops)
-        self._speed_protection = cfg.speed_protection if self.autothrottle is not None else None
+        sp = cfg.speed_protection
+        vs = float(getattr(trim, "stall_speed_fps", 0.0) or 0.0)
+        if sp is not None and sp.stall_factor > 0.0 and vs > 0.0 and sp.stall_speed_fps == 0.0:
+            sp = replace(sp, stall_speed_fps=vs)  # the stall-based floor: the trim's measured stall speed
+        self._speed_protection = sp if self.autothrottle is not None else None
         self.step = _fused_step(self)  # the fused form of HostDirectAutopilot.step (same floats)
 
     def describe(self) -> str:
@@ -292,7 +300,7 @@ class HostDirectAutopilot:
         gc, limited, sp_dot = gamma_cmd_rad, False, (0.0, 0.0, 0.0)
         sp = self._speed_protection
         if sp is not None:
-            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4])
+            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4], phi)
         params = law.schedule.at(h_ft) if cfg.schedule else None
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
         fade = self._fade
@@ -306,7 +314,7 @@ class HostDirectAutopilot:
             P = self._law_params if params is None else params[0]
             lda = self._b_a(*P)  # B[2, 1] of the direct system: the aileron's roll acceleration, Lbar_da
             p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
-            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6])
+            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt)
             if p_dot != p_dot_law:
                 dda = (p_dot - p_dot_law) / lda
                 if cfg.limits:
