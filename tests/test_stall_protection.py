@@ -26,34 +26,36 @@ def _fly_state(sp, vt, vt_dot, thr=1.0, phi=0.0, gamma=0.0, gamma_cmd=0.0, vt_re
 
 
 def test_stall_based_bound_allows_a_slow_decay_far_from_the_floor_and_limits_a_fast_one():
-    """V_s = 71 ft/s (the c172x at 4000 ft), floor 1.3 V_s = 92 ft/s, k_v = 0.2 1/s: at full throttle the speed may
-    decay at most at k_v (V - floor). At 120 ft/s a decay of 3.7 ft/s^2 (the moderate downdraft of draw 123,
-    allowance 5.6) is not limited; 10 ft/s^2 at 165 ft/s (the severe draw 45, allowance 14.6) is not yet, 15 ft/s^2
-    is, by (vt_dot + allowance) / g once the bound has caught up; below the throttle stop nothing is limited; the
-    floor grows with sqrt(n) at the level turn's load factor (60 deg of bank: 1.41 x)."""
-    sp = SpeedProtection(rate_g=0.5, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
-                         stall_factor=1.3, stall_speed_fps=71.0)
+    """V_s = 71 ft/s (the c172x at 4000 ft), floor 1.3 V_s = 92 ft/s, k_v = 0.2 1/s, reference 180 ft/s: at full
+    throttle, once 20 % below the reference (144 ft/s), the speed may decay at most at k_v (V - floor). At 120 ft/s
+    a decay of 3.7 ft/s^2 (the moderate downdraft of draw 123, allowance 5.6) is not limited; 15 ft/s^2 at 140 ft/s
+    (allowance 9.6) is, by (vt_dot + allowance) / g once the bound has caught up; above the trigger (165 ft/s) and
+    below the throttle stop nothing is limited; the floor grows with sqrt(n) at the level turn's load factor (60 deg
+    of bank: 1.41 x)."""
+    sp = SpeedProtection(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
+                         stall_factor=1.3, stall_speed_fps=71.0, stall_rate_g=0.5)
     assert not _fly_state(sp, 120.0, -3.7)[1]
-    assert not _fly_state(sp, 165.0, -10.0)[1]
-    out, active = _fly_state(sp, 165.0, -15.0, seconds=12.0)
-    allowance = 0.2 * (165.0 - 1.3 * 71.0)
+    assert not _fly_state(sp, 165.0, -15.0)[1]
+    out, active = _fly_state(sp, 140.0, -15.0, seconds=12.0)
+    allowance = 0.2 * (140.0 - 1.3 * 71.0)
     assert active and out == pytest.approx(math.asin((-15.0 + allowance) / G_FTPS2), abs=2e-3)
-    assert not _fly_state(sp, 165.0, -15.0, thr=0.95)[1]
+    assert not _fly_state(sp, 140.0, -15.0, thr=0.95)[1]
     # load factor: at 60 deg of bank the floor is 92 sqrt(2) = 130.5 ft/s, so 120 ft/s is below it
     out, active = _fly_state(sp, 120.0, 0.0, phi=math.radians(60.0))
     assert active and out < 0.0
     assert not _fly_state(sp, 135.0, 0.0, phi=math.radians(60.0))[1]
     # without a measured stall speed it is the reference-margin form (20 % below the reference)
-    ref = SpeedProtection(rate_g=0.5, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
+    ref = SpeedProtection(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
                           stall_factor=1.3)
     assert not _fly_state(ref, 165.0, -15.0)[1]
-    assert _fly_state(ref, 140.0, -5.0)[1]
+    assert _fly_state(ref, 140.0, 0.0)[1] and not _fly_state(sp, 140.0, 0.0)[1]
 
 
 def test_stall_based_bound_moves_at_its_load_factor_rate_at_the_current_airspeed():
-    """The bound tightens at rate_g g / V with V the current airspeed (below the reference): 0.5 g at 100 ft/s is
-    9.2 deg/s, where the reference airspeed's 180 ft/s would give 5.1."""
-    sp = SpeedProtection(rate_g=0.5, smooth_release=True, stall_factor=1.3, stall_speed_fps=71.0)
+    """While it limits, the climb bound tightens at stall_rate_g g / V with V the current airspeed (below the
+    reference): 0.5 g at 100 ft/s is 9.2 deg/s, where 0.3 g at the reference airspeed's 180 ft/s gives 3.1."""
+    sp = SpeedProtection(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
+                         stall_factor=1.3, stall_speed_fps=71.0, stall_rate_g=0.5)
     state = sp.initial_state(180.0, 0.0)
     s = (100.0 + 20.0, state[1], state[2])  # 20 ft/s^2 of decay at 100 ft/s: far beyond the allowance
     _out, _active, xd = sp.limit(0.0, 0.0, 100.0, 180.0, 1.0, s, 0.0)
