@@ -13,14 +13,15 @@ from autopilot.conventions import G_FTPS2, KT_TO_FPS
 from autopilot.laws.common.speed_protection import TURBULENCE_STALL_FACTOR, SpeedProtection
 
 
-def _fly_state(sp, vt, vt_dot, thr=1.0, phi=0.0, gamma=0.0, gamma_cmd=0.0, vt_ref=180.0, seconds=3.0, dt=0.01):
+def _fly_state(sp, vt, vt_dot, thr=1.0, phi=0.0, gamma=0.0, gamma_cmd=0.0, vt_ref=180.0, seconds=3.0, dt=0.01,
+               load_g=1.0):
     """The limited command after ``seconds`` at airspeed ``vt`` decaying at ``vt_dot`` (the filter's state set to
     give that rate), gamma held."""
     state = sp.initial_state(vt_ref, gamma)
     out = gamma_cmd
     for _ in range(int(seconds / dt)):
         s = (vt - vt_dot * sp.tau_s, state[1], state[2])  # the filter's vt_dot = (vt - vt_filt) / tau
-        out, active, xd = sp.limit(gamma_cmd, gamma, vt, vt_ref, thr, s, phi)
+        out, active, xd = sp.limit(gamma_cmd, gamma, vt, vt_ref, thr, s, phi, load_g)
         state = (s[0], state[1] + dt * xd[1], state[2] + dt * xd[2])
     return out, active
 
@@ -44,6 +45,13 @@ def test_stall_based_bound_allows_a_slow_decay_far_from_the_floor_and_limits_a_f
     out, active = _fly_state(sp, 120.0, 0.0, phi=math.radians(60.0))
     assert active and out < 0.0
     assert not _fly_state(sp, 135.0, 0.0, phi=math.radians(60.0))[1]
+    # the gusts' load: with stall_gust_factor 1 the floor is at least the stall speed at the measured load factor
+    # (2.5 g: 112 ft/s, above the 92 of 1.3 V_s at 1 g)
+    gust = SpeedProtection(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
+                           stall_factor=1.3, stall_speed_fps=71.0, stall_rate_g=0.5, stall_gust_factor=1.0)
+    assert not _fly_state(gust, 105.0, 0.0, load_g=1.0)[1]
+    out, active = _fly_state(gust, 105.0, 0.0, load_g=2.5, seconds=12.0)
+    assert active and out == pytest.approx(math.asin(0.2 * (105.0 - 71.0 * math.sqrt(2.5)) / G_FTPS2), abs=2e-3)
     # without a measured stall speed it is the reference-margin form (20 % below the reference)
     ref = SpeedProtection(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0,
                           stall_factor=1.3)

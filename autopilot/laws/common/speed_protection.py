@@ -100,6 +100,10 @@ class SpeedProtection:
     stall_rate_g : float
         With the stall-based form, the climb bound moves at ``stall_rate_g g / V`` (V the current airspeed while
         below the reference; 0: as ``rate_g``). The turbulence configurations: :data:`TURBULENCE_STALL_RATE_G`.
+    stall_gust_factor : float
+        With the stall-based form, the floor is also at least this factor times the stall speed at the *measured*
+        load factor (gusts included; capped at 4 g): the gusts' lift peaks then stay below C_Lmax / factor^2 (0: off;
+        the turbulence configurations: :data:`TURBULENCE_STALL_GUST_FACTOR`).
     """
 
     margin_kt: float = 3.0
@@ -116,6 +120,7 @@ class SpeedProtection:
     stall_factor: float = 0.0
     stall_speed_fps: float = 0.0
     stall_rate_g: float = 0.0
+    stall_gust_factor: float = 0.0
 
     def __post_init__(self):
         if self.margin_kt < 0:
@@ -133,6 +138,9 @@ class SpeedProtection:
                                  "(1, 3] times the stall speed")
         if not self.stall_speed_fps >= 0.0:
             raise UserInputError(f"speed protection stall_speed_fps = {self.stall_speed_fps!r}: must be >= 0")
+        if not (self.stall_gust_factor == 0.0 or 1.0 <= self.stall_gust_factor <= 3.0):
+            raise UserInputError(f"speed protection stall_gust_factor = {self.stall_gust_factor!r}: allowed 0 (off) "
+                                 "or [1, 3]")
         if not 0.0 <= self.stall_rate_g <= 1.0:
             raise UserInputError(f"speed protection stall_rate_g = {self.stall_rate_g!r}: allowed 0 (rate_g) to 1")
         if not 0.0 <= self.rate_g <= 1.0:
@@ -148,9 +156,10 @@ class SpeedProtection:
         return (vt_fps, gamma_rad + c, gamma_rad - c)
 
     def limit(self, gamma_cmd_rad: float, gamma_rad: float, vt_fps: float, vt_ref_fps: float, throttle_norm: float,
-              state: tuple[float, float, float], phi_rad: float = 0.0) -> tuple[float, bool, tuple[float, float, float]]:
+              state: tuple[float, float, float], phi_rad: float = 0.0,
+              load_g: float = 1.0) -> tuple[float, bool, tuple[float, float, float]]:
         """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``
-        (``phi_rad``, the bank, sets the stall-based floor's load factor)."""
+        (the bank ``phi_rad`` and the measured load factor ``load_g`` set the stall-based floor)."""
         vt_filt, g_hi, g_lo = state
         vt_dot = (vt_fps - vt_filt) / self.tau_s
         margin, clear, rate = self._constants
@@ -173,6 +182,10 @@ class SpeedProtection:
             # the stall-based floor: k V_s sqrt(n) at the level turn's load factor; the decay allowed above it
             cos_phi = abs(math.cos(phi_rad))
             floor = self.stall_factor * self.stall_speed_fps / math.sqrt(cos_phi if cos_phi > 0.5 else 0.5)
+            if self.stall_gust_factor > 0.0 and load_g > 1.0:
+                # the gusts' load: the stall speed at the measured load factor, with its own (smaller) margin
+                f_gust = self.stall_gust_factor * self.stall_speed_fps * math.sqrt(load_g if load_g < 4.0 else 4.0)
+                floor = f_gust if f_gust > floor else floor
             if climb_lim:
                 s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - floor)) / G_FTPS2
                 t_stall = math.asin(max(-1.0, min(1.0, s)))
@@ -225,6 +238,10 @@ TURBULENCE_STALL_RATE_G: float = 0.5
 load factor at the current airspeed. Measured, c172x severe draw 45: with 0.3 g at the reference airspeed the bound
 moved 2.6 deg/s against a downdraft that built up 5 deg/s of air-mass flight-path angle (20 to 60 ft/s in 3 s at
 150 ft/s) and the flight stalled at 74 ft/s; with 0.5 g at the current airspeed it completes."""
+
+TURBULENCE_STALL_GUST_FACTOR: float = 1.0
+"""The turbulence configurations' floor at the measured load factor, in stall speeds
+(:attr:`SpeedProtection.stall_gust_factor`)."""
 
 TURBULENCE_MARGIN_FRACTION: float = 0.2
 """The speed protection's margin in the turbulence configurations, as a fraction of the reference airspeed

@@ -29,8 +29,8 @@ from autopilot.laws.direct.law import STATE_NAMES as DIRECT_STATES
 from autopilot.laws.direct.law import DirectAutopilot, DirectGains, ScheduledDirectAutopilot, coordinated_roll_rate
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import (TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G,
-                                                     TURBULENCE_STALL_FACTOR, TURBULENCE_STALL_RATE_G,
-                                                     SpeedProtection)
+                                                     TURBULENCE_STALL_FACTOR, TURBULENCE_STALL_GUST_FACTOR,
+                                                     TURBULENCE_STALL_RATE_G, SpeedProtection)
 from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
@@ -126,7 +126,7 @@ class DirectHostConfig:
                   psi_rate_limit_bandwidth=0.6, speed_protection=SpeedProtection(
                       rate_g=TURBULENCE_RATE_G, smooth_release=True, margin_fraction=TURBULENCE_MARGIN_FRACTION,
                       trigger_fraction=1.0, stall_factor=TURBULENCE_STALL_FACTOR,
-                      stall_rate_g=TURBULENCE_STALL_RATE_G))
+                      stall_rate_g=TURBULENCE_STALL_RATE_G, stall_gust_factor=TURBULENCE_STALL_GUST_FACTOR))
         kw.update(changes)
         return cls(**kw)
 
@@ -300,7 +300,8 @@ class HostDirectAutopilot:
         gc, limited, sp_dot = gamma_cmd_rad, False, (0.0, 0.0, 0.0)
         sp = self._speed_protection
         if sp is not None:
-            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4], phi)
+            gc, limited, sp_dot = sp.limit(gamma_cmd_rad, gamma, vt, t.vt_fps, thr, x[n_law + 1:n_law + 4], phi,
+                                           n_meas / gV)
         params = law.schedule.at(h_ft) if cfg.schedule else None
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
         fade = self._fade
