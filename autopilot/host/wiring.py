@@ -250,7 +250,15 @@ def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | N
         c = cfg if config is not None or not discovered_base else direct_config(tbl, discovered_direct_base(nominal))
         return HostDirectAutopilot(nominal, trim, limits, c)
 
+    make.wants_stall_speed = _wants_stall_speed(cfg)
     return make
+
+
+def _wants_stall_speed(cfg: DirectHostConfig | None) -> bool:
+    """Whether the direct law of ``cfg`` needs the trim's measured stall speed (its speed protection on the stall
+    margin, :attr:`~autopilot.laws.common.speed_protection.SpeedProtection.stall_factor`)."""
+    sp = cfg.speed_protection if cfg is not None else None
+    return sp is not None and sp.stall_factor > 0.0 and sp.stall_speed_fps == 0.0
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
@@ -290,6 +298,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
             report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
         return law
 
+    make.wants_stall_speed = _wants_stall_speed(config)
     return make
 
 
