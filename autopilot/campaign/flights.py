@@ -359,7 +359,12 @@ class _Deferred:
 
     @classmethod
     def factory(cls, make):
-        return lambda *args: cls(make, args)
+        def deferred(*args):
+            return cls(make, args)
+
+        # the host reads the factory's attributes before it builds (the stall speed the law needs at the trim)
+        deferred.wants_stall_speed = getattr(make, "wants_stall_speed", False)
+        return deferred
 
     def __getattr__(self, name: str):
         raise AttributeError(f"{name!r} of a law that is not built (campaign.flights._Deferred)")
