@@ -206,3 +206,25 @@ def test_a_flight_is_the_same_whatever_its_worker_flew_before():
         assert other.keys() == first.keys()
         for k, v in first.items():
             assert v == other[k] or (isinstance(v, float) and math.isnan(v) and math.isnan(other[k])), k
+
+
+def test_the_direct_host_law_compiles_only_the_law_that_flies(monkeypatch):
+    """HostDirectAutopilot designs its gains through up to three DirectAutopilot instances (configured error
+    poles, pole schedule, psi rate cap); only the last one's rows are compiled and its rudder designed (on first
+    use), and it is the same law as one built with those gains directly."""
+    from autopilot.laws.direct import law as law_mod
+
+    d = Derivatives.load(MODELS / "f16" / "derivatives.toml")
+    base = HostDirectAutopilot(d, TRIM, LIMITS, DirectHostConfig())
+    poles = tuple(1.2 * complex(z) for z in base.law.gains.gamma_error_poles)
+    calls = []
+    real = law_mod._compiled  # noqa: SLF001
+    monkeypatch.setattr(law_mod, "_compiled", lambda *a: calls.append(a) or real(*a))
+    law = HostDirectAutopilot(d, TRIM, LIMITS, DirectHostConfig(gamma_error_poles=poles))
+    assert len(calls) == 1   # two DirectAutopilot instances designed, one compiled
+    direct = law_mod.DirectAutopilot(d, gains=law.law.gains, rudder_poles=law.law._rudder_poles)  # noqa: SLF001
+    assert law.law.gains == direct.gains
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        args = tuple(rng.normal(0.0, 0.1, 8).tolist())
+        assert law.law._law.raw(*args) == direct._law.raw(*args)  # noqa: SLF001

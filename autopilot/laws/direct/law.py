@@ -357,11 +357,22 @@ class DirectAutopilot:
         self.singular_tol_g = singular_tol_g
         self._g = _Channel.make(self.gains.gamma_error_poles, self.gains.gamma_reference_poles)
         self._p = _Channel.make(self.gains.psi_error_poles, self.gains.psi_reference_poles)
-        self._law = _compiled(self.constants, (self._g.a, self._g.b, self._g.c), (self._p.a, self._p.b, self._p.c))
-        self._rudder = SideslipRudder.design(nominal, rudder_poles) if self.rudder_choice.form == "yaw-moment-pid" \
-            else None
+        self._rudder_poles = rudder_poles  # the compiled law and the rudder: built on first use (_law, _rudder)
         if self.rudder_choice.form == "beta-hold":
             self._beta_hold = RudderCoefficients.from_derivatives(nominal)
+
+    # Built on first use, not in __init__: the host law designs its gains through up to three instances of which
+    # only the last flies (HostDirectAutopilot: error poles, pole schedule, psi rate cap); compiling each one's
+    # rows and designing its rudder cost 10-20 ms per flight (campaign f16). The same functions of the same
+    # arguments either way.
+    @functools.cached_property
+    def _law(self):
+        return _compiled(self.constants, (self._g.a, self._g.b, self._g.c), (self._p.a, self._p.b, self._p.c))
+
+    @functools.cached_property
+    def _rudder(self):
+        return SideslipRudder.design(self.nominal, self._rudder_poles) if self.rudder_choice.form == "yaw-moment-pid" \
+            else None
 
     def initial_state(self, gamma_rad: float = 0.0, psi_rad: float = 0.0) -> tuple[float, ...]:
         """Controller state at rest on the current flight path (reference models at the measured angles)."""
