@@ -77,10 +77,11 @@ checks it (README). Where the loop at trim cannot be modelled (a governed turbop
 recorded.
 
 The choice is stored with the identified derivatives (``meta["gamma_error_radius_rad_s"]``, the shape's keys of
-:func:`_shape_meta`, ``meta["pole_rule"]``), which :func:`autopilot.host.wiring.discovered_direct_base` reads. Layering: the host's ``flight.prepare`` calls
-this module (lazily) when it identifies an aircraft nobody configured, as it already called ``identify``: an
-upward call (host -> identification -> margins) kept because the plugin and ``prepare`` identify on demand; the
-host reads only the stored choice.
+:func:`_shape_meta`, ``meta["pole_rule"]``), which :func:`autopilot.host.wiring.discovered_direct_base` reads. Layering: the host's ``flight.prepare`` reaches
+this module, when it identifies an aircraft nobody configured, only through the derivatives provider handed in from
+above (:mod:`autopilot.host.derivatives_provider`; the default, :mod:`autopilot.identification.provider`, is
+registered by ``autopilot/__init__.py``): the host imports neither identification nor the margins and reads only
+the stored choice.
 """
 
 from __future__ import annotations
