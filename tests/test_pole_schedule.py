@@ -144,14 +144,15 @@ def test_recorded_table_flies_the_scheduled_law_again():
 
 
 @pytest.mark.parametrize("argv, text", [
-    (["--channel", "yaw:aileron"], "channel 'yaw' unknown"),
-    (["--channel", "psi:wing"], "loops ['wing']"),
-    (["--channel", "psi"], "CHANNEL:LOOP"),
+    (["--derive-schedule", "yaw:aileron"], "channel 'yaw' unknown"),
+    (["--derive-schedule", "psi:wing"], "loops ['wing']"),
+    (["--derive-schedule", "psi"], "CHANNEL:LOOP"),
 ])
 def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
-    from autopilot.margins.schedule import main
+    pytest.importorskip("control")
+    from autopilot.cli import main
 
-    rc = main(["--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
+    rc = main(["margins", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and text in err, err
 

@@ -9,6 +9,7 @@ Examples::
     autopilot margins --aircraft f16,c172p,737,T38                    # the fleet at its reference conditions
     autopilot margins runs/turn90.toml                                # a flight file's aircraft, trim and law
     autopilot margins --fleet [--aircraft c172r,A320]                 # fleet aircraft at their cruise conditions
+    autopilot margins --aircraft T38 --grid 5 --derive-schedule psi:aileron,all   # the direct law's bandwidth schedule
 
 The law is the one ``autopilot fly`` flies there (the aircraft's configured law, else the zero-dynamics selection;
 ``--inner-loop`` overrides; ``--robust``: the campaigns' choice, the zero-dynamics selection). For
@@ -54,6 +55,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--robust", action="store_true",
                    help="the laws' robust configurations (what campaigns in turbulence fly) instead of the default")
     p.add_argument("--verify", action="store_true", help="fly the delay and gain checks (first condition per aircraft)")
+    p.add_argument("--derive-schedule", action="append", metavar="CHANNEL:LOOPS", default=None,
+                   help="derive the direct law's bandwidth schedule over the grid (repeatable, in the order derived; "
+                        "e.g. psi:aileron,rudder,all; channels gamma, psi, rudder, autothrottle; loops elevator, "
+                        "aileron, rudder, throttle, all) and print its [autopilot.pole_schedule] table")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/margins-<name>-<time>/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     return p
@@ -126,6 +131,23 @@ def _print_point(pt) -> None:
         print(f"  below requirement: {line}")
 
 
+def _derive_schedule(args: argparse.Namespace) -> int:
+    """``--derive-schedule``: :func:`autopilot.margins.schedule.derive` over the aircraft's conditions."""
+    from autopilot.host.jsbsim_adapter import resolve_config
+    from autopilot.margins import schedule
+
+    if args.flight is not None or args.fleet or not args.aircraft or "," in args.aircraft \
+            or args.aircraft.strip() == "fleet":
+        raise UserInputError("--derive-schedule takes one --aircraft NAME (with --grid or --altitude-ft/--speed-kcas)")
+    aircraft = args.aircraft.strip()
+    resolve_config(aircraft)
+    assignments = dict(schedule.parse_assignment(c) for c in args.derive_schedule)
+    hs, vs = _conditions(args, aircraft)
+    d = schedule.derive(aircraft, hs, vs, assignments, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    print("\n".join(schedule.report(d)))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from autopilot.margins import analysis
 
@@ -136,6 +158,8 @@ def run(args: argparse.Namespace) -> int:
     from autopilot.margins import run as mrun
     from autopilot.output import logs
 
+    if args.derive_schedule:
+        return _derive_schedule(args)
     plans: list[tuple[str, list]] = []
     failed: list[tuple[str, float, float, str]] = []
     if args.flight is not None:

@@ -13,8 +13,8 @@ floor is reached. A point that misses at the floor is reported with its shortfal
 Scales above 1 are not sought: the poles at scale 1 are the aircraft's validated ones (its calm-air and Fig. 3
 figures at the reference condition), the schedule only takes bandwidth out where the margins ask for it.
 
-    python -m autopilot.margins.schedule --aircraft c172p --channel psi:aileron,rudder,all \
-        --altitude-ft 2000:6000:1000 --speed-kcas 80:120:10
+    autopilot margins --aircraft c172p --grid 5 --derive-schedule psi:aileron,rudder,all \
+        --derive-schedule autothrottle:throttle
 
 prints the ``[autopilot.pole_schedule]`` table for ``jsbsim_models/<aircraft>/config.toml`` and the margins of
 every point with it.
@@ -22,8 +22,6 @@ every point with it.
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from dataclasses import dataclass, field, replace
 
@@ -166,48 +164,27 @@ def derive(aircraft: str, altitudes_ft, speeds_kcas, assignments: dict[str, tupl
                       elapsed_s=time.perf_counter() - t0)
 
 
-def _assignment(text: str) -> tuple[str, tuple[str, ...]]:
+def parse_assignment(text: str) -> tuple[str, tuple[str, ...]]:
+    """``"psi:aileron,rudder,all"`` -> ``("psi", ("aileron", "rudder", "all"))`` (checked by :func:`derive`)."""
     ch, sep, loops = text.partition(":")
     if not sep:
-        raise UserInputError(f"--channel {text!r}: allowed CHANNEL:LOOP[,LOOP...], e.g. psi:aileron,rudder,all")
+        raise UserInputError(f"--derive-schedule {text!r}: allowed CHANNEL:LOOP[,LOOP...], e.g. "
+                             "psi:aileron,rudder,all")
     return ch.strip(), tuple(x.strip() for x in loops.split(",") if x.strip())
 
 
-def main(argv=None) -> int:
-    from autopilot.cli.identify import parse_values
-
-    p = argparse.ArgumentParser(prog="python -m autopilot.margins.schedule", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--aircraft", required=True)
-    p.add_argument("--channel", action="append", required=True, help="CHANNEL:LOOPS, in the order derived")
-    p.add_argument("--altitude-ft", required=True)
-    p.add_argument("--speed-kcas", required=True)
-    p.add_argument("--step", type=float, default=0.025)
-    p.add_argument("--floor", type=float, default=0.6)
-    args = p.parse_args(argv)
-    try:
-        assignments = dict(_assignment(c) for c in args.channel)
-        d = derive(args.aircraft, parse_values(args.altitude_ft, "--altitude-ft"),
-                   parse_values(args.speed_kcas, "--speed-kcas"), assignments, args.step, args.floor,
-                   progress=lambda s: print(s, file=sys.stderr, flush=True))
-    except UserInputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    t = d.schedule.as_table()
-    print("[autopilot.pole_schedule]")
-    for k, v in t.items():
-        print(f"{k} = [{', '.join(f'{x:.4g}' for x in v)}]")
+def report(d: Derivation) -> list[str]:
+    """The ``[autopilot.pole_schedule]`` table for the aircraft's ``config.toml`` and, as comments, the margins of
+    every grid point with it."""
+    lines = ["[autopilot.pole_schedule]"]
+    lines += [f"{k} = [{', '.join(f'{x:.4g}' for x in v)}]" for k, v in d.schedule.as_table().items()]
     for pt in d.points:
         sm = pt.margins.simultaneous
         worst = pt.margins.worst()
-        print(f"# {pt.altitude_ft:g} ft {pt.speed_kcas:g} KCAS qbar {d.qbar_psf[(pt.altitude_ft, pt.speed_kcas)]:.0f}"
-              f" psf: worst GM {worst['gain_margin_db']:.1f} dB, PM {worst['phase_margin_deg']:.1f} deg, all-loop "
-              f"delay {sm.delay_margin_s:.3f} s; {'; '.join(pt.shortfalls()) or 'meets'}")
-    for h, v, why in d.failed:
-        print(f"# {h:g} ft {v:g} KCAS: not analysed ({why})")
-    print(f"# {d.evaluations} margin evaluations, {d.elapsed_s:.0f} s")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        lines.append(f"# {pt.altitude_ft:g} ft {pt.speed_kcas:g} KCAS qbar "
+                     f"{d.qbar_psf[(pt.altitude_ft, pt.speed_kcas)]:.0f} psf: worst GM {worst['gain_margin_db']:.1f} "
+                     f"dB, PM {worst['phase_margin_deg']:.1f} deg, all-loop delay {sm.delay_margin_s:.3f} s; "
+                     f"{'; '.join(pt.shortfalls()) or 'meets'}")
+    lines += [f"# {h:g} ft {v:g} KCAS: not analysed ({why})" for h, v, why in d.failed]
+    lines.append(f"# {d.evaluations} margin evaluations, {d.elapsed_s:.0f} s")
+    return lines
