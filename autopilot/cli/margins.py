@@ -30,6 +30,7 @@ import math
 import sys
 from pathlib import Path
 
+from autopilot.cli import out_folder
 from autopilot.errors import UserInputError
 
 FLEET: tuple[str, ...] = ("f16", "c172p", "737", "T38")
@@ -59,7 +60,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="derive the direct law's bandwidth schedule over the grid (repeatable, in the order derived; "
                         "e.g. psi:aileron,rudder,all; channels gamma, psi, rudder, autothrottle; loops elevator, "
                         "aileron, rudder, throttle, all) and print its [autopilot.pole_schedule] table")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/out/margins-<name>-<time>/)")
+    p.add_argument("--out", type=out_folder, default=None,
+                   help="output folder (default runs/out/margins-<name>-<time>/)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     return p
 
@@ -177,6 +179,9 @@ def run(args: argparse.Namespace) -> int:
                                  "--altitude-ft or --speed-kcas")
         fleet = catalog().fleet_aircraft()
         names = [a.strip() for a in args.aircraft.split(",") if a.strip()] if args.aircraft else list(fleet)
+        if not names:
+            raise UserInputError(f"--aircraft {args.aircraft!r} names no aircraft; allowed: a,b,... (fleet names), "
+                                 "or no --aircraft for the whole fleet")
         for a in names:
             if a not in fleet:
                 raise UserInputError(f"aircraft {a!r} is not in the fleet ({len(fleet)} powered fixed-wing "
