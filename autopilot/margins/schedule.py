@@ -52,10 +52,6 @@ class Derivation:
     evaluations: int = 0
     elapsed_s: float = 0.0
 
-    def unmet(self, assignments: dict[str, tuple[str, ...]]) -> list[tuple[float, float, list[str]]]:
-        loops = tuple(sorted({lp for v in assignments.values() for lp in v}))
-        return [(p.altitude_ft, p.speed_kcas, misses(p, loops)) for p in self.points if misses(p, loops)]
-
 
 class _Evaluator:
     """Margins at grid points for a schedule table (the law exactly as ``autopilot fly`` builds it there, the
