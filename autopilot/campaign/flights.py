@@ -1,10 +1,11 @@
 """One perturbed campaign flight through the host's flight runner (:mod:`autopilot.host.flight`).
 
-This is what a worker process runs (:func:`fly_job`). Each process builds its own
-:class:`~autopilot.host.jsbsim_adapter.FDM` per aircraft and keeps it for the flights that follow (``FGFDMExec`` is
-not picklable, and loading costs more than a flight); every perturbation property is written again for each
-flight so that nothing carries over. The order per flight (a reused FDM gets its fuel tanks refilled first: measured, 0.14 lb of fuel per 12-s c172p flight
-otherwise changed the next flight's altitude deviation by 1e-4 relative):
+This is what a worker process runs (:func:`fly_job`). Each flight loads a fresh
+:class:`~autopilot.host.jsbsim_adapter.FDM` (3-5 ms; ``FGFDMExec`` is not picklable), so a flight's figures do not
+depend on what its worker flew before (:data:`REUSE_FDM`); every perturbation property is written for each flight.
+The fleet (:mod:`autopilot.campaign.fleet`) reuses the worker's FDM per aircraft (a reused FDM gets its fuel tanks
+refilled first: measured, 0.14 lb of fuel per 12-s c172p flight otherwise changed the next flight's altitude
+deviation by 1e-4 relative). The order per flight:
 
 1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
 2. :func:`autopilot.host.flight.prepare` (trim in still air, turbulence off) with a law factory that gives the law
@@ -55,11 +56,14 @@ def robust_environment(spec: CampaignSpec) -> bool:
             or any(v > 0 for v in p.sensor_noise.values()))
 
 
-def base_factory(autopilot: str, robust: bool = False, reference=None, table=None):
-    """The law factory of a campaign ``autopilot``: ``decoupling`` = the host's selection between the paper's
-    two-loop law and the direct law (:func:`autopilot.host.wiring.selecting_factory`), in their robust
-    configurations when ``robust`` (see :func:`robust_environment`), ``classical`` = :mod:`autopilot.laws.baseline.classical`."""
-    from autopilot.host import wiring
+def base_factory(autopilot: str, robust: bool = False, reference=None, table=None, aircraft: str | None = None):
+    """The law factory of a campaign ``autopilot``: ``decoupling`` = the aircraft's configured law
+    (:mod:`autopilot.host.aircraft_law`, as ``autopilot fly`` flies it: the f16's direct law) where it has one and
+    the flight file does not choose, else the host's selection between the paper's two-loop law and the direct law
+    (:func:`autopilot.host.wiring.selecting_factory`), in their robust configurations when ``robust`` (see
+    :func:`robust_environment`; the aircraft's and the flight file's ``[autopilot]`` keys go on top),
+    ``classical`` = :mod:`autopilot.laws.baseline.classical`. ``aircraft`` None: the selection alone."""
+    from autopilot.host import aircraft_law, wiring
 
     if autopilot == "classical":
         if reference:
@@ -67,20 +71,39 @@ def base_factory(autopilot: str, robust: bool = False, reference=None, table=Non
 
             return wiring.classical_factory(ClassicalConfig(reference=reference))
         return wiring.classical_factory()
+    choice, table = aircraft_law.resolve(aircraft, table or {}, turbulence=robust) if aircraft \
+        else ("auto", dict(table or {}))
     if autopilot == "incremental":
-        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental)
+        # q_w from the measured lift, through the snapshot's alpha_dot (autopilot.host.incremental): that source
+        # wins over an aircraft's alpha_dot key (the f16's "blend")
+        table = {k: v for k, v in table.items() if k != "alpha_dot"}
         cfg = wiring.DirectHostConfig.robust(alpha_dot="measured") if robust else \
             wiring.DirectHostConfig(alpha_dot="measured")
-        return wiring.selecting_factory(config=cfg, table=table)
+    else:
+        cfg = wiring.DirectHostConfig.robust() if robust else None
+    if choice == "direct":
+        return wiring.factory(cfg, table)
     # the flight file's [autopilot] table (``table``) goes on top of the chosen law's base: the direct law's
     # robust configuration here, the two-loop law's through prepare(config=...) (see fly_draw)
-    return wiring.selecting_factory(config=wiring.DirectHostConfig.robust() if robust else None, table=table)
+    return wiring.selecting_factory(choice, config=cfg, table=table)
 
 
-def _fdm(aircraft: str, dt_s: float):
+REUSE_FDM: bool = False
+"""Whether a campaign flight (:func:`fly_draw`) reuses its worker's FDM of the aircraft (reset and refilled,
+:func:`_fdm`) instead of loading a fresh one. Off: a reused FDM does not start its trim from a fresh one's state
+(propeller rpm, the heading's 2 pi wrap, ...), so its flight differs from the same flight on a fresh FDM in the
+14th digit (measured: c172p and f16 turn90 in moderate turbulence, gamma_dev_deg 0.3566741323279838 vs
+0.35667413232797174), and a campaign's figures depended on which flights a worker had flown before (the number of
+workers, the backend, a resume). Loading costs 3 ms CPU (c172p) to 5 ms (f16), about 2 % of a 60-s flight; every
+flight is then the same whatever flew before it (``tests/test_campspeed.py``)."""
+
+
+def _fdm(aircraft: str, dt_s: float, fresh: bool = False):
+    """The worker's FDM of ``aircraft``: reused (reset, turbulence off, tanks refilled), or with ``fresh`` a newly
+    loaded one (kept as the worker's FDM of the aircraft)."""
     from autopilot.host.jsbsim_adapter import FDM
 
-    f = _FDMS.get(aircraft)
+    f = None if fresh else _FDMS.get(aircraft)
     if f is None:
         f = _FDMS[aircraft] = FDM(aircraft, dt_s=dt_s)
         tanks, i = [], 0
@@ -182,6 +205,7 @@ def perturbed_factory(base, d: Draw, dt_s: float, incremental_fdm=None):
             law = SensedLaw(law, d.noise, d.noise_seed, d.sensor_delay_s, dt_s)
         return law
 
+    make.wants_stall_speed = getattr(base, "wants_stall_speed", False)  # the host measures it for the base law
     return make
 
 
@@ -266,7 +290,7 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
     from autopilot.host import flight
     from autopilot.host.gusts import GustedLaw
 
-    fdm = _fdm(plan.aircraft, plan.dt_s)
+    fdm = _fdm(plan.aircraft, plan.dt_s, fresh=not REUSE_FDM)
     _set_atmosphere(fdm, None, False)
     _stock_holds_off(fdm, plan.aircraft)
     # the nominal derivatives are those of the flight file's own initial condition
@@ -285,10 +309,12 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
         host = stock_autopilot.prepare(plan, fdm=fdm, config=stock_autopilot.StockConfig(reference=reference)
                                        if reference else None)
     else:
-        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot), d, law_dt_s,
+        make = perturbed_factory(base_factory(autopilot, robust, reference, plan.autopilot, plan.aircraft), d, law_dt_s,
                                  incremental_fdm=fdm if autopilot == "incremental" else None)
+        # in wind the law prepare() builds is replaced below before it flies: not built at all (DEFER_LAW)
+        deferred = DEFER_LAW and d.wind_speed_kt > 0 and not plan.guidance
         # the direct law also flies derivatives per normalized surface position (T38), as in wiring.prepare
-        host = flight.prepare(plan, fdm=fdm, law_factory=make,
+        host = flight.prepare(plan, fdm=fdm, law_factory=_Deferred.factory(make) if deferred else make,
                               config=_host_config(plan, robust, incremental=autopilot == "incremental"),
                               control_units=("rad",) if autopilot == "classical" else ("rad", NORM_POSITION))
     if d.wind_speed_kt > 0:
@@ -315,6 +341,35 @@ def fly_draw(spec: CampaignSpec, d: Draw, plan, autopilot: str, reference=None):
     return flight.fly(host), host
 
 
+DEFER_LAW: bool = True
+"""In wind, the law :func:`autopilot.host.flight.prepare` would build at the still-air trim is not built
+(:class:`_Deferred`): :func:`fly_draw` builds the one that flies after :func:`_into_wind`. Building a law costs
+10-30 ms (its fused step, :mod:`autopilot.theory.fuse`); building it twice was a quarter of a campaign flight's
+set-up. False builds both, as before (``tests/test_campspeed.py`` checks the campaign's table is the same to the
+bit either way)."""
+
+
+class _Deferred:
+    """A law not built: holds the factory's arguments; only ``trim`` (the trim commands the factory was given) is
+    read from it before :func:`fly_draw` replaces it. Any other attribute is an error (it never flies)."""
+
+    def __init__(self, make, args):
+        self._make, self._args = make, args
+        self.trim = args[1]
+
+    @classmethod
+    def factory(cls, make):
+        def deferred(*args):
+            return cls(make, args)
+
+        # the host reads the factory's attributes before it builds (the stall speed the law needs at the trim)
+        deferred.wants_stall_speed = getattr(make, "wants_stall_speed", False)
+        return deferred
+
+    def __getattr__(self, name: str):
+        raise AttributeError(f"{name!r} of a law that is not built (campaign.flights._Deferred)")
+
+
 BANK_LOSS_OF_CONTROL_DEG: float = 90.0
 """A campaign flight whose bank passes this has lost control (no command asks for more than 60 deg; measured in
 moderate turbulence before this stop: two c172p flights rolled through 180 deg and lost 2400 ft without any of the
@@ -336,6 +391,20 @@ class BankGuard(LawWrapper):
             raise FlightStopped(f"loss of control: |bank| {math.degrees(abs(s[0])):.0f} deg > "
                                 f"{BANK_LOSS_OF_CONTROL_DEG:g} deg")
         return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
+
+
+def _law_kind(law, default: str) -> str:
+    """``"direct"`` / ``"paper"`` for the decoupling law inside the host's wrappers (an aircraft's configured law
+    carries no selection report), else ``default``."""
+    from autopilot.host import wiring
+
+    for _ in range(8):
+        if isinstance(law, (wiring.HostAutopilot, wiring.HostDirectAutopilot)):
+            return "direct" if isinstance(law, wiring.HostDirectAutopilot) else "paper"
+        law = getattr(law, "inner", None)
+        if law is None:
+            break
+    return default
 
 
 def twin_plan(plan):
@@ -384,7 +453,7 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         elif hasattr(getattr(host.law, "inner", None), "selection"):
             row["law"] = host.law.inner.selection.representation
         else:
-            row["law"] = autopilot
+            row["law"] = _law_kind(host.law, autopilot)
         if spec.twins:
             res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
             st = res_t.summary

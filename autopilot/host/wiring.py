@@ -39,11 +39,23 @@ _DIRECT_POLE_FIELDS = ("gamma_error_poles", "psi_error_poles", "rudder_poles")
 """The direct law's loop poles (:class:`DirectHostConfig` fields of the same names; None there: the default choice)."""
 
 LAW_KEYS: dict[str, tuple[str, ...]] = {
-    "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles"),
+    "paper": ("inner_loop",) + _PAPER_FIELDS + ("zero_g_guard", "gamma_poles", "psi_poles", "bank_margin_deg"),
     "direct": ("inner_loop",) + _DIRECT_FIELDS + ("speed_protection", "gamma_poles", "psi_poles")
-    + _DIRECT_POLE_FIELDS + ("pole_schedule",),
+    + _DIRECT_POLE_FIELDS + ("pole_schedule", "gamma_zero_fraction", "bank_margin_deg"),
 }
-"""The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles)."""
+"""The ``[autopilot]`` keys each law takes (``gamma_poles``/``psi_poles``: the Eq. 31 reference poles;
+``gamma_zero_fraction``: the direct law's default gamma error-pole radius over the elevator's RHP zero;
+``bank_margin_deg``: the bank protection's margin, :class:`~autopilot.laws.common.track_fade.TrackFade`, 0 off)."""
+
+
+def _bank_margin(base, value):
+    """``base.track_fade`` with the bank protection's margin ``value`` deg (None stays None at 0: no fade asked)."""
+    from autopilot.laws.common.track_fade import TrackFade
+
+    tf = base.track_fade if base is not None else TrackFade()
+    if tf is None and not value:
+        return None
+    return replace(tf or TrackFade(), bank_margin_deg=float(value))
 
 
 def _poles(value) -> tuple[complex, ...]:
@@ -73,6 +85,8 @@ def paper_config(table: Mapping[str, Any], base: HostConfig | None = None) -> Ho
     for k in ("gamma_poles", "psi_poles"):
         if k in table:
             kw[k] = _poles(table[k])
+    if "bank_margin_deg" in table:
+        kw["track_fade"] = _bank_margin(base if base is not None else HostConfig(), table["bank_margin_deg"])
     if "zero_g_guard" in table:
         kw["guard"] = (base.guard if base is not None and base.guard is not None else HostConfig().guard) \
             if table["zero_g_guard"] else None
@@ -95,6 +109,10 @@ def direct_config(table: Mapping[str, Any], base: DirectHostConfig | None = None
         from autopilot.laws.direct.pole_schedule import PoleSchedule
 
         kw["pole_schedule"] = PoleSchedule.from_table(table["pole_schedule"])
+    if "gamma_zero_fraction" in table:
+        kw["gamma_zero_fraction"] = float(table["gamma_zero_fraction"])
+    if "bank_margin_deg" in table:
+        kw["track_fade"] = _bank_margin(base if base is not None else DirectHostConfig(), table["bank_margin_deg"])
     if "speed_protection" in table:
         from autopilot.laws.common.speed_protection import SpeedProtection
 
@@ -120,6 +138,7 @@ def effective_table(law: Any) -> dict[str, Any]:
         out.update({k: getattr(cfg, k) for k in _PAPER_FIELDS})
         out["zero_g_guard"] = cfg.guard is not None
         out["gamma_poles"], out["psi_poles"] = _pole_table(cfg.gamma_poles), _pole_table(cfg.psi_poles)
+        out["bank_margin_deg"] = cfg.track_fade.bank_margin_deg if cfg.track_fade is not None else 0.0
         return out
     if isinstance(law, HostDirectAutopilot):
         out = {"inner_loop": "direct"}
@@ -136,6 +155,8 @@ def effective_table(law: Any) -> dict[str, Any]:
         # the poles above are the scheduled ones that flew (not scaled again); the autothrottle's scale, if any
         k = (getattr(law, "pole_scales", None) or {}).get("autothrottle", 1.0)
         out["pole_schedule"] = {} if k == 1.0 else {"qbar_psf": [1.0], "autothrottle": [k]}
+        out["gamma_zero_fraction"] = cfg.gamma_zero_fraction
+        out["bank_margin_deg"] = cfg.track_fade.bank_margin_deg if cfg.track_fade is not None else 0.0
         return out
     return {}
 
@@ -229,7 +250,15 @@ def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | N
         c = cfg if config is not None or not discovered_base else direct_config(tbl, discovered_direct_base(nominal))
         return HostDirectAutopilot(nominal, trim, limits, c)
 
+    make.wants_stall_speed = _wants_stall_speed(cfg)
     return make
+
+
+def _wants_stall_speed(cfg: DirectHostConfig | None) -> bool:
+    """Whether the direct law of ``cfg`` needs the trim's measured stall speed (its speed protection on the stall
+    margin, :attr:`~autopilot.laws.common.speed_protection.SpeedProtection.stall_factor`)."""
+    sp = cfg.speed_protection if cfg is not None else None
+    return sp is not None and sp.stall_factor > 0.0 and sp.stall_speed_fps == 0.0
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
@@ -269,6 +298,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
             report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
         return law
 
+    make.wants_stall_speed = _wants_stall_speed(config)
     return make
 
 
@@ -282,7 +312,7 @@ def inner_loop_of(plan, inner_loop: str | None = None) -> str:
 
 
 def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | None = None, report=None,
-            direct_config: DirectHostConfig | None = None):
+            direct_config: DirectHostConfig | None = None, turbulence: bool = False):
     """Load, trim and build the law that flies ``plan``: the zero-dynamics selection (``inner_loop="auto"``, what
     ``autopilot fly`` does), or the ``"paper"`` or ``"direct"`` law when asked for (default: the flight file's
     ``[autopilot] inner_loop``, else the aircraft's configured law, :mod:`autopilot.host.aircraft_law`: the f16's
@@ -297,7 +327,8 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
 
     inner_loop_of(plan, inner_loop)  # validates the choice asked for
     # the aircraft's configured law (jsbsim_models/<aircraft>/config.toml [autopilot]) where nothing else chooses
-    choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop)
+    # ``turbulence``: its [autopilot.turbulence] keys too (the turbulence configuration, e.g. margins --robust)
+    choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop, turbulence=turbulence)
     make = factory(direct_config, table, discovered_base=True) if choice == "direct" else \
         selecting_factory(choice, direct_config, report, table)
     units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)

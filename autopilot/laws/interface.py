@@ -64,6 +64,10 @@ class TrimCommands:
     qbar_psf: float | None = None
     """Dynamic pressure at trim, psf (None: not known; a scheduled law then flies unscaled,
     :mod:`autopilot.laws.direct.pole_schedule`)."""
+    stall_speed_fps: float = 0.0
+    """1-g stall speed at the trim (true airspeed, ft/s), measured on the model's lift curve when the law asks for
+    it (:meth:`autopilot.host.jsbsim_adapter.FDM.stall_point`; a speed protection on the stall margin); 0: not
+    measured."""
 
 
 class SingularityReached(FlightStopped):
