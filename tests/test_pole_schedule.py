@@ -90,7 +90,7 @@ def _margins(aircraft, h, v, table=None):
 def test_the_scheduled_law_meets_the_margins_where_the_unscheduled_one_missed(aircraft, h, v, missed):
     pytest.importorskip("control")
     # measured with the schedule: c172p all loops 0.104 s, rudder 54.6 deg, throttle 45.1 deg, aileron 52.9 deg;
-    # T38 aileron 0.104 s (63.0 deg at 10.5 rad/s), all loops 0.104 s
+    # T38 aileron 0.104 s (63.0 deg at 10.5 rad/s), all loops 0.105 s
     pt = _margins(aircraft, h, v)
     assert pt.shortfalls() == [], pt.shortfalls()
     assert pt.margins.simultaneous.delay_margin_s >= 0.1
