@@ -246,10 +246,11 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
 
     def make(nominal, trim, limits, host_config=None):
         sel = select_inner_loop(nominal, inner_loop)
-        if (inner_loop == "auto" and sel.representation == "paper" and hasattr(nominal, "meta")
+        if (inner_loop == "auto" and sel.representation == "paper" and config is None and hasattr(nominal, "meta")
                 and nominal.meta.get("inner_loop") == "direct" and discovered_direct_base(nominal) is not None):
             # an aircraft without a configuration whose identification-time rule found the direct law's margins at
-            # trim better than the paper's (autopilot.identification.pole_rule)
+            # trim better than the paper's (autopilot.identification.pole_rule); not under a given base (the
+            # campaigns' robust configurations keep the zero-dynamics selection, as they keep their own poles)
             sel = dataclasses.replace(sel, representation="direct", report=sel.report + "; the direct law flies "
                                       "instead: its stability margins at trim meet more requirements (pole rule)")
         if sel.representation == "direct":
