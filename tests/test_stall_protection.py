@@ -77,7 +77,7 @@ def test_stall_based_bound_moves_at_its_load_factor_rate_at_the_current_airspeed
 def test_stall_point_from_the_lift_curve():
     """c172p at 4000 ft / 100 KCAS: the lift curve's maximum is the model's stall onset (<alphalimits> 0.28 rad =
     16.0 deg, where its CLwbh table peaks), C_Lmax 1.49 (table 1.47 plus the elevator's share), and the 1-g stall
-    speed about the POH's 48 KCAS (measured 49.1 KTAS, 46.5 KCAS; within 10 %). The 737 has no <alphalimits>: its
+    speed about the POH's 48 KCAS (measured 49.1 KTAS, about 46 KCAS; within 10 %). The 737 has no <alphalimits>: its
     first lift maximum (13.1 deg, C_L 1.19). The measurement leaves the trim as it was (gust 0, integration on,
     the state bit-identical on the 737)."""
     from autopilot.host.jsbsim_adapter import FDM
@@ -124,7 +124,7 @@ def test_c172x_holds_altitude_in_a_moderate_downdraft_within_its_stall_margin():
     """Moderate draw 123 (the c172x turn90): a downdraft of 20-32 ft/s for about 15 s at 100 KCAS, full throttle.
     The airspeed decays to about 110 ft/s (1.55 V_s; the classical baseline's 105) and the stall-based protection
     lets it nearly all the way (its floor is 1.3 V_s sqrt(n) = 99 ft/s at the turn's 30 deg of bank): altitude held
-    within 10 ft (measured 6.4 ft; with the 20 %-of-reference protection 147 ft, the classical baseline 9.9 ft)."""
+    within 10 ft (measured 7.1 ft; with the 20 %-of-reference protection 147 ft, the classical baseline 9.9 ft)."""
     res, host = _fly("turbulence_moderate", 123, twin=False)
     law = getattr(host.law, "inner", host.law)
     vs = law._speed_protection.stall_speed_fps  # noqa: SLF001 - the stall speed that flew
@@ -138,9 +138,9 @@ def test_c172x_holds_altitude_in_a_moderate_downdraft_within_its_stall_margin():
 @pytest.mark.jsbsim
 def test_c172x_descends_with_a_severe_downdraft_and_keeps_its_stall_margin():
     """Severe draw 45, straight twin: a downdraft building to 60-77 ft/s within 3 s and held for 10 s, far
-    beyond the c172x's excess thrust. The protection gives up altitude (more than 100 ft; measured 319 ft) and
-    keeps alpha below the stall alpha of the lift curve (16 deg; measured 13.0) and the airspeed above 1.1 V_s
-    (measured 85 ft/s, 1.2 V_s); without the protection the same flight stalls and stops."""
+    beyond the c172x's excess thrust. The protection gives up altitude (more than 100 ft; measured 340 ft) and
+    keeps alpha below the stall alpha of the lift curve (16 deg; measured 11.7) and the airspeed above 1.1 V_s
+    (measured 86 ft/s, 1.2 V_s); without the protection the same flight stalls and stops."""
     res, host = _fly("turbulence_severe", 45, twin=True)
     law = getattr(host.law, "inner", host.law)
     vs = law._speed_protection.stall_speed_fps  # noqa: SLF001
