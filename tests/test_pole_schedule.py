@@ -90,7 +90,7 @@ def _margins(aircraft, h, v, table=None):
 def test_the_scheduled_law_meets_the_margins_where_the_unscheduled_one_missed(aircraft, h, v, missed):
     pytest.importorskip("control")
     # measured with the schedule: c172p all loops 0.104 s, rudder 54.6 deg, throttle 45.1 deg, aileron 52.9 deg;
-    # T38 aileron 0.104 s (63.0 deg at 10.5 rad/s), all loops 0.104 s
+    # T38 aileron 0.104 s (63.0 deg at 10.5 rad/s), all loops 0.105 s
     pt = _margins(aircraft, h, v)
     assert pt.shortfalls() == [], pt.shortfalls()
     assert pt.margins.simultaneous.delay_margin_s >= 0.1
@@ -144,14 +144,15 @@ def test_recorded_table_flies_the_scheduled_law_again():
 
 
 @pytest.mark.parametrize("argv, text", [
-    (["--channel", "yaw:aileron"], "channel 'yaw' unknown"),
-    (["--channel", "psi:wing"], "loops ['wing']"),
-    (["--channel", "psi"], "CHANNEL:LOOP"),
+    (["--derive-schedule", "yaw:aileron"], "channel 'yaw' unknown"),
+    (["--derive-schedule", "psi:wing"], "loops ['wing']"),
+    (["--derive-schedule", "psi"], "CHANNEL:LOOP"),
 ])
 def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
-    from autopilot.cli.schedule import main
+    pytest.importorskip("control")
+    from autopilot.cli import main
 
-    rc = main(["--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
+    rc = main(["margins", "--aircraft", "c172p", "--altitude-ft", "4000", "--speed-kcas", "100"] + argv)
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and text in err, err
 
