@@ -41,7 +41,8 @@ rule already served keeps its law unchanged:
    :data:`RADIUS_RATIO` (to :data:`N_DOWN` steps), then above it up to ``min(6, z / 2)`` (the bandwidth limit of a
    RHP zero): the first whose elevator loop (the others closed) meets :data:`REQUIREMENTS` (gain margin both ways,
    phase margin, delay margin). If none does, the first in that order that keeps 6 dB and 45 deg, else the one
-   with the largest phase margin among those keeping +-6 dB (ties: the first shape, the scale nearest the default).
+   with the largest phase margin among those keeping +-6 dB (ties: the first shape, the scale nearest the default;
+   where none keeps +-6 dB, among the first shape's radii only: no law change where nothing is gained, the Camel).
 2. *The psi channel's error poles, by every loop.* Where the shape of 1 leaves any loop or the all-loop delay
    margin short, the default psi error poles scaled by :data:`PSI_SCALES` (1 down to 0.5, then 1.25 and 1.5 within the rudder's
    coordination limit): the first meeting
@@ -57,7 +58,7 @@ every loop >= 6 dB 34 -> 36, >= 45 deg 22 -> 35, all-loop delay margin >= 0.1 s 
 four-fold real pole reaches 45 deg where no radius of the default pattern does (elevator 39.1 -> 47.6 deg; also
 Boeing314, F4N, f15, L410, T37, whose elevator's lift costs 12-23 deg at the crossover); the fast-rolling aircraft
 (A4, dr1, OV10, pc7, pogo, t6texan2, f22) cross over in the aileron loop at 15-20 rad/s, near the sum of the psi
-error poles at their 6-rad/s cap, where 0.1 s is 90-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.123 s); the
+error poles, where 0.1 s is 86-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.123 s); the
 DHC6's aileron loop crosses over at 1.9 rad/s (psi x 1.25: 39.7 -> 46.2 deg); the c172r's and dr1's throttle loops
 cross at 0.4 rad/s next to their engines' lag (lower PI gains: 43.6 -> 48.3, 29.4 -> 49.8 deg); the f22's elevator
 loop needs the measured alpha_dot; the Concorde's the lift model over 2 s (20.7 -> 49.1 deg); the c310 flies the
@@ -340,7 +341,9 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         else:
             # none keeps 45 deg: the largest phase margin among those keeping +-6 dB (the gain margin is not traded
             # for phase), else among all; equal ones go to the first tried (the default shape, nearest the default)
-            pool = {k: m for k, m in stable.items() if m["gain_ok"]} or stable
+            # (where none keeps +-6 dB either, among the first shape's only: no law change for nothing gained)
+            pool = ({k: m for k, m in stable.items() if m["gain_ok"]}
+                    or {k: m for k, m in stable.items() if k[:2] == LONGITUDINAL_SHAPES[0]} or stable)
             best = max(m["phase_margin_deg"] for m in pool.values())
             pick = min((k for k, m in pool.items() if m["phase_margin_deg"] >= best - PM_TIE_DEG),
                        key=lambda k: (LONGITUDINAL_SHAPES.index(k[:2]), abs(math.log(k[2] / default))))
