@@ -172,11 +172,14 @@ def test_score_orders_the_requirements():
     ("pa28", "pattern real4"),          # the short period at its zero: no radius of the default pattern kept 45 deg
     ("t6texan2", "psi x0."),            # the aileron loop set the all-loop delay margin (0.060 s)
     ("c172r", "autothrottle"),          # the throttle loop (43.6 deg against the engine's lag)
+    ("Concorde", "alpha_dot blend-2s"),  # elevons: 20.7 deg and 5.1 dB in the elevator loop
+    ("c310", "in place of the paper"),   # the paper's two loops: elevator 33.7 deg, all loops 0.057 s
 ])
 def test_chosen_shape_meets_every_target(aircraft, shape):
     """At the fleet cruise the rule's law shape gives every loop >= 6 dB both ways and >= 45 deg, and all loops
     together >= 0.1 s of delay margin, by ``autopilot margins`` (python-control), where the radius alone left
-    pa28 39.1 deg (elevator), t6texan2 0.060 s (all loops) and c172r 43.6 deg (throttle)."""
+    pa28 39.1 deg (elevator), t6texan2 0.060 s (all loops), c172r 43.6 deg (throttle), Concorde 20.7 deg and the
+    c310 (the paper's two loops) 33.7 deg."""
     pytest.importorskip("control")
     from autopilot.margins.run import REQUIREMENTS, margins_at
 
