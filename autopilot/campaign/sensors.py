@@ -14,6 +14,7 @@ gamma, psi (``angles_deg``); rates p, q, r, alpha_dot, beta_dot (``rates_deg_s``
 from __future__ import annotations
 
 import math
+import operator
 from collections import deque
 from typing import Any
 
@@ -46,14 +47,16 @@ class SensedLaw(LawWrapper):
         self._noisy = bool(np.any(self.sigma > 0))
         self._rng = np.random.default_rng(noise_seed)
         self._block = block
-        self._buf = np.empty((0, len(_CLASS_OF)))
+        self._buf: list = []
         self._i = 0
         self.delay_frames = int(round(delay_s / dt_s)) if delay_s > 0 else 0
         self._line: deque | None = deque(maxlen=self.delay_frames + 1) if self.delay_frames else None
 
-    def _noise(self) -> np.ndarray:
+    def _noise(self) -> list[float]:
+        # a block of rows as Python floats: the per-frame sum is then 12 float additions, not a numpy round trip
+        # (the same IEEE double sums, so the same floats; 2 us of the campaign's 17-us frame)
         if self._i >= len(self._buf):
-            self._buf = self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma
+            self._buf = (self._rng.standard_normal((self._block, len(_CLASS_OF))) * self.sigma).tolist()
             self._i = 0
         n = self._buf[self._i]
         self._i += 1
@@ -62,17 +65,24 @@ class SensedLaw(LawWrapper):
     def measure(self, s: tuple[float, ...]) -> tuple[float, ...]:
         """The measured snapshot for the true snapshot ``s`` (advances the noise and the delay line)."""
         if self._noisy:
-            s = tuple((np.asarray(s) + self._noise()).tolist())
-        if self._line is not None:
-            if not self._line:
-                for _ in range(self.delay_frames):
-                    self._line.append(s)
-            self._line.append(s)
-            s = self._line[0]
+            n = self._noise()
+            if len(s) != len(n):
+                raise ValueError(f"snapshot of {len(s)} signals; the sensors measure {len(n)}")
+            s = tuple(map(_add, s, n))
+        line = self._line
+        if line is not None:
+            if not line:
+                line.extend([s] * self.delay_frames)
+            line.append(s)
+            s = line[0]
         return s
 
     def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):
         m = self.measure(s)
-        if not all(math.isfinite(v) for v in m):
+        if not all(map(_isfinite, m)):
             m = s
         return self.inner.step(m, x, gamma_cmd_rad, psi_cmd_rad)
+
+
+_add = operator.add
+_isfinite = math.isfinite
