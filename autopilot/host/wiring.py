@@ -250,7 +250,15 @@ def factory(config: DirectHostConfig | None = None, table: Mapping[str, Any] | N
         c = cfg if config is not None or not discovered_base else direct_config(tbl, discovered_direct_base(nominal))
         return HostDirectAutopilot(nominal, trim, limits, c)
 
+    make.wants_stall_speed = _wants_stall_speed(cfg)
     return make
+
+
+def _wants_stall_speed(cfg: DirectHostConfig | None) -> bool:
+    """Whether the direct law of ``cfg`` needs the trim's measured stall speed (its speed protection on the stall
+    margin, :attr:`~autopilot.laws.common.speed_protection.SpeedProtection.stall_factor`)."""
+    sp = cfg.speed_protection if cfg is not None else None
+    return sp is not None and sp.stall_factor > 0.0 and sp.stall_speed_fps == 0.0
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
@@ -267,10 +275,11 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
 
     def make(nominal, trim, limits, host_config=None):
         sel = select_inner_loop(nominal, inner_loop)
-        if (inner_loop == "auto" and sel.representation == "paper" and hasattr(nominal, "meta")
+        if (inner_loop == "auto" and sel.representation == "paper" and config is None and hasattr(nominal, "meta")
                 and nominal.meta.get("inner_loop") == "direct" and discovered_direct_base(nominal) is not None):
             # an aircraft without a configuration whose identification-time rule found the direct law's margins at
-            # trim better than the paper's (autopilot.identification.pole_rule)
+            # trim better than the paper's (autopilot.identification.pole_rule); not under a given base (the
+            # campaigns' robust configurations keep the zero-dynamics selection, as they keep their own poles)
             sel = dataclasses.replace(sel, representation="direct", report=sel.report + "; the direct law flies "
                                       "instead: its stability margins at trim meet more requirements (pole rule)")
         if sel.representation == "direct":
@@ -290,6 +299,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
             report(sel.report + (f"\nWARNING: {sel.warning}" if sel.warning else ""))
         return law
 
+    make.wants_stall_speed = _wants_stall_speed(config)
     return make
 
 

@@ -13,8 +13,8 @@ floor is reached. A point that misses at the floor is reported with its shortfal
 Scales above 1 are not sought: the poles at scale 1 are the aircraft's validated ones (its calm-air and Fig. 3
 figures at the reference condition), the schedule only takes bandwidth out where the margins ask for it.
 
-    python -m autopilot.cli.schedule --aircraft c172p --channel psi:aileron,rudder,all \
-        --altitude-ft 2000:6000:1000 --speed-kcas 80:120:10
+    autopilot margins --aircraft c172p --grid 5 --derive-schedule psi:aileron,rudder,all \
+        --derive-schedule autothrottle:throttle
 
 prints the ``[autopilot.pole_schedule]`` table for ``jsbsim_models/<aircraft>/config.toml`` and the margins of
 every point with it.
@@ -51,10 +51,6 @@ class Derivation:
     failed: list[tuple[float, float, str]] = field(default_factory=list)
     evaluations: int = 0
     elapsed_s: float = 0.0
-
-    def unmet(self, assignments: dict[str, tuple[str, ...]]) -> list[tuple[float, float, list[str]]]:
-        loops = tuple(sorted({lp for v in assignments.values() for lp in v}))
-        return [(p.altitude_ft, p.speed_kcas, misses(p, loops)) for p in self.points if misses(p, loops)]
 
 
 class _Evaluator:
@@ -162,3 +158,29 @@ def derive(aircraft: str, altitudes_ft, speeds_kcas, assignments: dict[str, tupl
     return Derivation(aircraft=aircraft, schedule=PoleSchedule.from_table(table) or PoleSchedule((1.0,)),
                       points=points, qbar_psf=dict(ev.qbar), failed=failed, evaluations=ev.count,
                       elapsed_s=time.perf_counter() - t0)
+
+
+def parse_assignment(text: str) -> tuple[str, tuple[str, ...]]:
+    """``"psi:aileron,rudder,all"`` -> ``("psi", ("aileron", "rudder", "all"))`` (checked by :func:`derive`)."""
+    ch, sep, loops = text.partition(":")
+    if not sep:
+        raise UserInputError(f"--derive-schedule {text!r}: allowed CHANNEL:LOOP[,LOOP...], e.g. "
+                             "psi:aileron,rudder,all")
+    return ch.strip(), tuple(x.strip() for x in loops.split(",") if x.strip())
+
+
+def report(d: Derivation) -> list[str]:
+    """The ``[autopilot.pole_schedule]`` table for the aircraft's ``config.toml`` and, as comments, the margins of
+    every grid point with it."""
+    lines = ["[autopilot.pole_schedule]"]
+    lines += [f"{k} = [{', '.join(f'{x:.4g}' for x in v)}]" for k, v in d.schedule.as_table().items()]
+    for pt in d.points:
+        sm = pt.margins.simultaneous
+        worst = pt.margins.worst()
+        lines.append(f"# {pt.altitude_ft:g} ft {pt.speed_kcas:g} KCAS qbar "
+                     f"{d.qbar_psf[(pt.altitude_ft, pt.speed_kcas)]:.0f} psf: worst GM {worst['gain_margin_db']:.1f} "
+                     f"dB, PM {worst['phase_margin_deg']:.1f} deg, all-loop delay {sm.delay_margin_s:.3f} s; "
+                     f"{'; '.join(pt.shortfalls()) or 'meets'}")
+    lines += [f"# {h:g} ft {v:g} KCAS: not analysed ({why})" for h, v, why in d.failed]
+    lines.append(f"# {d.evaluations} margin evaluations, {d.elapsed_s:.0f} s")
+    return lines
