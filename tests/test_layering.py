@@ -189,3 +189,37 @@ def test_only_the_cli_imports_the_cli():
         bad += [f"{rel}:{line} {m}" for line, m in imported_modules(path.read_text(), package)
                 if m == "autopilot.cli" or m.startswith("autopilot.cli.")]
     assert bad == [], bad
+
+
+KNOWN_CYCLES = [{"identification", "margins"}]
+"""Package cycles left: the law-shape rule (``identification/pole_rule.py``) evaluates the margins' loop model
+(``margins.loop``), which linearizes with identification's central differences (``identification.fast``). Both sit
+above the host; moving the rule into ``margins/`` would end it (the provider would then be the margins')."""
+
+
+def test_no_new_package_cycles():
+    """The package graph (every import, lazy ones too) has no cycle but :data:`KNOWN_CYCLES`."""
+    graph: dict[str, set[str]] = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        if len(rel.parts) < 3:
+            continue  # the package's top level (the composition root) and __main__
+        src = rel.parts[1]
+        package = ".".join(rel.with_suffix("").parts[:-1])
+        for _, m in imported_modules(path.read_text(), package):
+            parts = m.split(".")
+            if parts[0] == "autopilot" and len(parts) > 1 and parts[1] != src:
+                graph.setdefault(src, set()).add(parts[1].removesuffix(".py"))
+
+    def reach(a):
+        seen, todo = set(), [a]
+        while todo:
+            for b in graph.get(todo.pop(), ()):
+                if b not in seen:
+                    seen.add(b)
+                    todo.append(b)
+        return seen
+
+    r = {a: reach(a) for a in graph}
+    cycles = {frozenset({a} | {b for b in r[a] if a in r.get(b, ())}) for a in graph if a in r[a]}
+    assert sorted(map(sorted, cycles)) == sorted(map(sorted, KNOWN_CYCLES)), cycles
