@@ -88,6 +88,15 @@ EULER_ORDER: str = "ZYX"
 """psi (heading), then theta (pitch), then phi (bank)."""
 
 
+def rough_tas_fps(altitude_ft: float, speed_kcas: float) -> float:
+    """A rough true airspeed (ft/s) of a calibrated airspeed: ``V_c / sqrt(sigma)``, the density ratio of the
+    standard atmosphere's troposphere ``sigma = (1 - 6.8756e-6 h)^4.2559`` (h in ft, held at 36089 ft, floored at
+    1e-3), compressibility left out. For choosing command rates (the bank a psi rate asks for) before a trim; a
+    flight's own airspeed is JSBSim's."""
+    sigma = (1.0 - 6.8756e-6 * min(altitude_ft, 36089.0)) ** 4.2559
+    return speed_kcas * KT_TO_FPS * math.sqrt(1.0 / max(1e-3, sigma))
+
+
 def wrap_pi(angle_rad: float) -> float:
     """Wrap an angle to [-pi, pi) rad. Used for every psi error (JSBSim's ground track is 0..2 pi)."""
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi

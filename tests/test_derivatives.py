@@ -95,3 +95,13 @@ def test_wrap_pi_and_load_factor():
     phi = math.radians(60.0)
     q_w = 32.174 / 700.0 * math.sin(phi) * math.tan(phi)
     assert load_factor(q_w, phi, 700.0) == pytest.approx(2.0, rel=1e-9)
+
+
+def test_rough_tas_is_the_standard_atmospheres_density_ratio():
+    """``rough_tas_fps`` = V_c / sqrt(sigma): at sea level TAS = CAS; at 10000 ft the ISA density ratio is 0.73848
+    (ICAO table), so TAS/CAS = 1.1637 (to 1e-4, the fit's accuracy); held at the tropopause (36089 ft) above it."""
+    from autopilot.conventions import KT_TO_FPS, rough_tas_fps
+
+    assert rough_tas_fps(0.0, 100.0) == 100.0 * KT_TO_FPS
+    assert rough_tas_fps(10000.0, 100.0) / (100.0 * KT_TO_FPS) == pytest.approx(0.73848 ** -0.5, abs=1e-4)
+    assert rough_tas_fps(45000.0, 250.0) == rough_tas_fps(36089.0, 250.0)

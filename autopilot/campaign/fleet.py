@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from autopilot.conventions import G_FTPS2, KT_TO_FPS
+from autopilot.conventions import G_FTPS2, rough_tas_fps
 from autopilot.errors import TrimError, UserInputError
 
 SCENARIOS: tuple[str, ...] = ("turn90", "climb")
@@ -172,7 +172,7 @@ def _cruise(aircraft: str) -> tuple[float, float]:
 
 def _tas_fps(altitude_ft: float, kcas: float) -> float:
     """True airspeed of a calibrated airspeed (the flight file's own rough estimate; the flight's rates use it)."""
-    return kcas * KT_TO_FPS * math.sqrt(1.0 / max(1e-3, (1.0 - 6.8756e-6 * min(altitude_ft, 36089.0)) ** 4.2559))
+    return rough_tas_fps(altitude_ft, kcas)
 
 
 def fleet_plan(f: FleetFlight, altitude_ft: float, speed_kcas: float, vt_fps: float | None = None):

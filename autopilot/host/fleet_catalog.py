@@ -33,7 +33,7 @@ import json
 import math
 from pathlib import Path
 
-from autopilot.conventions import G_FTPS2, KT_TO_FPS
+from autopilot.conventions import G_FTPS2, rough_tas_fps
 from autopilot.errors import TrimError, UserInputError
 from autopilot.host import aircraft_xml as _xml
 from autopilot.host import variants as _variants
@@ -118,8 +118,7 @@ def has_configuration(name: str) -> bool:
 def bank_turn_rate_deg_s(speed_kcas: float, altitude_ft: float, bank_deg: float = 30.0) -> float:
     """Ground-track rate (deg/s) of a level turn at ``bank_deg`` (psi_dot = g tan(phi) / V, V the true airspeed
     from the standard atmosphere below 36089 ft)."""
-    sigma = (1.0 - 6.8756e-6 * min(altitude_ft, 36089.0)) ** 4.2559
-    vt_fps = speed_kcas * KT_TO_FPS / math.sqrt(max(sigma, 1e-3))
+    vt_fps = rough_tas_fps(altitude_ft, speed_kcas)
     return math.degrees(G_FTPS2 * math.tan(math.radians(bank_deg)) / vt_fps)
 
 

@@ -79,7 +79,7 @@ from typing import Any
 
 import tomli_w
 
-from autopilot.conventions import G_FTPS2, KT_TO_FPS, RAD_PER_DEG
+from autopilot.conventions import G_FTPS2, RAD_PER_DEG, rough_tas_fps
 from autopilot.errors import UserInputError
 from autopilot.laws.interface import polynomial_from_poles
 from autopilot.laws.paper.six_dof import ALPHA_DOT_SOURCES, RATE_SOURCES, RUDDER_FORMS
@@ -399,7 +399,7 @@ def parse_flight(data: Mapping[str, Any], name: str = "flight", source: str = ""
     heading = _range(where, "initial.heading_deg", ini.get("heading_deg", 0.0), 0.0, 360.0)
     gamma0 = _range(where, "initial.gamma_deg", ini.get("gamma_deg", 0.0), -GAMMA_MAX_DEG, GAMMA_MAX_DEG)
     # a rough g/V for the bank the psi rates ask for (TAS >= CAS below the tropopause)
-    vt_fps = kcas * KT_TO_FPS * math.sqrt(1.0 / max(1e-3, (1.0 - 6.8756e-6 * min(alt, 36089.0)) ** 4.2559))
+    vt_fps = rough_tas_fps(alt, kcas)
     raw_cmds = data.get("command", [])
     cmds = []
     for i, c in enumerate(raw_cmds):
