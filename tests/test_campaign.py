@@ -18,6 +18,7 @@ from autopilot.campaign.runner import read_results, run_campaign
 from autopilot.campaign.sensors import SensedLaw
 from autopilot.campaign.spec import load_campaign, parse_campaign
 from autopilot.errors import UserInputError
+from fakes import EchoLaw
 
 ROOT = Path(__file__).resolve().parents[1]
 C172P_TURN = str(ROOT / "runs" / "compare" / "c172p_turn90.toml")
@@ -62,24 +63,14 @@ def test_draws_are_seeded_per_index_and_within_bounds(tmp_path):
     assert 0 <= a.wind_speed_kt <= 10 and abs(a.d_altitude_ft) <= 100 and abs(a.d_heading_deg) <= 5
 
 
-class _Echo:
-    state_names = ("a",)
-    output_names = ("x",)
-
-    def initial_state(self):
-        return (0.0,)
-
-    def step(self, s, x, gc, pc):
-        self.seen = s
-        return (s[0],), (0.0,)
 
 
 def test_sensor_chain_delay_and_noise_level():
-    law = SensedLaw(_Echo(), {}, 1, delay_s=0.025, dt_s=1 / 120)
+    law = SensedLaw(EchoLaw(), {}, 1, delay_s=0.025, dt_s=1 / 120)
     assert law.delay_frames == 3
     outs = [law.step((float(k),) + (0.0,) * 11, (0.0,), 0.0, 0.0)[0][0] for k in range(8)]
     assert outs == [0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0]  # starts settled at the first value, 3 frames late
-    law = SensedLaw(_Echo(), {"angles_deg": 0.5, "h_ft": 2.0}, 5, 0.0, 1 / 120)
+    law = SensedLaw(EchoLaw(), {"angles_deg": 0.5, "h_ft": 2.0}, 5, 0.0, 1 / 120)
     m = np.array([law.measure((0.0,) * 12) for _ in range(4000)])
     assert np.degrees(m[:, 0].std()) == pytest.approx(0.5, rel=0.05)
     assert m[:, 11].std() == pytest.approx(2.0, rel=0.05)
@@ -92,7 +83,7 @@ def test_sensed_law_reads_through_to_the_wrapped_law():
     tracking stops (before: every classical c172p flight of a moderate campaign stopped as "lost track")."""
     from autopilot.host.monitor import LossOfControlMonitor
 
-    class Lagging(_Echo):
+    class Lagging(EchoLaw):
         follows_reference = False
 
     law = SensedLaw(Lagging(), {"angles_deg": 0.1}, 1, delay_s=0.01, dt_s=1 / 120)

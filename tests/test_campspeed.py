@@ -27,6 +27,7 @@ from autopilot.laws.interface import SurfaceLimits, TrimCommands
 from autopilot.laws.paper.six_dof import HostAutopilot, HostConfig
 from autopilot.models.derivatives import Derivatives
 from autopilot.theory import fuse as fuse_mod
+from fakes import EchoLaw
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "jsbsim_models"
@@ -82,21 +83,11 @@ def test_drop_dead_gives_the_trees_of_the_sweeps(monkeypatch):
     assert len(seen) == 6 and min(seen) > 0  # every law's step had dead stores to drop
 
 
-class _Echo:
-    state_names = ("a",)
-    output_names = ("x",)
-
-    def initial_state(self):
-        return (0.0,)
-
-    def step(self, s, x, gc, pc):
-        self.seen = s
-        return (s[0],), (0.0,)
 
 
 def test_sensor_noise_is_the_numpy_sum_to_the_bit():
     noise = {"angles_deg": 0.05, "rates_deg_s": 0.1, "vt_fps": 0.3, "h_ft": 1.0}
-    law = SensedLaw(_Echo(), noise, 7, 0.0, 1 / 120, block=64)   # blocks of 64: the refill is crossed
+    law = SensedLaw(EchoLaw(), noise, 7, 0.0, 1 / 120, block=64)   # blocks of 64: the refill is crossed
     rng = np.random.default_rng(7)
     sigma = law.sigma
     ref_rng = np.random.default_rng(3)

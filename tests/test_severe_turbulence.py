@@ -131,19 +131,9 @@ def _severe():
 
 
 def _fly(spec, draw_index, twin, autopilot="decoupling", table=None):
-    from dataclasses import replace
+    from autopilot.campaign.flights import fly_one_draw
 
-    from autopilot.campaign import flights as F
-    from autopilot.campaign.perturbations import draw
-
-    d = draw(spec, draw_index)
-    plan = F.plan_for(spec, d)
-    if twin:
-        plan = F.twin_plan(plan)
-    if table is not None:
-        plan = replace(plan, autopilot=table)
-    res, host = F.fly_draw(spec, d, plan, autopilot)
-    return res, host
+    return fly_one_draw(spec, draw_index, twin=twin, autopilot=autopilot, autopilot_table=table)
 
 
 @pytest.mark.slow

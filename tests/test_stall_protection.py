@@ -101,21 +101,13 @@ def test_stall_point_from_the_lift_curve():
 
 
 def _fly(campaign, draw_index, twin, autopilot="decoupling", table=None):
-    from dataclasses import replace
     from pathlib import Path
 
-    from autopilot.campaign import flights as F
-    from autopilot.campaign.perturbations import draw
+    from autopilot.campaign.flights import fly_one_draw
     from autopilot.campaign.spec import load_campaign
 
     spec = load_campaign(Path(__file__).resolve().parents[1] / "runs" / "campaigns" / f"{campaign}.toml")
-    d = draw(spec, draw_index)
-    plan = F.plan_for(spec, d)
-    if twin:
-        plan = F.twin_plan(plan)
-    if table is not None:
-        plan = replace(plan, autopilot=table)
-    return F.fly_draw(spec, d, plan, autopilot)
+    return fly_one_draw(spec, draw_index, twin=twin, autopilot=autopilot, autopilot_table=table)
 
 
 @pytest.mark.slow

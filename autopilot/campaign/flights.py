@@ -412,6 +412,22 @@ def twin_plan(plan):
     return replace(plan, commands=())
 
 
+def fly_one_draw(spec: CampaignSpec, draw_index: int, *, twin: bool = False, autopilot: str = "decoupling",
+                 autopilot_table=None):
+    """Fly draw ``draw_index`` of ``spec`` again as the campaign flew it (its straight twin with ``twin``), with the
+    flight file's ``[autopilot]`` replaced by ``autopilot_table`` when given (a study of one flight: which part of
+    the law made it). Returns ``(FlightResult, host)``."""
+    from autopilot.campaign.perturbations import draw
+
+    d = draw(spec, draw_index)
+    plan = plan_for(spec, d)
+    if twin:
+        plan = twin_plan(plan)
+    if autopilot_table is not None:
+        plan = replace(plan, autopilot=autopilot_table)
+    return fly_draw(spec, d, plan, autopilot)
+
+
 def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
     """Fly campaign job ``index`` (draw ``index % n_draws`` with autopilot ``index // n_draws``) and, with
     ``twins``, its straight twin in the same air; never raises for a flight's own failure (the row says why)."""
