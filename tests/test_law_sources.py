@@ -267,9 +267,8 @@ def test_two_loop_track_fade_replaces_w2_and_keeps_gamma_third_derivative_throug
         ref, xr = off.step(s, x, gc, pc)
         phi, p, q_w = s[0], s[1], s[2] - s[5]
         n = q_w + gV * math.cos(phi)
-        e_psi = (s[9] - x[I("psi_ref_rad")] + math.pi) % (2.0 * math.pi) - math.pi  # the track error, wrapped
         w2_exp, s_auth = fade.roll_command(ref[O("w2_rad_s2")], n, gV, p, phi, x[I("psi_ref_rate_rad_s")],
-                                           x[I("psi_ref_acc_rad_s2")], 0.0, e_psi)
+                                           x[I("psi_ref_acc_rad_s2")])
         assert out[O("w2_rad_s2")] == pytest.approx(w2_exp, rel=1e-12, abs=1e-12)
         d00, d01 = row(phi, p, q_w, x[I("w1_rad_s2")], s[8], s[9], gV)
         if abs(d01) > 0.1:
@@ -333,7 +332,7 @@ def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_
         de, da = out[0] - tc.elevator_rad, out[1] - tc.aileron_rad
         de_r, da_r = ref[0] - tc.elevator_rad, ref[1] - tc.aileron_rad
         p_dot_ref = fp(q_w, q, p, phi, *P) + lda * da_r
-        p_dot_exp, s_auth = fade.roll_command(p_dot_ref, n, gV, p, phi, x[5], x[6], 0.0, -xr[7])  # psi - psi_ref
+        p_dot_exp, s_auth = fade.roll_command(p_dot_ref, n, gV, p, phi, x[5], x[6])
         assert fp(q_w, q, p, phi, *P) + lda * da == pytest.approx(p_dot_exp, rel=1e-9, abs=1e-9)
         d00, d01 = row(q_w_law, q, p, phi, s[8], s[9], *(float(c[sym.name]) for sym in an.system.params))
         assert d00 * de + d01 * da == pytest.approx(d00 * de_r + d01 * da_r, rel=1e-9, abs=1e-9)

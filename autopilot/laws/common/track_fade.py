@@ -49,14 +49,6 @@ class TrackFade:
         (Fig. 3c's turn reversal) leads the level-turn bank of the reference by more than 10 deg.
     bank_omega_rad_s : float
         Bandwidth of the bank protection's barrier (critically damped approach to the margin).
-    track_omega_rad_s : float
-        Bandwidth of the track correction in the roll hold (0: off): while the track channel is faded the hold
-        holds the level-turn bank for ``psi_dot = psi_ref_dot - track_omega (psi - psi_ref)`` instead of the
-        reference's, so the track error closes as a first-order lag of this bandwidth (slowly: a quarter of the
-        roll hold's 2 rad/s, so the two loops stay separated), within ``track_bank_deg``.
-    track_bank_deg : float
-        The track correction's bank, at most, relative to the reference bank (with the bank protection on, also
-        at most 0.8 of its margin, so the barrier is not what holds it).
     """
 
     lo_g: float = 0.3
@@ -65,8 +57,6 @@ class TrackFade:
     roll_zeta: float = 1.0
     bank_margin_deg: float = 0.0
     bank_omega_rad_s: float = 3.0
-    track_omega_rad_s: float = 0.5
-    track_bank_deg: float = 8.0
 
     def __post_init__(self):
         if not 0.0 < self.lo_g < self.hi_g < 1.0:
@@ -75,9 +65,6 @@ class TrackFade:
         if not (self.roll_omega_rad_s > 0.0 and self.roll_zeta > 0.0 and self.bank_omega_rad_s > 0.0):
             raise UserInputError(f"track fade roll_omega_rad_s = {self.roll_omega_rad_s!r}, roll_zeta = "
                                  f"{self.roll_zeta!r}, bank_omega_rad_s = {self.bank_omega_rad_s!r}; all must be > 0")
-        if not (self.track_omega_rad_s >= 0.0 and 0.0 <= self.track_bank_deg <= 45.0):
-            raise UserInputError(f"track fade track_omega_rad_s = {self.track_omega_rad_s!r}, track_bank_deg = "
-                                 f"{self.track_bank_deg!r}; allowed: track_omega_rad_s >= 0, 0 <= track_bank_deg <= 45")
         if not 0.0 <= self.bank_margin_deg <= 45.0:
             raise UserInputError(f"bank_margin_deg = {self.bank_margin_deg!r}; allowed: 0 (off) to 45")
 
@@ -91,7 +78,7 @@ class TrackFade:
 
     def roll_command(self, p_dot_track: float, n_rad_s: float, g_over_V: float, p_rad_s: float, phi_rad: float,
                      psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float,
-                     g_over_vt_rad_s: float = 0.0, psi_err_rad: float = 0.0) -> tuple[float, float]:
+                     g_over_vt_rad_s: float = 0.0) -> tuple[float, float]:
         """``(p_dot, s)``: the roll acceleration command from the track channel's ``p_dot_track`` (rad/s^2) and the
         authority ``s`` in [0, 1] (from ``n = q_w + (g/V0) cos(phi)``, rad/s; ``n / (g/V0)`` is the load factor).
 
@@ -100,14 +87,7 @@ class TrackFade:
         ``g_over_vt_rad_s`` > 0 (g over the current true airspeed) the level turn's at that airspeed,
         ``psi_dot = (g/V) tan(phi)``: a c172x slowed to half its trim speed by a severe downdraft turns at the
         reference's rate with half the trim's tan(phi), where the trim's bank (kept within the margin) turned it
-        at twice the rate (measured, severe draw 45: the track 12 deg past its reference, stopped as lost).
-
-        ``psi_err_rad``: the track error ``psi - psi_ref`` against the Eq. 31 reference (wrapped to +-pi). While
-        faded (``s < 1``) the roll hold holds ``phi_ref + dphi``, ``dphi = atan(u - track_omega psi_err / (g/V))
-        - phi_ref`` clipped to the track bank (``track_bank_deg``, at most 0.8 of the bank margin): the level-turn
-        bank for the psi rate that closes the error at ``track_omega_rad_s`` (measured, c172p severe draw 4: the
-        hold about ``phi_ref`` alone kept the wings at 0-6 deg with 10 deg of margin for 4.5 s of low g, the 15-deg
-        track error did not close, stopped as lost). Above ``hi_g`` (``s = 1``) it is not evaluated."""
+        at twice the rate (measured, severe draw 45: the track 12 deg past its reference, stopped as lost)."""
         s = self.authority(n_rad_s, g_over_V)
         p_dot = p_dot_track
         protect = self.bank_margin_deg > 0.0
@@ -119,15 +99,7 @@ class TrackFade:
             e, e_dot = phi_rad - phi_ref, p_rad_s - phi_ref_rate
             if s < 1.0:
                 w = self.roll_omega_rad_s
-                e_hold = e
-                if psi_err_rad != 0.0 and self.track_omega_rad_s > 0.0:
-                    lim = self.track_bank_deg
-                    if self.bank_margin_deg > 0.0:
-                        lim = min(lim, 0.8 * self.bank_margin_deg)
-                    lim *= _RAD_PER_DEG
-                    d_phi = math.atan(u - self.track_omega_rad_s * psi_err_rad / g_v) - phi_ref
-                    e_hold = e - (lim if d_phi > lim else (-lim if d_phi < -lim else d_phi))
-                p_dot = s * p_dot_track + (1.0 - s) * (-2.0 * self.roll_zeta * w * e_dot - w * w * e_hold)
+                p_dot = s * p_dot_track + (1.0 - s) * (-2.0 * self.roll_zeta * w * e_dot - w * w * e)
             m = self.bank_margin_deg * _RAD_PER_DEG
             if m > 0.0:
                 # barrier phi_rel'' <= -om^2 (phi_rel - m) - 2 om phi_rel' and its mirror: |phi_rel| stays within m,

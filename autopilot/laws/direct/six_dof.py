@@ -336,8 +336,7 @@ class HostDirectAutopilot:
             P = self._law_params if params is None else params[0]
             lda = self._b_a(*P)  # B[2, 1] of the direct system: the aileron's roll acceleration, Lbar_da
             p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
-            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt,
-                                              -xd[7])  # xd[7] = psi_ref - psi (wrapped): the track error's negative
+            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt)
             if p_dot != p_dot_law:
                 dda = (p_dot - p_dot_law) / lda
                 if cfg.limits:

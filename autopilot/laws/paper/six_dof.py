@@ -384,7 +384,7 @@ class HostAutopilot:
             # near zero g the track has no lift to tilt: w2 (= p_dot) blends into the roll hold, and the bank stays
             # within its margin of the reference's; w3 keeps gamma''' through the gamma row of Eq. 24's D
             # (gamma''' = ... + D00 w2 + D01 w3)
-            w2_p, s_auth = fade.roll_command(w2, n, gV, p, phi, prd, prdd, 0.0, ep)
+            w2_p, s_auth = fade.roll_command(w2, n, gV, p, phi, prd, prdd)
             if w2_p != w2:
                 dw2 = w2_p - w2
                 d00, d01 = grow(phi, p, q_w, w1, gamma, psi, gV)
