@@ -3,9 +3,9 @@ aircraft's own JSBSim autopilot where it ships one.
 
 Rows (:data:`AUTOPILOTS`):
 
-* ``decoupling``: this package's law with the host's inner-loop selection
-  (:func:`autopilot.host.wiring.selecting_factory`: the paper's two loops where Eq. 21's zero dynamics are
-  stable, the direct law where they are not, e.g. the tail-aft c172 family);
+* ``decoupling``: this package's law as ``autopilot fly`` flies it (:func:`autopilot.host.wiring.prepare`: the
+  flight file's choice, else the aircraft's configured law, e.g. the f16's direct law, else the zero-dynamics
+  selection: the paper's two loops where Eq. 21's zero dynamics are stable, the direct law where they are not);
 * ``classical``: :mod:`autopilot.laws.baseline.classical` (bank-to-heading, gamma PI with roll-to-pitch compensation, yaw
   damper, the same autothrottle);
 * ``stock``: :mod:`autopilot.host.stock_autopilot` (JSBSim's own autopilot through ``ap/``; c172x only).
@@ -59,10 +59,11 @@ def _fly(plan, kind: str, variant: str | None, reference):
             from autopilot.laws.baseline import classical
 
             cfg = classical.ClassicalConfig(reference=reference) if reference else classical.ClassicalConfig()
-            factory = wiring.classical_factory(cfg)
+            host = flight.prepare(plan, fdm=fdm, law_factory=wiring.classical_factory(cfg))
         else:
-            factory = wiring.selecting_factory(table=plan.autopilot)
-        host = flight.prepare(plan, fdm=fdm, law_factory=factory)
+            # the law ``autopilot fly`` flies: the flight file's choice, else the aircraft's configured law, else
+            # the zero-dynamics selection (autopilot.host.aircraft_law)
+            host = wiring.prepare(plan, fdm=fdm)
     return flight.fly(host), host
 
 
