@@ -219,3 +219,33 @@ def test_the_direct_host_law_compiles_only_the_law_that_flies(monkeypatch):
     for _ in range(200):
         args = tuple(rng.normal(0.0, 0.1, 8).tolist())
         assert law.law._law.raw(*args) == direct._law.raw(*args)  # noqa: SLF001
+
+
+_COLD_WARM = """
+import sys
+from dataclasses import replace
+from autopilot.host import wiring
+from autopilot.scenarios.flight_file import load_flight
+plan = replace(load_flight(sys.argv[1]), duration_s=6.0)
+logs = [wiring.fly_plan(plan)[0].log.to_numpy().tobytes() for _ in range(2)]
+print(logs[0] == logs[1])
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_an_identified_aircraft_flies_the_same_with_a_cold_and_a_warm_cache(tmp_path):
+    """An aircraft without a project configuration (the A320) is identified and its law shaped (the pole rule) at
+    prepare time; the first flight in a fresh process with an empty disk cache computes both, the second reads
+    them. The two logs must be the same to the bit: identification and the rule run on an FDM of their own, so
+    the flight's FDM starts its trim from the same state either way (before the fix the elevator differed by up
+    to 0.0027 deg). A fresh interpreter, so no in-process cache of another test warms the first flight."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, ASSEO_AUTOPILOT_CACHE=str(tmp_path / "cache"))
+    out = subprocess.run([sys.executable, "-c", _COLD_WARM, str(ROOT / "runs" / "fleet" / "A320-turn90.toml")],
+                         env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "True"
