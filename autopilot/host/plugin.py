@@ -100,8 +100,9 @@ class EngagementRefused(UserInputError):
 class AttachConfig:
     """What :func:`attach` accepts as keywords (units in the names).
 
-    ``inner_loop``: ``auto`` (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or
-    ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
+    ``inner_loop``: None (default: the aircraft's configured law, ``jsbsim_models/<aircraft>/config.toml``
+    ``[autopilot]``, as ``autopilot fly`` flies it, :mod:`autopilot.host.aircraft_law`; else ``auto``), ``auto``
+    (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
     linearization (``central`` or ``fglinearization``, :func:`autopilot.identification.identify.identify`).
     ``turn_rate``: the rate a turn in progress goes on at: ``bank`` (default, ``g tan(phi) / V``), ``measured``
     (the track rate at engagement), ``arrest`` (the measured rate less ``gamma_dot tan(phi)``, what arresting the
@@ -112,7 +113,7 @@ class AttachConfig:
     identification's).
     """
 
-    inner_loop: str = "auto"
+    inner_loop: str | None = None
     identification: str = "trim-copy"
     method: str = "central"
     host_config: Any = None
@@ -131,7 +132,7 @@ class AttachConfig:
     derivatives_provider: Any = None
 
     def __post_init__(self):
-        for name, allowed in (("inner_loop", ("auto", "paper", "direct")),
+        for name, allowed in (("inner_loop", (None, "auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
                               ("method", ("central", "fglinearization")),
                               ("turn_rate", ("bank", "measured", "arrest"))):
@@ -303,7 +304,7 @@ class Autopilot:
     def _build(self, carry: dict[str, float] | None) -> None:
         """Identify (or re-identify), build the law at the measured state, set its state and the command offsets
         so the first commands equal the current ones; open a new log segment."""
-        from autopilot.host import wiring
+        from autopilot.host import aircraft_law, wiring
 
         f, cfg = self.fdm, self.config
         r = self._reads
@@ -314,11 +315,14 @@ class Autopilot:
             if not (math.isfinite(g) and abs(g) > 1e-9):
                 raise EngagementRefused(f"{a} gain d(position)/d(command) = {g!r} at this condition")
         unit = d.meta.get("control_unit", "rad")
-        if cfg.inner_loop == "direct":
-            make = wiring.factory(cfg.direct_config)
+        # the law autopilot fly flies (the aircraft's configured law where inner_loop is None), the flight file's
+        # table being none here
+        choice, table = aircraft_law.resolve(f.name, {}, cfg.inner_loop)
+        if choice == "direct":
+            make = wiring.factory(cfg.direct_config, table, discovered_base=True)
         else:
-            make = wiring.selecting_factory(cfg.inner_loop, cfg.direct_config)
-        if unit != "rad" and cfg.inner_loop == "paper":
+            make = wiring.selecting_factory(choice, cfg.direct_config, table=table)
+        if unit != "rad" and choice == "paper":
             raise EngagementRefused(f"derivatives per normalized surface position (control_unit {unit!r}); the paper's law "
                                     "needs them per rad")
         limits = flight._limits(f, gains, unit)
