@@ -140,3 +140,20 @@ def test_c172p_turbulence_poles_lower_the_gust_response_on_the_same_draws(monkey
         assert rms[1] < rms[0], (i, rms)
         ratios.append(rms[1] / rms[0])
     assert np.mean(ratios) < 0.95, ratios
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_a_discovered_aircrafts_turbulence_law_keeps_its_margin_shaped_poles():
+    """The t6texan2 (no project configuration) in its turbulence configuration, as the campaigns fly it: the robust
+    keys go on top of the law shape its identification-time rule chose by the margins, so the all-loop delay
+    margin stays >= 0.1 s (measured 0.121 s; the robust keys on the configured aircraft's defaults instead, as
+    before: 0.057 s, the elevator crossing over at 16 rad/s), and every loop >= 6 dB / 45 deg."""
+    pytest.importorskip("control")
+    from autopilot.margins import run as mrun
+
+    plan = mrun.condition_plan("t6texan2", 5000.0, 180.0)
+    pt = mrun.margins_at(plan, robust=True)
+    assert pt.margins.simultaneous.delay_margin_s >= 0.1, pt.margins.simultaneous
+    for name, lm in pt.margins.loops.items():
+        assert min(lm.gain_margin_db, -lm.gain_reduction_margin_db) >= 6.0 and lm.phase_margin_deg >= 45.0, (name, lm)

@@ -85,7 +85,9 @@ def base_factory(autopilot: str, robust: bool = False, reference=None, table=Non
         return wiring.factory(cfg, table)
     # the flight file's [autopilot] table (``table``) goes on top of the chosen law's base: the direct law's
     # robust configuration here, the two-loop law's through prepare(config=...) (see fly_draw)
-    return wiring.selecting_factory(choice, config=cfg, table=table)
+    # on an aircraft without a project configuration the robust keys go on top of the law shape its identification
+    # chose by the stability margins (wiring._on_discovered_base)
+    return wiring.selecting_factory(choice, config=cfg, table=table, on_discovered_base=True)
 
 
 REUSE_FDM: bool = False

@@ -190,6 +190,21 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     return _shaped(cfg, meta)
 
 
+def _on_discovered_base(config: DirectHostConfig | None, nominal) -> DirectHostConfig | None:
+    """The direct law's base for a flight: ``config`` when given, else the discovered aircraft's shaped base
+    (:func:`discovered_direct_base`); given both (a campaign's robust configuration on an aircraft without a
+    project configuration), ``config``'s departures from the default :class:`DirectHostConfig` go on top of the
+    shaped base, so a turbulence flight keeps the poles the identification-time rule chose by the margins (before,
+    the t6texan2's turbulence law had a 0.057-s all-loop delay margin against its calm law's 0.119 s)."""
+    shaped = discovered_direct_base(nominal)
+    if config is None or shaped is None:
+        return config if config is not None else shaped
+    default = DirectHostConfig()
+    changes = {f.name: getattr(config, f.name) for f in dataclasses.fields(DirectHostConfig)
+               if getattr(config, f.name) != getattr(default, f.name)}
+    return replace(shaped, **changes)
+
+
 def _shaped(cfg: DirectHostConfig, meta: Mapping[str, Any]) -> DirectHostConfig:
     """``cfg`` with the law shape the identification-time rule stored in the derivatives' ``meta``
     (:mod:`autopilot.identification.pole_rule`): the alpha_dot source and its filter, explicit gamma / psi error poles, the
@@ -262,7 +277,7 @@ def _wants_stall_speed(cfg: DirectHostConfig | None) -> bool:
 
 
 def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None = None, report=None,
-                      table: Mapping[str, Any] | None = None):
+                      table: Mapping[str, Any] | None = None, on_discovered_base: bool = False):
     """A ``law_factory`` that runs the zero-dynamics selection (:func:`autopilot.host.selection.select_inner_loop`)
     on the flight's derivatives: the direct law where Eq. 21's zero dynamics are unstable (or when asked for), the
     host's two-loop law (:class:`~autopilot.laws.paper.six_dof.HostAutopilot`) where they are stable (or when
@@ -270,6 +285,8 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
     airframe). ``table`` (a flight file's ``[autopilot]``) goes on top of the chosen law's base configuration:
     ``config`` for the direct law, the factory's ``host_config`` argument for the two-loop law. ``report(text)``
     (default: nothing) receives the one-line selection report; the law carries it as ``law.selection``.
+    ``on_discovered_base``: ``config`` goes on top of a discovered aircraft's shaped base (:func:`_on_discovered_base`;
+    the campaigns' robust configurations) instead of replacing it.
     """
     table = {k: v for k, v in dict(table or {}).items() if k != "inner_loop"}
 
@@ -283,7 +300,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
             sel = dataclasses.replace(sel, representation="direct", report=sel.report + "; the direct law flies "
                                       "instead: its stability margins at trim meet more requirements (pole rule)")
         if sel.representation == "direct":
-            base = config if config is not None else discovered_direct_base(nominal)
+            base = _on_discovered_base(config, nominal) if on_discovered_base or config is None else config
             law = HostDirectAutopilot(nominal, trim, limits, direct_config(table, base))
         else:
             hc = paper_config(table, host_config)
@@ -331,7 +348,7 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     # ``turbulence``: its [autopilot.turbulence] keys too (the turbulence configuration, e.g. margins --robust)
     choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop, turbulence=turbulence)
     make = factory(direct_config, table, discovered_base=True) if choice == "direct" else \
-        selecting_factory(choice, direct_config, report, table)
+        selecting_factory(choice, direct_config, report, table, on_discovered_base=turbulence)
     units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
     host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units, law_choice=choice)
     if choice == "direct" and report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):
