@@ -92,8 +92,13 @@ class SpeedProtection:
         1 s. A commanded step of gamma beyond ``clearance_deg`` is then also flown at that rate.
     stall_factor : float
         When > 0 and :attr:`stall_speed_fps` is known, the climb bound is the stall-based form (module docstring):
-        its floor is ``stall_factor`` times the stall speed at the load factor, ``margin_kt``/``margin_fraction`` and
-        ``trigger_fraction`` then apply to the descent bound only.
+        its floor is ``stall_factor`` times the stall speed at the load factor; ``margin_kt``/``margin_fraction`` then
+        set the descent bound's margin and, with ``trigger_fraction``, where the climb bound starts acting (at the
+        throttle stop, that far below the reference), as in the reference-margin form. So with a reference below
+        about 1.75 V_s (a 30-deg bank's floor 1.4 V_s above the turbulence configurations' trigger at 0.8 of the
+        reference) the climb bound stays off between the floor and the trigger; no configured flight or campaign
+        flies that slow (review finding, left: acting at ``max(trigger, floor)`` changes the severe campaign's
+        gust-load floors).
     stall_speed_fps : float
         The aircraft's 1-g stall speed (true airspeed at the trim altitude), ft/s; 0: unknown, the reference-margin
         form flies. The host sets it per flight from the trim (:class:`~autopilot.laws.interface.TrimCommands`).
