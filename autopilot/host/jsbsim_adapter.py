@@ -1358,8 +1358,10 @@ class FDM:
         at each, JSBSim's aerodynamic lift ``forces/fwz-aero-lbs`` over ``aero/qbar-psf`` x ``metrics/Sw-sqft``
         gives C_L. The lift's alpha_dot term sees the acceleration the change of alpha gives (each point is
         run three times, so the accelerations belong to it): measured on the c172x, 1 % of C_L at 16 deg. The gust and
-        the integration are restored and the model run three times at the trim state, so what follows flies from
-        the same trim (measured: calm-air flights bit-identical). A model whose lift keeps rising to
+        the integration are restored and the model run three times at the trim state; the state is the trim's but
+        ``aero/alphadot`` is left 1.0e-4 (c172x) to 1.2e-4 rad/s (c172p) off its trim value for the first frame,
+        which is why the host measures it only for a law that asks (``law_factory.wants_stall_speed``, the
+        turbulence configurations): calm-air flights never run it. A model whose lift keeps rising to
         ``alpha_end_rad`` (the c172x's table plus its linear C_L_alpha term) gets its ``<alphalimits>`` max or the
         end of the sweep."""
         f = self._fdm
