@@ -147,6 +147,8 @@ def test_recorded_table_flies_the_scheduled_law_again():
     (["--derive-schedule", "yaw:aileron"], "channel 'yaw' unknown"),
     (["--derive-schedule", "psi:wing"], "loops ['wing']"),
     (["--derive-schedule", "psi"], "CHANNEL:LOOP"),
+    (["--derive-schedule", "psi:aileron", "--robust"], "does not take --robust"),
+    (["--derive-schedule", "psi:aileron", "--out", "x", "--verify"], "does not take --verify, --out"),
 ])
 def test_derivation_bad_input_is_one_line_exit_2(argv, text, capsys):
     pytest.importorskip("control")

@@ -141,6 +141,13 @@ def _derive_schedule(args: argparse.Namespace) -> int:
     if args.flight is not None or args.fleet or not args.aircraft or "," in args.aircraft \
             or args.aircraft.strip() == "fleet":
         raise UserInputError("--derive-schedule takes one --aircraft NAME (with --grid or --altitude-ft/--speed-kcas)")
+    ignored = [flag for flag, on in (("--robust", args.robust), ("--verify", args.verify), ("--out", args.out),
+                                     ("--inner-loop", args.inner_loop), ("--no-plots", args.no_plots)) if on]
+    if ignored:
+        # the derivation prints the schedule of the calm-air configured law and writes nothing
+        raise UserInputError(f"--derive-schedule does not take {', '.join(ignored)}; allowed with it: --aircraft, "
+                             "--grid or --altitude-ft/--speed-kcas (it prints the [autopilot.pole_schedule] table of "
+                             "the calm-air direct law and writes no files)")
     aircraft = args.aircraft.strip()
     resolve_config(aircraft)
     assignments = dict(schedule.parse_assignment(c) for c in args.derive_schedule)
