@@ -210,3 +210,26 @@ def test_prediction_and_flight_agree_on_a_shaped_aircraft():
     assert {("delay", True), ("delay", False)} <= {(c.kind, c.predicted_holds) for c in cs}
     bad = [c.as_dict() for c in cs if not c.agrees]
     assert not bad, bad
+
+
+def test_the_rules_cache_key_follows_the_law_choice_sources(monkeypatch):
+    """The rule's disk-cache key changes when a source its choice depends on changes, the zero-dynamics selection
+    (host/selection.py, which a hand list of files had left out) among them, and not otherwise."""
+    from pathlib import Path
+
+    pole_rule._host_sources_digest.cache_clear()
+    before = pole_rule._host_sources_digest()
+    real = Path.read_bytes
+
+    def edited(self):
+        data = real(self)
+        return data + b"\n# edited" if self.as_posix().endswith("host/selection.py") else data
+
+    monkeypatch.setattr(Path, "read_bytes", edited)
+    pole_rule._host_sources_digest.cache_clear()
+    try:
+        assert pole_rule._host_sources_digest() != before
+    finally:
+        monkeypatch.undo()
+        pole_rule._host_sources_digest.cache_clear()
+    assert pole_rule._host_sources_digest() == before

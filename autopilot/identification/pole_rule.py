@@ -87,6 +87,8 @@ the stored choice.
 
 from __future__ import annotations
 
+import functools
+
 import dataclasses
 import math
 from typing import Any
@@ -400,19 +402,32 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
                   f"{'meets every target' if _score(full)[0] else 'short'}: {_describe(full)} ({n_full} checked)")
 
 
+@functools.lru_cache(maxsize=1)
+def _host_sources_digest() -> str:
+    """Every source the rule's result can depend on above what the disk cache's own key covers (theory, models,
+    laws: :func:`autopilot.theory.codecache.stored`): all of host/ (the law choice in selection.py and
+    aircraft_law.py, the wiring, the FDM), margins/, identification/ and conventions.py. Read once per process.
+    (Before, a hand list of nine files, without host/selection.py: review.)"""
+    import hashlib
+    from pathlib import Path
+
+    pkg = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    files = [pkg / "conventions.py"] + [f for sub in ("host", "margins", "identification")
+                                        for f in sorted((pkg / sub).rglob("*.py"))]
+    for f in files:
+        h.update(f.relative_to(pkg).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def _rule_key(plan, fdm, derivatives, choice) -> str:
     """What the rule's choice depends on: its sources, the jsbsim version, the aircraft and condition, the law
     choice and table, and the identified derivatives' values."""
     import hashlib
     from importlib.metadata import version
-    from pathlib import Path
 
-    pkg = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256(f"{RULE_VERSION} {version('jsbsim')}".encode())
-    for rel in ("identification/pole_rule.py", "margins/loop.py", "margins/analysis.py", "host/wiring.py",
-                "host/flight.py", "host/frame.py", "host/jsbsim_adapter.py", "host/variants.py",
-                "identification/fast.py"):
-        h.update((pkg / rel).read_bytes())
+    h = hashlib.sha256(f"{RULE_VERSION} {version('jsbsim')} {_host_sources_digest()}".encode())
     values = tuple(float(getattr(derivatives, n)) for n in derivatives.field_names())
     h.update(repr((plan.aircraft, getattr(fdm, "variant", None), plan.altitude_ft, plan.speed_kcas, plan.gamma_deg,
                    plan.heading_deg, plan.dt_s, plan.controller_every, sorted(dict(plan.autopilot).items()),
