@@ -133,7 +133,7 @@ def test_c172p_turbulence_poles_lower_the_gust_response_on_the_same_draws(monkey
             assert plan.aircraft == "c172p"
             res, host = F.fly_draw(spec, d, plan, "decoupling")
             assert res.completed, res.stop_reason
-            assert F._law_kind(host.law, "?") == "direct"  # noqa: SLF001
+            assert F.law_kind(host.law, "?") == "direct"
             log = res.log
             g = np.degrees(log.gamma_dev_rad.to_numpy()[log.time_s.to_numpy() > 5.0])
             rms.append(float(np.sqrt(np.mean(g ** 2))))

@@ -395,12 +395,16 @@ class BankGuard(LawWrapper):
         return self.inner.step(s, x, gamma_cmd_rad, psi_cmd_rad)
 
 
-def _law_kind(law, default: str) -> str:
-    """``"direct"`` / ``"paper"`` for the decoupling law inside the host's wrappers (an aircraft's configured law
-    carries no selection report), else ``default``."""
+def law_kind(law, default: str) -> str:
+    """``"direct"`` / ``"paper"`` for the decoupling law inside the host's wrappers (the selection's choice where
+    the law carries one, else by its class: an aircraft's configured law carries no selection report), else
+    ``default`` (the classical baseline, the stock autopilot)."""
     from autopilot.host import wiring
 
     for _ in range(8):
+        sel = getattr(law, "selection", None) if not isinstance(law, type) else None
+        if sel is not None and hasattr(sel, "representation"):
+            return sel.representation
         if isinstance(law, (wiring.HostAutopilot, wiring.HostDirectAutopilot)):
             return "direct" if isinstance(law, wiring.HostDirectAutopilot) else "paper"
         law = getattr(law, "inner", None)
@@ -466,12 +470,7 @@ def fly_job(spec: CampaignSpec, index: int) -> dict[str, Any]:
         row["reason"] = "completed" if res.completed else f"diverged: {res.stop_reason}"
         row["held"] = bool(s.get("held", False))  # completed with the commands held (autopilot.host.monitor)
         row["law_backend"] = s.get("law_backend", "python")  # the step that flew: "c" / "python"
-        if hasattr(host.law, "selection"):
-            row["law"] = host.law.selection.representation
-        elif hasattr(getattr(host.law, "inner", None), "selection"):
-            row["law"] = host.law.inner.selection.representation
-        else:
-            row["law"] = _law_kind(host.law, autopilot)
+        row["law"] = law_kind(host.law, autopilot)
         if spec.twins:
             res_t, _ = fly_draw(spec, d, twin_plan(plan), autopilot)
             st = res_t.summary

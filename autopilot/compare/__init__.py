@@ -111,8 +111,7 @@ def compare_perturbed(plan, perturbations_path, autopilots: tuple[str, ...] = AU
             if kind == "decoupling":
                 reference = host.law.config.reference_coefficients()
             row = {"autopilot": kind, **res.summary, "seed": spec.seed, "draw": draw_index}
-            sel = getattr(host.law, "selection", None)
-            row["law"] = sel.representation if sel is not None else kind
+            row["law"] = F.law_kind(host.law, kind)
             rows.append(row)
             logs[kind] = with_altitude_deviation(res.log)
     finally:
@@ -142,13 +141,14 @@ def compare(plan, autopilots: tuple[str, ...] = AUTOPILOTS, variant: str | None 
     kinds, skipped = _autopilots_to_fly(plan.aircraft, autopilots, AUTOPILOTS)
     rows, logs = [], {}
     reference = None
+    from autopilot.campaign.flights import law_kind
+
     for kind in kinds:
         res, host = _fly(plan, kind, variant, reference)
         if kind == "decoupling":
             reference = host.law.config.reference_coefficients()
         row = {"autopilot": kind, **res.summary}
-        sel = getattr(host.law, "selection", None)
-        row["law"] = sel.representation if sel is not None else kind
+        row["law"] = law_kind(host.law, kind)
         rows.append(row)
         logs[kind] = with_altitude_deviation(res.log)
     if "decoupling" not in autopilots:
