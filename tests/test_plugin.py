@@ -312,3 +312,16 @@ def test_script_whose_engagement_is_refused_exits_1_with_the_reason(tmp_path, ca
     out = capsys.readouterr().out
     assert "engagement refused: too low" in out
     assert (tmp_path / "out" / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("key, value", [("inner_loop", "bogus"), ("identification", "x"), ("turn_rate", 3)])
+def test_attach_config_bad_choice_is_one_line_naming_the_value(key, value):
+    """A bad choice is a UserInputError naming the key, the value and what is allowed (inner_loop allows None, the
+    aircraft's configured law: the message must still format)."""
+    from autopilot.errors import UserInputError
+    from autopilot.host.plugin import AttachConfig
+
+    with pytest.raises(UserInputError) as e:
+        AttachConfig(**{key: value})
+    msg = str(e.value)
+    assert "\n" not in msg and key in msg and repr(value) in msg and "allowed:" in msg

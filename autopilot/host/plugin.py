@@ -137,7 +137,7 @@ class AttachConfig:
                               ("method", ("central", "fglinearization")),
                               ("turn_rate", ("bank", "measured", "arrest"))):
             if getattr(self, name) not in allowed:
-                raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(allowed)}")
+                raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(map(str, allowed))}")
         for name in ("alpha_engage_max_deg", "bank_max_deg", "alpha_stop_deg", "reidentify_kcas", "reidentify_ft"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
