@@ -136,13 +136,13 @@ def _install_plan_hook() -> None:
 
 def _job(args):
     global _SCALES
-    variant, aircraft, draws, index = args
+    variant, aircraft, draws, index, autopilot = args
     from autopilot.campaign import flights as F
 
     _widen_schedule_range()
     _install_plan_hook()
     envs, _SCALES = parse_variant(variant)
-    row = F.fly_job(spec_for(envs, aircraft, draws), index)
+    row = F.fly_job(spec_for(envs, aircraft, draws, autopilot), index)
     row["variant"] = variant
     row["aircraft"] = aircraft[index // draws]
     return row
@@ -293,7 +293,7 @@ def _turn_span(log) -> tuple[float, float]:
     return float(log.time_s.iloc[on[0]]), float(log.time_s.iloc[on[-1]])
 
 
-def decompose_draw(variant: str, aircraft: list[str], draws: int, index: int) -> dict:
+def decompose_draw(variant: str, aircraft: list[str], draws: int, index: int, autopilot: str = "decoupling") -> dict:
     """Fly campaign job ``index`` of ``variant`` (turn and twin) with all gust components and with u, v, w alone
     (body axes; the others zeroed in the same series): when and in which phase the uvw max of |dgamma_turn -
     dgamma_twin| sits, each component's share at that time and its own max, and the state differences there."""
@@ -308,7 +308,7 @@ def decompose_draw(variant: str, aircraft: list[str], draws: int, index: int) ->
     _widen_schedule_range()
     _install_plan_hook()
     envs, _SCALES = parse_variant(variant)
-    spec = spec_for(envs, aircraft, draws)
+    spec = spec_for(envs, aircraft, draws, autopilot)
     if not hasattr(F, "_study_orig_gust_series"):
         F._study_orig_gust_series = F.gust_series
         F.gust_series = G._masked_series(F._study_orig_gust_series)
@@ -317,8 +317,8 @@ def decompose_draw(variant: str, aircraft: list[str], draws: int, index: int) ->
     logs = {}
     for comp in ("uvw", "u", "v", "w"):
         G._COMPONENTS = comp
-        turn, _ = F.fly_one_draw(spec, di)
-        twin, _ = F.fly_one_draw(spec, di, twin=True)
+        turn, _ = F.fly_one_draw(spec, di, autopilot=autopilot)
+        twin, _ = F.fly_one_draw(spec, di, twin=True, autopilot=autopilot)
         a, b = turn.log, twin.log
         n = min(len(a), len(b))
         a, b = a.iloc[:n], b.iloc[:n]
@@ -328,7 +328,7 @@ def decompose_draw(variant: str, aircraft: list[str], draws: int, index: int) ->
     k = int(np.argmax(np.abs(dg)))
     phi = a.phi_rad.to_numpy()
     bank = float(np.max(np.abs(phi)))
-    row = {"aircraft": aircraft[index // draws], "variant": variant, "index": index, "draw": di, "completed": ok,
+    row = {"aircraft": aircraft[index // draws], "variant": variant, "autopilot": autopilot, "index": index, "draw": di, "completed": ok,
            "coupling": float(np.abs(dg[k]) / bank), "t_max_s": float(a.time_s.iloc[k]), "phase": _phase(a, k),
            "bank_at_max_deg": math.degrees(phi[k]), "max_bank_deg": math.degrees(bank),
            "t_turn_on_s": _turn_span(a)[0], "t_turn_off_s": _turn_span(a)[1],
@@ -366,11 +366,11 @@ def decompose(a) -> None:
     for ac in aircraft:
         g = df[(df.aircraft == ac) & (df.variant == a.decompose_variant)]
         g = g.sort_values("coupling_gamma_per_bank", ascending=False).head(a.decompose_top)
-        jobs += [(a.decompose_variant, aircraft, a.draws, int(i)) for i in g["index"]]
+        jobs += [(a.decompose_variant, aircraft, a.draws, int(i), a.autopilot) for i in g["index"]]
     with ProcessPoolExecutor(a.workers) as ex:
         rows = list(ex.map(_decompose_job, jobs))
     out = pd.DataFrame(rows)
-    out.to_csv(OUT / f"decompose{tag}.csv", index=False)
+    out.to_csv(OUT / f"decompose{tag}_{a.autopilot}.csv", index=False)
     print("| aircraft | draw | coupling | t of max s (turn on-off) | phase | bank there deg | u / v / w at that t | "
           "u / v / w own max (phase) | gust u/v/w there fps | dVt turn-twin fps | psi deg, wind from deg @ kt |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -382,6 +382,83 @@ def decompose(a) -> None:
               f"| {r.dvt_at_max_fps:.1f} | {r.psi_at_max_deg:.0f}, {r.wind_from_deg:.0f} @ {r.wind_kt:.1f} |")
 
 
+LOOPS = ("elevator", "aileron", "rudder", "throttle")
+
+
+def margins_met(m) -> tuple[bool, str]:
+    """Issue 13's targets at trim (every loop >= 6 dB both ways, >= 45 deg, >= 0.1 s; all loops >= 0.1 s) on a
+    margins.csv row: (met, the first shortfall)."""
+    if m.get("margins_status") != "ok":
+        return False, str(m.get("margins_status"))
+    for a in LOOPS:
+        if m[f"{a}_gm_db"] < 6.0:
+            return False, f"{a} {m[f'{a}_gm_db']:.1f} dB"
+        if m[f"{a}_pm_deg"] < 45.0:
+            return False, f"{a} {m[f'{a}_pm_deg']:.1f} deg"
+        if m[f"{a}_dm_s"] < 0.1:
+            return False, f"{a} {m[f'{a}_dm_s']:.3f} s"
+    if m["all_dm_s"] < 0.1:
+        return False, f"all loops {m['all_dm_s']:.3f} s"
+    return True, ""
+
+
+def conclude(a) -> None:
+    """Per aircraft from summary<tag>.csv and margins<tag>.csv (and --also tags): the base p99, the best p99 with
+    the margins met, with them ignored (all flights completed), the idealised floor, and the gamma radius and
+    delay margins where the base sweep crosses 0.002 (log-linear between the two scales around it)."""
+    import pandas as pd
+
+    tags = [a.tag] + [t for t in a.also.split(",") if t]
+    sm = pd.concat([pd.read_csv(OUT / f"summary_{t}.csv") for t in tags], ignore_index=True)
+    mg = pd.concat([pd.read_csv(OUT / f"margins_{t}.csv") for t in tags], ignore_index=True)
+    met = {}
+    for _, m in mg.iterrows():
+        met[(m.aircraft, m.scale_gamma, m.scale_psi, m.scale_rudder)] = margins_met(m)
+    sm["margins_met"] = [met.get((r.aircraft, r.scale_gamma, r.scale_psi, r.scale_rudder), (False, "?"))[0]
+                         for _, r in sm.iterrows()]
+    sm["shortfall"] = [met.get((r.aircraft, r.scale_gamma, r.scale_psi, r.scale_rudder), (False, "?"))[1]
+                       for _, r in sm.iterrows()]
+    sm = sm.drop_duplicates(["aircraft", "variant"])
+    print("| aircraft | base p99 (p50) | best p99, margins met (variant) | best p99, margins ignored, all completed "
+          "(variant; elevator / all-loop DM s) | idealised floor p99 (variant) | 0.002 crossed at (base sweep): "
+          "gamma radius rad/s, elevator / all-loop DM s |")
+    print("|---|---|---|---|---|---|")
+    for ac in a.aircraft.split(","):
+        g = sm[sm.aircraft == ac]
+        if not len(g):
+            continue
+        full = g[g.completed == g.flown]
+        basev = g[g.variant == "base"].iloc[0]
+        env = full.variant.str.split("@").str[0]
+        base_env = full[env == "base"]
+        ok = base_env[base_env.margins_met]
+        best_ok = ok.loc[ok.p99.idxmin()] if len(ok) else None
+        best_any = base_env.loc[base_env.p99.idxmin()]
+        ideal = full[env != "base"]
+        best_ideal = ideal.loc[ideal.p99.idxmin()] if len(ideal) else None
+        cross = "not crossed"
+        for ch in ("g", "gp"):
+            pts = [(1.0, basev)]
+            for _, r in base_env.iterrows():
+                sc = r.variant.partition("@")[2]
+                if sc and "".join(kv.split("=")[0] for kv in sc.split(",")) == ch:
+                    pts.append((r.scale_gamma, r))
+            pts.sort(key=lambda t: t[0])
+            for (s0, r0), (s1, r1) in zip(pts, pts[1:]):
+                if r0.p99 > 0.002 >= r1.p99:
+                    w = (math.log(r0.p99) - math.log(0.002)) / (math.log(r0.p99) - math.log(r1.p99))
+                    lerp = lambda k: r0[k] + w * (r1[k] - r0[k])  # noqa: E731
+                    cross = (f"{ch}: {lerp('gamma_radius_rad_s'):.2g} rad/s ({s0 + w * (s1 - s0):.2g}x), "
+                             f"{lerp('elevator_dm_s'):.3f} / {lerp('all_dm_s'):.3f}")
+                    break
+            if cross != "not crossed":
+                break
+        fmt = lambda r: "-" if r is None else f"{r.p99:.2g} ({r.variant})"  # noqa: E731
+        print(f"| {ac} | {basev.p99:.2g} ({basev.p50:.2g}) | {fmt(best_ok)} | {best_any.p99:.2g} ({best_any.variant}; "
+              f"{best_any.elevator_dm_s:.3f} / {best_any.all_dm_s:.3f}) | {fmt(best_ideal)} | {cross} |")
+    sm.to_csv(OUT / f"conclusion_{a.tag}.csv", index=False)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=25)
@@ -391,12 +468,17 @@ def main(argv=None) -> None:
     ap.add_argument("--channels", default="g,gp")
     ap.add_argument("--sweep-envs", default="base,ideal")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--autopilot", default="decoupling", help="decoupling or incremental (campaign autopilots)")
     ap.add_argument("--tag", default="", help="suffix of the output files (several runs side by side)")
     ap.add_argument("--decompose", action="store_true",
                     help="decompose the top draws of --decompose-variant in rows<tag>.csv (same --aircraft, --draws)")
     ap.add_argument("--decompose-variant", default="base")
     ap.add_argument("--decompose-top", type=int, default=3)
+    ap.add_argument("--conclude", action="store_true", help="the per-aircraft conclusion of summary<tag>.csv")
+    ap.add_argument("--also", default="", help="with --conclude: more tags to read (e.g. rudder)")
     a = ap.parse_args(argv)
+    if a.conclude:
+        return conclude(a)
     if a.decompose:
         return decompose(a)
     aircraft = a.aircraft.split(",")
@@ -418,7 +500,7 @@ def main(argv=None) -> None:
         if key not in scale_sets:
             scale_sets.append(key)
     mjobs = [(ac, {"gamma": k[0], "psi": k[1], "rudder": k[2]}) for ac in aircraft for k in scale_sets]
-    jobs = [(v, aircraft, a.draws, i) for v in variants for i in range(a.draws * len(aircraft))]
+    jobs = [(v, aircraft, a.draws, i, a.autopilot) for v in variants for i in range(a.draws * len(aircraft))]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.workers) as ex:
         mrows = list(ex.map(_margins_job, mjobs))
@@ -433,7 +515,7 @@ def main(argv=None) -> None:
     summary = summarize(df, mg)
     summary.to_csv(OUT / f"summary{tag}.csv", index=False)
     print(f"{len(rows)} jobs (flight + twin each), {len(mrows)} margin points in {time.perf_counter() - t0:.0f} s; "
-          f"{a.draws} draws per aircraft; written to {OUT}")
+          f"{a.draws} draws per aircraft; autopilot {a.autopilot}; written to {OUT}")
     print("| aircraft | variant | completed | coupling p50 / p99 / max | twin gamma_dev p50 deg | gamma / psi radius "
           "rad/s | elevator PM deg, DM s | all-loop DM s |")
     print("|---|---|---|---|---|---|---|---|")
