@@ -192,7 +192,7 @@ def test_only_the_cli_imports_the_cli():
 
 
 KNOWN_CYCLES = [{"identification", "margins"}]
-"""Package cycles left: the law-shape rule (``identification/pole_rule.py``) evaluates the margins' loop model
+"""Package cycles left: the law-shape rule (``margins/pole_rule.py``) evaluates the margins' loop model
 (``margins.loop``), which linearizes with identification's central differences (``identification.fast``). Both sit
 above the host; moving the rule into ``margins/`` would end it (the provider would then be the margins')."""
 

@@ -1,4 +1,4 @@
-"""The pole rule of aircraft without a configuration (:mod:`autopilot.identification.pole_rule`): the gamma error
+"""The pole rule of aircraft without a configuration (:mod:`autopilot.margins.pole_rule`): the gamma error
 poles chosen by the elevator loop's margins at trim.
 
 * its numpy margins against a loop whose answer is known in closed form (no JSBSim);
@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.identification import pole_rule
+from autopilot.margins import pole_rule
 from autopilot.margins.loop import LawModel, LoopAtTrim, PlantModel
 
 

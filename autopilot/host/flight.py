@@ -149,7 +149,7 @@ def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None,
               f"({point.method}, {fdm.variant})")
     if not configured:
         # the gamma error poles of an aircraft without a configuration, chosen by the elevator loop's margins at
-        # trim and stored with its derivatives (the provider's pole rule, autopilot.identification.pole_rule;
+        # trim and stored with its derivatives (the provider's pole rule, autopilot.margins.pole_rule;
         # wiring.discovered_direct_base)
         return provider.choose_gamma_poles(plan, fdm, point.derivatives, source, law_choice), source
     return point.derivatives, source
@@ -199,7 +199,7 @@ def prepare(plan: FlightPlan, config: HostConfig | None = None, fdm: FDM | None 
         outputs are then normalized positions, converted by the same surface gains.
     derivatives : (Derivatives, source), optional
         The law's derivatives and where they come from, in place of the plan's ``derivatives`` (the pole rule of
-        :mod:`autopilot.identification.pole_rule` evaluates the law on those it has just identified).
+        :mod:`autopilot.margins.pole_rule` evaluates the law on those it has just identified).
     law_choice : str, optional
         The resolved law choice (``"paper"``, ``"direct"`` or ``"auto"``; :func:`autopilot.host.wiring.prepare`),
         for the pole rule of an aircraft identified here (default: the flight file's ``inner_loop``).

@@ -178,7 +178,7 @@ def discovered_direct_base(nominal) -> DirectHostConfig | None:
     except UserInputError:
         discovered = False
     # the gamma error poles' scale chosen at identification time by the elevator loop's margins at trim, where the
-    # derivatives carry that choice (autopilot.identification.pole_rule), else the default fraction of the zero
+    # derivatives carry that choice (autopilot.margins.pole_rule), else the default fraction of the zero
     meta = nominal.meta if hasattr(nominal, "meta") else {}
     radius = meta.get("gamma_error_radius_rad_s")
     if not discovered:
@@ -207,7 +207,7 @@ def _on_discovered_base(config: DirectHostConfig | None, nominal) -> DirectHostC
 
 def _shaped(cfg: DirectHostConfig, meta: Mapping[str, Any]) -> DirectHostConfig:
     """``cfg`` with the law shape the identification-time rule stored in the derivatives' ``meta``
-    (:mod:`autopilot.identification.pole_rule`): the alpha_dot source and its filter, explicit gamma / psi error poles, the
+    (:mod:`autopilot.margins.pole_rule`): the alpha_dot source and its filter, explicit gamma / psi error poles, the
     autothrottle's PI; keys absent keep ``cfg``'s."""
     from autopilot.laws.common.autothrottle import AutothrottleGains
 
@@ -295,7 +295,7 @@ def selecting_factory(inner_loop: str = "auto", config: DirectHostConfig | None 
         if (inner_loop == "auto" and sel.representation == "paper" and config is None and hasattr(nominal, "meta")
                 and nominal.meta.get("inner_loop") == "direct" and discovered_direct_base(nominal) is not None):
             # an aircraft without a configuration whose identification-time rule found the direct law's margins at
-            # trim better than the paper's (autopilot.identification.pole_rule); not under a given base (the
+            # trim better than the paper's (autopilot.margins.pole_rule); not under a given base (the
             # campaigns' robust configurations keep the zero-dynamics selection, as they keep their own poles)
             sel = dataclasses.replace(sel, representation="direct", report=sel.report + "; the direct law flies "
                                       "instead: its stability margins at trim meet more requirements (pole rule)")

@@ -13,7 +13,7 @@ from typing import Any
 
 class IdentificationProvider:
     """:func:`~autopilot.identification.identify.identify`, the central-difference linearization about the current
-    state and the pole rule of :mod:`autopilot.identification.pole_rule`, behind the host's protocol."""
+    state and the pole rule of :mod:`autopilot.margins.pole_rule`, behind the host's protocol."""
 
     def identify(self, fdm: Any, altitude_ft: float, speed_kcas: float, gamma_deg: float, *, method: str) -> Any:
         from autopilot.identification.identify import identify
@@ -30,7 +30,7 @@ class IdentificationProvider:
                                               s.alpha_rad, s.vt_fps, meta=dict(meta)).derivatives
 
     def choose_gamma_poles(self, plan: Any, fdm: Any, derivatives: Any, source: str, law_choice: str | None) -> Any:
-        from autopilot.identification.pole_rule import with_pole_choice
+        from autopilot.margins.pole_rule import with_pole_choice
 
         return with_pole_choice(plan, fdm, derivatives, source, law_choice)
 

@@ -286,7 +286,7 @@ def common_delay_margin(loop: LoopAtTrim, L_w: np.ndarray, omega: np.ndarray) ->
     """The delay margin with the same delay in every loop, s, its crossover, rad/s, and the whole frames of delay
     the closed loop keeps stable (-1: no crossing): the eigenvalue loci of the 4 x 4 return ratio ``L_w`` crossing
     the unit circle, confirmed by the eigenvalues of the delayed closed loop (numpy only: the pole rule of
-    :mod:`autopilot.identification.pole_rule` uses it without python-control)."""
+    :mod:`autopilot.margins.pole_rule` uses it without python-control)."""
     cross = _eigen_crossings(L_w, omega)
     if cross:
         tau, wc = min(cross)

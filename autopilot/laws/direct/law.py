@@ -175,7 +175,7 @@ class DirectGains:
         within the deflections of the turn) is rejected the better the further apart the two are.
 
         ``gamma_radius_rad_s`` (aircraft without a configuration: chosen by the elevator loop's margins at trim,
-        :mod:`autopilot.identification.pole_rule`): the gamma error poles' scale ``omega_g`` itself, in place of
+        :mod:`autopilot.margins.pole_rule`): the gamma error poles' scale ``omega_g`` itself, in place of
         ``clip(fraction * z, 1.5, 6)`` (None: that rule)."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
             raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")

@@ -89,7 +89,7 @@ class DirectHostConfig:
     gamma_radius_rad_s: float | None = None
     """Default gains only: the gamma error poles' scale, rad/s, in place of ``gamma_zero_fraction`` x the RHP zero
     clipped to 1.5-6 (aircraft without a configuration: chosen by the elevator loop's margins at trim,
-    :mod:`autopilot.identification.pole_rule`; None: the fraction)."""
+    :mod:`autopilot.margins.pole_rule`; None: the fraction)."""
     coordinated_roll: bool = False
     """Default gains only: limit the psi poles by the roll rate the rudder can coordinate from trim
     (:func:`~autopilot.laws.direct.law.coordinated_roll_rate`, :meth:`DirectGains.for_aircraft`; aircraft without a
