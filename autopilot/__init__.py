@@ -17,10 +17,12 @@ def _identification_provider():
     """The host's default derivatives provider (:mod:`autopilot.host.derivatives_provider`): identification's,
     imported on first use. Registered here, at the package's top level (the composition root, above every layer),
     because every entry point (the CLI, the apps, the plugin, a user's own ``import autopilot.host...``) imports
-    this module first, and the host must not import identification itself (arrows one way)."""
-    from autopilot.identification.provider import PROVIDER
+    this module first, and the host must not import identification itself (arrows one way). The margins' law-shape
+    rule is injected here too, so identification does not import the margins (the margins import identification)."""
+    from autopilot.identification.provider import IdentificationProvider
+    from autopilot.margins.pole_rule import with_pole_choice
 
-    return PROVIDER
+    return IdentificationProvider(choose_gamma_poles=with_pole_choice)
 
 
 _derivatives_provider.register_default(_identification_provider)

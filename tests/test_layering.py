@@ -107,15 +107,25 @@ def test_importing_the_host_loads_no_identification():
     assert done.stdout.strip() == "[]", done.stdout
 
 
-def test_the_registered_default_is_identifications_and_an_explicit_one_wins():
+def test_the_registered_default_is_identifications_with_the_margins_rule_and_an_explicit_one_wins():
     import autopilot  # noqa: F401 - registers the default
     from autopilot.host import derivatives_provider
-    from autopilot.identification.provider import PROVIDER
+    from autopilot.identification.provider import IdentificationProvider
+    from autopilot.margins.pole_rule import with_pole_choice
 
-    assert derivatives_provider.resolve() is PROVIDER
-    assert isinstance(PROVIDER, derivatives_provider.DerivativesProvider)
-    other = Recording(PROVIDER)
+    default = derivatives_provider.resolve()
+    assert isinstance(default, IdentificationProvider) and derivatives_provider.resolve() is default
+    assert isinstance(default, derivatives_provider.DerivativesProvider)
+    assert default._choose_gamma_poles is with_pole_choice  # noqa: SLF001 - the injected rule
+    other = Recording(default)
     assert derivatives_provider.resolve(other) is other
+
+
+def test_a_provider_without_a_pole_rule_says_so():
+    from autopilot.identification.provider import IdentificationProvider
+
+    with pytest.raises(RuntimeError, match="no pole rule"):
+        IdentificationProvider().choose_gamma_poles(None, None, None, "identified", None)
 
 
 def test_plugin_refuses_a_provider_that_is_not_one():
@@ -150,10 +160,10 @@ def test_prepare_identifies_through_the_injected_provider():
     """The f16 away from its stored reference condition (12000 ft / 380 KCAS): ``prepare`` identifies through
     the provider handed in (configured aircraft: no pole rule), and the law flies on what it returned."""
     from autopilot.host import flight, wiring
-    from autopilot.identification.provider import PROVIDER
+    from autopilot.host.derivatives_provider import resolve
     from autopilot.scenarios.flight_file import FlightPlan
 
-    rec = Recording(PROVIDER)
+    rec = Recording(resolve())
     plan = FlightPlan(name="t", aircraft="f16", altitude_ft=12000.0, speed_kcas=380.0, duration_s=1.0)
     host = flight.prepare(plan, law_factory=wiring.factory(), provider=rec)
     assert rec.calls == [("identify", "f16", 12000.0, 380.0, "fglinearization")]
@@ -167,12 +177,12 @@ def test_plugin_engagement_identifies_through_the_injected_provider():
     and state-copy) goes through the provider given."""
     import autopilot
     from autopilot.host.jsbsim_adapter import FDM
-    from autopilot.identification.provider import PROVIDER
+    from autopilot.host.derivatives_provider import resolve
 
     for mode, expect in (("trim-copy", ["identify"]), ("state-copy", ["identify", "linearize_here"])):
         fdm = FDM("c172p")
         fdm.trim(4000.0, 100.0, 0.0, 0.0)
-        rec = Recording(PROVIDER)
+        rec = Recording(resolve())
         ap = autopilot.attach(fdm, identification=mode, derivatives_provider=rec)
         assert ap.engage(), ap.status_reason
         assert [c[0] for c in rec.calls] == expect, rec.calls
@@ -191,10 +201,10 @@ def test_only_the_cli_imports_the_cli():
     assert bad == [], bad
 
 
-KNOWN_CYCLES = [{"identification", "margins"}]
-"""Package cycles left: the law-shape rule (``margins/pole_rule.py``) evaluates the margins' loop model
-(``margins.loop``), which linearizes with identification's central differences (``identification.fast``). Both sit
-above the host; moving the rule into ``margins/`` would end it (the provider would then be the margins')."""
+KNOWN_CYCLES: list[set[str]] = []
+"""Package cycles left: none. (The last, identification <-> margins, ended when the law-shape rule moved beside
+the margins' loop model it evaluates, ``margins/pole_rule.py``, and is injected into identification's provider by
+the package's top level.)"""
 
 
 def test_no_new_package_cycles():

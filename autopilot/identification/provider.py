@@ -1,19 +1,26 @@
 """Identification as the host's :class:`~autopilot.host.derivatives_provider.DerivativesProvider`.
 
-The package's top level (``autopilot/__init__.py``) registers :data:`PROVIDER` as the host's default, so
-``flight.prepare`` and the plugin identify through it without importing identification (or the margins the pole
-rule uses) themselves: the arrows stay ``identification -> host``.
+The package's top level (``autopilot/__init__.py``, the composition root) registers an :class:`IdentificationProvider`
+as the host's default, with the margins' law-shape rule (:func:`autopilot.margins.pole_rule.with_pole_choice`)
+injected into it, so ``flight.prepare`` and the plugin identify through it without importing identification or the
+margins themselves, and identification does not import the margins either: the arrows stay
+``identification -> host`` and ``margins -> identification`` (the rule evaluates the margins' loop model, which
+linearizes with identification's central differences).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 
 class IdentificationProvider:
     """:func:`~autopilot.identification.identify.identify`, the central-difference linearization about the current
-    state and the pole rule of :mod:`autopilot.margins.pole_rule`, behind the host's protocol."""
+    state and an injected pole rule (``choose_gamma_poles(plan, fdm, derivatives, source, law_choice)``, by default
+    none: the root injects :func:`autopilot.margins.pole_rule.with_pole_choice`), behind the host's protocol."""
+
+    def __init__(self, choose_gamma_poles: Callable[..., Any] | None = None):
+        self._choose_gamma_poles = choose_gamma_poles
 
     def identify(self, fdm: Any, altitude_ft: float, speed_kcas: float, gamma_deg: float, *, method: str) -> Any:
         from autopilot.identification.identify import identify
@@ -30,10 +37,8 @@ class IdentificationProvider:
                                               s.alpha_rad, s.vt_fps, meta=dict(meta)).derivatives
 
     def choose_gamma_poles(self, plan: Any, fdm: Any, derivatives: Any, source: str, law_choice: str | None) -> Any:
-        from autopilot.margins.pole_rule import with_pole_choice
-
-        return with_pole_choice(plan, fdm, derivatives, source, law_choice)
-
-
-PROVIDER = IdentificationProvider()
-"""The default provider (registered by ``autopilot/__init__.py``)."""
+        if self._choose_gamma_poles is None:
+            raise RuntimeError("this IdentificationProvider has no pole rule: construct it with "
+                               "choose_gamma_poles=autopilot.margins.pole_rule.with_pole_choice (the registered "
+                               "default has it)")
+        return self._choose_gamma_poles(plan, fdm, derivatives, source, law_choice)

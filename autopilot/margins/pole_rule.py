@@ -80,9 +80,10 @@ recorded.
 The choice is stored with the identified derivatives (``meta["gamma_error_radius_rad_s"]``, the shape's keys of
 :func:`_shape_meta`, ``meta["pole_rule"]``), which :func:`autopilot.host.wiring.discovered_direct_base` reads. Layering: the host's ``flight.prepare`` reaches
 this module, when it identifies an aircraft nobody configured, only through the derivatives provider handed in from
-above (:mod:`autopilot.host.derivatives_provider`; the default, :mod:`autopilot.identification.provider`, is
-registered by ``autopilot/__init__.py``): the host imports neither identification nor the margins and reads only
-the stored choice.
+above (:mod:`autopilot.host.derivatives_provider`; the default, :mod:`autopilot.identification.provider`'s with
+:func:`with_pole_choice` injected, is registered by ``autopilot/__init__.py``): the host imports neither
+identification nor the margins and reads only the stored choice, and identification does not import this module
+(the arrows: margins -> identification -> host).
 """
 
 from __future__ import annotations
