@@ -14,6 +14,12 @@ statement's expression (hoisted into a temporary just before that statement; not
 ``and``/``or``, comprehensions or lambdas, where hoisting would change what is evaluated). The names a callee
 reads from its own module are added to the fused function's globals (a clash with a different object there is an
 error).
+
+A module-level pure function marked with :func:`inlinable` is inlined wherever a fused body calls it by its name
+(resolved in the calling function's own module, unless a local shadows it), without an entry in ``inline``: an
+equation used several times by one piece (the speed protection's energy bound) is written once and costs no call
+in the fused step, and the C translator (:mod:`autopilot.theory.compiled`), which translates no Python call, never
+sees one.
 """
 
 from __future__ import annotations
@@ -30,7 +36,14 @@ from typing import Any
 
 from autopilot.theory.specialize import bind_args, can_bind
 
-__all__ = ["fuse", "fused_method", "FuseError"]
+__all__ = ["fuse", "fused_method", "FuseError", "inlinable"]
+
+
+def inlinable(fn: Callable) -> Callable:
+    """Mark a module-level pure function (statements, one final ``return``) for :func:`fuse` to inline wherever a
+    fused body calls it by its name. Returns ``fn`` itself: unfused callers call it as usual."""
+    fn.__fuse_inline__ = True
+    return fn
 
 
 class FuseError(ValueError):
@@ -89,11 +102,38 @@ class _Fuser:
         self.inline = dict(inline)
         self.globals = globals_
         self.counter = itertools.count()
-        self.parsed: dict[str, ast.FunctionDef] = {}
+        self.parsed: dict[Callable, ast.FunctionDef] = {}
+        self.scopes: list[tuple[Mapping[str, Any], set[str]]] = []
+        """(module globals, local names) of the function whose body is being inlined into, innermost last"""
+        self.marked: list[Callable] = []
+        """the :func:`inlinable` functions inlined (their source files are part of the cache's check)"""
+
+    def _target(self, func: ast.expr) -> Callable | None:
+        """The function a call to ``func`` inlines: the ``inline`` entry of its text, else an :func:`inlinable`
+        function of that name in the calling function's module (not shadowed by a local), else None."""
+        key = _call_key(func)
+        if key in self.inline:
+            return self.inline[key]
+        if isinstance(func, ast.Name) and self.scopes:
+            g, local = self.scopes[-1]
+            v = g.get(func.id)
+            if func.id not in local and getattr(v, "__fuse_inline__", False) is True:
+                if v not in self.marked:
+                    self.marked.append(v)
+                return v
+        return None
+
+    def inlined_body(self, fn: Callable, node: ast.FunctionDef) -> list[ast.stmt]:
+        """``node``'s body (the function ``fn``) with the calls it makes inlined, in ``fn``'s own scope."""
+        self.scopes.append((getattr(inspect.unwrap(fn), "__globals__", {}), _locals_of(node)))
+        try:
+            return self._block(node.body)
+        finally:
+            self.scopes.pop()
 
     # ----------------------------------------------------------------------------------------------- callees
-    def _callee(self, key: str) -> tuple[Callable, ast.FunctionDef]:
-        fn = self.inline[key]
+    def _callee(self, fn: Callable) -> tuple[Callable, ast.FunctionDef]:
+        key = fn
         if key not in self.parsed:
             node = _parse_function(fn)
             body = list(node.body)
@@ -105,7 +145,7 @@ class _Fuser:
             if any(isinstance(n, ast.Return) for stmt in body[:-1] for n in ast.walk(stmt)):
                 raise FuseError(f"{fn.__qualname__}: a 'return' before the last statement cannot be inlined")
             node.body = body
-            node.body = self._block(node.body)  # inline what the callee calls, first
+            node.body = self.inlined_body(fn, node)  # inline what the callee calls, first
             self.parsed[key] = node
             self._import_globals(fn, node)
         return fn, self.parsed[key]
@@ -122,7 +162,7 @@ class _Fuser:
     def _expand(self, call: ast.Call, target: ast.expr) -> list[ast.stmt]:
         """Statements that compute ``call`` into ``target`` with the callee's body."""
         key = _call_key(call.func)
-        fn, node = self._callee(key)
+        fn, node = self._callee(self._target(call.func))
         if any(isinstance(a, ast.Starred) for a in call.args) or any(k.arg is None for k in call.keywords):
             raise FuseError(f"{key}: *args / **kwargs calls cannot be inlined")
         params = [a.arg for a in node.args.args]
@@ -176,7 +216,7 @@ class _Fuser:
         class Hoist(ast.NodeTransformer):
             def visit_Call(self, node: ast.Call) -> ast.AST:
                 self.generic_visit(node)
-                if _call_key(node.func) not in fuser.inline:
+                if fuser._target(node.func) is None:
                     return node
                 tmp = f"_t{next(fuser.counter)}"
                 pre.extend(fuser._expand(node, ast.Name(id=tmp, ctx=ast.Store())))
@@ -184,7 +224,7 @@ class _Fuser:
 
             def _guard(self, node):
                 for n in ast.walk(node):
-                    if isinstance(n, ast.Call) and _call_key(n.func) in fuser.inline:
+                    if isinstance(n, ast.Call) and fuser._target(n.func) is not None:
                         raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(node).__name__} "
                                         "(conditional evaluation)")
                 return node
@@ -193,7 +233,7 @@ class _Fuser:
             visit_DictComp = visit_SetComp = _guard
 
         if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1 and isinstance(stmt.value, ast.Call) \
-                and _call_key(stmt.value.func) in self.inline:
+                and self._target(stmt.value.func) is not None:
             call = stmt.value
             new_args = []
             for a in call.args:
@@ -215,7 +255,7 @@ class _Fuser:
                 out.append(s)
             elif isinstance(s, (ast.For, ast.While, ast.With, ast.Try, ast.FunctionDef, ast.ClassDef)):
                 for n in ast.walk(s):
-                    if isinstance(n, ast.Call) and _call_key(n.func) in self.inline:
+                    if isinstance(n, ast.Call) and self._target(n.func) is not None:
                         raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(s).__name__}")
                 out.append(s)
             else:
@@ -473,8 +513,9 @@ def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) ->
         return MethodType(fn, instance)
 
 
-_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple]] = {}
-"""(the callees are kept in the entry, so their ids in the key stay theirs)"""
+_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple, tuple | None]] = {}
+"""(the callees are kept in the entry, so their ids in the key stay theirs; the last item: the stamps of the
+:func:`inlinable` functions found while inlining, checked on a hit)"""
 
 
 def _stamps(fns) -> tuple | None:
@@ -500,13 +541,17 @@ def _inlined(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.Function
     sources = _stamps((fn, *inline.values()))
     key = (fn, tuple(sorted((k, id(v)) for k, v in inline.items())), sources)
     hit = _INLINED.get(key) if sources is not None else None
+    if hit is not None and hit[3] is not None and _stamps(hit[2][len(inline):]) != hit[3]:
+        hit = None  # an inlinable function's file changed under the process
     if hit is None:
         node = _parse_function(fn)
         node.decorator_list = []
         g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
-        node.body = _Fuser(inline, g)._block(node.body)
+        fuser = _Fuser(inline, g)
+        node.body = fuser.inlined_body(fn, node)
         # kept as source: parsing it again is cheaper than a deep copy of the tree, and gives the same tree
-        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g, tuple(inline.values()))
+        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g,
+                               tuple(inline.values()) + tuple(fuser.marked), _stamps(fuser.marked))
     return ast.parse(hit[0]).body[0], dict(hit[1])
 
 

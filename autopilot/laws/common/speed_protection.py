@@ -51,6 +51,19 @@ from dataclasses import dataclass
 
 from autopilot.conventions import G_FTPS2, KT_TO_FPS
 from autopilot.errors import UserInputError
+from autopilot.theory.fuse import inlinable
+
+
+@inlinable
+def energy_bound_rad(gamma_rad: float, vt_dot_fps2: float, k_v_1_s: float, vt_fps: float,
+                     vt_target_fps: float) -> float:
+    """The flight-path angle at which the airspeed moves towards ``vt_target_fps`` at ``k_v_1_s`` (module
+    docstring): ``asin(clip(sin(gamma) + (vt_dot + k_v (vt - vt_target)) / g, -1, 1))``, rad.
+
+    The one source of the speed protection's three bounds (the reference margin's and the stall floor's climb
+    bounds, the descent bound); the fused law step inlines it (:func:`autopilot.theory.fuse.inlinable`)."""
+    s = math.sin(gamma_rad) + (vt_dot_fps2 + k_v_1_s * (vt_fps - vt_target_fps)) / G_FTPS2
+    return math.asin(max(-1.0, min(1.0, s)))
 
 
 @dataclass(frozen=True)
@@ -192,15 +205,12 @@ class SpeedProtection:
                 f_gust = self.stall_gust_factor * self.stall_speed_fps * math.sqrt(load_g if load_g < 4.0 else 4.0)
                 floor = f_gust if f_gust > floor else floor
             if climb_lim:
-                s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - floor)) / G_FTPS2
-                t_stall = math.asin(max(-1.0, min(1.0, s)))
+                t_stall = energy_bound_rad(gamma_rad, vt_dot, self.k_v_1_s, vt_fps, floor)
                 target_hi = t_stall if t_stall < target_hi else target_hi
         elif climb_lim:
-            s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps - margin))) / G_FTPS2
-            target_hi = math.asin(max(-1.0, min(1.0, s)))
+            target_hi = energy_bound_rad(gamma_rad, vt_dot, self.k_v_1_s, vt_fps, vt_ref_fps - margin)
         if descent_lim:
-            s = math.sin(gamma_rad) + (vt_dot + self.k_v_1_s * (vt_fps - (vt_ref_fps + margin))) / G_FTPS2
-            target_lo = math.asin(max(-1.0, min(1.0, s)))
+            target_lo = energy_bound_rad(gamma_rad, vt_dot, self.k_v_1_s, vt_fps, vt_ref_fps + margin)
         # tightening is rate limited, relaxing is not (smooth_release: both)
         hi_dot = (target_hi - g_hi) / self.tau_s
         if hi_dot < -rate_hi:
