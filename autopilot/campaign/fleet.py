@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from autopilot.conventions import G_FTPS2, rough_tas_fps
-from autopilot.errors import TrimError, UserInputError
+from autopilot.errors import UserInputError
 
 SCENARIOS: tuple[str, ...] = ("turn90", "climb")
 CONDITION_SETS: tuple[str, ...] = ("cruise", "varied")
@@ -247,21 +247,16 @@ def fly_fleet_flight(f: FleetFlight, index: int, kind: str = "") -> dict[str, An
         kcas *= f.speed_factor
         row["altitude_ft"], row["speed_kcas"] = alt, kcas
         plan = fleet_plan(f, alt, kcas)
-        fdm = cf._fdm(plan.aircraft, plan.dt_s)  # noqa: SLF001 - the campaign's per-process FDM (reset, refilled)
+        # a fresh FDM per flight, as the campaigns' (campaign.flights.REUSE_FDM): a reused one (reset, refilled) made
+        # a flight's figures depend on what its worker flew before (measured: c172p turn90 after the climb vs
+        # before it, gamma_per_bank 1.7151242438628622e-4 vs ...604157e-4), so the fleet's on the number of workers
+        # and the order; it could also fail a trim a fresh one passes (the c172r's left turn at 5000 ft / 85 KCAS
+        # after two flights in the same worker, once retried on a fresh FDM as `fdm_reloaded`)
+        fdm = cf._fdm(plan.aircraft, plan.dt_s, fresh=not cf.REUSE_FDM)  # noqa: SLF001
         cf._set_atmosphere(fdm, None, False)  # noqa: SLF001
         cf._clean_ic(fdm, plan)  # noqa: SLF001
         phase[0] = "load, trim and identification"
-        try:
-            host = wiring.prepare(plan, fdm=fdm)
-        except TrimError:
-            # a reused FDM (reset, refilled) can fail a trim that a fresh one passes (measured: the c172r's left turn
-            # at 5000 ft / 85 KCAS after two flights in the same worker): once more on a fresh FDM
-            cf._FDMS.pop(plan.aircraft, None)  # noqa: SLF001
-            fdm = cf._fdm(plan.aircraft, plan.dt_s)  # noqa: SLF001
-            cf._set_atmosphere(fdm, None, False)  # noqa: SLF001
-            cf._clean_ic(fdm, plan)  # noqa: SLF001
-            row["fdm_reloaded"] = True
-            host = wiring.prepare(plan, fdm=fdm)
+        host = wiring.prepare(plan, fdm=fdm)
         if abs(host.trim.vt_fps - _tas_fps(alt, kcas)) > 0.01 * host.trim.vt_fps and f.scenario == "turn90":
             # the turn rate for 30 deg of bank at the trim's own true airspeed
             plan = fleet_plan(f, alt, kcas, host.trim.vt_fps)

@@ -3,9 +3,10 @@
 This is what a worker process runs (:func:`fly_job`). Each flight loads a fresh
 :class:`~autopilot.host.jsbsim_adapter.FDM` (3-5 ms; ``FGFDMExec`` is not picklable), so a flight's figures do not
 depend on what its worker flew before (:data:`REUSE_FDM`); every perturbation property is written for each flight.
-The fleet (:mod:`autopilot.campaign.fleet`) reuses the worker's FDM per aircraft (a reused FDM gets its fuel tanks
-refilled first: measured, 0.14 lb of fuel per 12-s c172p flight otherwise changed the next flight's altitude
-deviation by 1e-4 relative). The order per flight:
+The fleet (:mod:`autopilot.campaign.fleet`) loads a fresh FDM per flight too (it reused the worker's FDM per aircraft,
+reset and refilled, until a flight's figures were shown to depend on the flights before it; a reused FDM gets its
+fuel tanks refilled first: measured, 0.14 lb of fuel per 12-s c172p flight otherwise changed the next flight's
+altitude deviation by 1e-4 relative). The order per flight:
 
 1. the flight file, shortened to the campaign's ``duration_s``, with the drawn initial-condition offsets;
 2. :func:`autopilot.host.flight.prepare` (trim in still air, turbulence off) with a law factory that gives the law
