@@ -28,6 +28,11 @@ each. Ratios printed: the loop (frame I/O + law + ``fdm.run()``: the law stage o
 (``--profile``).
 
     python benchmarks/bench_frame.py [--aircraft f16 c172p 737] [--steps 6000] [--repeats 5] [--profile]
+                                     [--schedule]
+
+``--schedule``: each aircraft flies the altitude-scheduled direct law (``DirectHostConfig(schedule=...)``) on
+derivatives identified at its reference altitude and 2500 / 5000 ft above it at the reference KCAS (the 737's gain
+scheduling; its per-step interpolation is part of the law stages).
 """
 
 from __future__ import annotations
@@ -109,22 +114,33 @@ def reference_plan(aircraft: str, steps: int, dt: float = 1.0 / 120.0):
                         name=f"bench-{aircraft}")
 
 
-def measure(aircraft: str, steps: int, repeats: int, profile: bool = False) -> dict[str, float]:
+def schedule_config(aircraft: str, plan):
+    """The direct law scheduled on derivatives identified at the plan's altitude, +2500 and +5000 ft (its KCAS)."""
+    from autopilot.identification.identify import identify
+    from autopilot.laws.direct.six_dof import DirectHostConfig
+
+    pts = tuple((h, identify(aircraft, h, plan.speed_kcas).derivatives)
+                for h in (plan.altitude_ft, plan.altitude_ft + 2500.0, plan.altitude_ft + 5000.0))
+    return DirectHostConfig(schedule=pts)
+
+
+def measure(aircraft: str, steps: int, repeats: int, profile: bool = False, schedule: bool = False) -> dict[str, float]:
     dt = 1.0 / 120.0
     plan = reference_plan(aircraft, steps, dt)
     fdm = FDM(aircraft, dt_s=dt)
     plan_1hz = dataclasses.replace(plan, log_rate_hz=1.0)
+    kw = {"inner_loop": "direct", "direct_config": schedule_config(aircraft, plan)} if schedule else {}
     best = {s: math.inf for s in STAGES}
     for _ in range(repeats):
         for s in STAGES:
             # trimmed again: every stage starts from the same state
-            host = wiring.prepare(plan_1hz if s == "fly-1Hz-log" else plan, fdm=fdm)
+            host = wiring.prepare(plan_1hz if s == "fly-1Hz-log" else plan, fdm=fdm, **kw)
             best[s] = min(best[s], _stage(host, s, steps))
     if profile:
         import cProfile
         import pstats
 
-        host = wiring.prepare(plan, fdm=fdm)
+        host = wiring.prepare(plan, fdm=fdm, **kw)
         prof = cProfile.Profile()
         prof.runcall(flight.fly, host)
         pstats.Stats(prof).sort_stats("tottime").print_stats(12)
@@ -137,13 +153,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--profile", action="store_true", help="also print cProfile of one fly() per aircraft")
+    ap.add_argument("--schedule", action="store_true", help="fly the altitude-scheduled direct law (see above)")
     args = ap.parse_args()
     print(f"load average {os.getloadavg()[0]:.1f} {os.getloadavg()[1]:.1f} {os.getloadavg()[2]:.1f}; "
           f"CPU us per frame at 120 Hz, min of {args.repeats}; component = stage minus the stage before")
     print(f"{'aircraft':9s} {'bare':>6s} " + " ".join(f"{s[:7]:>7s}" for s in STAGES[1:])
           + "   loop py / c / c-frame   fly py / c (x bare)")
     for a in args.aircraft:
-        b = measure(a, args.steps, args.repeats, args.profile)
+        b = measure(a, args.steps, args.repeats, args.profile, args.schedule)
         comp = [1e6 * (b[s] - b[_PREV[s]]) for s in STAGES[1:]]
         print(f"{a:9s} {1e6 * b['bare']:6.2f} " + " ".join(f"{c:+7.2f}" for c in comp)
               + f"   {b['law-py'] / b['bare']:5.2f} {b['law-c'] / b['bare']:5.2f} {b['frame-c'] / b['bare']:5.2f}"

@@ -167,15 +167,35 @@ class _IsNone:
         return (a if a is not None else 0.0,)
 
 
+class _TupleLoop:
+    def step(self, t):
+        total = 0.0
+        for v in t:
+            total += v
+        return (total,)
+
+
 def test_the_translator_refuses_what_it_does_not_translate():
-    law = _Loop()
+    law = _TupleLoop()
     with pytest.raises(compiled.Refused, match="For"):
-        compiled.translate(fuse(_Loop.step, {}, instance=law).__get__(law), (None,))
+        compiled.translate(fuse(_TupleLoop.step, {}, instance=law).__get__(law), (3,))
     law2 = _IsNone()
     with pytest.raises(compiled.Refused, match="comparison Is"):
         compiled.translate(fuse(_IsNone.step, {}, instance=law2).__get__(law2), (None,))
     with pytest.raises(compiled.Refused, match="not a fused step"):
         compiled.translate(_Loop().step, (None,))
+
+
+@needs_cc
+def test_a_loop_over_a_constant_range_is_unrolled_and_compiled():
+    """``for i in range(3)`` (what the specializer unrolls: :func:`autopilot.theory.fuse.fuse`): straight-line code,
+    translated, the same floats."""
+    law = _Loop()
+    py = fuse(_Loop.step, {}, instance=law).__get__(law)
+    assert "for " not in py.__func__.__fused_source__
+    fast, _ = compiled.compiled_step(py, (None,))
+    for a in (-1.5, 0.0, 0.1, 7.0):
+        assert repr(fast(a)) == repr(py(a)) == repr(_Loop.step(law, a))
 
 
 def test_the_host_keeps_the_python_step_when_refused_or_off(monkeypatch):

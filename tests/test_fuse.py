@@ -87,11 +87,39 @@ def test_fuse_refuses_what_it_cannot_inline():
         fuse(_uses, {"_early_return": _early_return})
 
     def cond(a):
-        b = a if a > 0 else _uses(a)
+        b = 1.0 + (a if a > 0 else _abs(a))
         return b
 
     with pytest.raises(FuseError, match="IfExp"):
-        fuse(cond, {"_uses": _uses})
+        fuse(cond, {"_abs": _abs})
+
+
+def _abs(a):
+    b = -a if a < 0 else a
+    return b
+
+
+def test_a_conditional_expression_assigned_whole_is_inlined_as_an_if():
+    """``x = f(a) if c else g`` (the whole value of an assignment) is the if/else statement that assigns x in
+    each branch: only the taken branch's call runs, as in the expression."""
+    _CALLS.clear()
+    fused = fuse(_cond, {"_abs": _abs})
+    assert "_abs(" not in fused.__fused_source__ and "if a > 0:" in fused.__fused_source__
+    assert (fused(2.0), fused(-2.0)) == (_cond(2.0), _cond(-2.0)) == (2.0, -1.0)
+    assert _CALLS == [2.0, 2.0]  # once per evaluation of the taken branch, never for the other
+
+
+_CALLS: list[float] = []
+
+
+def _count(a):
+    _CALLS.append(a)
+    return a
+
+
+def _cond(a):
+    b = _abs(_count(a)) if a > 0 else -1.0
+    return b
 
 
 def test_a_source_that_does_not_match_the_loaded_function_is_refused_and_the_law_flies_composed(monkeypatch):

@@ -127,6 +127,7 @@ def test_gain_scheduling_737_climb_through_5000_ft_then_turn():
             {"t_s": t_turn, "psi_deg": 90, "rate_deg_s": 1.58}]
     res = flight.fly(prepare(_plan("737", 20000, 300, cmds, 250, "climb-turn"), direct_config=DirectHostConfig(schedule=pts)))
     assert res.completed, res.stop_reason
+    assert res.summary["law_backend"] == "c", res.summary.get("law_backend_note")  # the scheduled law compiles
     L = res.log
     climb, turn = L[L.time_s < t_turn - 1], L[L.time_s >= t_turn - 1]
     assert turn.h_ft.iloc[0] - L.h_ft.iloc[0] == pytest.approx(5000.0, abs=100.0)

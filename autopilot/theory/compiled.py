@@ -26,7 +26,7 @@ lengths also go to the Python step. ``tests/test_compiled.py`` checks the two st
 **The subset.** Assignments (tuple packing / unpacking, augmented), ``if``/``elif``/``else``, ``pass``, ``raise``,
 one final ``return``; arithmetic ``+ - * / % **``, unary ``- + not``, comparisons (chained), ``and``/``or``,
 conditional expressions; tuples with constant indices, slices and concatenation; ``abs``, ``min``, ``max``,
-``float``, ``tuple``, math functions (libm ones); calls of compiled rows. Anything else (or a variable whose type
+``float``, ``tuple``, math functions (libm ones); calls of compiled rows (``*t`` of a tuple among the arguments). Anything else (or a variable whose type
 changes, a read of a possibly unassigned name) is refused with :class:`Refused` naming the construct and the line;
 the host then flies the Python step.
 """
@@ -585,11 +585,19 @@ class _Function:
         raise self.refuse(f"call of {ast.unparse(func)}")
 
     def x_Call(self, node: ast.Call) -> _V:
-        if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
-            raise self.refuse(f"keyword or starred arguments in {ast.unparse(node)[:60]}")
+        if node.keywords:
+            raise self.refuse(f"keyword arguments in {ast.unparse(node)[:60]}")
         fn = self._resolve(node.func)
         name = ast.unparse(node.func)
-        args = [self.expr(a) for a in node.args]
+        args = []
+        for a in node.args:
+            if isinstance(a, ast.Starred):  # ``*t`` of a tuple (its length is known here): its elements
+                v = self.expr(a.value)
+                if not isinstance(v, _Tup) or v.is_list:
+                    raise self.refuse(f"starred argument {ast.unparse(a)[:40]} of {self.describe(v)} in {name}")
+                args.extend(v.items)
+            else:
+                args.append(self.expr(a))
         if fn in (abs, min, max) and not all(isinstance(a, _Scalar) and a.kind == "d" for a in args):
             # on an int or a bool Python returns an int or a bool (or that object itself): not a C double
             raise self.refuse(f"{name} of {', '.join(self.describe(a) for a in args)} (floats only)")

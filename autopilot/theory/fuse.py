@@ -243,9 +243,20 @@ class _Fuser:
         new = Hoist().visit(stmt)
         return pre + [new]
 
+    def _inlines_in(self, node: ast.AST) -> bool:
+        return any(isinstance(n, ast.Call) and self._target(n.func) is not None for n in ast.walk(node))
+
     def _block(self, stmts: list[ast.stmt]) -> list[ast.stmt]:
         out: list[ast.stmt] = []
         for s in stmts:
+            if isinstance(s, ast.Assign) and len(s.targets) == 1 and isinstance(s.value, ast.IfExp) \
+                    and (self._inlines_in(s.value.body) or self._inlines_in(s.value.orelse)):
+                # ``x = a if c else b`` with a call to inline in a branch: the same as an if/else statement that
+                # assigns x in both branches (only the taken branch is evaluated, as in the expression)
+                e = s.value
+                s = ast.copy_location(ast.If(test=e.test, body=[ast.Assign(targets=[s.targets[0]], value=e.body)],
+                                             orelse=[ast.Assign(targets=[copy.deepcopy(s.targets[0])],
+                                                                value=e.orelse)]), s)
             if isinstance(s, ast.If):
                 test_pre = self._hoist(ast.Expr(value=s.test))
                 s.test = test_pre[-1].value
@@ -326,18 +337,63 @@ def _drop_dead(fn_node: ast.FunctionDef) -> None:
                 setattr(n, field, kept or [ast.Pass()])
 
 
+_UNROLL_MAX = 64
+"""Most iterations of a loop :class:`_Specializer` unrolls (a longer one stays a loop)."""
+
+
+def _substitute(node: ast.AST, name: str, value: int) -> ast.AST:
+    """A copy of ``node`` with every load of ``name`` replaced by the constant ``value``."""
+    return _Constants({name: ast.Constant(value=value)}).visit(copy.deepcopy(node))
+
+
 class _Specializer(ast.NodeTransformer):
     """Partial evaluation against one instance: names bound once to attribute chains of ``self`` are known, and
-    every load of a known scalar (or tuple of scalars) becomes a constant in the code."""
+    every load of a known scalar (or tuple of scalars) becomes a constant in the code.
+
+    Also: the test of an ``if`` or a conditional expression whose value is known (an ``is None`` on a known
+    object or on a name bound once to a tuple display, which is never None; a known tuple's truth) keeps only its
+    branch, and the names the dropped branch assigned count once less (a name then assigned once is known as
+    above); ``len`` of a known tuple and int arithmetic on constants are folded; a ``for`` over ``range`` of
+    constants, and ``tuple(<expr> for k in range(...))``, are unrolled (at most :data:`_UNROLL_MAX` iterations,
+    no ``break``/``continue``/``else``), the loop variable a constant in each copy, so that a loop over a grid
+    whose size the instance fixes becomes straight-line code with constant indices."""
 
     _MISSING = object()
 
-    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = ""):
+    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = "",
+                 counts: dict[str, int] | None = None):
         self.env = env
         self.self_name = self_name
         self.single = single
         self.globals = globals_
         self.injected: dict[int, str] = {}
+        self.counts = dict(counts or {})
+        self.looped: set[str] = set()  # names stored in an unrolled loop: never single
+        self.tuples: set[str] = set()  # names bound once to a tuple display (never None)
+
+    def _drop(self, stmts: list[ast.stmt]) -> None:
+        """``stmts`` are not in the code any more: the names they assign count once less per store."""
+        for n in (n for st in stmts for n in ast.walk(st)):
+            if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del)) and n.id in self.counts:
+                self.counts[n.id] -= 1
+                if self.counts[n.id] == 1 and n.id not in self.looped and n.id != self.self_name:
+                    self.single.add(n.id)
+
+    def _builtin(self, node: ast.expr, name: str) -> bool:
+        """``node`` is the name of the builtin ``name`` (not shadowed by a global or a local)."""
+        import builtins
+
+        return isinstance(node, ast.Name) and node.id == name and node.id not in self.counts \
+            and self.globals.get(name, getattr(builtins, name)) is getattr(builtins, name)
+
+    def _known_truth(self, node: ast.expr) -> bool | None:
+        """The truth of a test whose value is known here (a constant, a known tuple / scalar / None), else None."""
+        if isinstance(node, ast.Constant):
+            return bool(node.value)
+        v = self.value_of(node)
+        if v is not self._MISSING and (v is None or isinstance(v, (tuple, bool, int, float, str))):
+            return bool(v)
+        return None
 
     def _global_for(self, v: Any) -> str:
         """A global name holding the known object ``v`` (one dict lookup at run time instead of a chain)."""
@@ -391,6 +447,9 @@ class _Specializer(ast.NodeTransformer):
         node.value = self.visit(node.value)
         if len(node.targets) == 1:
             self.bind(node.targets[0], node.value)
+            t = node.targets[0]
+            if isinstance(t, ast.Name) and isinstance(node.value, ast.Tuple) and t.id in self.single:
+                self.tuples.add(t.id)
         return node
 
     def visit_Compare(self, node: ast.Compare) -> ast.AST:
@@ -400,6 +459,10 @@ class _Specializer(ast.NodeTransformer):
             if left is not self._MISSING and right is not self._MISSING:
                 res = (left is right) if isinstance(node.ops[0], ast.Is) else (left is not right)
                 return ast.copy_location(ast.Constant(value=res), node)
+            if right is None and isinstance(node.left, ast.Name) and node.left.id in self.tuples \
+                    and node.left.id in self.single:
+                # a name bound once to a tuple display is a tuple, never None
+                return ast.copy_location(ast.Constant(value=isinstance(node.ops[0], ast.IsNot)), node)
         self.generic_visit(node)
         if all(isinstance(e, ast.Constant) for e in [node.left, *node.comparators]):
             # every operand known: evaluate it now (constants only, no names)
@@ -423,9 +486,11 @@ class _Specializer(ast.NodeTransformer):
         return node
 
     def visit_If(self, node: ast.If) -> Any:
-        node.test = self._truth(self.visit(node.test))
+        known = self._known_truth(node.test)
+        node.test = ast.Constant(value=known) if known is not None else self._truth(self.visit(node.test))
         if isinstance(node.test, ast.Constant):
             kept = node.body if node.test.value else node.orelse
+            self._drop(node.orelse if node.test.value else node.body)
             out = []
             for s in kept:
                 r = self.visit(s)
@@ -465,7 +530,63 @@ class _Specializer(ast.NodeTransformer):
     def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
         return self._fold_load(node)
 
+    def _range(self, node: ast.expr) -> range | None:
+        """The values of ``range(<constant ints>)`` (at most :data:`_UNROLL_MAX`), else None."""
+        if not (isinstance(node, ast.Call) and self._builtin(node.func, "range") and not node.keywords
+                and 1 <= len(node.args) <= 3):
+            return None
+        args = [self.visit(a) for a in node.args]
+        if not all(isinstance(a, ast.Constant) and type(a.value) is int for a in args):
+            return None
+        r = range(*(a.value for a in args))
+        return r if len(r) <= _UNROLL_MAX else None
+
+    def visit_For(self, node: ast.For) -> Any:
+        r = self._range(node.iter)
+        loops_out = any(isinstance(n, (ast.Break, ast.Continue)) for st in node.body for n in ast.walk(st))
+        if r is None or not isinstance(node.target, ast.Name) or node.orelse or loops_out:
+            self.generic_visit(node)
+            return node
+        name = node.target.id
+        stored = {n.id for st in node.body for n in ast.walk(st)
+                  if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del))}
+        if name in stored:
+            self.generic_visit(node)
+            return node
+        self.looped |= stored | {name}
+        self.single -= stored | {name}
+        out: list[ast.stmt] = []
+        for v in r:
+            for st in node.body:
+                res = self.visit(_substitute(st, name, v))
+                out.extend(res if isinstance(res, list) else [res])
+        if len(r):  # after the loop its variable holds the last value (as in Python)
+            out.append(ast.copy_location(ast.Assign(targets=[ast.Name(id=name, ctx=ast.Store())],
+                                                    value=ast.Constant(value=r[-1])), node))
+        return out or [ast.Pass()]
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        a, b = node.left, node.right
+        if isinstance(a, ast.Constant) and isinstance(b, ast.Constant) and type(a.value) is int \
+                and type(b.value) is int and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)):
+            expr = ast.fix_missing_locations(ast.Expression(body=node))
+            return ast.copy_location(ast.Constant(value=eval(compile(expr, "<fold>", "eval"), {})), node)  # noqa: S307
+        return node
+
     def visit_Call(self, node: ast.Call) -> ast.AST:
+        # len of a known tuple; tuple(<expr> for k in range(<constants>)) unrolled into a tuple display
+        if self._builtin(node.func, "len") and len(node.args) == 1 and not node.keywords:
+            v = self.value_of(node.args[0])
+            if isinstance(v, tuple):
+                return ast.copy_location(ast.Constant(value=len(v)), node)
+        if self._builtin(node.func, "tuple") and len(node.args) == 1 and not node.keywords \
+                and isinstance(node.args[0], ast.GeneratorExp) and len(node.args[0].generators) == 1:
+            gen = node.args[0].generators[0]
+            r = self._range(gen.iter)
+            if r is not None and isinstance(gen.target, ast.Name) and not gen.ifs and not gen.is_async:
+                elts = [self.visit(_substitute(node.args[0].elt, gen.target.id, v)) for v in r]
+                return ast.copy_location(ast.Tuple(elts=elts, ctx=ast.Load()), node)
         # a compiled law (known) called with some arguments known: those folded into its generated source
         # (:func:`autopilot.theory.specialize.bind_args`, the same floats), e.g. the parameter tuple ``*P``
         self.generic_visit(node)
@@ -491,7 +612,8 @@ class _Specializer(ast.NodeTransformer):
                                           args=[a for i, a in enumerate(args) if i not in values], keywords=[]), node)
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
-        node.test = self.visit(node.test)
+        known = self._known_truth(node.test)
+        node.test = ast.Constant(value=known) if known is not None else self.visit(node.test)
         if isinstance(node.test, ast.Constant):
             return self.visit(node.body if node.test.value else node.orelse)
         node.body, node.orelse = self.visit(node.body), self.visit(node.orelse)
@@ -585,7 +707,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
         known = {self_name: instance}
         # the math module's constants (pi) are known too
         known.update({k: v for k, v in g.items() if v is math and k not in counts})
-        node = _Specializer(known, single - {self_name}, g, self_name).visit(node)
+        node = _Specializer(known, single - {self_name}, g, self_name, counts).visit(node)
         _drop_dead(node)
     node.name = name or f"{fn.__name__}_fused"
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))

@@ -460,14 +460,24 @@ def rhp_zero(c: IdealConstants) -> float | None:
 @functools.lru_cache(maxsize=16)
 def _parametric(gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
     """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants as run-time
-    arguments: ``fn(*x, *v, *params)`` (params in the order of the system's parameters)."""
-    import sympy as sp
+    arguments: ``fn(*x, *v, *params)`` (params in the order of the system's parameters). Cached on disk
+    (:mod:`autopilot.theory.codecache`: a compiled row, which the C step translates)."""
+    from autopilot.theory.codecache import compiled, stored
 
-    an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    args = list(an.system.states) + list(law.commands) + list(an.system.params)
-    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        args = list(an.system.states) + list(law.commands) + list(an.system.params)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    def names():
+        return [s.name for s in _analysis().system.params]
+
+    return (compiled("direct_law_parametric", (tuple(gamma_abc), tuple(psi_abc)), build),
+            tuple(stored("direct_law_parametric_params", (), names)))
 
 
 class Schedule:
@@ -479,7 +489,9 @@ class Schedule:
         At least two, distinct altitudes; all with the same rudder form (:func:`choose_rudder`).
 
     :meth:`at` returns the law's and the rudder's parameter tuples at an altitude (clamped to the grid's range),
-    so a scheduled law evaluates with the derivatives of where the aircraft is.
+    so a scheduled law evaluates with the derivatives of where the aircraft is. The tables are tuples of floats and
+    :meth:`at` is plain arithmetic over them (its loops run over the grid, whose size the instance fixes), so the
+    fused law step inlines it and the C step translates it (:func:`autopilot.theory.fuse.fuse` unrolls the loops).
     """
 
     def __init__(self, points: Sequence[tuple[float, Derivatives]], rudder_form: str, law_param_names: Sequence[str]):
@@ -496,8 +508,8 @@ class Schedule:
             law_rows.append(tuple(float(c[n]) for n in law_param_names))
             rv = sideslip_rudder.param_values(d)
             rud_rows.append(tuple(rv[n] for n in sideslip_rudder._PARAM_NAMES) + (rv["g_over_V"],))
-        self._law = np.array(law_rows)
-        self._rud = np.array(rud_rows)
+        self.law_rows = tuple(tuple(float(v) for v in row) for row in law_rows)
+        self.rudder_rows = tuple(tuple(float(v) for v in row) for row in rud_rows)
 
     @classmethod
     def from_file(cls, path, rudder_form: str, law_param_names: Sequence[str]) -> Schedule:
@@ -509,13 +521,21 @@ class Schedule:
         return cls(pts, rudder_form, law_param_names)
 
     def at(self, altitude_ft: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        hs = self.altitudes_ft
+        """``(law parameters, rudder parameters)`` linearly interpolated at ``altitude_ft`` (clamped to the grid):
+        on the segment ``[h_i, h_i+1]`` with ``h_i <= h`` (the last segment from its lower end up),
+        ``(1 - w) row_i + w row_i+1``, ``w = (h - h_i) / (h_i+1 - h_i)``."""
+        hs, law_rows, rud_rows = self.altitudes_ft, self.law_rows, self.rudder_rows
+        n_law, n_rud = len(law_rows[0]), len(rud_rows[0])
         h = min(max(altitude_ft, hs[0]), hs[-1])
-        i = min(int(np.searchsorted(hs, h, side="right")) - 1, len(hs) - 2)
-        w = (h - hs[i]) / (hs[i + 1] - hs[i])
-        law = (1.0 - w) * self._law[i] + w * self._law[i + 1]
-        rud = (1.0 - w) * self._rud[i] + w * self._rud[i + 1]
-        return tuple(law.tolist()), tuple(rud.tolist())
+        h0, h1, law0, law1, rud0, rud1 = hs[0], hs[1], law_rows[0], law_rows[1], rud_rows[0], rud_rows[1]
+        for i in range(1, len(hs) - 1):
+            if h >= hs[i]:
+                h0, h1, law0, law1, rud0, rud1 = hs[i], hs[i + 1], law_rows[i], law_rows[i + 1], rud_rows[i], \
+                    rud_rows[i + 1]
+        w = (h - h0) / (h1 - h0)
+        law = tuple((1.0 - w) * law0[k] + w * law1[k] for k in range(n_law))
+        rud = tuple((1.0 - w) * rud0[k] + w * rud1[k] for k in range(n_rud))
+        return law, rud
 
 
 class ScheduledDirectAutopilot(DirectAutopilot):

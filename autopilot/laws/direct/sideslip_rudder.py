@@ -232,12 +232,19 @@ def _params_first_fn(poles: tuple[complex, ...]):
 def parametric_fn(poles: tuple[complex, ...] = DEFAULT_POLES):
     """The sideslip law with the derivatives as run-time arguments (gain scheduling):
     ``fn(beta, p, r, phi, delta_a, v, *params)`` with params in the order of :func:`param_values`; also returns
-    ``(k_int, k0)``."""
+    ``(k_int, k0)``. Cached on disk (:mod:`autopilot.theory.codecache`: a compiled row, which the C step
+    translates)."""
+    from autopilot.theory.codecache import compiled
+
     g = gains_from_poles(poles)
     k_int, k0, k1 = g.coefficients
-    an = _analysis()
-    law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
-    args = list(an.system.states) + list(law.commands) + list(an.system.params)
-    import sympy as sp
 
-    return sp.lambdify(args, law.expr[0], modules="math", cse=True), k_int, k0
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        law = an.control_law(K=[[-k0, -k1]], Lambda=[k0])
+        args = list(an.system.states) + list(law.commands) + list(an.system.params)
+        return sp.lambdify(args, law.expr[0], modules="math", cse=True)
+
+    return compiled("sideslip_rudder_parametric", tuple((z.real, z.imag) for z in poles), build), k_int, k0

@@ -376,6 +376,7 @@ def _fused_step(law: HostDirectAutopilot):
     """:meth:`HostDirectAutopilot.step` with its pieces inlined and specialized for ``law``
     (:func:`autopilot.theory.fuse.fuse`)."""
     from autopilot.conventions import wrap_pi
+    from autopilot.laws.direct.law import Schedule
     from autopilot.laws.direct.sideslip_rudder import SideslipRudder
     from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
 
@@ -385,4 +386,4 @@ def _fused_step(law: HostDirectAutopilot):
         "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
         "fade.roll_command": TrackFade.roll_command, "fade.authority": TrackFade.authority,
         "self.authority": TrackFade.authority, "self.rudder_at": DirectAutopilot.rudder_at,
-        "law.rudder_at": DirectAutopilot.rudder_at})
+        "law.rudder_at": DirectAutopilot.rudder_at, "law.schedule.at": Schedule.at})
