@@ -202,15 +202,24 @@ ALPHA_DOT_SOURCES: dict[str, tuple[str, float | None]] = {
 """The alpha_dot sources the rule tries: (``DirectHostConfig.alpha_dot``, ``alpha_blend_tau_s``; None: the default
 0.1 s). ``blend-2s``: the lift model corrected by the measured alpha over 2 s (the robust configuration's filter)."""
 
+AIRFRAME = "airframe"
+"""The gamma error-pole pattern that keeps the airframe's pitch poles, the unstable one mirrored, and a double real
+pole at ``omega_g`` (:func:`autopilot.laws.direct.law.airframe_error_poles`; not a fixed unit pattern, so not in
+:data:`GAMMA_PATTERNS`)."""
+
 LONGITUDINAL_SHAPES: tuple[tuple[str, str], ...] = (
     ("pattern", "blend"), ("real4", "blend"), ("pairs-0.55", "blend"),
     ("pattern", "measured"), ("real4", "measured"), ("pairs-0.55", "measured"),
-    ("pattern", "blend-2s"), ("real4", "blend-2s"), ("pairs-0.55", "blend-2s"))
+    ("pattern", "blend-2s"), ("real4", "blend-2s"), ("pairs-0.55", "blend-2s"),
+    (AIRFRAME, "blend-2s"), (AIRFRAME, "blend"), (AIRFRAME, "measured"))
 """(gamma pattern, alpha_dot source of :data:`ALPHA_DOT_SOURCES`) in the order tried, each over the radii of
 :func:`candidate_radii`; the first whose elevator loop meets :data:`REQUIREMENTS` is taken. The discovered
 aircraft's alpha_dot is the lift model's (``blend``) first, JSBSim's measured ``aero/alphadot-rad_sec`` second: it
 carries every surface's lift within the frame (the OV10's elevator chattered at 27 Hz with it), which the gain checks
-at +-6 dB see; the lift model over 2 s last."""
+at +-6 dB see; the lift model over 2 s last. Then the airframe pattern (:data:`AIRFRAME`, issue 13: the XB-70, whose
+unstable pitch the fixed patterns re-place), appended so that no aircraft an earlier shape serves changes; its
+alpha_dot over 2 s first (above 0.5 rad/s the law's q_w is then the lift model's, without the elevator's direct
+lift, the right-half-plane zero: XB-70 55.6 deg against 40 with the 0.1-s blend at a 1.5 rad/s double pole)."""
 
 PSI_SCALES: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 1.25, 1.5)
 """Psi error poles (the default choice's, :meth:`autopilot.laws.direct.law.DirectGains.for_aircraft`) scaled by these,
@@ -225,15 +234,23 @@ direct law's default first, then lower gains with the same integrator zero (0.1 
 an engine's lag."""
 
 
-def _shape_meta(pattern: str, alpha_dot: str, w: float, psi_poles=None, autothrottle=None) -> dict[str, Any]:
-    """The ``meta`` keys of one candidate shape (what :func:`autopilot.host.wiring.discovered_direct_base` reads)."""
+def _shape_meta(pattern: str, alpha_dot: str, w: float, psi_poles=None, autothrottle=None,
+                constants=None) -> dict[str, Any]:
+    """The ``meta`` keys of one candidate shape (what :func:`autopilot.host.wiring.discovered_direct_base` reads);
+    ``constants`` (the law's :class:`~autopilot.models.derivatives.IdealConstants`): needed by :data:`AIRFRAME`."""
     meta: dict[str, Any] = {"gamma_error_radius_rad_s": float(w), "gamma_error_pattern": pattern}
     source, tau = ALPHA_DOT_SOURCES[alpha_dot]
     if source != "blend":
         meta["alpha_dot"] = source
     if tau is not None:
         meta["alpha_blend_tau_s"] = float(tau)
-    if pattern != "pattern":
+    if pattern == AIRFRAME:
+        from autopilot.laws.direct.law import airframe_error_poles
+
+        if constants is None:
+            raise ValueError("the airframe pattern needs the law's ideal constants")
+        meta["gamma_error_poles"] = [[float(z.real), float(z.imag)] for z in airframe_error_poles(constants, w)]
+    elif pattern != "pattern":
         meta["gamma_error_poles"] = [[float(z.real * w), float(z.imag * w)] for z in GAMMA_PATTERNS[pattern]]
     if psi_poles is not None:
         meta["psi_error_poles"] = [[float(complex(z).real), float(complex(z).imag)] for z in psi_poles]
@@ -266,7 +283,7 @@ def _describe(full: dict[str, Any]) -> str:
     return f"{', '.join(parts)}; all loops delay {full['delay_s']:.3f} s"
 
 
-RULE_VERSION = 3
+RULE_VERSION = 4
 """Bumped when the rule's choices change (part of the cache key, :func:`with_pole_choice`)."""
 
 
@@ -311,7 +328,8 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         return None, f"pole rule: no loop model at trim ({exc})"
     g0, p0 = trim_snapshot_commands(host)
     law0 = getattr(host.law, "inner", host.law)
-    order, default = candidate_radii(rhp_zero(law0.law.constants))
+    c0 = law0.law.constants
+    order, default = candidate_radii(rhp_zero(c0))
     psi0 = tuple(law0.law.gains.psi_error_poles)
 
     def loop_of(meta: dict[str, Any]):
@@ -326,7 +344,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
     for pattern, alpha_dot in LONGITUDINAL_SHAPES:
         for w in order:
             key = (pattern, alpha_dot, w)
-            tried[key] = _elevator_margins(loop_of(_shape_meta(pattern, alpha_dot, w)))
+            tried[key] = _elevator_margins(loop_of(_shape_meta(pattern, alpha_dot, w, constants=c0)))
             if _meets(tried[key]):
                 pick = key
                 break
@@ -355,7 +373,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
     pattern, alpha_dot, w = pick
     # 2. the psi channel's error poles by every loop and the all-loop delay margin, 3. the autothrottle's PI
     psi_pick, at_pick = None, None
-    full = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w)))
+    full = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, constants=c0)))
     n_full = 1
     if _score(full)[0] == 0:
         best = (_score(full), 1.0, full)
@@ -369,7 +387,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         for s in PSI_SCALES[1:]:
             if s > cap:
                 continue
-            f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, tuple(z * s for z in psi0))))
+            f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, tuple(z * s for z in psi0), constants=c0)))
             n_full += 1
             if _score(f) > best[0]:
                 best = (_score(f), s, f)
@@ -380,14 +398,14 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         psi_poles = None if psi_pick is None else tuple(z * psi_pick for z in psi0)
         if full["loops"][3]["phase_margin_deg"] < REQUIREMENTS["phase_margin_deg"] or not full["loops"][3]["gain_ok"]:
             for gains in AUTOTHROTTLE_GAINS[1:]:
-                f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, psi_poles, gains)))
+                f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, psi_poles, gains, constants=c0)))
                 n_full += 1
                 if _score(f) > _score(full):
                     at_pick, full = gains, f
                 if _score(f)[0]:
                     break
     psi_poles = None if psi_pick is None else tuple(z * psi_pick for z in psi0)
-    meta = _shape_meta(pattern, alpha_dot, w, psi_poles, at_pick)
+    meta = _shape_meta(pattern, alpha_dot, w, psi_poles, at_pick, constants=c0)
     if paper is not None:
         if _score(full) <= _score(paper):
             return None, (f"pole rule: the paper's two loops (the zero-dynamics selection) keep as many requirements "

@@ -456,6 +456,63 @@ def rhp_zero(c: IdealConstants) -> float | None:
     return max(pos) if pos else None
 
 
+def _pitch_jacobian():
+    """The q_w and q rows of :func:`~autopilot.models.ideal_aircraft.direct_system` linearized in (q_w, q) at wings
+    level (p = phi = 0), derived from the system (not retyped) and compiled once (disk-cached):
+    ``fn(*params) -> [J00, J01, J10, J11]`` (params in the system's order)."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        from autopilot.models import ideal_aircraft
+
+        system = ideal_aircraft.direct_system()
+        q_w, q, p, phi = system.states[:4]
+        J = system.f[:2, :].jacobian([q_w, q]).subs({p: 0, phi: 0})
+        return sp.lambdify(list(system.params), [J[0, 0], J[0, 1], J[1, 0], J[1, 1]], modules="math")
+
+    return compiled("direct_pitch_jacobian", (), build)
+
+
+def model_pitch_poles(c: IdealConstants) -> tuple[complex, complex]:
+    """The model's own pitch (short-period) poles at trim, 1/s: the eigenvalues of the (q_w, q) rows of the direct
+    system at wings level, ``[[-Z_alpha, Z_alpha], [Mbar_qw, Mbar_q]]`` (Eq. 16 without Z_de). A statically
+    unstable airframe has a real pair, one of them positive (XB-70 at 35000 ft / 230 KCAS: +0.78 and -8.80 1/s,
+    the linearized JSBSim airframe's +0.786 and -8.796)."""
+    fn, names = _pitch_jacobian(), _generic()[1]
+    cd = c.as_dict()
+    J = np.array(fn(*(float(cd[n]) for n in names)), dtype=float).reshape(2, 2)
+    return tuple(complex(z) for z in np.linalg.eigvals(J))  # type: ignore[return-value]
+
+
+AIRFRAME_MIN_REAL_FRACTION = 0.1
+""":func:`airframe_error_poles`: a reflected pitch pole's real part is at most ``-fraction x omega`` (an airframe
+near neutral static stability has a pitch pole near 0, which the error dynamics cannot keep)."""
+
+
+def airframe_error_poles(c: IdealConstants, omega_rad_s: float) -> tuple[complex, ...]:
+    """Gamma error poles that leave the airframe's pitch dynamics as they are, reflected into the left half plane:
+    the model's pitch poles (:func:`model_pitch_poles`) with their real parts made negative (an unstable pole at its
+    mirror image), and a double real pole at ``-omega`` for the flight path and its integrator.
+
+    Why (issue 13, the XB-70). With the loop broken at the elevator input the law is a state feedback on the
+    airframe, and its return difference is ``1 + L = det(closed loop) / det(open loop)``. An error polynomial on a
+    fixed pattern re-places the airframe's own pitch poles: on an airframe with strong pitch damping (XB-70:
+    Mbar_q = -7.3 1/s, poles +0.78 and -8.80) the inversion takes the damping out and the pattern puts it back, so
+    the loop's high-frequency gain is the pattern's pole sum less the airframe's (13.9 - 8.0 = 5.9 rad/s at a
+    four-fold 3.48 rad/s pole: 34 deg at 5.2 rad/s, next to the elevator's right-half-plane zero at 7.0 1/s), and a
+    slower pattern leaves it without damping at high frequency. Keeping the stable pole and mirroring the unstable
+    one makes their factor of ``1 + L`` an all-pass (``|1 + L| = |s^2 + 2 omega s + omega^2| / |s|^2 >= 1`` on the
+    model: at least 60 deg, the linear-quadratic regulator's guarantee, whose expensive-control limit this is), and
+    the loop crosses over near ``2 omega`` plus the mirrored pole, below the zero."""
+    poles = []
+    for z in model_pitch_poles(c):
+        re = -max(abs(z.real), AIRFRAME_MIN_REAL_FRACTION * omega_rad_s)
+        poles.append(complex(re, z.imag))
+    return tuple(poles) + (complex(-omega_rad_s), complex(-omega_rad_s))
+
+
 # ---------------------------------------------------------------------------------------------- gain scheduling
 @functools.lru_cache(maxsize=16)
 def _parametric(gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
