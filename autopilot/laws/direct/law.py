@@ -497,15 +497,17 @@ def airframe_error_poles(c: IdealConstants, omega_rad_s: float) -> tuple[complex
     mirror image), and a double real pole at ``-omega`` for the flight path and its integrator.
 
     Why (issue 13, the XB-70). With the loop broken at the elevator input the law is a state feedback on the
-    airframe, and its return difference is ``1 + L = det(closed loop) / det(open loop)``. An error polynomial on a
-    fixed pattern re-places the airframe's own pitch poles: on an airframe with strong pitch damping (XB-70:
-    Mbar_q = -7.3 1/s, poles +0.78 and -8.80) the inversion takes the damping out and the pattern puts it back, so
-    the loop's high-frequency gain is the pattern's pole sum less the airframe's (13.9 - 8.0 = 5.9 rad/s at a
-    four-fold 3.48 rad/s pole: 34 deg at 5.2 rad/s, next to the elevator's right-half-plane zero at 7.0 1/s), and a
-    slower pattern leaves it without damping at high frequency. Keeping the stable pole and mirroring the unstable
-    one makes their factor of ``1 + L`` an all-pass (``|1 + L| = |s^2 + 2 omega s + omega^2| / |s|^2 >= 1`` on the
-    model: at least 60 deg, the linear-quadratic regulator's guarantee, whose expensive-control limit this is), and
-    the loop crosses over near ``2 omega`` plus the mirrored pole, below the zero."""
+    airframe, and its return difference is ``1 + L = det(closed loop) / det(open loop)``; with these poles, on the
+    model, the stable pitch pole cancels and the mirrored one is an all-pass factor, so
+    ``|1 + L| = |(s + omega)^2 / s^2| >= 1``: at least 60 deg (the linear-quadratic regulator's guarantee, whose
+    expensive-control limit the mirror image is). What the model leaves out is the elevator's direct lift (Z_de, the
+    right-half-plane zero of the flight path, XB-70 7.0 1/s), which acts through the law's flight-path and integral
+    feedback. The pitch-rate gain (the loop's high-frequency gain, the crossover) is set by the sum of the poles, the
+    flight-path and integral gains by their products: a fixed pattern of the same sum (a four-fold pole) re-places
+    the airframe's fast pitch-damping pole (-8.8 1/s) among slow ones and feeds the flight path back 2.4 times and
+    its integral 4.8 times as hard (XB-70, omega 2), so the zero costs more phase at the crossover. Measured
+    (``autopilot margins``, XB-70 at 35000 ft / 230 KCAS, the 2-s alpha_dot blend): the best fixed pattern 34.1 deg
+    at 5.2 rad/s; this one 54.3 deg at 5.6 rad/s (omega 2.82), 55-56 deg for omega 1.0-2.5."""
     poles = []
     for z in model_pitch_poles(c):
         re = -max(abs(z.real), AIRFRAME_MIN_REAL_FRACTION * omega_rad_s)
