@@ -14,6 +14,12 @@ statement's expression (hoisted into a temporary just before that statement; not
 ``and``/``or``, comprehensions or lambdas, where hoisting would change what is evaluated). The names a callee
 reads from its own module are added to the fused function's globals (a clash with a different object there is an
 error).
+
+A module-level pure function marked with :func:`inlinable` is inlined wherever a fused body calls it by its name
+(resolved in the calling function's own module, unless a local shadows it), without an entry in ``inline``: an
+equation used several times by one piece (the speed protection's energy bound) is written once and costs no call
+in the fused step, and the C translator (:mod:`autopilot.theory.compiled`), which translates no Python call, never
+sees one.
 """
 
 from __future__ import annotations
@@ -30,7 +36,14 @@ from typing import Any
 
 from autopilot.theory.specialize import bind_args, can_bind
 
-__all__ = ["fuse", "fused_method", "FuseError"]
+__all__ = ["fuse", "fused_method", "FuseError", "inlinable"]
+
+
+def inlinable(fn: Callable) -> Callable:
+    """Mark a module-level pure function (statements, one final ``return``) for :func:`fuse` to inline wherever a
+    fused body calls it by its name. Returns ``fn`` itself: unfused callers call it as usual."""
+    fn.__fuse_inline__ = True
+    return fn
 
 
 class FuseError(ValueError):
@@ -89,11 +102,38 @@ class _Fuser:
         self.inline = dict(inline)
         self.globals = globals_
         self.counter = itertools.count()
-        self.parsed: dict[str, ast.FunctionDef] = {}
+        self.parsed: dict[Callable, ast.FunctionDef] = {}
+        self.scopes: list[tuple[Mapping[str, Any], set[str]]] = []
+        """(module globals, local names) of the function whose body is being inlined into, innermost last"""
+        self.marked: list[Callable] = []
+        """the :func:`inlinable` functions inlined (their source files are part of the cache's check)"""
+
+    def _target(self, func: ast.expr) -> Callable | None:
+        """The function a call to ``func`` inlines: the ``inline`` entry of its text, else an :func:`inlinable`
+        function of that name in the calling function's module (not shadowed by a local), else None."""
+        key = _call_key(func)
+        if key in self.inline:
+            return self.inline[key]
+        if isinstance(func, ast.Name) and self.scopes:
+            g, local = self.scopes[-1]
+            v = g.get(func.id)
+            if func.id not in local and getattr(v, "__fuse_inline__", False) is True:
+                if v not in self.marked:
+                    self.marked.append(v)
+                return v
+        return None
+
+    def inlined_body(self, fn: Callable, node: ast.FunctionDef) -> list[ast.stmt]:
+        """``node``'s body (the function ``fn``) with the calls it makes inlined, in ``fn``'s own scope."""
+        self.scopes.append((getattr(inspect.unwrap(fn), "__globals__", {}), _locals_of(node)))
+        try:
+            return self._block(node.body)
+        finally:
+            self.scopes.pop()
 
     # ----------------------------------------------------------------------------------------------- callees
-    def _callee(self, key: str) -> tuple[Callable, ast.FunctionDef]:
-        fn = self.inline[key]
+    def _callee(self, fn: Callable) -> tuple[Callable, ast.FunctionDef]:
+        key = fn
         if key not in self.parsed:
             node = _parse_function(fn)
             body = list(node.body)
@@ -105,7 +145,7 @@ class _Fuser:
             if any(isinstance(n, ast.Return) for stmt in body[:-1] for n in ast.walk(stmt)):
                 raise FuseError(f"{fn.__qualname__}: a 'return' before the last statement cannot be inlined")
             node.body = body
-            node.body = self._block(node.body)  # inline what the callee calls, first
+            node.body = self.inlined_body(fn, node)  # inline what the callee calls, first
             self.parsed[key] = node
             self._import_globals(fn, node)
         return fn, self.parsed[key]
@@ -122,7 +162,7 @@ class _Fuser:
     def _expand(self, call: ast.Call, target: ast.expr) -> list[ast.stmt]:
         """Statements that compute ``call`` into ``target`` with the callee's body."""
         key = _call_key(call.func)
-        fn, node = self._callee(key)
+        fn, node = self._callee(self._target(call.func))
         if any(isinstance(a, ast.Starred) for a in call.args) or any(k.arg is None for k in call.keywords):
             raise FuseError(f"{key}: *args / **kwargs calls cannot be inlined")
         params = [a.arg for a in node.args.args]
@@ -176,7 +216,7 @@ class _Fuser:
         class Hoist(ast.NodeTransformer):
             def visit_Call(self, node: ast.Call) -> ast.AST:
                 self.generic_visit(node)
-                if _call_key(node.func) not in fuser.inline:
+                if fuser._target(node.func) is None:
                     return node
                 tmp = f"_t{next(fuser.counter)}"
                 pre.extend(fuser._expand(node, ast.Name(id=tmp, ctx=ast.Store())))
@@ -184,7 +224,7 @@ class _Fuser:
 
             def _guard(self, node):
                 for n in ast.walk(node):
-                    if isinstance(n, ast.Call) and _call_key(n.func) in fuser.inline:
+                    if isinstance(n, ast.Call) and fuser._target(n.func) is not None:
                         raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(node).__name__} "
                                         "(conditional evaluation)")
                 return node
@@ -193,7 +233,7 @@ class _Fuser:
             visit_DictComp = visit_SetComp = _guard
 
         if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1 and isinstance(stmt.value, ast.Call) \
-                and _call_key(stmt.value.func) in self.inline:
+                and self._target(stmt.value.func) is not None:
             call = stmt.value
             new_args = []
             for a in call.args:
@@ -203,9 +243,20 @@ class _Fuser:
         new = Hoist().visit(stmt)
         return pre + [new]
 
+    def _inlines_in(self, node: ast.AST) -> bool:
+        return any(isinstance(n, ast.Call) and self._target(n.func) is not None for n in ast.walk(node))
+
     def _block(self, stmts: list[ast.stmt]) -> list[ast.stmt]:
         out: list[ast.stmt] = []
         for s in stmts:
+            if isinstance(s, ast.Assign) and len(s.targets) == 1 and isinstance(s.value, ast.IfExp) \
+                    and (self._inlines_in(s.value.body) or self._inlines_in(s.value.orelse)):
+                # ``x = a if c else b`` with a call to inline in a branch: the same as an if/else statement that
+                # assigns x in both branches (only the taken branch is evaluated, as in the expression)
+                e = s.value
+                s = ast.copy_location(ast.If(test=e.test, body=[ast.Assign(targets=[s.targets[0]], value=e.body)],
+                                             orelse=[ast.Assign(targets=[copy.deepcopy(s.targets[0])],
+                                                                value=e.orelse)]), s)
             if isinstance(s, ast.If):
                 test_pre = self._hoist(ast.Expr(value=s.test))
                 s.test = test_pre[-1].value
@@ -215,7 +266,7 @@ class _Fuser:
                 out.append(s)
             elif isinstance(s, (ast.For, ast.While, ast.With, ast.Try, ast.FunctionDef, ast.ClassDef)):
                 for n in ast.walk(s):
-                    if isinstance(n, ast.Call) and _call_key(n.func) in self.inline:
+                    if isinstance(n, ast.Call) and self._target(n.func) is not None:
                         raise FuseError(f"{_call_key(n.func)}: cannot be inlined inside {type(s).__name__}")
                 out.append(s)
             else:
@@ -286,18 +337,63 @@ def _drop_dead(fn_node: ast.FunctionDef) -> None:
                 setattr(n, field, kept or [ast.Pass()])
 
 
+_UNROLL_MAX = 64
+"""Most iterations of a loop :class:`_Specializer` unrolls (a longer one stays a loop)."""
+
+
+def _substitute(node: ast.AST, name: str, value: int) -> ast.AST:
+    """A copy of ``node`` with every load of ``name`` replaced by the constant ``value``."""
+    return _Constants({name: ast.Constant(value=value)}).visit(copy.deepcopy(node))
+
+
 class _Specializer(ast.NodeTransformer):
     """Partial evaluation against one instance: names bound once to attribute chains of ``self`` are known, and
-    every load of a known scalar (or tuple of scalars) becomes a constant in the code."""
+    every load of a known scalar (or tuple of scalars) becomes a constant in the code.
+
+    Also: the test of an ``if`` or a conditional expression whose value is known (an ``is None`` on a known
+    object or on a name bound once to a tuple display, which is never None; a known tuple's truth) keeps only its
+    branch, and the names the dropped branch assigned count once less (a name then assigned once is known as
+    above); ``len`` of a known tuple and int arithmetic on constants are folded; a ``for`` over ``range`` of
+    constants, and ``tuple(<expr> for k in range(...))``, are unrolled (at most :data:`_UNROLL_MAX` iterations,
+    no ``break``/``continue``/``else``), the loop variable a constant in each copy, so that a loop over a grid
+    whose size the instance fixes becomes straight-line code with constant indices."""
 
     _MISSING = object()
 
-    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = ""):
+    def __init__(self, env: dict[str, Any], single: set[str], globals_: dict[str, Any], self_name: str = "",
+                 counts: dict[str, int] | None = None):
         self.env = env
         self.self_name = self_name
         self.single = single
         self.globals = globals_
         self.injected: dict[int, str] = {}
+        self.counts = dict(counts or {})
+        self.looped: set[str] = set()  # names stored in an unrolled loop: never single
+        self.tuples: set[str] = set()  # names bound once to a tuple display (never None)
+
+    def _drop(self, stmts: list[ast.stmt]) -> None:
+        """``stmts`` are not in the code any more: the names they assign count once less per store."""
+        for n in (n for st in stmts for n in ast.walk(st)):
+            if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del)) and n.id in self.counts:
+                self.counts[n.id] -= 1
+                if self.counts[n.id] == 1 and n.id not in self.looped and n.id != self.self_name:
+                    self.single.add(n.id)
+
+    def _builtin(self, node: ast.expr, name: str) -> bool:
+        """``node`` is the name of the builtin ``name`` (not shadowed by a global or a local)."""
+        import builtins
+
+        return isinstance(node, ast.Name) and node.id == name and node.id not in self.counts \
+            and self.globals.get(name, getattr(builtins, name)) is getattr(builtins, name)
+
+    def _known_truth(self, node: ast.expr) -> bool | None:
+        """The truth of a test whose value is known here (a constant, a known tuple / scalar / None), else None."""
+        if isinstance(node, ast.Constant):
+            return bool(node.value)
+        v = self.value_of(node)
+        if v is not self._MISSING and (v is None or isinstance(v, (tuple, bool, int, float, str))):
+            return bool(v)
+        return None
 
     def _global_for(self, v: Any) -> str:
         """A global name holding the known object ``v`` (one dict lookup at run time instead of a chain)."""
@@ -351,6 +447,9 @@ class _Specializer(ast.NodeTransformer):
         node.value = self.visit(node.value)
         if len(node.targets) == 1:
             self.bind(node.targets[0], node.value)
+            t = node.targets[0]
+            if isinstance(t, ast.Name) and isinstance(node.value, ast.Tuple) and t.id in self.single:
+                self.tuples.add(t.id)
         return node
 
     def visit_Compare(self, node: ast.Compare) -> ast.AST:
@@ -360,6 +459,10 @@ class _Specializer(ast.NodeTransformer):
             if left is not self._MISSING and right is not self._MISSING:
                 res = (left is right) if isinstance(node.ops[0], ast.Is) else (left is not right)
                 return ast.copy_location(ast.Constant(value=res), node)
+            if right is None and isinstance(node.left, ast.Name) and node.left.id in self.tuples \
+                    and node.left.id in self.single:
+                # a name bound once to a tuple display is a tuple, never None
+                return ast.copy_location(ast.Constant(value=isinstance(node.ops[0], ast.IsNot)), node)
         self.generic_visit(node)
         if all(isinstance(e, ast.Constant) for e in [node.left, *node.comparators]):
             # every operand known: evaluate it now (constants only, no names)
@@ -383,9 +486,11 @@ class _Specializer(ast.NodeTransformer):
         return node
 
     def visit_If(self, node: ast.If) -> Any:
-        node.test = self._truth(self.visit(node.test))
+        known = self._known_truth(node.test)
+        node.test = ast.Constant(value=known) if known is not None else self._truth(self.visit(node.test))
         if isinstance(node.test, ast.Constant):
             kept = node.body if node.test.value else node.orelse
+            self._drop(node.orelse if node.test.value else node.body)
             out = []
             for s in kept:
                 r = self.visit(s)
@@ -425,7 +530,63 @@ class _Specializer(ast.NodeTransformer):
     def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
         return self._fold_load(node)
 
+    def _range(self, node: ast.expr) -> range | None:
+        """The values of ``range(<constant ints>)`` (at most :data:`_UNROLL_MAX`), else None."""
+        if not (isinstance(node, ast.Call) and self._builtin(node.func, "range") and not node.keywords
+                and 1 <= len(node.args) <= 3):
+            return None
+        args = [self.visit(a) for a in node.args]
+        if not all(isinstance(a, ast.Constant) and type(a.value) is int for a in args):
+            return None
+        r = range(*(a.value for a in args))
+        return r if len(r) <= _UNROLL_MAX else None
+
+    def visit_For(self, node: ast.For) -> Any:
+        r = self._range(node.iter)
+        loops_out = any(isinstance(n, (ast.Break, ast.Continue)) for st in node.body for n in ast.walk(st))
+        if r is None or not isinstance(node.target, ast.Name) or node.orelse or loops_out:
+            self.generic_visit(node)
+            return node
+        name = node.target.id
+        stored = {n.id for st in node.body for n in ast.walk(st)
+                  if isinstance(n, ast.Name) and isinstance(n.ctx, (ast.Store, ast.Del))}
+        if name in stored:
+            self.generic_visit(node)
+            return node
+        self.looped |= stored | {name}
+        self.single -= stored | {name}
+        out: list[ast.stmt] = []
+        for v in r:
+            for st in node.body:
+                res = self.visit(_substitute(st, name, v))
+                out.extend(res if isinstance(res, list) else [res])
+        if len(r):  # after the loop its variable holds the last value (as in Python)
+            out.append(ast.copy_location(ast.Assign(targets=[ast.Name(id=name, ctx=ast.Store())],
+                                                    value=ast.Constant(value=r[-1])), node))
+        return out or [ast.Pass()]
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        a, b = node.left, node.right
+        if isinstance(a, ast.Constant) and isinstance(b, ast.Constant) and type(a.value) is int \
+                and type(b.value) is int and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)):
+            expr = ast.fix_missing_locations(ast.Expression(body=node))
+            return ast.copy_location(ast.Constant(value=eval(compile(expr, "<fold>", "eval"), {})), node)  # noqa: S307
+        return node
+
     def visit_Call(self, node: ast.Call) -> ast.AST:
+        # len of a known tuple; tuple(<expr> for k in range(<constants>)) unrolled into a tuple display
+        if self._builtin(node.func, "len") and len(node.args) == 1 and not node.keywords:
+            v = self.value_of(node.args[0])
+            if isinstance(v, tuple):
+                return ast.copy_location(ast.Constant(value=len(v)), node)
+        if self._builtin(node.func, "tuple") and len(node.args) == 1 and not node.keywords \
+                and isinstance(node.args[0], ast.GeneratorExp) and len(node.args[0].generators) == 1:
+            gen = node.args[0].generators[0]
+            r = self._range(gen.iter)
+            if r is not None and isinstance(gen.target, ast.Name) and not gen.ifs and not gen.is_async:
+                elts = [self.visit(_substitute(node.args[0].elt, gen.target.id, v)) for v in r]
+                return ast.copy_location(ast.Tuple(elts=elts, ctx=ast.Load()), node)
         # a compiled law (known) called with some arguments known: those folded into its generated source
         # (:func:`autopilot.theory.specialize.bind_args`, the same floats), e.g. the parameter tuple ``*P``
         self.generic_visit(node)
@@ -451,7 +612,8 @@ class _Specializer(ast.NodeTransformer):
                                           args=[a for i, a in enumerate(args) if i not in values], keywords=[]), node)
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
-        node.test = self.visit(node.test)
+        known = self._known_truth(node.test)
+        node.test = ast.Constant(value=known) if known is not None else self.visit(node.test)
         if isinstance(node.test, ast.Constant):
             return self.visit(node.body if node.test.value else node.orelse)
         node.body, node.orelse = self.visit(node.body), self.visit(node.orelse)
@@ -473,8 +635,9 @@ def fused_method(instance: Any, fn: Callable, inline: Mapping[str, Callable]) ->
         return MethodType(fn, instance)
 
 
-_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple]] = {}
-"""(the callees are kept in the entry, so their ids in the key stay theirs)"""
+_INLINED: dict[tuple, tuple[str, dict[str, Any], tuple, tuple | None]] = {}
+"""(the callees are kept in the entry, so their ids in the key stay theirs; the last item: the stamps of the
+:func:`inlinable` functions found while inlining, checked on a hit)"""
 
 
 def _stamps(fns) -> tuple | None:
@@ -500,13 +663,17 @@ def _inlined(fn: Callable, inline: Mapping[str, Callable]) -> tuple[ast.Function
     sources = _stamps((fn, *inline.values()))
     key = (fn, tuple(sorted((k, id(v)) for k, v in inline.items())), sources)
     hit = _INLINED.get(key) if sources is not None else None
+    if hit is not None and hit[3] is not None and _stamps(hit[2][len(inline):]) != hit[3]:
+        hit = None  # an inlinable function's file changed under the process
     if hit is None:
         node = _parse_function(fn)
         node.decorator_list = []
         g = dict(getattr(inspect.unwrap(fn), "__globals__", {}))
-        node.body = _Fuser(inline, g)._block(node.body)
+        fuser = _Fuser(inline, g)
+        node.body = fuser.inlined_body(fn, node)
         # kept as source: parsing it again is cheaper than a deep copy of the tree, and gives the same tree
-        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g, tuple(inline.values()))
+        hit = _INLINED[key] = (ast.unparse(ast.fix_missing_locations(node)), g,
+                               tuple(inline.values()) + tuple(fuser.marked), _stamps(fuser.marked))
     return ast.parse(hit[0]).body[0], dict(hit[1])
 
 
@@ -540,7 +707,7 @@ def fuse(fn: Callable, inline: Mapping[str, Callable], name: str | None = None, 
         known = {self_name: instance}
         # the math module's constants (pi) are known too
         known.update({k: v for k, v in g.items() if v is math and k not in counts})
-        node = _Specializer(known, single - {self_name}, g, self_name).visit(node)
+        node = _Specializer(known, single - {self_name}, g, self_name, counts).visit(node)
         _drop_dead(node)
     node.name = name or f"{fn.__name__}_fused"
     module = ast.fix_missing_locations(ast.Module(body=[node], type_ignores=[]))

@@ -89,7 +89,7 @@ class DirectHostConfig:
     gamma_radius_rad_s: float | None = None
     """Default gains only: the gamma error poles' scale, rad/s, in place of ``gamma_zero_fraction`` x the RHP zero
     clipped to 1.5-6 (aircraft without a configuration: chosen by the elevator loop's margins at trim,
-    :mod:`autopilot.identification.pole_rule`; None: the fraction)."""
+    :mod:`autopilot.margins.pole_rule`; None: the fraction)."""
     coordinated_roll: bool = False
     """Default gains only: limit the psi poles by the roll rate the rudder can coordinate from trim
     (:func:`~autopilot.laws.direct.law.coordinated_roll_rate`, :meth:`DirectGains.for_aircraft`; aircraft without a
@@ -376,6 +376,7 @@ def _fused_step(law: HostDirectAutopilot):
     """:meth:`HostDirectAutopilot.step` with its pieces inlined and specialized for ``law``
     (:func:`autopilot.theory.fuse.fuse`)."""
     from autopilot.conventions import wrap_pi
+    from autopilot.laws.direct.law import Schedule
     from autopilot.laws.direct.sideslip_rudder import SideslipRudder
     from autopilot.laws.paper.rudder import rudder_a4, rudder_beta_hold
 
@@ -385,4 +386,4 @@ def _fused_step(law: HostDirectAutopilot):
         "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
         "fade.roll_command": TrackFade.roll_command, "fade.authority": TrackFade.authority,
         "self.authority": TrackFade.authority, "self.rudder_at": DirectAutopilot.rudder_at,
-        "law.rudder_at": DirectAutopilot.rudder_at})
+        "law.rudder_at": DirectAutopilot.rudder_at, "law.schedule.at": Schedule.at})
