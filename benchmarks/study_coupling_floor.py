@@ -47,7 +47,7 @@ FLIGHTS = {"c172p": "runs/compare/c172p_turn90.toml", "f16": "runs/turn90.toml",
            "A320": "runs/fleet/A320-turn90.toml", "global5000": "runs/fleet/global5000-turn90.toml",
            "t6texan2": "runs/fleet/t6texan2-turn90.toml"}
 ENVS = ("base", "no_noise", "no_delay", "exact", "no_wind", "ideal", "no_ic")
-CHANNEL_NAMES = {"g": "gamma", "p": "psi", "r": "rudder"}
+CHANNEL_NAMES = {"g": "gamma", "p": "psi", "r": "rudder", "a": "airframe"}
 OUT = ROOT / "runs/out/study_coupling_floor"
 
 
@@ -93,10 +93,41 @@ def spec_for(envs: tuple[str, ...], aircraft: list[str], draws: int, autopilot: 
     return parse_campaign(data, name=data["name"], source=str(src))
 
 
+_CONSTANTS: dict = {}
+
+
+def _law_constants(aircraft: str):
+    """The direct law's ideal constants at the flight file's trim (nominal derivatives, turbulence configuration)."""
+    if aircraft not in _CONSTANTS:
+        from autopilot.host import wiring
+        from autopilot.margins.run import law_choice, law_configs
+        from autopilot.scenarios.flight_file import load_flight
+
+        plan = load_flight(str(ROOT / FLIGHTS[aircraft]))
+        host = wiring.prepare(plan, inner_loop=law_choice(None, True), **law_configs(plan, True))
+        law = host.law
+        for _ in range(10):
+            if hasattr(law, "constants") and hasattr(law, "gains"):
+                break
+            law = getattr(law, "law", None) if hasattr(getattr(law, "law", None), "gains") else getattr(law, "inner")
+        _CONSTANTS[aircraft] = law.constants
+    return _CONSTANTS[aircraft]
+
+
 def scaled_table(aircraft: str, scales: dict[str, float]) -> dict:
-    """The ``[autopilot]`` key that multiplies the aircraft's pole schedule (or none) by ``scales``."""
+    """The ``[autopilot]`` keys for ``scales``: the aircraft's pole schedule (or none) multiplied by the gamma / psi /
+    rudder scales; ``airframe``: the gamma error poles of :func:`autopilot.laws.direct.law.airframe_error_poles` at
+    that omega (issue 13's pattern: the model's pitch poles kept, a double real pole at omega) in place of the
+    aircraft's."""
+    out_table = {}
+    if "airframe" in scales:
+        from autopilot.laws.direct.law import airframe_error_poles
+
+        out_table["gamma_error_poles"] = [[float(z.real), float(z.imag)] for z in
+                                          airframe_error_poles(_law_constants(aircraft), scales["airframe"])]
+        scales = {k: v for k, v in scales.items() if k != "airframe"}
     if not scales or all(s == 1.0 for s in scales.values()):
-        return {}
+        return out_table
     from autopilot.host import aircraft_law
 
     sched = dict(aircraft_law.aircraft_table(aircraft).get("pole_schedule") or {})
@@ -107,7 +138,7 @@ def scaled_table(aircraft: str, scales: dict[str, float]) -> dict:
         s = scales.get(ch, 1.0)
         if ch in sched or s != 1.0:
             out[ch] = [float(b) * s for b in base]
-    return {"pole_schedule": out}
+    return {**out_table, "pole_schedule": out}
 
 
 def _widen_schedule_range() -> None:
@@ -173,7 +204,8 @@ def margins_row(aircraft: str, scales: dict[str, float]) -> dict:
     _widen_schedule_range()
     plan = load_flight(str(ROOT / FLIGHTS[aircraft]))
     plan = replace(plan, autopilot={**dict(plan.autopilot), **scaled_table(aircraft, scales)})
-    row = {"aircraft": aircraft, **{f"scale_{k}": scales.get(k, 1.0) for k in ("gamma", "psi", "rudder")}}
+    row = {"aircraft": aircraft, **{f"scale_{k}": scales.get(k, 1.0) for k in ("gamma", "psi", "rudder")},
+           "airframe_omega": scales.get("airframe", 0.0)}
     try:
         host = wiring.prepare(plan, inner_loop=law_choice(None, True), **law_configs(plan, True))
         g = _gains_of(host.law)
@@ -215,9 +247,12 @@ def summarize(df, mg):
         r = {"aircraft": ac, "variant": v, "completed": len(ok), "flown": len(g),
              "p50": pct(c, 50), "p99": pct(c, 99), "max": float(c.max()) if len(c) else math.nan,
              "twin_gamma_dev_p50": pct(ok.twin_gamma_dev_deg, 50),
-             **{f"scale_{k}": scales.get(k, 1.0) for k in ("gamma", "psi", "rudder")}}
+             **{f"scale_{k}": scales.get(k, 1.0) for k in ("gamma", "psi", "rudder")},
+             "airframe_omega": scales.get("airframe", 0.0)}
         m = mg[(mg.aircraft == ac) & (mg.scale_gamma == r["scale_gamma"]) & (mg.scale_psi == r["scale_psi"])
                & (mg.scale_rudder == r["scale_rudder"])] if len(mg) else mg
+        if len(m) and "airframe_omega" in mg:
+            m = m[m.airframe_omega == r["airframe_omega"]]
         if len(m):
             m = m.iloc[0]
             for k in ("gamma_radius_rad_s", "psi_radius_rad_s", "elevator_pm_deg", "elevator_dm_s",
@@ -411,13 +446,16 @@ def conclude(a) -> None:
     tags = [a.tag] + [t for t in a.also.split(",") if t]
     sm = pd.concat([pd.read_csv(OUT / f"summary_{t}.csv") for t in tags], ignore_index=True)
     mg = pd.concat([pd.read_csv(OUT / f"margins_{t}.csv") for t in tags], ignore_index=True)
+    for d in (sm, mg):
+        if "airframe_omega" not in d:
+            d["airframe_omega"] = 0.0
+        d["airframe_omega"] = d["airframe_omega"].fillna(0.0)
     met = {}
     for _, m in mg.iterrows():
-        met[(m.aircraft, m.scale_gamma, m.scale_psi, m.scale_rudder)] = margins_met(m)
-    sm["margins_met"] = [met.get((r.aircraft, r.scale_gamma, r.scale_psi, r.scale_rudder), (False, "?"))[0]
-                         for _, r in sm.iterrows()]
-    sm["shortfall"] = [met.get((r.aircraft, r.scale_gamma, r.scale_psi, r.scale_rudder), (False, "?"))[1]
-                       for _, r in sm.iterrows()]
+        met[(m.aircraft, m.scale_gamma, m.scale_psi, m.scale_rudder, m.airframe_omega)] = margins_met(m)
+    key = lambda r: (r.aircraft, r.scale_gamma, r.scale_psi, r.scale_rudder, r.airframe_omega)  # noqa: E731
+    sm["margins_met"] = [met.get(key(r), (False, "?"))[0] for _, r in sm.iterrows()]
+    sm["shortfall"] = [met.get(key(r), (False, "?"))[1] for _, r in sm.iterrows()]
     sm = sm.drop_duplicates(["aircraft", "variant"])
     print("| aircraft | base p99 (p50) | best p99, margins met (variant) | best p99, margins ignored, all completed "
           "(variant; elevator / all-loop DM s) | idealised floor p99 (variant) | 0.002 crossed at (base sweep): "
@@ -457,6 +495,65 @@ def conclude(a) -> None:
         print(f"| {ac} | {basev.p99:.2g} ({basev.p50:.2g}) | {fmt(best_ok)} | {best_any.p99:.2g} ({best_any.variant}; "
               f"{best_any.elevator_dm_s:.3f} / {best_any.all_dm_s:.3f}) | {fmt(best_ideal)} | {cross} |")
     sm.to_csv(OUT / f"conclusion_{a.tag}.csv", index=False)
+    if a.figure:
+        plot_all(sm, a.aircraft.split(","), Path(a.figure))
+
+
+def _sweep_key(variant: str) -> str:
+    sc = variant.partition("@")[2]
+    return "".join(kv.split("=")[0] for kv in sc.split(",") if kv)
+
+
+def plot_all(sm, aircraft: list[str], path: Path) -> None:
+    """One column per aircraft: coupling p99 (all flights completed) against the elevator loop's (top) and the
+    all-loop (bottom) delay margin at trim, one curve per lever swept from the turbulence default (the large dot);
+    0.002 and 0.1 s dotted, the idealised air's p99 at the default bandwidth dashed."""
+    import matplotlib
+    import pandas as pd
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = {"g": "gamma poles x", "gp": "gamma + psi poles x", "p": "psi poles x", "r": "rudder poles x",
+             "a": "airframe pattern, omega"}
+    fig, axes = plt.subplots(2, len(aircraft), figsize=(3.6 * len(aircraft), 6.4), sharey=True, squeeze=False)
+    for j, ac in enumerate(aircraft):
+        g = sm[(sm.aircraft == ac)]
+        full = g[g.completed == g.flown]
+        base = g[g.variant == "base"]
+        ideal = g[g.variant == "ideal"]
+        for i, col in enumerate(("elevator_dm_s", "all_dm_s")):
+            ax = axes[i][j]
+            for key, style in (("g", "o-"), ("gp", "s--"), ("p", "^:"), ("r", "v-."), ("a", "D-")):
+                rows = full[(full.variant.str.startswith("base@")) & (full.variant.map(_sweep_key) == key)]
+                if not len(rows):
+                    continue
+                val = rows.variant.str.partition("@")[2].str.split(",").str[0].str.split("=").str[1].astype(float)
+                rows = rows.assign(v=val).sort_values("v")
+                if key != "a" and len(base):
+                    rows = pd.concat([base.assign(v=1.0), rows])
+                ax.plot(rows[col], rows.p99, style, ms=4, label=names[key])
+                for _, r in rows.iterrows():
+                    ax.annotate(f"{r.v:g}", (r[col], r.p99), fontsize=6, xytext=(2, 2), textcoords="offset points")
+            if len(base):
+                ax.plot(base[col], base.p99, "ko", ms=8, mfc="none")
+            if len(ideal):
+                ax.axhline(float(ideal.p99.iloc[0]), color="g", ls="--", lw=0.8, label="idealised air, default poles")
+            ax.axhline(0.002, color="k", ls=":", lw=0.8)
+            ax.axvline(0.1, color="r", ls=":", lw=0.8)
+            ax.set_yscale("log")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.set_xlabel(("elevator loop" if i == 0 else "all loops") + " delay margin, s")
+            if i == 0:
+                ax.set_title(ac)
+        axes[0][0].set_ylabel("coupling_gamma_per_bank p99")
+        axes[1][0].set_ylabel("coupling_gamma_per_bank p99")
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle("Moderate turbulence (25 draws, body gusts): coupling p99 against the delay margin at trim; "
+                 "target 0.002, margin 0.1 s", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv=None) -> None:
@@ -475,7 +572,8 @@ def main(argv=None) -> None:
     ap.add_argument("--decompose-variant", default="base")
     ap.add_argument("--decompose-top", type=int, default=3)
     ap.add_argument("--conclude", action="store_true", help="the per-aircraft conclusion of summary<tag>.csv")
-    ap.add_argument("--also", default="", help="with --conclude: more tags to read (e.g. rudder)")
+    ap.add_argument("--also", default="", help="with --conclude: more tags to read (e.g. levers)")
+    ap.add_argument("--figure", default="", help="with --conclude: the all-aircraft figure here")
     a = ap.parse_args(argv)
     if a.conclude:
         return conclude(a)
@@ -496,10 +594,11 @@ def main(argv=None) -> None:
     scale_sets = []
     for v in variants:
         sc = parse_variant(v)[1]
-        key = tuple(sc.get(k, 1.0) for k in ("gamma", "psi", "rudder"))
+        key = tuple(sc.get(k, 1.0) for k in ("gamma", "psi", "rudder")) + (sc.get("airframe"),)
         if key not in scale_sets:
             scale_sets.append(key)
-    mjobs = [(ac, {"gamma": k[0], "psi": k[1], "rudder": k[2]}) for ac in aircraft for k in scale_sets]
+    mjobs = [(ac, {"gamma": k[0], "psi": k[1], "rudder": k[2], **({"airframe": k[3]} if k[3] else {})})
+             for ac in aircraft for k in scale_sets]
     jobs = [(v, aircraft, a.draws, i, a.autopilot) for v in variants for i in range(a.draws * len(aircraft))]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.workers) as ex:
