@@ -571,12 +571,20 @@ def main(argv=None) -> None:
                     help="decompose the top draws of --decompose-variant in rows<tag>.csv (same --aircraft, --draws)")
     ap.add_argument("--decompose-variant", default="base")
     ap.add_argument("--decompose-top", type=int, default=3)
+    ap.add_argument("--summarize", action="store_true", help="summary<tag>.csv from the rows written so far")
     ap.add_argument("--conclude", action="store_true", help="the per-aircraft conclusion of summary<tag>.csv")
     ap.add_argument("--also", default="", help="with --conclude: more tags to read (e.g. levers)")
     ap.add_argument("--figure", default="", help="with --conclude: the all-aircraft figure here")
     a = ap.parse_args(argv)
     if a.conclude:
         return conclude(a)
+    if a.summarize:
+        import pandas as pd
+
+        tag = f"_{a.tag}" if a.tag else ""
+        summarize(pd.read_csv(OUT / f"rows{tag}.csv"), pd.read_csv(OUT / f"margins{tag}.csv")).to_csv(
+            OUT / f"summary{tag}.csv", index=False)
+        return None
     if a.decompose:
         return decompose(a)
     aircraft = a.aircraft.split(",")
@@ -601,16 +609,22 @@ def main(argv=None) -> None:
              for ac in aircraft for k in scale_sets]
     jobs = [(v, aircraft, a.draws, i, a.autopilot) for v in variants for i in range(a.draws * len(aircraft))]
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(a.workers) as ex:
-        mrows = list(ex.map(_margins_job, mjobs))
-        rows = list(ex.map(_job, jobs, chunksize=4))
     import pandas as pd
 
     OUT.mkdir(parents=True, exist_ok=True)
-    df, mg = pd.DataFrame(rows), pd.DataFrame(mrows)
     tag = f"_{a.tag}" if a.tag else ""
+    with ProcessPoolExecutor(a.workers) as ex:
+        mrows = list(ex.map(_margins_job, mjobs))
+        mg = pd.DataFrame(mrows)
+        mg.to_csv(OUT / f"margins{tag}.csv", index=False)
+        rows = []
+        # the rows written as they come (a run cut short keeps what it flew; the jobs go variant by variant)
+        for row in ex.map(_job, jobs, chunksize=4):
+            rows.append(row)
+            if len(rows) % 25 == 0:
+                pd.DataFrame(rows).to_csv(OUT / f"rows{tag}.csv", index=False)
+    df = pd.DataFrame(rows)
     df.to_csv(OUT / f"rows{tag}.csv", index=False)
-    mg.to_csv(OUT / f"margins{tag}.csv", index=False)
     summary = summarize(df, mg)
     summary.to_csv(OUT / f"summary{tag}.csv", index=False)
     print(f"{len(rows)} jobs (flight + twin each), {len(mrows)} margin points in {time.perf_counter() - t0:.0f} s; "
