@@ -556,6 +556,41 @@ def plot_all(sm, aircraft: list[str], path: Path) -> None:
     plt.close(fig)
 
 
+def _refly_job(args):
+    path, index = args
+    from autopilot.campaign import flights as F
+    from autopilot.campaign.spec import load_campaign
+
+    return F.fly_job(load_campaign(path), index)
+
+
+def refly(a) -> None:
+    """Fly the jobs of campaign file ``--refly`` whose flight file is ``--refly-aircraft``'s (the same draws and job
+    indices as the whole campaign) and print per autopilot: completed, coupling p50 / p99, altitude_dev p99."""
+    import pandas as pd
+
+    from autopilot.campaign.spec import load_campaign
+
+    spec = load_campaign(a.refly)
+    target = str((ROOT / FLIGHTS[a.refly_aircraft]).resolve())
+    k = [str(Path(f).resolve()) for f in spec.flights].index(target)
+    jobs = [(a.refly, i) for i in range(spec.n_flights) if spec.job(i)[0] // spec.n_per_flight == k]
+    with ProcessPoolExecutor(a.workers) as ex:
+        rows = list(ex.map(_refly_job, jobs))
+    df = pd.DataFrame(rows)
+    tag = f"_{a.tag}" if a.tag else ""
+    df.to_csv(OUT / f"refly_{spec.name}_{a.refly_aircraft}{tag}.csv", index=False)
+    print(f"{spec.name}: {a.refly_aircraft}, {len(jobs)} jobs")
+    print("| autopilot | completed | coupling p50 / p99 | altitude_dev_ft p99 | twin gamma_dev p50 deg | stops |")
+    print("|---|---|---|---|---|---|")
+    for ap_name, g in df.groupby("autopilot", sort=False):
+        ok = g[g.status == "completed"]
+        stops = "; ".join(g[g.status == "failed"].reason.str[:60])
+        print(f"| {ap_name} | {len(ok)}/{len(g)} | {pct(ok.get('coupling_gamma_per_bank', []), 50):.2g} / "
+              f"{pct(ok.get('coupling_gamma_per_bank', []), 99):.2g} | {pct(ok.get('altitude_dev_ft', []), 99):.3g} | "
+              f"{pct(ok.get('twin_gamma_dev_deg', []), 50):.2g} | {stops} |")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=25)
@@ -571,6 +606,8 @@ def main(argv=None) -> None:
                     help="decompose the top draws of --decompose-variant in rows<tag>.csv (same --aircraft, --draws)")
     ap.add_argument("--decompose-variant", default="base")
     ap.add_argument("--decompose-top", type=int, default=3)
+    ap.add_argument("--refly", default="", help="a campaign file: fly --refly-aircraft's jobs of it")
+    ap.add_argument("--refly-aircraft", default="737")
     ap.add_argument("--summarize", action="store_true", help="summary<tag>.csv from the rows written so far")
     ap.add_argument("--conclude", action="store_true", help="the per-aircraft conclusion of summary<tag>.csv")
     ap.add_argument("--also", default="", help="with --conclude: more tags to read (e.g. levers)")
@@ -578,6 +615,8 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     if a.conclude:
         return conclude(a)
+    if a.refly:
+        return refly(a)
     if a.summarize:
         import pandas as pd
 
@@ -588,7 +627,8 @@ def main(argv=None) -> None:
     if a.decompose:
         return decompose(a)
     aircraft = a.aircraft.split(",")
-    variants = [v for v in a.variants.split(",") if v]
+    # variants separated by ";" where one has several channels (base@g=1.25,r=1.5), else by ","
+    variants = [v for v in a.variants.split(";" if ";" in a.variants else ",") if v]
     for env in filter(None, a.sweep_envs.split(",")):
         for s in filter(None, a.scales.split(",")):
             for ch in filter(None, a.channels.split(",")):
