@@ -606,6 +606,7 @@ def main(argv=None) -> None:
                     help="decompose the top draws of --decompose-variant in rows<tag>.csv (same --aircraft, --draws)")
     ap.add_argument("--decompose-variant", default="base")
     ap.add_argument("--decompose-top", type=int, default=3)
+    ap.add_argument("--only", default="", help="fly only these of --aircraft (the draws stay those of the list)")
     ap.add_argument("--refly", default="", help="a campaign file: fly --refly-aircraft's jobs of it")
     ap.add_argument("--refly-aircraft", default="737")
     ap.add_argument("--summarize", action="store_true", help="summary<tag>.csv from the rows written so far")
@@ -647,7 +648,11 @@ def main(argv=None) -> None:
             scale_sets.append(key)
     mjobs = [(ac, {"gamma": k[0], "psi": k[1], "rudder": k[2], **({"airframe": k[3]} if k[3] else {})})
              for ac in aircraft for k in scale_sets]
-    jobs = [(v, aircraft, a.draws, i, a.autopilot) for v in variants for i in range(a.draws * len(aircraft))]
+    only = set(filter(None, a.only.split(",")))
+    jobs = [(v, aircraft, a.draws, i, a.autopilot) for v in variants for i in range(a.draws * len(aircraft))
+            if not only or aircraft[i // a.draws] in only]
+    if only:
+        mjobs = [j for j in mjobs if j[0] in only]
     t0 = time.perf_counter()
     import pandas as pd
 
