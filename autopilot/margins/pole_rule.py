@@ -36,7 +36,8 @@ rule already served keeps its law unchanged:
 
 1. *The gamma channel's shape, by the elevator loop.* For each (gamma error-pole pattern, alpha_dot source) of
    :data:`LONGITUDINAL_SHAPES` (the law's pattern, a four-fold real pole, two pairs at damping 0.55; the lift
-   model's blended alpha_dot, then JSBSim's measured one), the scales ``omega_g`` from the default
+   model's blended alpha_dot, then JSBSim's measured one, then the lift model over 2 s; last the airframe pattern,
+   :data:`AIRFRAME`), the scales ``omega_g`` from the default
    ``clip(0.4 z, 1.5, 6)`` rad/s (:data:`autopilot.host.wiring.DISCOVERED_GAMMA_ZERO_FRACTION`) down in steps of
    :data:`RADIUS_RATIO` (to :data:`N_DOWN` steps), then above it up to ``min(6, z / 2)`` (the bandwidth limit of a
    RHP zero): the first whose elevator loop (the others closed) meets :data:`REQUIREMENTS` (gain margin both ways,
@@ -62,9 +63,9 @@ error poles, where 0.1 s is 86-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.
 DHC6's aileron loop crosses over at 1.9 rad/s (psi x 1.25: 39.7 -> 46.2 deg); the c172r's and dr1's throttle loops
 cross at 0.4 rad/s next to their engines' lag (lower PI gains: 43.6 -> 48.3, 29.4 -> 49.8 deg); the f22's elevator
 loop needs the measured alpha_dot; the Concorde's the lift model over 2 s (20.7 -> 49.1 deg); the c310 flies the
-direct law (the paper's elevator loop 33.7 deg, all loops 0.057 s). Not reached: XB-70 (statically unstable in
-pitch at its cruise, poles +0.79 and +1.35 1/s, with its zero at 7.0 1/s: 34.1 deg at best), and c172x (configured,
-not the rule's).
+direct law (the paper's elevator loop 33.7 deg, all loops 0.057 s); the XB-70 (statically unstable in pitch at
+its cruise, pitch poles +0.78 and -8.80 1/s, its zero at 7.0 1/s: 34.1 deg at best with every fixed pattern) the
+airframe pattern (:data:`AIRFRAME`: 54.3 deg, all loops 0.149 s). Not the rule's: c172x (configured).
 
 Tolerances: the scale is resolved to :data:`RADIUS_RATIO` (10 %), the psi scale to 0.1; the margins are those of the
 margins tool's discrete model, computed here without python-control (numpy: the frequency response at
