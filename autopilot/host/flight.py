@@ -143,7 +143,7 @@ def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None,
     # identification and the pole rule trim and linearize: on an FDM of their own, so that the flight's FDM starts
     # its trim from the same state whether their results come from the disk cache or not (found in review: an A320
     # flight's log differed between a cold and a warm cache, and a campaign's table between 1 and 2 workers)
-    fdm = FDM(fdm.name, variant=fdm.variant, dt_s=fdm.dt_s)
+    fdm = FDM(fdm.name, variant=fdm.variant_request, dt_s=fdm.dt_s)  # the same model (variant_request)
     point = provider.identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     source = (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, gamma {plan.gamma_deg:g} deg "
               f"({point.method}, {fdm.variant})")

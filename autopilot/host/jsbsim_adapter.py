@@ -312,6 +312,11 @@ class FDM:
         self.variant_info: VariantInfo = _variants.build_variant(self.config, jsbsim_root_dir(), variant)
         self.name: str = self.config.name
         self.variant: str = self.variant_info.meta["variant"]
+        self.variant_request: str | None = variant
+        """The ``variant`` this FDM was built with: ``FDM(name, variant=fdm.variant_request)`` loads the same model.
+        (``variant`` names what was built: the automatic choice reports ``"original"`` for a folder with its unit
+        repairs, and ``FDM(name, variant="original")`` loads the package's folder without them: the L410's 99-inch
+        propeller read as 99 ft, the p51d's; neither trims there.)"""
         root = jsbsim_root_dir()
         with quiet_stdout():
             fdm = jsbsim.FGFDMExec(str(root), None)
