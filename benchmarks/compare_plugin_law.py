@@ -1,0 +1,167 @@
+"""The law ``autopilot fly`` builds for an aircraft at a condition against the one the plugin builds when engaged at
+the same trimmed condition (``autopilot.attach(fdm).engage()`` on the user's FGFDMExec trimmed there): every
+parameter that differs (law class, selection, configuration, gains and poles, speed protection and its stall speed,
+pole schedule scales, trim commands, limits, the pole rule's record), relative differences, and the engagement time.
+
+    python benchmarks/compare_plugin_law.py [AIRCRAFT:ALT_FT:KCAS ...] [--turbulence]
+
+Default: c172p and f16 (configured), A320, t6texan2 and pa28 (not configured) at their fleet cruise conditions.
+``--turbulence``: the user's FDM in JSBSim's Milspec moderate turbulence, against the robust configuration (what a
+campaign in turbulence flies, ``wiring.prepare(..., turbulence=True)`` with the robust bases).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import jsbsim
+
+import autopilot
+from autopilot.scenarios.flight_file import FlightPlan
+
+CASES = (("c172p", 4000.0, 100.0), ("f16", 10000.0, 400.0), ("A320", 30000.0, 300.0),
+         ("t6texan2", 10000.0, 180.0), ("pa28", 5000.0, 105.0))
+
+
+def flatten(obj, prefix: str = "", out: dict | None = None) -> dict:
+    """Scalars of a (nested) dataclass / tuple of numbers, by dotted name."""
+    out = {} if out is None else out
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            flatten(getattr(obj, f.name), f"{prefix}{f.name}.", out)
+    elif isinstance(obj, (tuple, list)) and all(isinstance(v, (int, float, complex)) for v in obj):
+        out[prefix[:-1]] = tuple(complex(v) for v in obj)
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            flatten(v, f"{prefix}{k}.", out)
+    else:
+        out[prefix[:-1]] = obj
+    return out
+
+
+def parameters(law) -> dict:
+    """What defines the law: class, configuration, poles, speed protection, schedule scales, trim, limits."""
+    law = getattr(law, "inner", law)
+    p: dict = {"class": type(law).__name__,
+               "selection": getattr(getattr(law, "selection", None), "representation", None)}
+    flatten(law.config, "config.", p)
+    inner = getattr(law, "law", None)
+    if inner is not None and hasattr(inner, "gains"):
+        flatten(inner.gains, "gains.", p)
+    for name in ("outer_gains", "k_q_s"):
+        if hasattr(law, name):
+            flatten(getattr(law, name), f"{name}.", p)
+    sp = getattr(law, "_speed_protection", None)
+    flatten(sp, "speed_protection(flies).", p) if sp is not None else p.update({"speed_protection(flies)": None})
+    flatten(getattr(law, "pole_scales", None) or {}, "pole_scales.", p)
+    for k in ("vt_fps", "gamma_rad", "alpha_rad", "qbar_psf", "stall_speed_fps", "phi_rad", "altitude_ft"):
+        p[f"trim.{k}"] = getattr(law.trim, k)
+    for axis, lim in zip(("elevator", "aileron", "rudder"), law.limits):
+        flatten(lim, f"limits.{axis}.", p)
+    meta = law.nominal.meta
+    for k in sorted(meta):
+        if k in ("pole_rule", "inner_loop", "alpha_dot", "alpha_blend_tau_s") or k.startswith(
+                ("gamma_error", "psi_error", "autothrottle")):
+            p[f"meta.{k}"] = meta[k]
+    return p
+
+
+def _differs(a, b, rel: float) -> tuple[bool, str]:
+    if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
+        d = max((abs(x - y) / max(abs(x), 1e-12) for x, y in zip(a, b)), default=0.0)
+        return d > rel, f"{100 * d:.2g} %"
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        if a == b or (math.isinf(a) and a == b):
+            return False, ""
+        d = abs(a - b) / max(abs(a), 1e-12)
+        return d > rel, f"{100 * d:.2g} %"
+    return a != b, "differs" if a != b else ""
+
+
+def show(x) -> str:
+    if isinstance(x, tuple):
+        return "(" + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}" for z in x) + ")"
+    if isinstance(x, float):
+        return f"{x:.6g}"
+    s = str(x)
+    return s if len(s) < 70 else s[:67] + "..."
+
+
+def fly_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
+    from autopilot.host import wiring
+
+    plan = FlightPlan(name="compare", aircraft=aircraft, duration_s=1.0, altitude_ft=h_ft, speed_kcas=kcas)
+    kw = {}
+    if turbulence:
+        from autopilot.laws.direct.six_dof import DirectHostConfig
+        from autopilot.laws.paper.six_dof import HostConfig
+
+        kw = {"config": HostConfig.robust(), "direct_config": DirectHostConfig.robust(), "turbulence": True}
+    t0 = time.perf_counter()
+    host = wiring.prepare(plan, **kw)
+    return host.law, time.perf_counter() - t0
+
+
+def user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    fdm.load_model(aircraft)
+    fdm["ic/h-sl-ft"], fdm["ic/vc-kts"], fdm["ic/gamma-deg"], fdm["ic/psi-true-deg"] = h_ft, kcas, 0.0, 0.0
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()
+    fdm.do_trim(1)
+    if turbulence:
+        fdm["atmosphere/turb-type"] = 4
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0
+        fdm["atmosphere/turbulence/milspec/severity"] = 4
+    return fdm
+
+
+def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
+    from autopilot.host.jsbsim_adapter import FDM
+
+    # the project's variant (the bare airframe where the stock FCS has feedback: the f16) as a plain FGFDMExec, so
+    # that both laws are built on the same airframe
+    fdm = FDM(aircraft).raw
+    fdm["ic/h-sl-ft"], fdm["ic/vc-kts"], fdm["ic/gamma-deg"], fdm["ic/psi-true-deg"] = h_ft, kcas, 0.0, 0.0
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()
+    fdm.do_trim(1)
+    if turbulence:
+        fdm["atmosphere/turb-type"] = 4
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0
+        fdm["atmosphere/turbulence/milspec/severity"] = 4
+    ap = autopilot.attach(fdm, aircraft)
+    t0 = time.perf_counter()
+    if not ap.engage():
+        raise SystemExit(f"{aircraft}: {ap.status_reason}")
+    return ap.law, time.perf_counter() - t0, ap
+
+
+def main(argv: list[str]) -> None:
+    turbulence = "--turbulence" in argv
+    args = [a for a in argv if not a.startswith("--")]
+    cases = [(a.split(":")[0], float(a.split(":")[1]), float(a.split(":")[2])) for a in args] or CASES
+    for aircraft, h, v in cases:
+        lf, tf = fly_law(aircraft, h, v, turbulence)
+        lp, tp, ap = plugin_law(aircraft, h, v, turbulence)
+        pf, pp = parameters(lf), parameters(lp)
+        print(f"== {aircraft} {h:g} ft {v:g} KCAS{' turbulence' if turbulence else ''}: fly {pf['class']} "
+              f"(prepare {tf:.2f} s), plugin {pp['class']} (engage {tp:.2f} s, identification "
+              f"{ap.identify_s[0]:.2f} s)")
+        n = 0
+        for key in sorted(set(pf) | set(pp)):
+            a, b = pf.get(key, "<absent>"), pp.get(key, "<absent>")
+            bad, how = _differs(a, b, 0.02)
+            if bad:
+                n += 1
+                print(f"  {key:45s} fly {show(a):34s} plugin {show(b):34s} {how}")
+        print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))})")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
