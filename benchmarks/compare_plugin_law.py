@@ -115,7 +115,7 @@ def user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
     fdm.do_trim(1)
     if turbulence:
         fdm["atmosphere/turb-type"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0
         fdm["atmosphere/turbulence/milspec/severity"] = 4
     return fdm
 
@@ -132,7 +132,7 @@ def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
     fdm.do_trim(1)
     if turbulence:
         fdm["atmosphere/turb-type"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = 30.0
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0
         fdm["atmosphere/turbulence/milspec/severity"] = 4
     ap = autopilot.attach(fdm, aircraft)
     t0 = time.perf_counter()

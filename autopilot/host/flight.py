@@ -147,12 +147,21 @@ def _derivatives(plan: FlightPlan, fdm: FDM, law_choice: str | None = None,
     point = provider.identify(fdm, plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, method=method)
     source = (f"identified at {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS, gamma {plan.gamma_deg:g} deg "
               f"({point.method}, {fdm.variant})")
-    if not configured:
-        # the gamma error poles of an aircraft without a configuration, chosen by the elevator loop's margins at
-        # trim and stored with its derivatives (the provider's pole rule, autopilot.identification.pole_rule;
-        # wiring.discovered_direct_base)
-        return provider.choose_gamma_poles(plan, fdm, point.derivatives, source, law_choice), source
-    return point.derivatives, source
+    return law_shape(plan, fdm, point.derivatives, source, law_choice, provider), source
+
+
+def law_shape(plan: FlightPlan, fdm: FDM | Callable[[], FDM], derivatives: Derivatives, source: str,
+              law_choice: str | None, provider: DerivativesProvider | None = None) -> Derivatives:
+    """``derivatives`` identified at ``plan``'s condition, with the law shape of an aircraft without a project
+    configuration chosen by the stability margins at trim and stored in their ``meta`` (the provider's pole rule,
+    :mod:`autopilot.identification.pole_rule`, cached on disk; read by :func:`autopilot.host.wiring.discovered_direct_base`);
+    unchanged for a configured aircraft. ``fdm`` (or a function giving it, called only where the rule applies) is
+    trimmed at the plan's condition for the rule: one of its own. :func:`prepare` (``autopilot fly``) and the plugin
+    at engagement (:mod:`autopilot.host.plugin`) call it."""
+    if (MODELS_DIR / (fdm.name if isinstance(fdm, FDM) else plan.aircraft) / "config.toml").is_file():
+        return derivatives
+    fdm = fdm if isinstance(fdm, FDM) else fdm()
+    return derivatives_provider.resolve(provider).choose_gamma_poles(plan, fdm, derivatives, source, law_choice)
 
 
 def _limits(fdm: FDM, gains: dict[str, float], control_unit: str = "rad") -> tuple[SurfaceLimits, ...]:

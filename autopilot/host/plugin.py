@@ -80,6 +80,11 @@ PROPERTY_DEFAULTS: dict[str, float] = {
 }
 """Every property under :data:`PREFIX` and the value it is created with."""
 
+WIND_MIN_FPS = 0.1
+"""A steady wind beyond this (ft/s, 0.06 kt) is a wind the user set: the turbulence configuration flies
+(:meth:`Autopilot._atmosphere`). Below it, what JSBSim's trim leaves in ``atmosphere/wind-*-fps`` (measured:
+2e-13 ft/s on the pa28 after ``do_trim``)."""
+
 STATUS: dict[int, str] = {0: "standby", 1: "engaged", -1: "engagement refused", -2: "stopped (loss of control)"}
 
 _AXES = ("elevator", "aileron", "rudder")
@@ -130,12 +135,14 @@ class AttachConfig:
     turn_rate: str = "bank"
     prefix: str = PREFIX
     derivatives_provider: Any = None
+    turbulence: bool | None = None
 
     def __post_init__(self):
         for name, allowed in (("inner_loop", (None, "auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
                               ("method", ("central", "fglinearization")),
-                              ("turn_rate", ("bank", "measured", "arrest"))):
+                              ("turn_rate", ("bank", "measured", "arrest")),
+                              ("turbulence", (None, True, False))):
             if getattr(self, name) not in allowed:
                 raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(map(str, allowed))}")
         for name in ("alpha_engage_max_deg", "bank_max_deg", "alpha_stop_deg", "reidentify_kcas", "reidentify_ft"):
@@ -178,6 +185,7 @@ class Autopilot:
         self.status_reason = "standby"
         self.law: Any = None
         self.derivatives_source = ""
+        self.configuration = ""
         self.identified_at: dict[str, float] = {}
         self.identify_s: list[float] = []
         self._segments: list[dict[str, Any]] = []
@@ -200,8 +208,15 @@ class Autopilot:
             self._copy = FDM(self.fdm.name, variant=self.config.copy_variant, dt_s=self.fdm.dt_s)
         return self._copy
 
-    def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float) -> tuple[Any, str, dict[str, float]]:
-        """Derivatives, their source line and the surface gains at the measured condition (module docstring)."""
+    def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, choice: str,
+                  make: Any) -> tuple[Any, str, dict[str, float], float]:
+        """Derivatives, their source line, the surface gains and the stall speed at the measured condition (module
+        docstring), as ``autopilot fly`` gets them at a flight file's condition: the law shape chosen at trim by
+        the stability margins on an aircraft without a configuration (:func:`autopilot.host.flight.law_shape`, the
+        pole rule on an FDM of its own, cached under fly's key), the trim's stall speed where the law asks for it
+        (``make.wants_stall_speed``, :func:`autopilot.host.flight._stall_speed`, on the trimmed copy)."""
+        from autopilot.scenarios.flight_file import FlightPlan
+
         cfg = self.config
         provider = derivatives_provider.resolve(cfg.derivatives_provider)  # identification's, injected from above
         copy = self._copy_fdm()
@@ -212,21 +227,28 @@ class Autopilot:
                 point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
             except TrimError:
                 # the thrust may not give that gamma
-                point = provider.identify(copy, h_ft, vc_kts, 0.0, method=cfg.method)
+                gamma_deg = 0.0
+                point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
         except TrimError as exc:
             raise EngagementRefused(f"outside the identified envelope: {exc}") from None
+        stall_fps = flight._stall_speed(copy, make)  # the copy is at the trim (0 where the law does not ask)
         d, gains = point.derivatives, dict(point.surface_gains)
         src = (f"identified at {point.trim.altitude_ft:.0f} ft, {point.trim.speed_kcas:.1f} KCAS, gamma "
                f"{point.trim.gamma_rad * DEG_PER_RAD:.2f} deg on a copy ({cfg.method}, {copy.variant})")
+        # the flight file autopilot fly would fly at this condition (no [autopilot] table, as the plugin's is none)
+        plan = FlightPlan(name="plugin", aircraft=self.fdm.name, duration_s=1.0, altitude_ft=h_ft, speed_kcas=vc_kts,
+                          heading_deg=(psi_rad * DEG_PER_RAD) % 360.0, gamma_deg=gamma_deg, dt_s=copy.dt_s)
+        d = flight.law_shape(plan, lambda: FDM(copy.name, variant=copy.variant, dt_s=copy.dt_s), d, src, choice,
+                             provider)
         if cfg.identification == "state-copy":
-            d, gains = self._identify_state_copy(copy, point, provider)
+            d, gains = self._identify_state_copy(copy, d.meta, provider)
             src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
                    f"({copy.variant})")
         self.identify_s.append(time.perf_counter() - t0)
         self.identified_at = {"h_ft": h_ft, "vc_kts": vc_kts}
-        return d, src, gains
+        return d, src, gains, stall_fps
 
-    def _identify_state_copy(self, copy: FDM, point: Any, provider: Any) -> tuple[Any, dict[str, float]]:
+    def _identify_state_copy(self, copy: FDM, meta: dict[str, Any], provider: Any) -> tuple[Any, dict[str, float]]:
         """The user's exact state and commands copied into ``copy`` (no trim) and linearized there."""
         f = self.fdm
         for src, dst in (("velocities/u-aero-fps", "ic/u-fps"), ("velocities/v-aero-fps", "ic/v-fps"),
@@ -243,10 +265,37 @@ class Autopilot:
         copy.command(throttle_norm=self._thr_nodes[0].get_double_value())
         copy.run_ic()
         gains = copy.surface_gains()
-        d = provider.linearize_here(copy, gains, dict(point.derivatives.meta, identification="state-copy"))
+        # the law shape the rule chose at the trim (meta) goes with them
+        d = provider.linearize_here(copy, gains, dict(meta, identification="state-copy"))
         return d, gains
 
     # ------------------------------------------------------------------ engagement
+    def _atmosphere(self) -> tuple[bool, str]:
+        """Whether the law flies its turbulence configuration, and why (``configuration`` of the summary).
+        ``turbulence`` of the configuration when given; else read from the user's FDM at this (re-)engagement:
+        JSBSim's turbulence on (``atmosphere/turb-type`` 1-2 with ``turb-gain`` > 0, 3-4 with a MIL-F-8785C
+        severity or 20-ft wind > 0) or a steady wind (``atmosphere/wind-*-fps``, beyond :data:`WIND_MIN_FPS`), as a campaign flies its robust
+        configuration in turbulence or wind (:func:`autopilot.campaign.flights.robust_environment`). Sensor noise
+        and delays are not visible here: ``turbulence=True`` asks for that configuration."""
+        given = self.config.turbulence
+        if given is not None:
+            return given, "turbulence (asked for)" if given else "calm (asked for)"
+        f = self.fdm
+        get = (lambda k: f.get(k) if f.has_property(k) else 0.0)
+        kind = int(round(get("atmosphere/turb-type")))
+        why = []
+        if kind in (1, 2) and get("atmosphere/turb-gain") > 0.0:
+            why.append(f"JSBSim turbulence turb-type {kind}, turb-gain {get('atmosphere/turb-gain'):g}")
+        elif kind in (3, 4) and (get("atmosphere/turbulence/milspec/severity") > 0.0
+                                 or get("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps") > 0.0):
+            why.append(f"JSBSim turbulence turb-type {kind}, severity "
+                       f"{get('atmosphere/turbulence/milspec/severity'):g}, 20-ft wind "
+                       f"{get('atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps'):g} ft/s")
+        wind = math.sqrt(sum(get(f"atmosphere/wind-{a}-fps") ** 2 for a in ("north", "east", "down")))
+        if wind > WIND_MIN_FPS:
+            why.append(f"steady wind {wind:.3g} ft/s")
+        return (True, "turbulence (" + "; ".join(why) + ")") if why else (False, "calm")
+
     def _refusal(self) -> str | None:
         cfg = self.config
         r = self._reads
@@ -304,25 +353,30 @@ class Autopilot:
     def _build(self, carry: dict[str, float] | None) -> None:
         """Identify (or re-identify), build the law at the measured state, set its state and the command offsets
         so the first commands equal the current ones; open a new log segment."""
-        from autopilot.host import aircraft_law, wiring
+        from autopilot.host import wiring
 
         f, cfg = self.fdm, self.config
         r = self._reads
         phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_raw, vt, h, vc, _th, _thr = (g() for g in r)
         gamma_dot, psi_dot, _ = self._rates()
-        d, src, gains = self._identify(h, vc, gamma)
+        # the law autopilot fly flies (wiring.law_factory: the aircraft's configured law where inner_loop is None),
+        # the flight file's table being none here; in JSBSim's turbulence or a steady wind, the turbulence
+        # configuration a campaign there flies (the robust bases and the aircraft's [autopilot.turbulence] keys)
+        turbulent, self.configuration = self._atmosphere()
+        host_base, direct_base = cfg.host_config, cfg.direct_config
+        if turbulent:
+            from autopilot.laws.direct.six_dof import DirectHostConfig
+            from autopilot.laws.paper.six_dof import HostConfig
+
+            host_base = host_base if host_base is not None else HostConfig.robust()
+            direct_base = direct_base if direct_base is not None else DirectHostConfig.robust()
+        choice, make, units = wiring.law_factory(f.name, {}, cfg.inner_loop, direct_base, turbulence=turbulent)
+        d, src, gains, stall_fps = self._identify(h, vc, gamma, carry["psi_rad"] if carry else psi_raw, choice, make)
         for a, g in gains.items():
             if not (math.isfinite(g) and abs(g) > 1e-9):
                 raise EngagementRefused(f"{a} gain d(position)/d(command) = {g!r} at this condition")
         unit = d.meta.get("control_unit", "rad")
-        # the law autopilot fly flies (the aircraft's configured law where inner_loop is None), the flight file's
-        # table being none here
-        choice, table = aircraft_law.resolve(f.name, {}, cfg.inner_loop)
-        if choice == "direct":
-            make = wiring.factory(cfg.direct_config, table, discovered_base=True)
-        else:
-            make = wiring.selecting_factory(choice, cfg.direct_config, table=table)
-        if unit != "rad" and choice == "paper":
+        if unit not in units:
             raise EngagementRefused(f"derivatives per normalized surface position (control_unit {unit!r}); the paper's law "
                                     "needs them per rad")
         limits = flight._limits(f, gains, unit)
@@ -350,10 +404,12 @@ class Autopilot:
             self.switched_properties = switch
         psi = carry["psi_rad"] if carry is not None else psi_raw
         vt_hold = carry["vt_fps"] if carry is not None else vt  # the autothrottle holds the engagement's airspeed
+        # phi_rad None: not a trim (the engagement offsets below make it bumpless, not integrator presets)
         tc = TrimCommands(elevator_rad=pos["elevator"], aileron_rad=pos["aileron"], rudder_rad=pos["rudder"],
                           throttle_norm=thr_now, vt_fps=vt_hold, gamma_rad=gamma, psi_rad=psi, alpha_rad=alpha,
-                          qbar_psf=float(f.get("aero/qbar-psf")))
-        law = make(d, tc, limits, cfg.host_config)
+                          beta_rad=beta, altitude_ft=h, qbar_psf=float(f.get("aero/qbar-psf")),
+                          stall_speed_fps=stall_fps)
+        law = make(d, tc, limits, host_base)
         names = tuple(law.state_names)
         x = list(law.initial_state())
         # a bank beyond turn_bank_min_deg is a turn in progress: it goes on at the coordinated rate of that bank,
@@ -428,7 +484,8 @@ class Autopilot:
         self._n_lo, self._n_tol = zero_g_stop_band(law) if self._i_n >= 0 else (-1.0, 0.0)
         self.derivatives_source = src
         self._seg = {"law": law, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
-                     "selection": getattr(getattr(law, "selection", None), "report", "")}
+                     "selection": getattr(getattr(law, "selection", None), "report", ""),
+                     "configuration": self.configuration, "pole_rule": d.meta.get("pole_rule", "")}
         self._segments.append(self._seg)
         self._last_check_t = self._r_time()
         self._frame_fn = self._compile_frame()
@@ -651,6 +708,7 @@ class Autopilot:
                                "derivatives": self.derivatives_source,
                                "identify_s": [float(v) for v in self.identify_s], "frames": int(len(log))}
         out["law_backend"] = getattr(self, "law_backend", "python")
+        out["configuration"] = self.configuration
         for key in ("gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg", "max_abs_bank_deg",
                     "altitude_dev_ft", "airspeed_dev_kt", "engage_gamma_dev_deg", "engage_bank_dev_deg"):
             vals = [e[key] for e in per if key in e and e[key] == e[key]]
@@ -731,6 +789,8 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
     s["t_engage_s"] = float(eng["t_s"])
     s["derivatives"] = [seg["src"] for seg in segs]
     s["selection"] = segs[0]["selection"] if segs else ""
+    s["configuration"] = [seg["configuration"] for seg in segs]
+    s["pole_rule"] = [seg["pole_rule"] for seg in segs]
     return s
 
 

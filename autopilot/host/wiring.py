@@ -329,6 +329,22 @@ def inner_loop_of(plan, inner_loop: str | None = None) -> str:
     return choice
 
 
+def law_factory(aircraft: str, plan_table: Mapping[str, Any], inner_loop: str | None = None,
+                direct_config: DirectHostConfig | None = None, report=None, turbulence: bool = False):
+    """The law choice, the law factory and the control units it accepts for a flight of ``aircraft`` whose flight
+    file's ``[autopilot]`` is ``plan_table``: what :func:`prepare` builds (``autopilot fly``), and the plugin at
+    engagement (:mod:`autopilot.host.plugin`, ``plan_table`` empty). The aircraft's configured law
+    (``jsbsim_models/<aircraft>/config.toml [autopilot]``) where nothing else chooses; ``turbulence``: its
+    ``[autopilot.turbulence]`` keys too (the turbulence configuration, e.g. margins --robust)."""
+    from autopilot.host import aircraft_law
+
+    choice, table = aircraft_law.resolve(aircraft, plan_table, inner_loop, turbulence=turbulence)
+    make = factory(direct_config, table, discovered_base=True) if choice == "direct" else \
+        selecting_factory(choice, direct_config, report, table, on_discovered_base=turbulence)
+    units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
+    return choice, make, units
+
+
 def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | None = None, report=None,
             direct_config: DirectHostConfig | None = None, turbulence: bool = False):
     """Load, trim and build the law that flies ``plan``: the zero-dynamics selection (``inner_loop="auto"``, what
@@ -341,15 +357,8 @@ def prepare(plan, config: HostConfig | None = None, fdm=None, inner_loop: str | 
     flew (:func:`effective_table`). The direct law also takes derivatives per unit of normalized surface position
     (T38, ``control_unit = "norm-position"``): its outputs are then normalized positions and the host's surface gains
     convert them the same way (``control_units``)."""
-    from autopilot.host import aircraft_law
-
     inner_loop_of(plan, inner_loop)  # validates the choice asked for
-    # the aircraft's configured law (jsbsim_models/<aircraft>/config.toml [autopilot]) where nothing else chooses
-    # ``turbulence``: its [autopilot.turbulence] keys too (the turbulence configuration, e.g. margins --robust)
-    choice, table = aircraft_law.resolve(plan.aircraft, plan.autopilot, inner_loop, turbulence=turbulence)
-    make = factory(direct_config, table, discovered_base=True) if choice == "direct" else \
-        selecting_factory(choice, direct_config, report, table, on_discovered_base=turbulence)
-    units = ("rad",) if choice == "paper" else ("rad", NORM_POSITION)
+    choice, make, units = law_factory(plan.aircraft, plan.autopilot, inner_loop, direct_config, report, turbulence)
     host = flight.prepare(plan, config, fdm, law_factory=make, control_units=units, law_choice=choice)
     if choice == "direct" and report is not None and not (inner_loop or dict(plan.autopilot).get("inner_loop")):
         # after the trim, as the selection reports (an untrimmable condition stays a one-line error)
