@@ -34,6 +34,8 @@ def flatten(obj, prefix: str = "", out: dict | None = None) -> dict:
             flatten(getattr(obj, f.name), f"{prefix}{f.name}.", out)
     elif isinstance(obj, (tuple, list)) and all(isinstance(v, (int, float, complex)) for v in obj):
         out[prefix[:-1]] = tuple(complex(v) for v in obj)
+    elif isinstance(obj, list) and all(isinstance(v, list) and len(v) == 2 for v in obj):  # poles in a meta table
+        out[prefix[:-1]] = tuple(complex(*v) for v in obj)
     elif isinstance(obj, dict):
         for k, v in obj.items():
             flatten(v, f"{prefix}{k}.", out)
@@ -147,6 +149,7 @@ def main(argv: list[str]) -> None:
     cases = [(a.split(":")[0], float(a.split(":")[1]), float(a.split(":")[2])) for a in args] or CASES
     for aircraft, h, v in cases:
         lf, tf = fly_law(aircraft, h, v, turbulence)
+        lf = getattr(lf, "inner", lf)
         lp, tp, ap = plugin_law(aircraft, h, v, turbulence)
         pf, pp = parameters(lf), parameters(lp)
         print(f"== {aircraft} {h:g} ft {v:g} KCAS{' turbulence' if turbulence else ''}: fly {pf['class']} "
@@ -159,7 +162,24 @@ def main(argv: list[str]) -> None:
             if bad:
                 n += 1
                 print(f"  {key:45s} fly {show(a):34s} plugin {show(b):34s} {how}")
-        print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))})")
+        worst, wkey = 0.0, ""
+        for key in set(pf) & set(pp):
+            a, b = pf[key], pp[key]
+            if key in ("trim.gamma_rad", "trim.phi_rad") or isinstance(a, (bool, str)) or a is None or b is None:
+                continue  # the measured gamma (trim residual) and the bank preset (None in the plugin: not a trim)
+            if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
+                d = max((abs(x - y) / max(abs(x), 1e-12) for x, y in zip(a, b)), default=0.0)
+            elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and a != b:
+                d = abs(a - b) / max(abs(a), 1e-12)
+            else:
+                continue
+            if d > worst:
+                worst, wkey = d, key
+        same_d = all(getattr(lf.nominal, k) == getattr(lp.nominal, k) for k in lf.nominal.field_names())
+        print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))}); largest numeric difference "
+              f"{worst:.2g} ({wkey or '-'}); derivatives identical: {same_d}; stall speed fly "
+              f"{pf['trim.stall_speed_fps']:.2f} / plugin {pp['trim.stall_speed_fps']:.2f} ft/s; "
+              f"{ap.configuration}")
         sys.stdout.flush()
 
 

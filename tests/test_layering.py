@@ -164,14 +164,17 @@ def test_prepare_identifies_through_the_injected_provider():
 @pytest.mark.slow
 def test_plugin_engagement_identifies_through_the_injected_provider():
     """``autopilot.attach(fdm, derivatives_provider=...)``: the engagement's identification on the copy (trim-copy
-    and state-copy) goes through the provider given."""
+    and state-copy) goes through the provider given; at the stored file's condition (4000 ft / 100 KCAS) the
+    plugin, as ``autopilot fly``, takes the file and identifies nothing (``method="auto"``)."""
     import autopilot
     from autopilot.host.jsbsim_adapter import FDM
     from autopilot.identification.provider import PROVIDER
 
-    for mode, expect in (("trim-copy", ["identify"]), ("state-copy", ["identify", "linearize_here"])):
+    for mode, expect, h_ft, kcas in (("trim-copy", ["identify"], 5000.0, 95.0),
+                                     ("state-copy", ["identify", "linearize_here"], 5000.0, 95.0),
+                                     ("trim-copy", [], 4000.0, 100.0)):
         fdm = FDM("c172p")
-        fdm.trim(4000.0, 100.0, 0.0, 0.0)
+        fdm.trim(h_ft, kcas, 0.0, 0.0)
         rec = Recording(PROVIDER)
         ap = autopilot.attach(fdm, identification=mode, derivatives_provider=rec)
         assert ap.engage(), ap.status_reason

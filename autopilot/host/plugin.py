@@ -53,6 +53,7 @@ control (stall, ground, zero-g singularity, non-finite state) disengages with st
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -70,6 +71,7 @@ from autopilot.host.law_backend import select_step
 from autopilot.host.jsbsim_adapter import FDM
 from autopilot.laws.common.guidance import altitude_gamma_cmd_rad, bank_limited_rate_rad_s
 from autopilot.laws.interface import TrimCommands
+from autopilot.scenarios.flight_file import FlightPlan
 
 PREFIX = "ap/decoupling"
 """Property prefix of the plugin."""
@@ -108,7 +110,13 @@ class AttachConfig:
     ``inner_loop``: None (default: the aircraft's configured law, ``jsbsim_models/<aircraft>/config.toml``
     ``[autopilot]``, as ``autopilot fly`` flies it, :mod:`autopilot.host.aircraft_law`; else ``auto``), ``auto``
     (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
-    linearization (``central`` or ``fglinearization``, :func:`autopilot.identification.identify.identify`).
+    derivatives as a flight file's ``derivatives`` keyword gets them (:func:`autopilot.host.flight.prepare`):
+    ``auto`` (default, as ``autopilot fly``: the aircraft's stored file at its condition, else identified by
+    central differences on propeller and unconfigured aircraft, FGLinearization on the configured jets, 0.1 s),
+    ``identify`` (the same without the stored file) or ``central`` (central differences always).
+    ``turbulence``: None (default: the turbulence configuration where the user's FDM has JSBSim's turbulence or a
+    steady wind at engagement, :meth:`Autopilot._atmosphere`), True or False (that configuration, or the calm one,
+    whatever the atmosphere).
     ``turn_rate``: the rate a turn in progress goes on at: ``bank`` (default, ``g tan(phi) / V``), ``measured``
     (the track rate at engagement), ``arrest`` (the measured rate less ``gamma_dot tan(phi)``, what arresting the
     gamma rate at constant bank leaves; the reference then starts at the measured rate). Measured on the c172p: bank
@@ -120,7 +128,7 @@ class AttachConfig:
 
     inner_loop: str | None = None
     identification: str = "trim-copy"
-    method: str = "central"
+    method: str = "auto"
     host_config: Any = None
     direct_config: Any = None
     alpha_engage_max_deg: float = 15.0
@@ -140,7 +148,7 @@ class AttachConfig:
     def __post_init__(self):
         for name, allowed in (("inner_loop", (None, "auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
-                              ("method", ("central", "fglinearization")),
+                              ("method", ("auto", "identify", "central")),
                               ("turn_rate", ("bank", "measured", "arrest")),
                               ("turbulence", (None, True, False))):
             if getattr(self, name) not in allowed:
@@ -211,39 +219,39 @@ class Autopilot:
     def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, choice: str,
                   make: Any) -> tuple[Any, str, dict[str, float], float]:
         """Derivatives, their source line, the surface gains and the stall speed at the measured condition (module
-        docstring), as ``autopilot fly`` gets them at a flight file's condition: the law shape chosen at trim by
-        the stability margins on an aircraft without a configuration (:func:`autopilot.host.flight.law_shape`, the
-        pole rule on an FDM of its own, cached under fly's key), the trim's stall speed where the law asks for it
-        (``make.wants_stall_speed``, :func:`autopilot.host.flight._stall_speed`, on the trimmed copy)."""
-        from autopilot.scenarios.flight_file import FlightPlan
-
+        docstring), got the way ``autopilot fly`` gets them for a flight file at that condition
+        (:func:`identification_plan`): :func:`autopilot.host.flight._derivatives` (the stored file at its
+        condition, else identified on a freshly loaded FDM; on an aircraft without a configuration the law shape
+        chosen at trim by the stability margins, :func:`autopilot.host.flight.law_shape`, cached on disk under the
+        same key), then a fresh FDM trimmed there as fly's flight FDM is: its surface gains, and its stall speed
+        where the law asks for it (``make.wants_stall_speed``, :func:`autopilot.host.flight._stall_speed`)."""
         cfg = self.config
         provider = derivatives_provider.resolve(cfg.derivatives_provider)  # identification's, injected from above
-        copy = self._copy_fdm()
+        copy = self._copy_fdm()  # the aircraft, variant and frame every FDM below is loaded as
         t0 = time.perf_counter()
-        gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
+        plan = identification_plan(copy.name, h_ft, vc_kts, gamma_rad, psi_rad, copy.dt_s, cfg.method)
+
+        def at(plan):
+            d, src = flight._derivatives(plan, copy, choice, provider)
+            trimmed = FDM(copy.name, variant=copy.variant, dt_s=copy.dt_s)
+            trimmed.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
+            return d, src, trimmed.surface_gains(), flight._stall_speed(trimmed, make)
+
         try:
             try:
-                point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
+                d, src, gains, stall_fps = at(plan)
             except TrimError:
                 # the thrust may not give that gamma
-                gamma_deg = 0.0
-                point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
+                plan = dataclasses.replace(plan, gamma_deg=0.0)
+                d, src, gains, stall_fps = at(plan)
         except TrimError as exc:
             raise EngagementRefused(f"outside the identified envelope: {exc}") from None
-        stall_fps = flight._stall_speed(copy, make)  # the copy is at the trim (0 where the law does not ask)
-        d, gains = point.derivatives, dict(point.surface_gains)
-        src = (f"identified at {point.trim.altitude_ft:.0f} ft, {point.trim.speed_kcas:.1f} KCAS, gamma "
-               f"{point.trim.gamma_rad * DEG_PER_RAD:.2f} deg on a copy ({cfg.method}, {copy.variant})")
-        # the flight file autopilot fly would fly at this condition (no [autopilot] table, as the plugin's is none)
-        plan = FlightPlan(name="plugin", aircraft=self.fdm.name, duration_s=1.0, altitude_ft=h_ft, speed_kcas=vc_kts,
-                          heading_deg=(psi_rad * DEG_PER_RAD) % 360.0, gamma_deg=gamma_deg, dt_s=copy.dt_s)
-        d = flight.law_shape(plan, lambda: FDM(copy.name, variant=copy.variant, dt_s=copy.dt_s), d, src, choice,
-                             provider)
+        src = (f"{src}, for the measured {h_ft:.0f} ft, {vc_kts:.1f} KCAS, gamma {gamma_rad * DEG_PER_RAD:.2f} deg "
+               f"(plugin)")
         if cfg.identification == "state-copy":
             d, gains = self._identify_state_copy(copy, d.meta, provider)
             src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
-                   f"({copy.variant})")
+                   f"({copy.variant}; the law shape of {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS)")
         self.identify_s.append(time.perf_counter() - t0)
         self.identified_at = {"h_ft": h_ft, "vc_kts": vc_kts}
         return d, src, gains, stall_fps
@@ -792,6 +800,32 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
     s["configuration"] = [seg["configuration"] for seg in segs]
     s["pole_rule"] = [seg["pole_rule"] for seg in segs]
     return s
+
+
+IDENTIFICATION_GRID: dict[str, float] = {"altitude_ft": 10.0, "speed_kcas": 0.5, "gamma_deg": 0.05,
+                                         "heading_deg": 1.0}
+"""The steps the measured condition is rounded to before identifying (:func:`identification_plan`): far inside the
+re-identification thresholds (2000 ft, 10 KCAS), so the derivatives are those of the grid point (measured on the
+jets: central differences and FGLinearization agree to 1e-6 there), and an engagement at a flight file's condition
+(a round altitude, airspeed, gamma and heading, as a user's own trim holds it) is identified exactly as ``autopilot
+fly`` identifies it: the same stored file or identification, and the same cache key of the pole rule's law shape."""
+
+
+def identification_plan(aircraft: str, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, dt_s: float,
+                        derivatives: str = "auto") -> FlightPlan:
+    """The flight file ``autopilot fly`` would fly at the measured condition: altitude, calibrated airspeed,
+    gamma (within +-10 deg) and ground track rounded to :data:`IDENTIFICATION_GRID`, the FDM's frame, no
+    ``[autopilot]`` table (the plugin's law has none), ``derivatives`` as :class:`AttachConfig`'s ``method``."""
+    g = IDENTIFICATION_GRID
+
+    def grid(v: float, step: float) -> float:
+        return round(v / step) * step if step >= 1.0 else round(v * round(1.0 / step)) / round(1.0 / step)
+
+    gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
+    return FlightPlan(name="plugin", aircraft=aircraft, duration_s=1.0, altitude_ft=grid(h_ft, g["altitude_ft"]),
+                      speed_kcas=grid(vc_kts, g["speed_kcas"]), gamma_deg=grid(gamma_deg, g["gamma_deg"]) + 0.0,
+                      heading_deg=grid((psi_rad * DEG_PER_RAD) % 360.0, g["heading_deg"]) % 360.0, dt_s=dt_s,
+                      derivatives=derivatives)
 
 
 def attach(fdm: Any, aircraft: str | None = None, **config) -> Autopilot:
