@@ -222,7 +222,7 @@ class Autopilot:
         docstring), got the way ``autopilot fly`` gets them for a flight file at that condition
         (:func:`identification_plan`): :func:`autopilot.host.flight._derivatives` (the stored file at its
         condition, else identified on a freshly loaded FDM; on an aircraft without a configuration the law shape
-        chosen at trim by the stability margins, :func:`autopilot.host.flight.law_shape`, cached on disk under the
+        chosen at trim by the stability margins, :mod:`autopilot.margins.pole_rule`, cached on disk under the
         same key), then a fresh FDM trimmed there as fly's flight FDM is: its surface gains, and its stall speed
         where the law asks for it (``make.wants_stall_speed``, :func:`autopilot.host.flight._stall_speed`)."""
         cfg = self.config
