@@ -60,18 +60,25 @@ def _poles(holder) -> dict[str, tuple[complex, ...]]:
             ("gamma_error_poles", "psi_error_poles", "gamma_reference_poles", "psi_reference_poles")}
 
 
-def assert_same_law(fly_law, plugin_law, rel: float = 1e-3) -> None:
-    """The plugin's law is fly's: class and selection, derivatives (values and the rule's shape in meta), the whole
-    configuration, the poles (from the same derivatives and, where a pole schedule scales them, the engagement's
-    measured dynamic pressure against fly's trim: ``rel``), the speed protection that flies with its stall speed."""
+SHAPE_KEYS = ("pole_rule", "inner_loop", "alpha_dot", "alpha_blend_tau_s", "gamma_error_radius_rad_s",
+              "gamma_error_pattern", "gamma_error_poles", "psi_error_poles", "autothrottle_k_p_per_fps",
+              "autothrottle_k_i_per_ft", "control_unit", "aircraft")
+"""The derivatives' meta keys that shape the law (the pole rule's choice, :func:`autopilot.host.wiring._shaped`)."""
+
+
+def assert_same_law(fly_law, plugin_law, rel: float = 1e-3, derivatives_rel: float = 0.0) -> None:
+    """The plugin's law is fly's: class and selection, derivatives (values to ``derivatives_rel``, 0: the same
+    floats; the rule's shape in meta), the whole configuration, the poles (from those derivatives and, where a pole
+    schedule scales them, the engagement's measured dynamic pressure against fly's trim: ``rel``), the speed
+    protection that flies with its stall speed."""
     lf, lp = getattr(fly_law, "inner", fly_law), getattr(plugin_law, "inner", plugin_law)
     assert type(lp) is type(lf)
     assert getattr(getattr(lp, "selection", None), "representation", None) == \
         getattr(getattr(lf, "selection", None), "representation", None)
     for name in lf.nominal.field_names():  # the same grid point: the same stored file or identification
-        assert getattr(lp.nominal, name) == getattr(lf.nominal, name), name
-    assert {k: v for k, v in lp.nominal.meta.items() if k != "identification"} == \
-        {k: v for k, v in lf.nominal.meta.items() if k != "identification"}
+        a, b = getattr(lf.nominal, name), getattr(lp.nominal, name)
+        assert b == a if derivatives_rel == 0.0 else b == pytest.approx(a, rel=derivatives_rel, abs=1e-6), name
+    assert {k: lp.nominal.meta.get(k) for k in SHAPE_KEYS} == {k: lf.nominal.meta.get(k) for k in SHAPE_KEYS}
     # the configuration; its poles where a pole schedule has scaled them by the dynamic pressure: below
     if getattr(lf.config, "gains", None) is not None and getattr(lp.config, "gains", None) is not None:
         assert dataclasses.replace(lp.config, gains=lf.config.gains) == lf.config
@@ -138,7 +145,9 @@ def test_configured_aircraft_plugin_law_is_flys_calm_and_in_turbulence(aircraft,
     """Configured aircraft (the c172p's scheduled direct law, the f16's shaped one) at their stored condition: in
     calm air fly's calm law; in JSBSim's moderate turbulence, or a steady 20-ft/s wind, the turbulence
     configuration (robust bases, the aircraft's [autopilot.turbulence] keys) with the trim's measured stall speed;
-    ``turbulence=False`` keeps the calm law whatever the atmosphere."""
+    ``turbulence=False`` keeps the calm law whatever the atmosphere. With ``method="auto"`` (fly's: the stored
+    file) the same derivatives; with the default central differences they agree to 2e-3 (measured against the
+    FGLinearization files: c172p 7.4e-4, Z_alpha; f16 1.9e-5, L_beta), the poles to 1e-3."""
     import autopilot
 
     calm, turb = _fly_host(aircraft, h_ft, kcas).law, _fly_host(aircraft, h_ft, kcas, turbulence=True).law
@@ -147,10 +156,11 @@ def test_configured_aircraft_plugin_law_is_flys_calm_and_in_turbulence(aircraft,
              (dict(wind_fps=20.0), {}, turb, "turbulence (steady wind 20 ft/s"),
              (dict(turbulence=True), {"turbulence": False}, calm, "calm (asked for)"))
     for atmosphere, config, expect, configuration in cases:
-        ap = autopilot.attach(_user_fdm(aircraft, h_ft, kcas, **atmosphere), aircraft, **config)
-        assert ap.engage(), ap.status_reason
-        assert ap.configuration.startswith(configuration), ap.configuration
-        assert_same_law(expect, ap.law)
+        for method, d_rel in (("auto", 0.0), ("central", 2e-3)):
+            ap = autopilot.attach(_user_fdm(aircraft, h_ft, kcas, **atmosphere), aircraft, method=method, **config)
+            assert ap.engage(), ap.status_reason
+            assert ap.configuration.startswith(configuration), ap.configuration
+            assert_same_law(expect, ap.law, derivatives_rel=d_rel)
 
 
 def test_identification_plan_is_the_flight_file_at_the_rounded_condition():
@@ -167,7 +177,7 @@ def test_identification_plan_is_the_flight_file_at_the_rounded_condition():
 
 
 @pytest.mark.parametrize("key, value, allowed", [("turbulence", "yes", "None, True, False"),
-                                                 ("method", "fglinearization", "auto, identify, central")])
+                                                 ("method", "fglinearization", "central, auto, identify")])
 def test_attach_config_bad_turbulence_or_method_is_one_line(key, value, allowed):
     from autopilot.host.plugin import AttachConfig
 

@@ -111,9 +111,12 @@ class AttachConfig:
     ``[autopilot]``, as ``autopilot fly`` flies it, :mod:`autopilot.host.aircraft_law`; else ``auto``), ``auto``
     (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
     derivatives as a flight file's ``derivatives`` keyword gets them (:func:`autopilot.host.flight.prepare`):
-    ``auto`` (default, as ``autopilot fly``: the aircraft's stored file at its condition, else identified by
-    central differences on propeller and unconfigured aircraft, FGLinearization on the configured jets, 0.1 s),
-    ``identify`` (the same without the stored file) or ``central`` (central differences always).
+    ``central`` (default: central differences, 15 ms; what ``autopilot fly`` uses on every aircraft without a
+    configuration), ``auto`` (``autopilot fly``'s own choice: the aircraft's stored file at its condition, else
+    FGLinearization on the configured aircraft, which settles a propeller in JSBSim's steady state: 1.2-1.5 s on
+    the c172p, 0.1 s on the jets, at every engagement and re-identification; the derivatives agree with central
+    differences to 7.4e-4, the c172p's Z_alpha at its stored 4000 ft / 100 KCAS, 1.9e-5 on the f16) or
+    ``identify`` (``auto`` without the stored file).
     ``turbulence``: None (default: the turbulence configuration where the user's FDM has JSBSim's turbulence or a
     steady wind at engagement, :meth:`Autopilot._atmosphere`), True or False (that configuration, or the calm one,
     whatever the atmosphere).
@@ -128,7 +131,7 @@ class AttachConfig:
 
     inner_loop: str | None = None
     identification: str = "trim-copy"
-    method: str = "auto"
+    method: str = "central"
     host_config: Any = None
     direct_config: Any = None
     alpha_engage_max_deg: float = 15.0
@@ -148,7 +151,7 @@ class AttachConfig:
     def __post_init__(self):
         for name, allowed in (("inner_loop", (None, "auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
-                              ("method", ("auto", "identify", "central")),
+                              ("method", ("central", "auto", "identify")),
                               ("turn_rate", ("bank", "measured", "arrest")),
                               ("turbulence", (None, True, False))):
             if getattr(self, name) not in allowed:
@@ -235,21 +238,22 @@ class Autopilot:
             d, src = flight._derivatives(plan, copy, choice, provider)
             trimmed = FDM(copy.name, variant=copy.variant, dt_s=copy.dt_s)
             trimmed.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
-            return d, src, trimmed.surface_gains(), flight._stall_speed(trimmed, make)
+            return d, src, trimmed.surface_gains(), flight._stall_speed(trimmed, make), trimmed
 
         try:
             try:
-                d, src, gains, stall_fps = at(plan)
+                d, src, gains, stall_fps, trimmed = at(plan)
             except TrimError:
                 # the thrust may not give that gamma
                 plan = dataclasses.replace(plan, gamma_deg=0.0)
-                d, src, gains, stall_fps = at(plan)
+                d, src, gains, stall_fps, trimmed = at(plan)
         except TrimError as exc:
             raise EngagementRefused(f"outside the identified envelope: {exc}") from None
         src = (f"{src}, for the measured {h_ft:.0f} ft, {vc_kts:.1f} KCAS, gamma {gamma_rad * DEG_PER_RAD:.2f} deg "
                f"(plugin)")
         if cfg.identification == "state-copy":
-            d, gains = self._identify_state_copy(copy, d.meta, provider)
+            # on the trimmed FDM: its engines run as at a trim (a freshly loaded one's do not: N_dr 18 % off)
+            d, gains = self._identify_state_copy(trimmed, d.meta, provider)
             src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
                    f"({copy.variant}; the law shape of {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS)")
         self.identify_s.append(time.perf_counter() - t0)
@@ -805,14 +809,15 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
 IDENTIFICATION_GRID: dict[str, float] = {"altitude_ft": 10.0, "speed_kcas": 0.5, "gamma_deg": 0.05,
                                          "heading_deg": 1.0}
 """The steps the measured condition is rounded to before identifying (:func:`identification_plan`): far inside the
-re-identification thresholds (2000 ft, 10 KCAS), so the derivatives are those of the grid point (measured on the
-jets: central differences and FGLinearization agree to 1e-6 there), and an engagement at a flight file's condition
-(a round altitude, airspeed, gamma and heading, as a user's own trim holds it) is identified exactly as ``autopilot
-fly`` identifies it: the same stored file or identification, and the same cache key of the pole rule's law shape."""
+re-identification thresholds (2000 ft, 10 KCAS), and an engagement at a flight file's condition (a round altitude,
+airspeed, gamma and heading, as a user's own trim holds it) is identified as ``autopilot fly`` identifies it there:
+on an aircraft without a configuration the same central differences on a fresh FDM, so the same derivatives and the
+same cache key of the pole rule's law shape (a cache hit after fly, or after an earlier engagement there); on a
+configured one the same too with ``method="auto"``."""
 
 
 def identification_plan(aircraft: str, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, dt_s: float,
-                        derivatives: str = "auto") -> FlightPlan:
+                        derivatives: str = "central") -> FlightPlan:
     """The flight file ``autopilot fly`` would fly at the measured condition: altitude, calibrated airspeed,
     gamma (within +-10 deg) and ground track rounded to :data:`IDENTIFICATION_GRID`, the FDM's frame, no
     ``[autopilot]`` table (the plugin's law has none), ``derivatives`` as :class:`AttachConfig`'s ``method``."""
