@@ -64,7 +64,9 @@ def flight_file_us(plan) -> tuple[float, dict]:
 def plugin_us(plan) -> tuple[float, dict]:
     fdm = user_fdm()
     ap = autopilot.attach(fdm)
+    w0, c0 = time.perf_counter(), time.process_time()
     assert ap.engage(), ap.status_reason
+    engage_s = (time.perf_counter() - w0, time.process_time() - c0)
     run = ap.run
     n_straight = int(round(5.0 * HZ))
     n_turn = int(round((plan.duration_s - 5.0) * HZ))
@@ -79,7 +81,7 @@ def plugin_us(plan) -> tuple[float, dict]:
     cpu = time.process_time() - c0
     if gc_on:
         gc.enable()
-    return 1e6 * cpu / (n_straight + n_turn), ap.summary()
+    return 1e6 * cpu / (n_straight + n_turn), dict(ap.summary(), engage_s=engage_s)
 
 
 def main() -> None:
@@ -104,6 +106,9 @@ def main() -> None:
     print(f"  plugin hook ap.run()     {pl_us:7.2f} us  ({pl_us / bare:.2f}x bare)  gamma/bank "
           f"{pl_s['gamma_per_bank']:.2e}")
     ratio = pl_us / ff_us
+    eng = sorted(r[1]["engage_s"] for r in pl)
+    print(f"  engagement ap.engage()   wall {eng[0][0]:.3f}-{eng[-1][0]:.3f} s, CPU {eng[0][1]:.3f}-{eng[-1][1]:.3f} s "
+          f"(the first: loading the copy too)")
     print(f"  plugin / flight-file     {ratio:7.3f}   (target <= 1.10: {'met' if ratio <= 1.10 else 'NOT met'})")
 
 
