@@ -116,8 +116,8 @@ def user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
     fdm.run_ic()
     fdm.do_trim(1)
     if turbulence:
-        fdm["atmosphere/turb-type"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0
+        fdm["atmosphere/turb-type"] = 3
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
         fdm["atmosphere/turbulence/milspec/severity"] = 4
     return fdm
 
@@ -133,8 +133,8 @@ def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
     fdm.run_ic()
     fdm.do_trim(1)
     if turbulence:
-        fdm["atmosphere/turb-type"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0
+        fdm["atmosphere/turb-type"] = 3
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
         fdm["atmosphere/turbulence/milspec/severity"] = 4
     ap = autopilot.attach(fdm, aircraft)
     t0 = time.perf_counter()

@@ -31,7 +31,7 @@ def _user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool = False,
     if turbulence:  # MIL-F-8785C moderate, as a campaign's "moderate" sets it
         fdm["atmosphere/turb-type"] = 3
         fdm["atmosphere/turbulence/milspec/severity"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
     if wind_fps:
         fdm["atmosphere/wind-north-fps"] = wind_fps
     return fdm
