@@ -3,11 +3,12 @@ the same trimmed condition (``autopilot.attach(fdm).engage()`` on the user's FGF
 parameter that differs (law class, selection, configuration, gains and poles, speed protection and its stall speed,
 pole schedule scales, trim commands, limits, the pole rule's record), relative differences, and the engagement time.
 
-    python benchmarks/compare_plugin_law.py [AIRCRAFT:ALT_FT:KCAS ...] [--turbulence]
+    python benchmarks/compare_plugin_law.py [AIRCRAFT:ALT_FT:KCAS ...] [--turbulence] [--method=auto]
 
 Default: c172p and f16 (configured), A320, t6texan2 and pa28 (not configured) at their fleet cruise conditions.
 ``--turbulence``: the user's FDM in JSBSim's Milspec moderate turbulence, against the robust configuration (what a
-campaign in turbulence flies, ``wiring.prepare(..., turbulence=True)`` with the robust bases).
+campaign in turbulence flies, ``wiring.prepare(..., turbulence=True)`` with the robust bases). ``--method``: the
+plugin's ``method`` (default ``central``; ``auto``: fly's own, the stored file at its condition).
 """
 
 from __future__ import annotations
@@ -17,9 +18,8 @@ import math
 import sys
 import time
 
-import jsbsim
-
 import autopilot
+from autopilot.conventions import KT_TO_FPS
 from autopilot.scenarios.flight_file import FlightPlan
 
 CASES = (("c172p", 4000.0, 100.0), ("f16", 10000.0, 400.0), ("A320", 30000.0, 300.0),
@@ -107,22 +107,7 @@ def fly_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
     return host.law, time.perf_counter() - t0
 
 
-def user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
-    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
-    fdm.set_debug_level(0)
-    fdm.load_model(aircraft)
-    fdm["ic/h-sl-ft"], fdm["ic/vc-kts"], fdm["ic/gamma-deg"], fdm["ic/psi-true-deg"] = h_ft, kcas, 0.0, 0.0
-    fdm["propulsion/set-running"] = -1
-    fdm.run_ic()
-    fdm.do_trim(1)
-    if turbulence:
-        fdm["atmosphere/turb-type"] = 3
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
-        fdm["atmosphere/turbulence/milspec/severity"] = 4
-    return fdm
-
-
-def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
+def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool, method: str = "central"):
     from autopilot.host.jsbsim_adapter import FDM
 
     # the project's variant (the bare airframe where the stock FCS has feedback: the f16) as a plain FGFDMExec, so
@@ -136,7 +121,7 @@ def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
         fdm["atmosphere/turb-type"] = 3
         fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
         fdm["atmosphere/turbulence/milspec/severity"] = 4
-    ap = autopilot.attach(fdm, aircraft)
+    ap = autopilot.attach(fdm, aircraft, method=method)
     t0 = time.perf_counter()
     if not ap.engage():
         raise SystemExit(f"{aircraft}: {ap.status_reason}")
@@ -145,12 +130,13 @@ def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
 
 def main(argv: list[str]) -> None:
     turbulence = "--turbulence" in argv
+    method = next((a.split("=", 1)[1] for a in argv if a.startswith("--method=")), "central")
     args = [a for a in argv if not a.startswith("--")]
     cases = [(a.split(":")[0], float(a.split(":")[1]), float(a.split(":")[2])) for a in args] or CASES
     for aircraft, h, v in cases:
         lf, tf = fly_law(aircraft, h, v, turbulence)
         lf = getattr(lf, "inner", lf)
-        lp, tp, ap = plugin_law(aircraft, h, v, turbulence)
+        lp, tp, ap = plugin_law(aircraft, h, v, turbulence, method)
         pf, pp = parameters(lf), parameters(lp)
         print(f"== {aircraft} {h:g} ft {v:g} KCAS{' turbulence' if turbulence else ''}: fly {pf['class']} "
               f"(prepare {tf:.2f} s), plugin {pp['class']} (engage {tp:.2f} s, identification "

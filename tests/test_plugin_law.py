@@ -13,6 +13,7 @@ import math
 
 import pytest
 
+from autopilot.conventions import KT_TO_FPS
 from autopilot.errors import UserInputError
 
 HDG_DEG = 150.0
@@ -31,7 +32,7 @@ def _user_fdm(aircraft: str, h_ft: float, kcas: float, turbulence: bool = False,
     if turbulence:  # MIL-F-8785C moderate, as a campaign's "moderate" sets it
         fdm["atmosphere/turb-type"] = 3
         fdm["atmosphere/turbulence/milspec/severity"] = 4
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * KT_TO_FPS
     if wind_fps:
         fdm["atmosphere/wind-north-fps"] = wind_fps
     return fdm
