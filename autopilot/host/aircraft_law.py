@@ -20,8 +20,10 @@ The table must name its law (``inner_loop = "paper"`` or ``"direct"``) and confi
 Where it applies: :func:`autopilot.host.wiring.prepare`, i.e. ``autopilot fly``, ``autopilot margins``,
 ``autopilot fleet`` and the testing helpers, and campaigns (:func:`autopilot.campaign.flights.base_factory`, so
 ``autopilot compare --perturbations`` too: the f16 flies its direct law in turbulence; its paper's two loops there
-keep a delay margin of 0.038 s). ``autopilot compare`` without perturbations and the plugin build their laws with
-:func:`autopilot.host.wiring.selecting_factory` and keep the zero-dynamics selection.
+keep a delay margin of 0.038 s), and the plugin at engagement (:func:`autopilot.host.wiring.law_factory`, as
+:func:`~autopilot.host.wiring.prepare`; its turbulence configuration in JSBSim's turbulence or a steady wind).
+``autopilot compare`` without perturbations builds its laws with :func:`autopilot.host.wiring.selecting_factory`
+and keeps the zero-dynamics selection.
 
 The f16's table (its stability margins, ``autopilot margins``): the direct law with its error poles and sideslip
 rudder shaped for the bare airframe's delay margin (README, ``autopilot margins``); the paper's two loops stay one

@@ -25,10 +25,16 @@ commands it exactly as it does JSBSim's own autopilots (``autopilot fly SCRIPT.x
 ``status``                :data:`STATUS` code (0 standby, 1 engaged, -1 engagement refused, -2 stopped)
 ========================  ==============================================================================
 
-**Engagement** (:meth:`Autopilot.engage`): no trim of the user's state. The derivatives are identified on a second
-FDM of the same aircraft (the project's variant: the bare airframe where the FCS has feedback), trimmed at the
-measured altitude, airspeed and gamma (``identification = "trim-copy"``), or linearized with the user's exact state
-copied into it without a trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
+**Engagement** (:meth:`Autopilot.engage`): no trim of the user's state. The law is the one ``autopilot fly`` builds
+for the flight file at the measured condition (:func:`identification_plan`: rounded to
+:data:`IDENTIFICATION_GRID`), by the same code: :func:`autopilot.host.wiring.law_factory` (the aircraft's configured
+law, else the zero-dynamics selection; the turbulence configuration in JSBSim's turbulence or a steady wind,
+:meth:`Autopilot._atmosphere`) and :func:`autopilot.host.flight._derivatives` (identified on a freshly loaded FDM of
+the same aircraft, the project's variant: the bare airframe where the FCS has feedback; on an aircraft without a
+configuration with the law shape the pole rule chooses at trim, cached under fly's key), the surface gains and the
+stall speed (where the law asks) on a fresh FDM trimmed there (``identification = "trim-copy"``); or the law shape
+of that trim with the derivatives linearized about the user's exact state copied into the trimmed FDM without a
+trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
 taken from the measured state (surface positions from the current commands and the measured surface gains,
 throttle, airspeed, gamma, track, alpha) and its reference models start from the measured gamma, track and their
 rates. Gamma is held where its ongoing motion comes to rest without reversing, ``gamma + (c/b) gamma_dot`` (c, b
