@@ -175,18 +175,18 @@ def test_prepare_identifies_through_the_injected_provider():
 def test_plugin_engagement_identifies_through_the_injected_provider():
     """``autopilot.attach(fdm, derivatives_provider=...)``: the engagement's identification on the copy (trim-copy
     and state-copy) goes through the provider given; at the stored file's condition (4000 ft / 100 KCAS) the
-    plugin, as ``autopilot fly``, takes the file and identifies nothing (``method="auto"``)."""
+    plugin with ``method="auto"``, as ``autopilot fly``, takes the file and identifies nothing."""
     import autopilot
     from autopilot.host.jsbsim_adapter import FDM
     from autopilot.host.derivatives_provider import resolve
 
-    for mode, expect, h_ft, kcas in (("trim-copy", ["identify"], 5000.0, 95.0),
-                                     ("state-copy", ["identify", "linearize_here"], 5000.0, 95.0),
-                                     ("trim-copy", [], 4000.0, 100.0)):
+    for mode, expect, h_ft, kcas, method in (("trim-copy", ["identify"], 5000.0, 95.0, "central"),
+                                             ("state-copy", ["identify", "linearize_here"], 5000.0, 95.0, "central"),
+                                             ("trim-copy", [], 4000.0, 100.0, "auto")):
         fdm = FDM("c172p")
         fdm.trim(h_ft, kcas, 0.0, 0.0)
         rec = Recording(resolve())
-        ap = autopilot.attach(fdm, identification=mode, derivatives_provider=rec)
+        ap = autopilot.attach(fdm, identification=mode, derivatives_provider=rec, method=method)
         assert ap.engage(), ap.status_reason
         assert [c[0] for c in rec.calls] == expect, rec.calls
 
