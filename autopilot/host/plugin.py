@@ -606,6 +606,11 @@ class Autopilot:
         rows = self._seg["rows"]
         app = rows.append
         i_n, n_lo, n_tol = self._i_n, self._n_lo, self._n_tol
+        # a zero-g stop needs |n| below tol for more than the law's zero_g_persist_s (0: the first frame), as in
+        # flight.fly (the turbulence configurations: 0.5 s)
+        zg_frames = int(round(float(getattr(getattr(self.law, "config", None), "zero_g_persist_s", 0.0) or 0.0)
+                              / self._dt))
+        zg = 0
         alpha_max = cfg.alpha_stop_deg * RAD_PER_DEG
         agl_min = cfg.min_altitude_agl_ft
         gt0 = self._gt0
@@ -622,7 +627,7 @@ class Autopilot:
             return (*track(), gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x)
 
         def frame() -> bool:
-            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
+            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check, zg
             # commands: gamma (or the altitude select) and the track, ramped at their rates
             if r_ahold() >= 0.5:
                 gt = altitude_gamma_cmd_rad(r_h(), r_acmd(), r_vt(), 8.0, 5.0 * d2r)
@@ -668,8 +673,13 @@ class Autopilot:
                 me._stop("non-finite state" if h != h else f"ground contact: below {agl_min:g} ft above ground")
                 return run()
             if i_n >= 0 and n_lo < abs(out[i_n]) < n_tol:
-                me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s")
-                return run()
+                zg += 1
+                if zg > zg_frames:
+                    me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s"
+                             + (f" for {zg * dt:.3g} s" if zg_frames else ""))
+                    return run()
+            elif zg:
+                zg = 0
             if t - t_check >= 1.0:
                 t_check = t
                 if abs(r_vc() - vc_id) > dv_id or abs(h - h_id) > dh_id:
