@@ -45,7 +45,9 @@ c172p's all-loop delay margin to 0.105 s but double the turns' peak sideslip (0.
 Fig. 3c superposition (0.05-0.06 deg). Reference poles: gamma -3, -3 +- 3j
 (the teammates' Eq. 31 default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
 peak roll acceleration that grows with the square of this radius; at 1 rad/s the 737's ailerons saturate for 3.5 s
-(superposition 0.57 deg), at 0.6 they do not (0.03 deg).
+(superposition 0.57 deg), at 0.6 they do not (0.03 deg). Aircraft without a configuration take the gamma error poles'
+shape from the margins at trim (:mod:`autopilot.margins.pole_rule`), among them :func:`airframe_error_poles` (the
+model's pitch poles kept, an unstable one mirrored: the statically unstable XB-70).
 """
 
 from __future__ import annotations
@@ -492,7 +494,8 @@ near neutral static stability has a pitch pole near 0, which the error dynamics 
 
 
 def airframe_error_poles(c: IdealConstants, omega_rad_s: float) -> tuple[complex, ...]:
-    """Gamma error poles that leave the airframe's pitch dynamics as they are, reflected into the left half plane:
+    """Gamma error poles (Eq. 15's four with the integrator, :attr:`DirectGains.gamma_error_poles`) that leave the
+    airframe's pitch dynamics as they are, reflected into the left half plane:
     the model's pitch poles (:func:`model_pitch_poles`) with their real parts made negative (an unstable pole at its
     mirror image), and a double real pole at ``-omega`` for the flight path and its integrator.
 
