@@ -43,7 +43,7 @@ def flight(aircraft: str, h_ft: float, kcas: float, severity: str, seed: int, tu
         if not ap.active:
             break
     s = ap.summary()
-    return {"completed": s["completed"], "reason": s["status_reason"], "altitude_dev_ft": s.get("altitude_dev_ft", math.nan),
+    return {"completed": s["completed"], "held": s["held"], "reason": s["status_reason"], "altitude_dev_ft": s.get("altitude_dev_ft", math.nan),
             "gamma_dev_deg": s.get("gamma_dev_deg", math.nan), "psi_dev_deg": s.get("psi_dev_deg", math.nan),
             "max_abs_beta_deg": s.get("max_abs_beta_deg", math.nan), "configuration": s["configuration"]}
 
@@ -54,7 +54,7 @@ def main() -> None:
     p.add_argument("--severity", default="moderate", choices=[k for k in TURBULENCE if k != "none"])
     a = p.parse_args()
     print(f"JSBSim milspec {a.severity} turbulence, seeds 1..{a.seeds}: median (max) over the seeds")
-    print("aircraft  law                     completed  altitude_dev ft   gamma_dev deg    psi_dev deg      max beta deg")
+    print("aircraft  law                     completed held  altitude_dev ft   gamma_dev deg    psi_dev deg      max beta deg")
     for aircraft, h, v in CASES:
         for label, turb in (("calm law (before)", False), ("turbulence config", None)):
             rows = [flight(aircraft, h, v, a.severity, seed, turb) for seed in range(1, a.seeds + 1)]
@@ -62,8 +62,8 @@ def main() -> None:
             for key in ("altitude_dev_ft", "gamma_dev_deg", "psi_dev_deg", "max_abs_beta_deg"):
                 vals = [r[key] for r in rows]
                 cells.append(f"{statistics.median(vals):7.3g} ({max(vals):7.3g})")
-            done = sum(r["completed"] for r in rows)
-            print(f"{aircraft:9s} {label:23s} {done}/{len(rows):<8d} " + "  ".join(cells))
+            done, held = sum(r["completed"] for r in rows), sum(r["held"] for r in rows)
+            print(f"{aircraft:9s} {label:23s} {done}/{len(rows):<8d}{held}/{len(rows):<3d} " + "  ".join(cells))
             for r in rows:
                 if not r["completed"]:
                     print(f"          stopped: {r['reason']}")

@@ -129,7 +129,7 @@ def test_unconfigured_aircraft_plugin_flies_flys_shaped_law_through_a_gamma_and_
         ap.run()
     s, f = ap.summary(), res.summary
     assert res.completed and f["held"], f
-    assert s["completed"], s["status_reason"]
+    assert s["completed"] and s["held"], (s["status_reason"], s["engagements"][0]["held_reason"])
     # measured: fly gamma_dev 0.047 deg, psi_dev 0.039 deg; plugin 0.045 / 0.033 deg (its references start from
     # the measured state, fly's from the commands); the same law within 25 % + 0.005 deg of fly's figures
     for key in ("gamma_dev_deg", "psi_dev_deg", "max_abs_beta_deg"):

@@ -743,6 +743,7 @@ class Autopilot:
             if vals:
                 out[key] = float(max(vals))
         out["completed"] = bool(per) and all(e.get("completed", False) for e in per)
+        out["held"] = bool(per) and all(e.get("held", False) for e in per)
         return out
 
 
@@ -807,13 +808,17 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
     completed = stop is None
     reason = "completed" if completed else stop
     if not len(log):
-        return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"])}
+        return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"]),
+                "held": False, "held_reason": "no engaged frame"}
     g_ref = log.ctl_gamma_ref_rad.to_numpy()
     p_ref = log.ctl_psi_ref_rad.to_numpy()
     s = metrics.summarize(log, g_ref, p_ref, completed, reason)
     s["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft.to_numpy() - log.h_ref_ft.to_numpy())))
     s["airspeed_dev_kt"] = float(np.max(np.abs(log.vt_fps.to_numpy() - segs[0]["vt_fps"])) / KT_TO_FPS)
     s.update(engagement_transient(log, eng))
+    from autopilot.host.monitor import held_verdict
+
+    s.update(held_verdict(s, log=log))  # as flight.fly's summary: completed and within HELD_TOLERANCES
     s["t_engage_s"] = float(eng["t_s"])
     s["derivatives"] = [seg["src"] for seg in segs]
     s["selection"] = segs[0]["selection"] if segs else ""
