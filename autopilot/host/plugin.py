@@ -242,7 +242,7 @@ class Autopilot:
 
         def at(plan):
             d, src = flight._derivatives(plan, copy, choice, provider)
-            trimmed = FDM(copy.name, variant=copy.variant, dt_s=copy.dt_s)
+            trimmed = FDM(copy.name, variant=copy.variant_request, dt_s=copy.dt_s)
             trimmed.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
             return d, src, trimmed.surface_gains(), flight._stall_speed(trimmed, make), trimmed
 
