@@ -3,9 +3,10 @@ the same trimmed condition (``autopilot.attach(fdm).engage()`` on the user's FGF
 parameter that differs (law class, selection, configuration, gains and poles, speed protection and its stall speed,
 pole schedule scales, trim commands, limits, the pole rule's record), relative differences, and the engagement time.
 
-    python benchmarks/compare_plugin_law.py [AIRCRAFT:ALT_FT:KCAS ...] [--turbulence] [--method=auto]
+    python benchmarks/compare_plugin_law.py [AIRCRAFT:ALT_FT:KCAS ...] [--fleet] [--turbulence] [--method=auto]
 
-Default: c172p and f16 (configured), A320, t6texan2 and pa28 (not configured) at their fleet cruise conditions.
+Default: c172p and f16 (configured), A320, t6texan2 and pa28 (not configured) at their fleet cruise conditions;
+``--fleet``: every fleet aircraft at its cruise (:mod:`autopilot.host.fleet_catalog`).
 ``--turbulence``: the user's FDM in JSBSim's Milspec moderate turbulence, against the robust configuration (what a
 campaign in turbulence flies, ``wiring.prepare(..., turbulence=True)`` with the robust bases). ``--method``: the
 plugin's ``method`` (default ``central``; ``auto``: fly's own, the stored file at its condition).
@@ -110,18 +111,27 @@ def fly_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool):
 def plugin_law(aircraft: str, h_ft: float, kcas: float, turbulence: bool, method: str = "central"):
     from autopilot.host.jsbsim_adapter import FDM
 
-    # the project's variant (the bare airframe where the stock FCS has feedback: the f16) as a plain FGFDMExec, so
-    # that both laws are built on the same airframe
-    fdm = FDM(aircraft).raw
+    # the project's variant (the bare airframe where the stock FCS has feedback: the f16), so that both laws are
+    # built on the same airframe; the user's session is its FGFDMExec (IC, engine, run_ic, JSBSim's do_trim), handed
+    # in as the adapter (FDM.wrap of a variant's exec would describe the package's own model: the f22's surface
+    # ranges are those of its FCS there)
+    user = FDM(aircraft)
+    fdm = user.raw
     fdm["ic/h-sl-ft"], fdm["ic/vc-kts"], fdm["ic/gamma-deg"], fdm["ic/psi-true-deg"] = h_ft, kcas, 0.0, 0.0
     fdm["propulsion/set-running"] = -1
     fdm.run_ic()
-    fdm.do_trim(1)
+    try:
+        fdm.do_trim(1)
+    except Exception:  # noqa: BLE001 - JSBSim's own trim fails on some (L410, c310, f22, ...): the project's trim
+        print(f"  ({aircraft}: JSBSim's do_trim failed; the user's FDM trimmed by the adapter's FDM.trim instead)")
+        user = FDM(aircraft)
+        user.trim(h_ft, kcas, 0.0, 0.0)
+        fdm = user.raw
     if turbulence:
         fdm["atmosphere/turb-type"] = 3
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * 1.6878098571  # 30 kt
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 30.0 * KT_TO_FPS  # a campaign's moderate
         fdm["atmosphere/turbulence/milspec/severity"] = 4
-    ap = autopilot.attach(fdm, aircraft, method=method)
+    ap = autopilot.attach(user, method=method)
     t0 = time.perf_counter()
     if not ap.engage():
         raise SystemExit(f"{aircraft}: {ap.status_reason}")
@@ -133,10 +143,25 @@ def main(argv: list[str]) -> None:
     method = next((a.split("=", 1)[1] for a in argv if a.startswith("--method=")), "central")
     args = [a for a in argv if not a.startswith("--")]
     cases = [(a.split(":")[0], float(a.split(":")[1]), float(a.split(":")[2])) for a in args] or CASES
+    fleet = "--fleet" in argv
+    if fleet:
+        from autopilot.host.fleet_catalog import cruise_condition, fleet_aircraft
+
+        cases = []
+        for name in fleet_aircraft():
+            try:
+                cases.append((name, *cruise_condition(name)))
+            except Exception as exc:  # noqa: BLE001 - an aircraft without a cruise condition is reported, not compared
+                print(f"-- {name}: no cruise condition ({str(exc).splitlines()[0][:100]})")
+    same = []
     for aircraft, h, v in cases:
-        lf, tf = fly_law(aircraft, h, v, turbulence)
-        lf = getattr(lf, "inner", lf)
-        lp, tp, ap = plugin_law(aircraft, h, v, turbulence, method)
+        try:
+            lf, tf = fly_law(aircraft, h, v, turbulence)
+            lf = getattr(lf, "inner", lf)
+            lp, tp, ap = plugin_law(aircraft, h, v, turbulence, method)
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - reported per aircraft
+            print(f"-- {aircraft} {h:g} ft {v:g} KCAS: {type(exc).__name__}: {str(exc).splitlines()[0][:140]}")
+            continue
         pf, pp = parameters(lf), parameters(lp)
         print(f"== {aircraft} {h:g} ft {v:g} KCAS{' turbulence' if turbulence else ''}: fly {pf['class']} "
               f"(prepare {tf:.2f} s), plugin {pp['class']} (engage {tp:.2f} s, identification "
@@ -145,14 +170,16 @@ def main(argv: list[str]) -> None:
         for key in sorted(set(pf) | set(pp)):
             a, b = pf.get(key, "<absent>"), pp.get(key, "<absent>")
             bad, how = _differs(a, b, 0.02)
-            if bad:
+            # the trim's bank preset is None in the plugin by design (not a trim: engagement offsets), its gamma the
+            # measured one (a trim residual, 1e-7 rad)
+            if bad and key not in ("trim.phi_rad", "trim.gamma_rad"):
                 n += 1
                 print(f"  {key:45s} fly {show(a):34s} plugin {show(b):34s} {how}")
         worst, wkey = 0.0, ""
         for key in set(pf) & set(pp):
             a, b = pf[key], pp[key]
-            if key in ("trim.gamma_rad", "trim.phi_rad") or isinstance(a, (bool, str)) or a is None or b is None:
-                continue  # the measured gamma (trim residual) and the bank preset (None in the plugin: not a trim)
+            if key.startswith("trim.") or isinstance(a, (bool, str)) or a is None or b is None:
+                continue  # the trim commands: the measured state of the user's trim (alpha below), not the law's
             if isinstance(a, tuple) and isinstance(b, tuple) and len(a) == len(b):
                 d = max((abs(x - y) / max(abs(x), 1e-12) for x, y in zip(a, b)), default=0.0)
             elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and a != b:
@@ -162,11 +189,15 @@ def main(argv: list[str]) -> None:
             if d > worst:
                 worst, wkey = d, key
         same_d = all(getattr(lf.nominal, k) == getattr(lp.nominal, k) for k in lf.nominal.field_names())
-        print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))}); largest numeric difference "
-              f"{worst:.2g} ({wkey or '-'}); derivatives identical: {same_d}; stall speed fly "
+        if n == 0 and worst < 0.01:
+            same.append(aircraft)
+        da = abs(pp["trim.alpha_rad"] - pf["trim.alpha_rad"]) / max(abs(pf["trim.alpha_rad"]), 1e-12)
+        print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))}); largest difference of the law's "
+              f"{worst:.2g} ({wkey or '-'}); trim alpha {da:.2g}; derivatives identical: {same_d}; stall speed fly "
               f"{pf['trim.stall_speed_fps']:.2f} / plugin {pp['trim.stall_speed_fps']:.2f} ft/s; "
               f"{ap.configuration}")
         sys.stdout.flush()
+    print(f"the same law (no parameter > 2 % off, the largest < 1 %) on {len(same)} of {len(cases)}")
 
 
 if __name__ == "__main__":
