@@ -17,7 +17,18 @@ hands its authority over to a wings-level roll hold while the load is low:
   engine: ``gamma''' = f*_gamma + D_g,roll u_roll + D_g,gamma u_gamma``): ``du_gamma = -D_g,roll / D_g,gamma
   du_roll``, so gamma keeps the third derivative Eq. 14 asked for (two-loop law: u = (w2, w3), the roll input is
   w2 = p_dot; direct law: u = (delta_e, delta_a), the roll input delta_a through the roll row of the model);
-* the track integrator runs at ``s`` times its rate (it cannot act while the track has no authority).
+* the track integrator runs at ``s`` times its rate (it cannot act while the track has no authority);
+* the bank protection's barrier (``bank_margin_deg``) is a roll-acceleration command on the model's roll row
+  (``p_dot = Lbar_p p + Lbar_phi sin(phi) + Lbar_da da``), which has no dihedral (``L_beta beta``), no ``L_r r``
+  and no gust rolling moment. With ``roll_observer_rad_s`` > 0 a first-order disturbance observer estimates what
+  the model misses, ``d = p_dot - p_dot_model`` (state ``w``, ``d_hat = L p - w``, ``w_dot = L (p_dot_model +
+  d_hat)``, so ``d_hat_dot = L (d - d_hat)`` without differentiating p), and the barrier asks the model for
+  ``barrier - d_hat``: the bank is then held at the margin, not where the unmodelled moment leaves it. Measured
+  (c172p severe draw 4, ``benchmarks/study_psi_channel.py``): after a gust left the track 12-13 deg behind, the
+  barrier bound the roll for 3.7 s with the track channel asking for 5-70 times the barrier's roll acceleration,
+  and the unmodelled roll acceleration averaged -0.75 rad/s^2 (a fit: -19.9 beta + 2.3 r - 0.28, against the
+  identified L_beta -15.7, L_r 1.35), which holds a PD barrier of 3 rad/s 0.75 / 9 rad = 4.8 deg short of its
+  margin: the bank stayed at 2-6 deg with 10 available and the track error did not close (stopped as lost).
 
 At ``|n| >= hi_g`` (every calm-air flight: a level turn has n = 1/cos(bank) >= 1) ``s = 1`` and nothing changes
 (the laws branch on ``s < 1``, so the calm-air floats are bit-identical).
@@ -49,6 +60,9 @@ class TrackFade:
         (Fig. 3c's turn reversal) leads the level-turn bank of the reference by more than 10 deg.
     bank_omega_rad_s : float
         Bandwidth of the bank protection's barrier (critically damped approach to the margin).
+    roll_observer_rad_s : float
+        Bandwidth ``L`` of the roll-disturbance observer whose estimate the barrier compensates (module docstring;
+        0: off, the default; the direct law's robust configuration sets :data:`TURBULENCE_ROLL_OBSERVER_RAD_S`).
     """
 
     lo_g: float = 0.3
@@ -57,6 +71,7 @@ class TrackFade:
     roll_zeta: float = 1.0
     bank_margin_deg: float = 0.0
     bank_omega_rad_s: float = 3.0
+    roll_observer_rad_s: float = 0.0
 
     def __post_init__(self):
         if not 0.0 < self.lo_g < self.hi_g < 1.0:
@@ -65,6 +80,8 @@ class TrackFade:
         if not (self.roll_omega_rad_s > 0.0 and self.roll_zeta > 0.0 and self.bank_omega_rad_s > 0.0):
             raise UserInputError(f"track fade roll_omega_rad_s = {self.roll_omega_rad_s!r}, roll_zeta = "
                                  f"{self.roll_zeta!r}, bank_omega_rad_s = {self.bank_omega_rad_s!r}; all must be > 0")
+        if not 0.0 <= self.roll_observer_rad_s <= 100.0:
+            raise UserInputError(f"roll_observer_rad_s = {self.roll_observer_rad_s!r}; allowed: 0 (off) to 100 rad/s")
         if not 0.0 <= self.bank_margin_deg <= 45.0:
             raise UserInputError(f"bank_margin_deg = {self.bank_margin_deg!r}; allowed: 0 (off) to 45")
 
@@ -78,7 +95,7 @@ class TrackFade:
 
     def roll_command(self, p_dot_track: float, n_rad_s: float, g_over_V: float, p_rad_s: float, phi_rad: float,
                      psi_ref_rate_rad_s: float, psi_ref_acc_rad_s2: float,
-                     g_over_vt_rad_s: float = 0.0) -> tuple[float, float]:
+                     g_over_vt_rad_s: float = 0.0, roll_dist_rad_s2: float = 0.0) -> tuple[float, float]:
         """``(p_dot, s)``: the roll acceleration command from the track channel's ``p_dot_track`` (rad/s^2) and the
         authority ``s`` in [0, 1] (from ``n = q_w + (g/V0) cos(phi)``, rad/s; ``n / (g/V0)`` is the load factor).
 
@@ -87,7 +104,10 @@ class TrackFade:
         ``g_over_vt_rad_s`` > 0 (g over the current true airspeed) the level turn's at that airspeed,
         ``psi_dot = (g/V) tan(phi)``: a c172x slowed to half its trim speed by a severe downdraft turns at the
         reference's rate with half the trim's tan(phi), where the trim's bank (kept within the margin) turned it
-        at twice the rate (measured, severe draw 45: the track 12 deg past its reference, stopped as lost)."""
+        at twice the rate (measured, severe draw 45: the track 12 deg past its reference, stopped as lost).
+
+        ``roll_dist_rad_s2``: the roll acceleration the model misses (:meth:`roll_disturbance`), taken out of the
+        barrier's bounds (the bounds are what the bank should do; the model is asked for that less what it misses)."""
         s = self.authority(n_rad_s, g_over_V)
         p_dot = p_dot_track
         protect = self.bank_margin_deg > 0.0
@@ -106,10 +126,23 @@ class TrackFade:
                 # approached critically damped (both bounds at once: measured on the f16 in severe gusts, bounds that
                 # act only on their own side let the roll back towards the reference overshoot to 81 deg of bank)
                 om = self.bank_omega_rad_s
-                hi = -om * om * (e - m) - 2.0 * om * e_dot
-                lo = -om * om * (e + m) - 2.0 * om * e_dot
+                hi = -om * om * (e - m) - 2.0 * om * e_dot - roll_dist_rad_s2
+                lo = -om * om * (e + m) - 2.0 * om * e_dot - roll_dist_rad_s2
                 p_dot = hi if p_dot > hi else (lo if p_dot < lo else p_dot)
         return p_dot, s
+
+
+    def roll_disturbance(self, w_rad_s2: float, p_rad_s: float) -> float:
+        """The observer's estimate of the roll acceleration the model misses, ``d_hat = L p - w`` (rad/s^2; 0 with
+        the observer off)."""
+        return self.roll_observer_rad_s * p_rad_s - w_rad_s2 if self.roll_observer_rad_s > 0.0 else 0.0
+
+    def roll_observer_rate(self, w_rad_s2: float, p_rad_s: float, p_dot_model_rad_s2: float) -> float:
+        """``w_dot = L (p_dot_model + d_hat)`` (rad/s^3), ``p_dot_model`` the model's roll acceleration for the
+        aileron that flies: then ``d_hat_dot = L (p_dot - p_dot_model - d_hat)``, a first-order lag of the
+        disturbance at ``L`` (0 with the observer off)."""
+        L = self.roll_observer_rad_s
+        return L * (p_dot_model_rad_s2 + L * p_rad_s - w_rad_s2) if L > 0.0 else 0.0
 
 
 _RAD_PER_DEG = math.pi / 180.0
@@ -117,6 +150,11 @@ _RAD_PER_DEG = math.pi / 180.0
 TURBULENCE_BANK_MARGIN_DEG: float = 10.0
 """The bank protection's margin in the robust (turbulence) configurations: inside the host monitor's
 bank-beyond-command stop (the need + 15 deg for 2 s)."""
+
+TURBULENCE_ROLL_OBSERVER_RAD_S: float = 9.0
+"""The roll-disturbance observer's bandwidth in the direct law's robust configuration: three times the barrier's
+3 rad/s (the estimate settles before the barrier acts on it), well below the 60-120 Hz frames and the sensor delay's
+phase (0.01 s: 5 deg at 9 rad/s)."""
 
 
 @functools.lru_cache(maxsize=4)

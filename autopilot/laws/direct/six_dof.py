@@ -33,7 +33,8 @@ from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import (TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G,
                                                      TURBULENCE_STALL_FACTOR, TURBULENCE_STALL_GUST_FACTOR,
                                                      TURBULENCE_STALL_RATE_G, SpeedProtection)
-from autopilot.laws.common.track_fade import TURBULENCE_BANK_MARGIN_DEG, TrackFade, gamma_row
+from autopilot.laws.common.track_fade import (TURBULENCE_BANK_MARGIN_DEG, TURBULENCE_ROLL_OBSERVER_RAD_S, TrackFade,
+                                              gamma_row)
 from autopilot.models.derivatives import Derivatives
 from autopilot.models.real_aircraft import alpha_dot_a1b
 
@@ -42,7 +43,7 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "gamma_law_ref_rad", "psi_law_ref_rad", "gamma_cmd_limited_rad", "speed_limit_active",
 )
 STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad",
-                                                  "alpha_filt_rad")
+                                                  "alpha_filt_rad", "roll_observer_rad_s2")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
 
 
@@ -121,13 +122,15 @@ class DirectHostConfig:
         measured (air-mass) alpha, corrected over 2 s (JSBSim's ``aero/alphadot`` in turbulence is the gust's
         derivative, sigma 0.1 rad/s on the c172p, not a rotation of the flight path); |det D| saturated at 0.2 g/V0;
         the zero-g stop only after 0.5 s below 0.1 g; the track fade with the bank protection on (bank within 10 deg
-        of the reference's, :mod:`autopilot.laws.common.track_fade`); the speed protection for severe gusts, on the
+        of the reference's, held there against the roll the model misses by the roll-disturbance observer,
+        :mod:`autopilot.laws.common.track_fade`); the speed protection for severe gusts, on the
         stall margin (at the throttle stop, 20 % below the reference airspeed, the airspeed may decay at most at
         k_v (V - 1.3 V_s(n)), V_s the aircraft's measured 1-g stall speed; tightening and releasing at 0.5 g: a c172 in a 40-65 ft/s downdraft
         descends with the air instead of holding altitude into a stall, and holds altitude in a moderate one,
         README "Flight in turbulence"; without a measured stall speed: 20 % below the reference)."""
         kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
-                  track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG),
+                  track_fade=TrackFade(bank_margin_deg=TURBULENCE_BANK_MARGIN_DEG,
+                                       roll_observer_rad_s=TURBULENCE_ROLL_OBSERVER_RAD_S),
                   psi_rate_limit_bandwidth=0.6, speed_protection=SpeedProtection(
                       rate_g=TURBULENCE_RATE_G, smooth_release=True, margin_fraction=TURBULENCE_MARGIN_FRACTION,
                       trigger_fraction=1.0, stall_factor=TURBULENCE_STALL_FACTOR,
@@ -259,7 +262,7 @@ class HostDirectAutopilot:
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
         x = self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
-            t.vt_fps, t.gamma_rad) + (t.alpha_rad,)
+            t.vt_fps, t.gamma_rad) + (t.alpha_rad, 0.0)
         if t.phi_rad is None:
             return x
         # the surfaces are affine in the three integrators (Eq. 14's v, the rudder's v): solve for the ones that
@@ -305,7 +308,7 @@ class HostDirectAutopilot:
             # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
             # alpha_blend_tau_s)
             alpha_dot = (alpha_dot_a1b(q, alpha - t.alpha_rad, phi, 0.0, c.Z_alpha, 0.0, c.g_over_V)
-                         + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
+                         + (alpha - x[n_law + 4]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
         gV = law.gV
         n_meas = q_w + gV * cos_phi
@@ -326,8 +329,10 @@ class HostDirectAutopilot:
         params = law.schedule.at(h_ft) if cfg.schedule else None
         de, da, dr, n, gm, pm, xd = law.core(q_w, q, p, r, phi, beta, gamma, psi, x[:n_law], gc, psi_cmd_rad, params)
         fade = self._fade
+        w_dot = 0.0
         if fade is not None:
             s_auth = fade.authority(n_meas, gV)
+            roll_dist = fade.roll_disturbance(x[n_law + 5], p)
         if fade is not None and (s_auth < 1.0 or fade.bank_margin_deg > 0.0):
             # near zero g the aileron's roll acceleration (the model's roll row) blends into the roll hold and the
             # bank stays within its margin of the reference's; the elevator keeps gamma''' through the gamma row of
@@ -336,8 +341,13 @@ class HostDirectAutopilot:
             P = self._law_params if params is None else params[0]
             lda = self._b_a(*P)  # B[2, 1] of the direct system: the aileron's roll acceleration, Lbar_da
             p_dot_law = self._fp(q_w, q, p, phi, *P) + lda * da
-            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt)
+            p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt,
+                                              roll_dist)
             if p_dot != p_dot_law:
+                if s_auth >= 1.0:
+                    # the barrier flies instead of the track channel: its integrator is held (no wind-up; measured,
+                    # c172p severe draw 4: 0 -> 39 deg s in the 3.7 s the barrier bound)
+                    xd = xd[:7] + (0.0,) + xd[8:]
                 dda = (p_dot - p_dot_law) / lda
                 if cfg.limits:
                     # the aileron that flies (at most its throw): the elevator moves along the gamma row for that
@@ -358,6 +368,17 @@ class HostDirectAutopilot:
                 dr, _bz_dot = law.rudder_at(beta, p, r, phi, da, x[8], params)
             if s_auth < 1.0:
                 xd = xd[:7] + (s_auth * xd[7],) + xd[8:]
+        if fade is not None and fade.roll_observer_rad_s > 0.0:
+            # the roll-disturbance observer, on the model's roll acceleration of the aileron that flies (clipped)
+            P_obs = self._law_params if params is None else params[0]
+            da_obs = t.aileron_rad + da
+            if cfg.limits:
+                _le, la_obs, _lr = self.limits
+                da_obs = la_obs.min_rad if da_obs < la_obs.min_rad else (la_obs.max_rad if da_obs > la_obs.max_rad
+                                                                          else da_obs)
+            lda_obs = self._b_a(*P_obs)
+            fp_obs = self._fp(q_w, q, p, phi, *P_obs)
+            w_dot = fade.roll_observer_rate(x[n_law + 5], p, fp_obs + lda_obs * (da_obs - t.aileron_rad))
         de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
         sat = False
         if cfg.limits:
@@ -369,7 +390,7 @@ class HostDirectAutopilot:
         if sat:  # anti-windup: hold the integrators (reference models keep running)
             xd = xd[:3] + (0.0,) + xd[4:7] + (0.0, 0.0)
         outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else n, sat, gm, pm, gc, limited)
-        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot,)
+        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot, w_dot)
 
 
 def _fused_step(law: HostDirectAutopilot):
@@ -384,5 +405,6 @@ def _fused_step(law: HostDirectAutopilot):
         "clip": clip, "alpha_dot_a1b": alpha_dot_a1b, "wrap_pi": wrap_pi, "self._rudder.rudder": SideslipRudder.rudder,
         "rudder_beta_hold": rudder_beta_hold, "rudder_a4": rudder_a4,
         "fade.roll_command": TrackFade.roll_command, "fade.authority": TrackFade.authority,
+        "fade.roll_disturbance": TrackFade.roll_disturbance, "fade.roll_observer_rate": TrackFade.roll_observer_rate,
         "self.authority": TrackFade.authority, "self.rudder_at": DirectAutopilot.rudder_at,
         "law.rudder_at": DirectAutopilot.rudder_at})
