@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import pytest
 
 from autopilot.laws.common.track_fade import TURBULENCE_ROLL_OBSERVER_RAD_S, TrackFade
@@ -75,3 +77,59 @@ def test_observer_does_not_move_the_bank_inside_the_margin():
     for d_hat in (-1.0, 0.0, 1.0):
         cmd, _ = fade.roll_command(0.2, G_OVER_V, G_OVER_V, 0.0, math.radians(2.0), 0.0, 0.0, 0.0, d_hat)
         assert cmd == 0.2
+
+
+# ------------------------------------------------------------------ JSBSim: the c172p in the severe campaign's gusts
+def _displaced_track_flight(monkeypatch, draw_index: int, offset_deg: float):
+    """The c172p's straight twin of severe draw ``draw_index`` with the law's psi command and reference displaced by
+    ``offset_deg`` at engagement (the aircraft ``offset_deg`` left of where its track channel wants it, as a gust
+    leaves it); the monitor's tracking stops are off for it (its reference is the file's command, not the
+    displaced one); its attitude and bank stops stay."""
+    from pathlib import Path
+
+    from autopilot.campaign import flights
+    from autopilot.campaign.flights import fly_one_draw
+    from autopilot.campaign.spec import load_campaign
+
+    class Displaced(flights.BankGuard):
+        follows_reference = False
+
+        def initial_state(self):
+            x = list(self.inner.initial_state())
+            x[4] += math.radians(offset_deg)  # psi_ref_rad of the direct law's state
+            return tuple(x)
+
+        def step(self, s, x, gamma_cmd_rad, psi_cmd_rad):  # the command displaced with it
+            return super().step(s, x, gamma_cmd_rad, psi_cmd_rad + math.radians(offset_deg))
+
+    monkeypatch.setattr(flights, "BankGuard", Displaced)
+    spec = load_campaign(Path(__file__).resolve().parents[1] / "runs" / "campaigns" / "turbulence_severe.toml")
+    return fly_one_draw(spec, draw_index, twin=True)
+
+
+@pytest.mark.slow
+@pytest.mark.jsbsim
+def test_c172p_closes_a_15_deg_track_error_at_the_bank_protections_margin_in_severe_gusts(monkeypatch):
+    """c172p, turbulence configuration, straight in the gusts of severe draw 4 (the draw whose turn stopped as lost
+    track, 12.8 deg for 5 s, before the observer), the track 15 deg left of the law's reference at t = 0: the track
+    channel asks for far more roll than the margin allows, and the barrier flies. Claims: the bank reaches 8 deg (of
+    the 10-deg margin about level) within 2.5 s; the error is below 10 deg within 5 s (the monitor's persistence) and
+    below 2 deg within 12 s, at about the margin's turn rate g tan(10 deg) / V = 1.9 deg/s; while the error is above
+    5 deg the bank's mean is within 2 deg of the margin; the track integrator held while the barrier flies leaves no
+    overshoot beyond 3 deg to the other side. Measured: see the assertion messages."""
+    res, host = _displaced_track_flight(monkeypatch, 4, 15.0)
+    log = res.log
+    t = log.time_s.to_numpy()
+    e = np.degrees(np.angle(np.exp(1j * (log.psi_rad.to_numpy() - log.ctl_psi_ref_rad.to_numpy()))))
+    bank = np.degrees(log.phi_rad.to_numpy())
+    assert res.completed or "lost" not in res.stop_reason, res.stop_reason
+    t_bank = float(t[np.argmax(bank >= 8.0)])
+    t10 = float(t[np.argmax(e > -10.0)])
+    t2 = float(t[np.argmax(e > -2.0)])
+    big = e < -5.0
+    mean_bank = float(bank[big].mean())
+    after = e[t > t2]
+    assert bank.max() >= 8.0 and t_bank <= 2.5, (t_bank, bank[:300].max())
+    assert t10 <= 5.0 and t2 <= 12.0, (t10, t2)
+    assert abs(mean_bank - 10.0) < 2.0, mean_bank
+    assert after.max() < 3.0, after.max()

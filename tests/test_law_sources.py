@@ -336,9 +336,9 @@ def test_direct_track_fade_replaces_the_roll_acceleration_and_keeps_gamma_third_
         assert fp(q_w, q, p, phi, *P) + lda * da == pytest.approx(p_dot_exp, rel=1e-9, abs=1e-9)
         d00, d01 = row(q_w_law, q, p, phi, s[8], s[9], *(float(c[sym.name]) for sym in an.system.params))
         assert d00 * de + d01 * da == pytest.approx(d00 * de_r + d01 * da_r, rel=1e-9, abs=1e-9)
-        # the track integrator: at s times its rate, and held where the bank protection's barrier flies instead of
-        # the track channel (full authority, the roll command changed: no wind-up)
-        held = s_auth >= 1.0 and p_dot_exp != p_dot_ref
+        # the track integrator: held where the roll hold or the bank protection's barrier flies instead of the
+        # track channel (the roll command changed: no wind-up), else at s times its rate
+        held = p_dot_exp != p_dot_ref
         assert xd[7] == pytest.approx(0.0 if held else s_auth * xr[7], rel=1e-12, abs=1e-15)
         # the rudder compensates the yawing moment of the aileron that flies
         assert out[2] - tc.rudder_rad == pytest.approx(law.law.rudder_at(s[6], p, s[3], phi, da, x[8])[0],

@@ -17,7 +17,8 @@ hands its authority over to a wings-level roll hold while the load is low:
   engine: ``gamma''' = f*_gamma + D_g,roll u_roll + D_g,gamma u_gamma``): ``du_gamma = -D_g,roll / D_g,gamma
   du_roll``, so gamma keeps the third derivative Eq. 14 asked for (two-loop law: u = (w2, w3), the roll input is
   w2 = p_dot; direct law: u = (delta_e, delta_a), the roll input delta_a through the roll row of the model);
-* the track integrator runs at ``s`` times its rate (it cannot act while the track has no authority);
+* the track integrator runs at ``s`` times its rate (it cannot act while the track has no authority); the direct
+  law holds it wherever the roll command that flies is not the track channel's (roll hold or barrier: no wind-up);
 * the bank protection's barrier (``bank_margin_deg``) is a roll-acceleration command on the model's roll row
   (``p_dot = Lbar_p p + Lbar_phi sin(phi) + Lbar_da da``), which has no dihedral (``L_beta beta``), no ``L_r r``
   and no gust rolling moment. With ``roll_observer_rad_s`` > 0 a first-order disturbance observer estimates what

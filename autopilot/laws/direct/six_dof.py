@@ -344,10 +344,10 @@ class HostDirectAutopilot:
             p_dot, s_auth = fade.roll_command(p_dot_law, n_meas, gV, p, phi, x[5], x[6], gV * t.vt_fps / vt,
                                               roll_dist)
             if p_dot != p_dot_law:
-                if s_auth >= 1.0:
-                    # the barrier flies instead of the track channel: its integrator is held (no wind-up; measured,
-                    # c172p severe draw 4: 0 -> 39 deg s in the 3.7 s the barrier bound)
-                    xd = xd[:7] + (0.0,) + xd[8:]
+                # the roll hold or the barrier flies instead of the track channel: its integrator is held (no
+                # wind-up; measured, c172p severe draw 4: 0 -> 39 deg s while the barrier bound, the integral term
+                # three times the error's; a 15-deg track error step at 0 < s < 1: 9 deg s, a 7-deg overshoot)
+                xd = xd[:7] + (0.0,) + xd[8:]
                 dda = (p_dot - p_dot_law) / lda
                 if cfg.limits:
                     # the aileron that flies (at most its throw): the elevator moves along the gamma row for that
