@@ -58,8 +58,9 @@ def record(spec, draw: int, autopilot: str, twin: bool, table=None):
 
     def roll(self, p_dot_track, n_rad_s, g_over_V, p_rad_s, phi_rad, psi_ref_rate_rad_s, psi_ref_acc_rad_s2,
              g_over_vt_rad_s=0.0, roll_dist_rad_s2=0.0):
+        extra = (roll_dist_rad_s2,) if roll_dist_rad_s2 else ()  # (a law without the observer: the old signature)
         p_dot, s = orig_roll(self, p_dot_track, n_rad_s, g_over_V, p_rad_s, phi_rad, psi_ref_rate_rad_s,
-                             psi_ref_acc_rad_s2, g_over_vt_rad_s, roll_dist_rad_s2)
+                             psi_ref_acc_rad_s2, g_over_vt_rad_s, *extra)
         g_v = g_over_vt_rad_s if g_over_vt_rad_s > 0.0 else g_over_V
         u = psi_ref_rate_rad_s / g_v
         phi_ref = math.atan(u)
@@ -119,6 +120,8 @@ def main(argv=None) -> int:
     ap.add_argument("--t1", type=float, default=31.0)
     ap.add_argument("--every", type=float, default=0.25)
     args = ap.parse_args(argv)
+    import pandas as pd
+
     from autopilot.campaign.spec import load_campaign
 
     spec = load_campaign(args.campaign)
@@ -127,38 +130,36 @@ def main(argv=None) -> int:
     print(f"draw {args.draw} {args.autopilot} {'twin' if args.twin else 'turn'}: completed {res.completed} "
           f"{res.stop_reason}")
     t = log.time_s.to_numpy()
-    if len(rows) < len(t):
-        print(f"(recorded {len(rows)} frames, log {len(t)} rows)")
+    rows = rows[len(rows) - len(t):]  # the first calls are initial_state's (the bumpless start), not frames
     dt = float(t[1] - t[0])
+    R = pd.DataFrame(rows)
+    R["t"] = t
+    R["dev_deg"] = log.psi_dev_rad.to_numpy() * DEG
+    R["limit"] = [limiter(r) for r in rows]
+    if "p_dot_fly" in R:
+        # what the aircraft's roll did beyond what the law's model predicted for the command that flew (0.25 s mean)
+        resid = np.gradient(log.p_rad_s.to_numpy(), dt) - R.p_dot_fly.to_numpy()
+        R["resid"] = pd.Series(resid).rolling(max(1, int(round(0.25 / dt))), center=True, min_periods=1).mean()
     r0 = rows[0]
-    print(f"psi channel: a {r0['a']:.3g} b {r0['b']:.3g} c {r0['c']:.3g} k {r0['k']:.3g} (error poles "
-          f"{[f'{complex(z):.3g}' for z in host.law.gains.psi_error_poles]}), frame {dt:g} s")
-    hdr = ("t_s", "dev_deg", "e_deg", "e'dps", "z_degs", "aE", "bE'", "cE''", "kZ", "pd_trk", "s", "pd_blend", "lo",
-           "hi", "pd_fly", "bank", "bank_ref", "n_g", "ail_deg", "limit")
-    print(" ".join(f"{h:>8s}" for h in hdr))
+    print(f"psi channel: a {r0['a']:.4g} b {r0['b']:.4g} c {r0['c']:.4g} k {r0['k']:.4g} (error poles "
+          f"{[f'{complex(z).real:.3g}' for z in host.law.law.gains.psi_error_poles]} 1/s); aileron "
+          f"{math.degrees(r0['la_min']):.1f} .. {math.degrees(r0['la_max']):.1f} deg, rate "
+          f"{host.law.limits[1].rate_rad_s:g} rad/s; frame {dt:g} s")
+    W = R[(R.t >= args.t0) & (R.t <= args.t1) & R.get("p_dot_track", pd.Series(np.nan, index=R.index)).notna()]
     every = max(1, int(round(args.every / dt)))
-    win = []
-    for i, r in enumerate(rows[: len(t)]):
-        ti = t[i]
-        if not args.t0 <= ti <= args.t1 or "p_dot_track" not in r:
-            continue
-        win.append((i, r))
-        if i % every:
-            continue
-        e = r["psi_err"]
-        e1 = r["p"] * 0 + (rows[i]["psi"] - rows[i - 1]["psi"]) / dt - r["psi_m_rate"] if i else 0.0
-        print(" ".join(f"{v:8.3f}" if isinstance(v, float) else f"{v:>8s}" for v in (
-            ti, log.psi_dev_rad.iloc[i] * DEG, e * DEG, e1 * DEG, r["z"] * DEG, r["a"] * e, r["b"] * e1, 0.0,
-            r["k"] * r["z"], r["p_dot_track"], r["s"], r["p_dot_blend"], r["lo"], r["hi"], r["p_dot_fly"],
-            r["phi"] * DEG, r["phi_ref"] * DEG, r["n_g"], r["aileron"] * DEG, limiter(r))))
-    if win:
-        lim = [limiter(r) for _, r in win]
-        print("over the window: " + ", ".join(f"{k} {100 * lim.count(k) / len(lim):.0f} %" for k in sorted(set(lim))))
-        ph = np.array([r["phi"] for _, r in win]) * DEG
-        err = np.array([r["psi_err"] for _, r in win]) * DEG
-        print(f"bank flown mean {ph.mean():+.1f} deg (min {ph.min():+.1f}, max {ph.max():+.1f}); psi error about the "
-              f"law's reference mean {err.mean():+.1f} deg; integrator z {win[0][1]['z'] * DEG:+.2f} -> "
-              f"{win[-1][1]['z'] * DEG:+.2f} deg s")
+    cols = {"t_s": W.t, "track_dev_deg": W.dev_deg, "e_law_deg": W.psi_err * DEG, "z_deg_s": W.z * DEG,
+            "p_dot_track": W.p_dot_track, "s": W.s, "lo": W.lo, "hi": W.hi, "p_dot_fly": W.p_dot_fly,
+            "d_hat": W.get("d_hat", 0.0), "resid": W.resid, "bank_deg": W.phi * DEG, "bank_ref_deg": W.phi_ref * DEG,
+            "n_g": W.n_g, "aileron_deg": W.aileron * DEG, "limit": W.limit}
+    with pd.option_context("display.width", 250, "display.max_rows", 1000):
+        print(pd.DataFrame(cols).iloc[::every].round(2).to_string(index=False))
+    if len(W):
+        share = W.limit.value_counts(normalize=True)
+        print("roll command set by (share of frames): " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in share.items()))
+        print(f"bank flown mean {W.phi.mean() * DEG:+.1f} deg ({W.phi.min() * DEG:+.1f} .. {W.phi.max() * DEG:+.1f}); "
+              f"law's psi error mean {W.psi_err.mean() * DEG:+.1f} deg; unmodelled roll acceleration mean "
+              f"{W.resid.mean():+.2f} rad/s^2; track integrator {W.z.iloc[0] * DEG:+.2f} -> {W.z.iloc[-1] * DEG:+.2f} "
+              f"deg s")
     return 0
 
 

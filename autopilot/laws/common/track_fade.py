@@ -25,11 +25,12 @@ hands its authority over to a wings-level roll hold while the load is low:
   the model misses, ``d = p_dot - p_dot_model`` (state ``w``, ``d_hat = L p - w``, ``w_dot = L (p_dot_model +
   d_hat)``, so ``d_hat_dot = L (d - d_hat)`` without differentiating p), and the barrier asks the model for
   ``barrier - d_hat``: the bank is then held at the margin, not where the unmodelled moment leaves it. Measured
-  (c172p severe draw 4, ``benchmarks/study_psi_channel.py``): after a gust left the track 12-13 deg behind, the
-  barrier bound the roll for 3.7 s with the track channel asking for 5-70 times the barrier's roll acceleration,
-  and the unmodelled roll acceleration averaged -0.75 rad/s^2 (a fit: -19.9 beta + 2.3 r - 0.28, against the
-  identified L_beta -15.7, L_r 1.35), which holds a PD barrier of 3 rad/s 0.75 / 9 rad = 4.8 deg short of its
-  margin: the bank stayed at 2-6 deg with 10 available and the track error did not close (stopped as lost).
+  (c172p severe draw 4 on the code before the observer, ``benchmarks/study_psi_channel.py --t0 25.6 --t1 30.6``):
+  over the 5 s before its lost-track stop (12.8 deg) the barrier set the roll command in 82 % of the frames (the
+  fade's roll hold in 18 %), the track channel asking for 100-6000 rad/s^2 against the barrier's 0.1-2.5; the
+  unmodelled roll acceleration averaged -0.60 rad/s^2 (a fit over the flight: -19.9 beta + 2.3 r - 0.28, against
+  the identified L_beta -15.7, L_r 1.35 1/s), which holds a PD barrier of 3 rad/s |d| / om^2 = 3.8 deg short of its
+  margin: the bank averaged 2.0 deg (at most 6.5) with 10 available, and the error did not close.
 
 At ``|n| >= hi_g`` (every calm-air flight: a level turn has n = 1/cos(bank) >= 1) ``s = 1`` and nothing changes
 (the laws branch on ``s < 1``, so the calm-air floats are bit-identical).

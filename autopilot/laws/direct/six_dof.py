@@ -345,8 +345,8 @@ class HostDirectAutopilot:
                                               roll_dist)
             if p_dot != p_dot_law:
                 # the roll hold or the barrier flies instead of the track channel: its integrator is held (no
-                # wind-up; measured, c172p severe draw 4: 0 -> 39 deg s while the barrier bound, the integral term
-                # three times the error's; a 15-deg track error step at 0 < s < 1: 9 deg s, a 7-deg overshoot)
+                # wind-up; measured, c172p severe draw 4: -5.8 -> +40 deg s in the 5 s before its stop, the
+                # integral term three times the error's; a 15-deg track error step: 9 deg s, a 7-deg overshoot)
                 xd = xd[:7] + (0.0,) + xd[8:]
                 dda = (p_dot - p_dot_law) / lda
                 if cfg.limits:
