@@ -43,7 +43,7 @@ OUTPUT_NAMES: tuple[str, ...] = (
     "gamma_law_ref_rad", "psi_law_ref_rad", "gamma_cmd_limited_rad", "speed_limit_active",
 )
 STATE_NAMES: tuple[str, ...] = DIRECT_STATES + ("throttle_int_norm", "vt_filt_fps", "gamma_hi_rad", "gamma_lo_rad",
-                                                  "alpha_filt_rad", "roll_observer_rad_s2")
+                                                  "roll_observer_rad_s2", "alpha_filt_rad")
 ALPHA_DOT_SOURCES: tuple[str, ...] = ("measured", "blend")
 
 
@@ -262,7 +262,7 @@ class HostDirectAutopilot:
         t = self.trim
         sp = self.config.speed_protection or SpeedProtection()
         x = self.law.initial_state(t.gamma_rad, t.psi_rad) + (t.throttle_norm,) + sp.initial_state(
-            t.vt_fps, t.gamma_rad) + (t.alpha_rad, 0.0)
+            t.vt_fps, t.gamma_rad) + (0.0, t.alpha_rad)
         if t.phi_rad is None:
             return x
         # the surfaces are affine in the three integrators (Eq. 14's v, the rudder's v): solve for the ones that
@@ -308,7 +308,7 @@ class HostDirectAutopilot:
             # state with the elevator/aileron perturbations left out (their lift is what the filter corrects over
             # alpha_blend_tau_s)
             alpha_dot = (alpha_dot_a1b(q, alpha - t.alpha_rad, phi, 0.0, c.Z_alpha, 0.0, c.g_over_V)
-                         + (alpha - x[n_law + 4]) / cfg.alpha_blend_tau_s)
+                         + (alpha - x[-1]) / cfg.alpha_blend_tau_s)
         q_w = q - alpha_dot
         gV = law.gV
         n_meas = q_w + gV * cos_phi
@@ -332,7 +332,7 @@ class HostDirectAutopilot:
         w_dot = 0.0
         if fade is not None:
             s_auth = fade.authority(n_meas, gV)
-            roll_dist = fade.roll_disturbance(x[n_law + 5], p)
+            roll_dist = fade.roll_disturbance(x[n_law + 4], p)
         if fade is not None and (s_auth < 1.0 or fade.bank_margin_deg > 0.0):
             # near zero g the aileron's roll acceleration (the model's roll row) blends into the roll hold and the
             # bank stays within its margin of the reference's; the elevator keeps gamma''' through the gamma row of
@@ -378,7 +378,7 @@ class HostDirectAutopilot:
                                                                           else da_obs)
             lda_obs = self._b_a(*P_obs)
             fp_obs = self._fp(q_w, q, p, phi, *P_obs)
-            w_dot = fade.roll_observer_rate(x[n_law + 5], p, fp_obs + lda_obs * (da_obs - t.aileron_rad))
+            w_dot = fade.roll_observer_rate(x[n_law + 4], p, fp_obs + lda_obs * (da_obs - t.aileron_rad))
         de, da, dr = t.elevator_rad + de, t.aileron_rad + da, t.rudder_rad + dr
         sat = False
         if cfg.limits:
@@ -390,7 +390,7 @@ class HostDirectAutopilot:
         if sat:  # anti-windup: hold the integrators (reference models keep running)
             xd = xd[:3] + (0.0,) + xd[4:7] + (0.0, 0.0)
         outputs = (de, da, dr, thr, n_meas if n_floor > 0.0 else n, sat, gm, pm, gc, limited)
-        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (alpha_dot, w_dot)
+        return outputs, xd + (thr_dot,) + tuple(sp_dot) + (w_dot, alpha_dot)
 
 
 def _fused_step(law: HostDirectAutopilot):
