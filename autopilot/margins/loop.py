@@ -7,12 +7,12 @@ models with integration suspended so that ``aero/alphadot-rad_sec`` settles), ex
 reads the ground track) and by the snapshot the law reads (:data:`SNAPSHOT_NAMES`, read from the very properties
 the host reads, :data:`autopilot.host.flight.SIGNAL_PATHS`): ``x_dot = A x + B u``, ``s = C x + D u`` with
 states :data:`PLANT_STATES` and inputs :data:`ACTUATORS` in the law's units (surface rad, or normalized position
-on the T38, through the host's surface gains at trim; throttle 0..1 to every engine). Actuators: the configured
-aircraft's surface paths have no lag; the f16's rate limiters pass a small signal in one frame (their small-signal
-gain is 1), which is what the trim-flagged control columns measure. Where the throttle moves nothing with the
-engine held at trim (the c172p: its propeller RPM is a state of its own), the engine's lag is measured by a flown
-throttle step and carried as a plant state (:func:`engine_lag`); the jets' thrust follows the throttle within a
-frame.
+on the T38, through the host's surface gains at trim; throttle 0..1 to every engine, at the host's throttle inputs
+``FDM.throttle_paths``). Actuators: the configured aircraft's surface paths have no lag; the f16's rate limiters
+pass a small signal in one frame (their small-signal gain is 1), which is what the trim-flagged control columns
+measure. Where the throttle moves nothing with the engine held at trim (the c172p: its propeller RPM is a state
+of its own), the engine's lag is measured by a flown throttle step and carried as a plant state
+(:func:`engine_lag`); the jets' thrust follows the throttle within a frame.
 
 **Law.** The host's law (built by :func:`autopilot.host.wiring.prepare`, exactly as ``autopilot fly`` does)
 is a pure ``step(snapshot, state, gamma_cmd, psi_cmd) -> (outputs, state_dot)``; its Jacobians with respect to
@@ -130,7 +130,9 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
     n, ny = len(PLANT_STATES), len(SNAPSHOT_NAMES)
     dX, dF, dY = np.zeros((n, n)), np.zeros((n, n)), np.zeros((ny, n))
     cmd_nodes = [[fdm.node(fdm.config.surfaces[a].command)] for a in ACTUATORS[:3]]
-    cmd_nodes.append([fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)])
+    # the throttle the host writes (FDM.throttle_paths: the p51d's is its manifold-pressure governor's input; its
+    # fcs/throttle-cmd-norm, perturbed before, is overwritten by that governor and moved nothing)
+    cmd_nodes.append([fdm.node(p) for p in fdm.throttle_paths])
     B, D = np.zeros((n, 4)), np.zeros((ny, 4))
     with quiet_stdout():
         try:
@@ -186,39 +188,21 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
                 evaluate(c0)
                 ev.settle()
                 fdm.set_dt(fdm.dt_s)
-        thrust_lbf = abs(sum(fdm.get(f"propulsion/engine[{i}]/thrust-lbs") for i in range(fdm.n_engines)))
-        if abs(k_T) * ENGINE_STEP_NORM < ENGINE_AUTHORITY_FRACTION * thrust_lbf:
-            # the throttle has no small-signal authority at trim (the p51d at 5000 ft / 250 KCAS: manifold pressure
-            # at its regulated 55.7 inHg from 0.91 throttle up; a 0.02 step moves 0.6 lbf of its 996, the airframe's
-            # own drift): the throttle loop is open, as measured with the engine held (B's throttle column 0)
-            engine = {"tau_s": tau, "thrust_lbf_per_norm": k_T, "fit_rms_lbf": rms, "throttle_authority": False}
-        else:
-            if not (k_T > 0.0 and rms <= ENGINE_FIT_TOL * k_T * ENGINE_STEP_NORM):
-                # e.g. a governed turboprop: its thrust first falls after a throttle step (pc7, DHC6, fokker50, L410)
-                raise UserInputError(f"the engine's response to a {ENGINE_STEP_NORM:g} throttle step is not a "
-                                     f"first-order lag ({k_T:.4g} lbf per unit throttle, tau {tau:.3g} s, fit rms "
-                                     f"{rms:.3g} lbf): no model of the throttle loop")
-            alpha0 = float(Y0[SNAPSHOT_NAMES.index("alpha_rad")])
-            newton = float(b_T[PLANT_STATES.index("vt_fps")]) * fdm.get("inertia/mass-slugs") / math.cos(alpha0)
-            if not ENGINE_NEWTON_BAND[0] <= newton <= ENGINE_NEWTON_BAND[1]:
-                # a fit that is no thrust (the p51d's, had it been used: -1.86 x 1/m, a "thrust" that slows the
-                # aircraft; its loop at trim grew at 0.006 1/s in the throttle loop's mode, which its flight does not
-                # show: 600 s after a 2-deg climb the airspeed is back within 1e-4 ft/s)
-                raise UserInputError(f"the engine's measured thrust does not act as a thrust on the airspeed "
-                                     f"({newton:.3g} x cos(alpha)/m, allowed {ENGINE_NEWTON_BAND[0]:g}-"
-                                     f"{ENGINE_NEWTON_BAND[1]:g}; "
-                                     f"{k_T:.4g} lbf per unit throttle, tau {tau:.3g} s at alpha "
-                                     f"{math.degrees(alpha0):.2g} deg): no model of the throttle loop")
-            n1 = n + 1
-            A2 = np.zeros((n1, n1))
-            A2[:n, :n], A2[:n, n], A2[n, n] = A, b_T, -1.0 / tau
-            B = np.vstack([B, np.zeros((1, 4))])
-            B[n, 3] = k_T / tau
-            C = np.hstack([C, np.zeros((ny, 1))])
-            for nm, st in zip(DERIVATIVE_SIGNALS, ("alpha_rad", "beta_rad")):
-                C[SNAPSHOT_NAMES.index(nm), n] = b_T[PLANT_STATES.index(st)]
-            A, names = A2, PLANT_STATES + ("thrust_lbf",)
-            engine = {"tau_s": tau, "thrust_lbf_per_norm": k_T, "fit_rms_lbf": rms}
+        if not (k_T > 0.0 and rms <= ENGINE_FIT_TOL * k_T * ENGINE_STEP_NORM):
+            # e.g. a governed turboprop: its thrust first falls after a throttle step (pc7, DHC6, fokker50, L410)
+            raise UserInputError(f"the engine's response to a {ENGINE_STEP_NORM:g} throttle step is not a "
+                                 f"first-order lag ({k_T:.4g} lbf per unit throttle, tau {tau:.3g} s, fit rms "
+                                 f"{rms:.3g} lbf): no model of the throttle loop")
+        n1 = n + 1
+        A2 = np.zeros((n1, n1))
+        A2[:n, :n], A2[:n, n], A2[n, n] = A, b_T, -1.0 / tau
+        B = np.vstack([B, np.zeros((1, 4))])
+        B[n, 3] = k_T / tau
+        C = np.hstack([C, np.zeros((ny, 1))])
+        for nm, st in zip(DERIVATIVE_SIGNALS, ("alpha_rad", "beta_rad")):
+            C[SNAPSHOT_NAMES.index(nm), n] = b_T[PLANT_STATES.index(st)]
+        A, names = A2, PLANT_STATES + ("thrust_lbf",)
+        engine = {"tau_s": tau, "thrust_lbf_per_norm": k_T, "fit_rms_lbf": rms}
     integ = {k: int(round(fdm.get(f"simulation/integrator/{k}"))) for k in _INTEGRATED_BY}
     for k, code in integ.items():
         if code not in _AB:
@@ -230,19 +214,6 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
 
 ENGINE_STEP_NORM = 0.02
 """The throttle step of :func:`engine_lag`."""
-
-ENGINE_AUTHORITY_FRACTION = 0.005
-"""Where a :data:`ENGINE_STEP_NORM` throttle step changes the thrust by less than this fraction of the thrust at
-trim, the throttle has no authority there and the throttle loop is modelled open (no thrust state). Measured at the
-fleet cruise: the p51d 0.06 % (its manifold pressure at its limit), the other propeller aircraft 5.4-11.7 % (c182,
-dr1)."""
-
-ENGINE_NEWTON_BAND = (0.5, 2.0)
-"""A measured engine lag is used only if its thrust's effect on the airspeed (the regressed ``b_T``) is within this
-band of Newton's ``cos(alpha) / m`` per lbf. Measured at the fleet cruise: c172p 1.07, c172r 1.04, c182 1.05, pa28
-1.06, J3Cub 1.08, dr1 1.05, Camel 0.98, Boeing314 1.01, Short_S23 1.22, c310 1.07, L17 1.04, c172x 1.03; the p51d's
-fit -1.86 (its throttle moves 30 lbf per unit within the 5-s step, against 257-32000 on the others: no authority,
-:data:`ENGINE_AUTHORITY_FRACTION`, which is checked first)."""
 
 ENGINE_FIT_TOL = 0.5
 """A first-order engine lag is used only if its fit's rms is at most this fraction of the step's thrust change
@@ -263,7 +234,7 @@ def engine_lag(fdm, read, A: np.ndarray, at_trim, du_norm: float = ENGINE_STEP_N
     at_trim()
     fdm.set_dt(fdm.dt_s)
     thrust = [fdm.node(f"propulsion/engine[{i}]/thrust-lbs") for i in range(fdm.n_engines)]
-    thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)]
+    thr = [fdm.node(p) for p in fdm.throttle_paths]  # the host's throttle input, as linearize_plant's
     base = [nd.get_double_value() for nd in thr]
     x0, f0 = read()
     t0 = sum(nd.get_double_value() for nd in thrust)

@@ -138,8 +138,7 @@ def _loop_margins(loop, i: int) -> dict[str, float]:
     J = [j for j in range(4) if j != i]
     A = loop.Ag + loop.Bg[:, J] @ loop.Cg[J]
     L = -_freqresp(loop, loop.Bg[:, [i]], loop.Cg[[i]], A, omega)[:, 0, 0]
-    with np.errstate(divide="ignore"):  # a loop with no authority (the p51d's throttle at trim) is 0: log -inf
-        mag = np.log(np.abs(L))
+    mag = np.log(np.abs(L))
     pms, dms = [], []
     for j in np.nonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))[0]:
         f = mag[j] / (mag[j] - mag[j + 1])
