@@ -195,7 +195,7 @@ def main(argv: list[str]) -> None:
         print(f"  {n} parameters differ by more than 2 % (of {len(set(pf) | set(pp))}); largest difference of the law's "
               f"{worst:.2g} ({wkey or '-'}); trim alpha {da:.2g}; derivatives identical: {same_d}; stall speed fly "
               f"{pf['trim.stall_speed_fps']:.2f} / plugin {pp['trim.stall_speed_fps']:.2f} ft/s; "
-              f"{ap.configuration}")
+              f"{getattr(ap, 'configuration', '(no configuration attribute)')}")
         sys.stdout.flush()
     print(f"the same law (no parameter > 2 % off, the largest < 1 %) on {len(same)} of {len(cases)}")
 
