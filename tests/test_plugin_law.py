@@ -184,3 +184,26 @@ def test_attach_config_bad_turbulence_or_method_is_one_line(key, value, allowed)
 
     with pytest.raises(UserInputError, match=f"{key} = {value!r}; allowed: {allowed}$"):
         AttachConfig(**{key: value})
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("props, turbulent", [
+    ({}, False),  # JSBSim's defaults: turb-type 3 (milspec) at severity 0, no 20-ft wind, no wind
+    ({"atmosphere/turb-type": 3, "atmosphere/turbulence/milspec/severity": 3}, True),
+    ({"atmosphere/turb-type": 4, "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": 25.0}, True),
+    ({"atmosphere/turb-type": 1, "atmosphere/turb-gain": 1.0}, True),
+    ({"atmosphere/turb-type": 2, "atmosphere/turb-gain": 0.0}, False),
+    ({"atmosphere/turb-type": 0, "atmosphere/turbulence/milspec/severity": 6}, False),  # the model off
+    ({"atmosphere/wind-east-fps": 0.05}, False),  # below WIND_MIN_FPS: what a trim leaves is 2e-13
+    ({"atmosphere/wind-down-fps": -2.0}, True),
+])
+def test_which_atmosphere_engages_the_turbulence_configuration(props, turbulent):
+    import autopilot
+    from autopilot.host.jsbsim_adapter import FDM
+
+    fdm = FDM("c172p")
+    for k, v in props.items():
+        fdm.set(k, v)
+    on, why = autopilot.attach(fdm)._atmosphere()  # noqa: SLF001 - the decision alone, without an engagement
+    assert on is turbulent, why
+    assert why.startswith("turbulence (" if turbulent else "calm"), why

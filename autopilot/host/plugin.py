@@ -53,8 +53,14 @@ condition where the copy does not trim (outside the identified envelope).
 ``reidentify_kcas`` / ``reidentify_ft`` from the identified condition, the derivatives are identified again there and
 the law is rebuilt the same bumpless way (its reference states carried over by name).
 
+**The summary** (:meth:`Autopilot.summary`) has the flight-file figures per engagement and the worst over them,
+fly's ``held`` verdict (:func:`autopilot.host.monitor.held_verdict`), the ``configuration`` that flew (``calm`` or
+``turbulence (why)``) and the pole rule's record per segment.
+
 **Disengagement** leaves every command where it is (the surfaces stay put, the throttle too); a flight that loses
-control (stall, ground, zero-g singularity, non-finite state) disengages with status -2 and its reason.
+control (stall, ground, zero-g singularity below the tolerance for longer than the law's ``zero_g_persist_s``,
+non-finite state) disengages with status -2 and its reason. (Not here: :class:`autopilot.host.monitor.LossOfControlMonitor`'s
+attitude, sideslip, tracking and saturation stops, which ``flight.fly`` runs on its precomputed command profile.)
 """
 
 from __future__ import annotations
