@@ -36,7 +36,8 @@ rule already served keeps its law unchanged:
 
 1. *The gamma channel's shape, by the elevator loop.* For each (gamma error-pole pattern, alpha_dot source) of
    :data:`LONGITUDINAL_SHAPES` (the law's pattern, a four-fold real pole, two pairs at damping 0.55; the lift
-   model's blended alpha_dot, then JSBSim's measured one), the scales ``omega_g`` from the default
+   model's blended alpha_dot, then JSBSim's measured one, then the lift model over 2 s; last the airframe pattern,
+   :data:`AIRFRAME`), the scales ``omega_g`` from the default
    ``clip(0.4 z, 1.5, 6)`` rad/s (:data:`autopilot.host.wiring.DISCOVERED_GAMMA_ZERO_FRACTION`) down in steps of
    :data:`RADIUS_RATIO` (to :data:`N_DOWN` steps), then above it up to ``min(6, z / 2)`` (the bandwidth limit of a
    RHP zero): the first whose elevator loop (the others closed) meets :data:`REQUIREMENTS` (gain margin both ways,
@@ -62,9 +63,9 @@ error poles, where 0.1 s is 86-115 deg (psi x 0.5-0.8: 0.052-0.074 s -> 0.101-0.
 DHC6's aileron loop crosses over at 1.9 rad/s (psi x 1.25: 39.7 -> 46.2 deg); the c172r's and dr1's throttle loops
 cross at 0.4 rad/s next to their engines' lag (lower PI gains: 43.6 -> 48.3, 29.4 -> 49.8 deg); the f22's elevator
 loop needs the measured alpha_dot; the Concorde's the lift model over 2 s (20.7 -> 49.1 deg); the c310 flies the
-direct law (the paper's elevator loop 33.7 deg, all loops 0.057 s). Not reached: XB-70 (statically unstable in
-pitch at its cruise, poles +0.79 and +1.35 1/s, with its zero at 7.0 1/s: 34.1 deg at best), and c172x (configured,
-not the rule's).
+direct law (the paper's elevator loop 33.7 deg, all loops 0.057 s); the XB-70 (statically unstable in pitch at
+its cruise, pitch poles +0.78 and -8.80 1/s, its zero at 7.0 1/s: 34.1 deg at best with every fixed pattern) the
+airframe pattern (:data:`AIRFRAME`: 54.3 deg, all loops 0.149 s). Not the rule's: c172x (configured).
 
 Tolerances: the scale is resolved to :data:`RADIUS_RATIO` (10 %), the psi scale to 0.1; the margins are those of the
 margins tool's discrete model, computed here without python-control (numpy: the frequency response at
@@ -203,15 +204,24 @@ ALPHA_DOT_SOURCES: dict[str, tuple[str, float | None]] = {
 """The alpha_dot sources the rule tries: (``DirectHostConfig.alpha_dot``, ``alpha_blend_tau_s``; None: the default
 0.1 s). ``blend-2s``: the lift model corrected by the measured alpha over 2 s (the robust configuration's filter)."""
 
+AIRFRAME = "airframe"
+"""The gamma error-pole pattern that keeps the airframe's pitch poles, the unstable one mirrored, and a double real
+pole at ``omega_g`` (:func:`autopilot.laws.direct.law.airframe_error_poles`; not a fixed unit pattern, so not in
+:data:`GAMMA_PATTERNS`)."""
+
 LONGITUDINAL_SHAPES: tuple[tuple[str, str], ...] = (
     ("pattern", "blend"), ("real4", "blend"), ("pairs-0.55", "blend"),
     ("pattern", "measured"), ("real4", "measured"), ("pairs-0.55", "measured"),
-    ("pattern", "blend-2s"), ("real4", "blend-2s"), ("pairs-0.55", "blend-2s"))
+    ("pattern", "blend-2s"), ("real4", "blend-2s"), ("pairs-0.55", "blend-2s"),
+    (AIRFRAME, "blend-2s"), (AIRFRAME, "blend"), (AIRFRAME, "measured"))
 """(gamma pattern, alpha_dot source of :data:`ALPHA_DOT_SOURCES`) in the order tried, each over the radii of
 :func:`candidate_radii`; the first whose elevator loop meets :data:`REQUIREMENTS` is taken. The discovered
 aircraft's alpha_dot is the lift model's (``blend``) first, JSBSim's measured ``aero/alphadot-rad_sec`` second: it
 carries every surface's lift within the frame (the OV10's elevator chattered at 27 Hz with it), which the gain checks
-at +-6 dB see; the lift model over 2 s last."""
+at +-6 dB see; the lift model over 2 s last. Then the airframe pattern (:data:`AIRFRAME`, issue 13: the XB-70, whose
+unstable pitch the fixed patterns re-place), appended so that no aircraft an earlier shape serves changes; its
+alpha_dot over 2 s first (above 0.5 rad/s the law's q_w is then the lift model's, without the elevator's direct
+lift, the right-half-plane zero: XB-70 55.6 deg against 40 with the 0.1-s blend at a 1.5 rad/s double pole)."""
 
 PSI_SCALES: tuple[float, ...] = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 1.25, 1.5)
 """Psi error poles (the default choice's, :meth:`autopilot.laws.direct.law.DirectGains.for_aircraft`) scaled by these,
@@ -226,15 +236,23 @@ direct law's default first, then lower gains with the same integrator zero (0.1 
 an engine's lag."""
 
 
-def _shape_meta(pattern: str, alpha_dot: str, w: float, psi_poles=None, autothrottle=None) -> dict[str, Any]:
-    """The ``meta`` keys of one candidate shape (what :func:`autopilot.host.wiring.discovered_direct_base` reads)."""
+def _shape_meta(pattern: str, alpha_dot: str, w: float, psi_poles=None, autothrottle=None,
+                constants=None) -> dict[str, Any]:
+    """The ``meta`` keys of one candidate shape (what :func:`autopilot.host.wiring.discovered_direct_base` reads);
+    ``constants`` (the law's :class:`~autopilot.models.derivatives.IdealConstants`): needed by :data:`AIRFRAME`."""
     meta: dict[str, Any] = {"gamma_error_radius_rad_s": float(w), "gamma_error_pattern": pattern}
     source, tau = ALPHA_DOT_SOURCES[alpha_dot]
     if source != "blend":
         meta["alpha_dot"] = source
     if tau is not None:
         meta["alpha_blend_tau_s"] = float(tau)
-    if pattern != "pattern":
+    if pattern == AIRFRAME:
+        from autopilot.laws.direct.law import airframe_error_poles
+
+        if constants is None:
+            raise ValueError("the airframe pattern needs the law's ideal constants")
+        meta["gamma_error_poles"] = [[float(z.real), float(z.imag)] for z in airframe_error_poles(constants, w)]
+    elif pattern != "pattern":
         meta["gamma_error_poles"] = [[float(z.real * w), float(z.imag * w)] for z in GAMMA_PATTERNS[pattern]]
     if psi_poles is not None:
         meta["psi_error_poles"] = [[float(complex(z).real), float(complex(z).imag)] for z in psi_poles]
@@ -267,7 +285,7 @@ def _describe(full: dict[str, Any]) -> str:
     return f"{', '.join(parts)}; all loops delay {full['delay_s']:.3f} s"
 
 
-RULE_VERSION = 3
+RULE_VERSION = 4
 """Bumped when the rule's choices change (part of the cache key, :func:`with_pole_choice`)."""
 
 
@@ -312,7 +330,8 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         return None, f"pole rule: no loop model at trim ({exc})"
     g0, p0 = trim_snapshot_commands(host)
     law0 = getattr(host.law, "inner", host.law)
-    order, default = candidate_radii(rhp_zero(law0.law.constants))
+    c0 = law0.law.constants
+    order, default = candidate_radii(rhp_zero(c0))
     psi0 = tuple(law0.law.gains.psi_error_poles)
 
     def loop_of(meta: dict[str, Any]):
@@ -327,7 +346,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
     for pattern, alpha_dot in LONGITUDINAL_SHAPES:
         for w in order:
             key = (pattern, alpha_dot, w)
-            tried[key] = _elevator_margins(loop_of(_shape_meta(pattern, alpha_dot, w)))
+            tried[key] = _elevator_margins(loop_of(_shape_meta(pattern, alpha_dot, w, constants=c0)))
             if _meets(tried[key]):
                 pick = key
                 break
@@ -356,7 +375,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
     pattern, alpha_dot, w = pick
     # 2. the psi channel's error poles by every loop and the all-loop delay margin, 3. the autothrottle's PI
     psi_pick, at_pick = None, None
-    full = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w)))
+    full = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, constants=c0)))
     n_full = 1
     if _score(full)[0] == 0:
         best = (_score(full), 1.0, full)
@@ -370,7 +389,7 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         for s in PSI_SCALES[1:]:
             if s > cap:
                 continue
-            f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, tuple(z * s for z in psi0))))
+            f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, tuple(z * s for z in psi0), constants=c0)))
             n_full += 1
             if _score(f) > best[0]:
                 best = (_score(f), s, f)
@@ -381,14 +400,14 @@ def choose_gamma_radius(plan, fdm, derivatives, source: str = "identified",
         psi_poles = None if psi_pick is None else tuple(z * psi_pick for z in psi0)
         if full["loops"][3]["phase_margin_deg"] < REQUIREMENTS["phase_margin_deg"] or not full["loops"][3]["gain_ok"]:
             for gains in AUTOTHROTTLE_GAINS[1:]:
-                f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, psi_poles, gains)))
+                f = _all_margins(loop_of(_shape_meta(pattern, alpha_dot, w, psi_poles, gains, constants=c0)))
                 n_full += 1
                 if _score(f) > _score(full):
                     at_pick, full = gains, f
                 if _score(f)[0]:
                     break
     psi_poles = None if psi_pick is None else tuple(z * psi_pick for z in psi0)
-    meta = _shape_meta(pattern, alpha_dot, w, psi_poles, at_pick)
+    meta = _shape_meta(pattern, alpha_dot, w, psi_poles, at_pick, constants=c0)
     if paper is not None:
         if _score(full) <= _score(paper):
             return None, (f"pole rule: the paper's two loops (the zero-dynamics selection) keep as many requirements "
