@@ -133,7 +133,6 @@ class TrackFade:
                 p_dot = hi if p_dot > hi else (lo if p_dot < lo else p_dot)
         return p_dot, s
 
-
     def roll_disturbance(self, w_rad_s2: float, p_rad_s: float) -> float:
         """The observer's estimate of the roll acceleration the model misses, ``d_hat = L p - w`` (rad/s^2; 0 with
         the observer off)."""
