@@ -72,6 +72,50 @@ def test_stall_based_bound_moves_at_its_load_factor_rate_at_the_current_airspeed
         SpeedProtection(stall_factor=0.9)
 
 
+def _fly_series(sp, vt_series, dt=0.01, vt_ref=180.0, gamma=0.0, gamma_cmd=0.0):
+    """The limited commands along an airspeed history (full throttle, gamma held), the filter integrated."""
+    state = sp.initial_state(vt_series[0], gamma)
+    state = (vt_series[0], state[1], state[2])
+    outs = []
+    for vt in vt_series:
+        out, _active, xd = sp.limit(gamma_cmd, gamma, vt, vt_ref, 1.0, state, 0.0, 1.0)
+        state = (state[0] + dt * xd[0], state[1] + dt * xd[1], state[2] + dt * xd[2])
+        outs.append(out)
+    return outs
+
+
+def test_turbulence_rate_filter_keeps_a_horizontal_gust_out_and_a_deficit_in():
+    """c172x, V_s 71 ft/s, floor 92 ft/s, full throttle at 115 ft/s (1.6 V_s, 20 % trigger long passed), the
+    energy deficit of a moderate downdraft (-2 ft/s^2) plus a u gust taking 11 ft/s off in 1.2 s and giving it back
+    (moderate draw 123 at 31 s): the calm filter and allowance (1 s, k_v 0.2) read it as a decay beyond the
+    allowance and limit the command by more than 1.5 deg; the turbulence configuration's (2-s rate filter, k_v
+    0.25) by less than 0.5 deg (measured -3.4 / -0.37 deg). The cost: a severe downdraft's deficit (12 ft/s^2 from
+    140 ft/s) is limited by both, the turbulence configuration's about 0.8 s later (the filter's lag; at most 1 s)
+    and, 4 s in, by more than 8 deg (measured -11.5 deg against the calm form's -15.8)."""
+    from autopilot.laws.common.speed_protection import TURBULENCE_RATE_TAU_S, TURBULENCE_STALL_K_V_1_S
+
+    kw = dict(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0, stall_factor=1.3,
+              stall_speed_fps=71.0, stall_rate_g=0.5)
+    calm = SpeedProtection(**kw)
+    turb = SpeedProtection(rate_tau_s=TURBULENCE_RATE_TAU_S, k_v_1_s=TURBULENCE_STALL_K_V_1_S, **kw)
+    dt = 0.01
+    t = [k * dt for k in range(int(8.0 / dt))]
+    # 3 s of the deficit alone (the filter settled), then the gust's dip: a raised cosine of 11 ft/s over 2.4 s
+    gust = [(-5.5 * (1.0 - math.cos(2.0 * math.pi * (x - 3.0) / 2.4)) if 3.0 <= x <= 5.4 else 0.0) for x in t]
+    vt = [118.0 - 2.0 * (x - 3.0) + g for x, g in zip(t, gust)]
+    lim_calm = min(_fly_series(calm, vt, dt))
+    lim_turb = min(_fly_series(turb, vt, dt))
+    assert math.degrees(lim_calm) < -2.5, math.degrees(lim_calm)  # -3.4 (flown: -3.45)
+    assert math.degrees(lim_turb) > -0.5, math.degrees(lim_turb)  # -0.37
+    severe = [140.0 - 12.0 * max(0.0, x - 1.0) for x in t[:int(5.0 / dt)]]
+    oc, ot = _fly_series(calm, severe, dt), _fly_series(turb, severe, dt)
+    first = [next(i for i, o in enumerate(out) if o < -math.radians(1.0)) * dt for out in (oc, ot)]
+    assert 0.0 < first[1] - first[0] < 1.0, first  # 0.8 s: the filter's lag
+    assert math.degrees(ot[-1]) < -8.0 and math.degrees(oc[-1]) < -8.0, (math.degrees(ot[-1]), math.degrees(oc[-1]))
+    with pytest.raises(Exception):
+        SpeedProtection(rate_tau_s=-1.0)
+
+
 # ------------------------------------------------------------------ JSBSim
 @pytest.mark.jsbsim
 def test_stall_point_from_the_lift_curve():
