@@ -159,14 +159,15 @@ def _fly(campaign, draw_index, twin, autopilot="decoupling", table=None):
 def test_c172x_holds_altitude_in_a_moderate_downdraft_within_its_stall_margin():
     """Moderate draw 123 (the c172x turn90): a downdraft of 20-32 ft/s for about 15 s at 100 KCAS, full throttle.
     The airspeed decays to about 110 ft/s (1.55 V_s; the classical baseline's 105) and the stall-based protection
-    lets it nearly all the way (its floor is 1.3 V_s sqrt(n) = 99 ft/s at the turn's 30 deg of bank): altitude held
-    within 10 ft (measured 7.1 ft; with the 20 %-of-reference protection 147 ft, the classical baseline 9.9 ft)."""
+    lets it (its floor is 1.3 V_s = 92 ft/s once the turn is done): altitude held within 4 ft (measured 2.1 ft; with
+    the 1-s rate filter and k_v 0.2, 7.8 ft: a u gust at 31 s read as a decay beyond the allowance; with the
+    20 %-of-reference protection 147 ft; the classical baseline 9.9 ft; the protection off 1.95 ft)."""
     res, host = _fly("turbulence_moderate", 123, twin=False)
     law = getattr(host.law, "inner", host.law)
     vs = law._speed_protection.stall_speed_fps  # noqa: SLF001 - the stall speed that flew
     assert 65.0 < vs < 77.0, vs  # the c172x's measured 1-g stall speed at 4000 ft (71 ft/s)
     assert res.completed, res.stop_reason
-    assert res.summary["altitude_dev_ft"] < 10.0, res.summary["altitude_dev_ft"]
+    assert res.summary["altitude_dev_ft"] < 4.0, res.summary["altitude_dev_ft"]
     assert res.log.vt_fps.min() > TURBULENCE_STALL_FACTOR * vs
 
 
