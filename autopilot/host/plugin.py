@@ -25,10 +25,16 @@ commands it exactly as it does JSBSim's own autopilots (``autopilot fly SCRIPT.x
 ``status``                :data:`STATUS` code (0 standby, 1 engaged, -1 engagement refused, -2 stopped)
 ========================  ==============================================================================
 
-**Engagement** (:meth:`Autopilot.engage`): no trim of the user's state. The derivatives are identified on a second
-FDM of the same aircraft (the project's variant: the bare airframe where the FCS has feedback), trimmed at the
-measured altitude, airspeed and gamma (``identification = "trim-copy"``), or linearized with the user's exact state
-copied into it without a trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
+**Engagement** (:meth:`Autopilot.engage`): no trim of the user's state. The law is the one ``autopilot fly`` builds
+for the flight file at the measured condition (:func:`identification_plan`: rounded to
+:data:`IDENTIFICATION_GRID`), by the same code: :func:`autopilot.host.wiring.law_factory` (the aircraft's configured
+law, else the zero-dynamics selection; the turbulence configuration in JSBSim's turbulence or a steady wind,
+:meth:`Autopilot._atmosphere`) and :func:`autopilot.host.flight._derivatives` (identified on a freshly loaded FDM of
+the same aircraft, the project's variant: the bare airframe where the FCS has feedback; on an aircraft without a
+configuration with the law shape the pole rule chooses at trim, cached under fly's key), the surface gains and the
+stall speed (where the law asks) on a fresh FDM trimmed there (``identification = "trim-copy"``); or the law shape
+of that trim with the derivatives linearized about the user's exact state copied into the trimmed FDM without a
+trim (``"state-copy"``). The law is built with :class:`~autopilot.laws.interface.TrimCommands`
 taken from the measured state (surface positions from the current commands and the measured surface gains,
 throttle, airspeed, gamma, track, alpha) and its reference models start from the measured gamma, track and their
 rates. Gamma is held where its ongoing motion comes to rest without reversing, ``gamma + (c/b) gamma_dot`` (c, b
@@ -53,6 +59,7 @@ control (stall, ground, zero-g singularity, non-finite state) disengages with st
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -70,6 +77,7 @@ from autopilot.host.law_backend import select_step
 from autopilot.host.jsbsim_adapter import FDM
 from autopilot.laws.common.guidance import altitude_gamma_cmd_rad, bank_limited_rate_rad_s
 from autopilot.laws.interface import TrimCommands
+from autopilot.scenarios.flight_file import FlightPlan
 
 PREFIX = "ap/decoupling"
 """Property prefix of the plugin."""
@@ -79,6 +87,11 @@ PROPERTY_DEFAULTS: dict[str, float] = {
     "altitude-hold": 0.0, "altitude-cmd-ft": 0.0, "active": 0.0, "status": 0.0,
 }
 """Every property under :data:`PREFIX` and the value it is created with."""
+
+WIND_MIN_FPS = 0.1
+"""A steady wind beyond this (ft/s, 0.06 kt) is a wind the user set: the turbulence configuration flies
+(:meth:`Autopilot._atmosphere`). Below it, what JSBSim's trim leaves in ``atmosphere/wind-*-fps`` (measured:
+2e-13 ft/s on the pa28 after ``do_trim``)."""
 
 STATUS: dict[int, str] = {0: "standby", 1: "engaged", -1: "engagement refused", -2: "stopped (loss of control)"}
 
@@ -103,7 +116,16 @@ class AttachConfig:
     ``inner_loop``: None (default: the aircraft's configured law, ``jsbsim_models/<aircraft>/config.toml``
     ``[autopilot]``, as ``autopilot fly`` flies it, :mod:`autopilot.host.aircraft_law`; else ``auto``), ``auto``
     (the zero-dynamics selection of :mod:`autopilot.host.wiring`), ``paper`` or ``direct``. ``identification``: ``trim-copy`` or ``state-copy`` (module docstring); ``method``: the
-    linearization (``central`` or ``fglinearization``, :func:`autopilot.identification.identify.identify`).
+    derivatives as a flight file's ``derivatives`` keyword gets them (:func:`autopilot.host.flight.prepare`):
+    ``central`` (default: central differences, 15 ms; what ``autopilot fly`` uses on every aircraft without a
+    configuration), ``auto`` (``autopilot fly``'s own choice: the aircraft's stored file at its condition, else
+    FGLinearization on the configured aircraft, which settles a propeller in JSBSim's steady state: 1.2-1.5 s on
+    the c172p, 0.1 s on the jets, at every engagement and re-identification; the derivatives agree with central
+    differences to 7.4e-4, the c172p's Z_alpha at its stored 4000 ft / 100 KCAS, 1.9e-5 on the f16) or
+    ``identify`` (``auto`` without the stored file).
+    ``turbulence``: None (default: the turbulence configuration where the user's FDM has JSBSim's turbulence or a
+    steady wind at engagement, :meth:`Autopilot._atmosphere`), True or False (that configuration, or the calm one,
+    whatever the atmosphere).
     ``turn_rate``: the rate a turn in progress goes on at: ``bank`` (default, ``g tan(phi) / V``), ``measured``
     (the track rate at engagement), ``arrest`` (the measured rate less ``gamma_dot tan(phi)``, what arresting the
     gamma rate at constant bank leaves; the reference then starts at the measured rate). Measured on the c172p: bank
@@ -130,12 +152,14 @@ class AttachConfig:
     turn_rate: str = "bank"
     prefix: str = PREFIX
     derivatives_provider: Any = None
+    turbulence: bool | None = None
 
     def __post_init__(self):
         for name, allowed in (("inner_loop", (None, "auto", "paper", "direct")),
                               ("identification", ("trim-copy", "state-copy")),
-                              ("method", ("central", "fglinearization")),
-                              ("turn_rate", ("bank", "measured", "arrest"))):
+                              ("method", ("central", "auto", "identify")),
+                              ("turn_rate", ("bank", "measured", "arrest")),
+                              ("turbulence", (None, True, False))):
             if getattr(self, name) not in allowed:
                 raise UserInputError(f"{name} = {getattr(self, name)!r}; allowed: {', '.join(map(str, allowed))}")
         for name in ("alpha_engage_max_deg", "bank_max_deg", "alpha_stop_deg", "reidentify_kcas", "reidentify_ft"):
@@ -178,6 +202,7 @@ class Autopilot:
         self.status_reason = "standby"
         self.law: Any = None
         self.derivatives_source = ""
+        self.configuration = ""
         self.identified_at: dict[str, float] = {}
         self.identify_s: list[float] = []
         self._segments: list[dict[str, Any]] = []
@@ -200,33 +225,48 @@ class Autopilot:
             self._copy = FDM(self.fdm.name, variant=self.config.copy_variant, dt_s=self.fdm.dt_s)
         return self._copy
 
-    def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float) -> tuple[Any, str, dict[str, float]]:
-        """Derivatives, their source line and the surface gains at the measured condition (module docstring)."""
+    def _identify(self, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, choice: str,
+                  make: Any) -> tuple[Any, str, dict[str, float], float]:
+        """Derivatives, their source line, the surface gains and the stall speed at the measured condition (module
+        docstring), got the way ``autopilot fly`` gets them for a flight file at that condition
+        (:func:`identification_plan`): :func:`autopilot.host.flight._derivatives` (the stored file at its
+        condition, else identified on a freshly loaded FDM; on an aircraft without a configuration the law shape
+        chosen at trim by the stability margins, :mod:`autopilot.margins.pole_rule`, cached on disk under the
+        same key), then a fresh FDM trimmed there as fly's flight FDM is: its surface gains, and its stall speed
+        where the law asks for it (``make.wants_stall_speed``, :func:`autopilot.host.flight._stall_speed`)."""
         cfg = self.config
         provider = derivatives_provider.resolve(cfg.derivatives_provider)  # identification's, injected from above
-        copy = self._copy_fdm()
+        copy = self._copy_fdm()  # the aircraft, variant and frame every FDM below is loaded as
         t0 = time.perf_counter()
-        gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
+        plan = identification_plan(copy.name, h_ft, vc_kts, gamma_rad, psi_rad, copy.dt_s, cfg.method)
+
+        def at(plan):
+            d, src = flight._derivatives(plan, copy, choice, provider)
+            trimmed = FDM(copy.name, variant=copy.variant_request, dt_s=copy.dt_s)
+            trimmed.trim(plan.altitude_ft, plan.speed_kcas, plan.gamma_deg, plan.heading_deg)
+            return d, src, trimmed.surface_gains(), flight._stall_speed(trimmed, make), trimmed
+
         try:
             try:
-                point = provider.identify(copy, h_ft, vc_kts, gamma_deg, method=cfg.method)
+                d, src, gains, stall_fps, trimmed = at(plan)
             except TrimError:
                 # the thrust may not give that gamma
-                point = provider.identify(copy, h_ft, vc_kts, 0.0, method=cfg.method)
+                plan = dataclasses.replace(plan, gamma_deg=0.0)
+                d, src, gains, stall_fps, trimmed = at(plan)
         except TrimError as exc:
             raise EngagementRefused(f"outside the identified envelope: {exc}") from None
-        d, gains = point.derivatives, dict(point.surface_gains)
-        src = (f"identified at {point.trim.altitude_ft:.0f} ft, {point.trim.speed_kcas:.1f} KCAS, gamma "
-               f"{point.trim.gamma_rad * DEG_PER_RAD:.2f} deg on a copy ({cfg.method}, {copy.variant})")
+        src = (f"{src}, for the measured {h_ft:.0f} ft, {vc_kts:.1f} KCAS, gamma {gamma_rad * DEG_PER_RAD:.2f} deg "
+               f"(plugin)")
         if cfg.identification == "state-copy":
-            d, gains = self._identify_state_copy(copy, point, provider)
+            # on the trimmed FDM: its engines run as at a trim (a freshly loaded one's do not: N_dr 18 % off)
+            d, gains = self._identify_state_copy(trimmed, d.meta, provider)
             src = (f"linearized about the measured state at {h_ft:.0f} ft, {vc_kts:.1f} KCAS on a copy, no trim "
-                   f"({copy.variant})")
+                   f"({copy.variant}; the law shape of {plan.altitude_ft:g} ft, {plan.speed_kcas:g} KCAS)")
         self.identify_s.append(time.perf_counter() - t0)
         self.identified_at = {"h_ft": h_ft, "vc_kts": vc_kts}
-        return d, src, gains
+        return d, src, gains, stall_fps
 
-    def _identify_state_copy(self, copy: FDM, point: Any, provider: Any) -> tuple[Any, dict[str, float]]:
+    def _identify_state_copy(self, copy: FDM, meta: dict[str, Any], provider: Any) -> tuple[Any, dict[str, float]]:
         """The user's exact state and commands copied into ``copy`` (no trim) and linearized there."""
         f = self.fdm
         for src, dst in (("velocities/u-aero-fps", "ic/u-fps"), ("velocities/v-aero-fps", "ic/v-fps"),
@@ -243,10 +283,37 @@ class Autopilot:
         copy.command(throttle_norm=self._thr_nodes[0].get_double_value())
         copy.run_ic()
         gains = copy.surface_gains()
-        d = provider.linearize_here(copy, gains, dict(point.derivatives.meta, identification="state-copy"))
+        # the law shape the rule chose at the trim (meta) goes with them
+        d = provider.linearize_here(copy, gains, dict(meta, identification="state-copy"))
         return d, gains
 
     # ------------------------------------------------------------------ engagement
+    def _atmosphere(self) -> tuple[bool, str]:
+        """Whether the law flies its turbulence configuration, and why (``configuration`` of the summary).
+        ``turbulence`` of the configuration when given; else read from the user's FDM at this (re-)engagement:
+        JSBSim's turbulence on (``atmosphere/turb-type`` 1-2 with ``turb-gain`` > 0, 3-4 with a MIL-F-8785C
+        severity or 20-ft wind > 0) or a steady wind (``atmosphere/wind-*-fps``, beyond :data:`WIND_MIN_FPS`), as a campaign flies its robust
+        configuration in turbulence or wind (:func:`autopilot.campaign.flights.robust_environment`). Sensor noise
+        and delays are not visible here: ``turbulence=True`` asks for that configuration."""
+        given = self.config.turbulence
+        if given is not None:
+            return given, "turbulence (asked for)" if given else "calm (asked for)"
+        f = self.fdm
+        get = (lambda k: f.get(k) if f.has_property(k) else 0.0)
+        kind = int(round(get("atmosphere/turb-type")))
+        why = []
+        if kind in (1, 2) and get("atmosphere/turb-gain") > 0.0:
+            why.append(f"JSBSim turbulence turb-type {kind}, turb-gain {get('atmosphere/turb-gain'):g}")
+        elif kind in (3, 4) and (get("atmosphere/turbulence/milspec/severity") > 0.0
+                                 or get("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps") > 0.0):
+            why.append(f"JSBSim turbulence turb-type {kind}, severity "
+                       f"{get('atmosphere/turbulence/milspec/severity'):g}, 20-ft wind "
+                       f"{get('atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps'):g} ft/s")
+        wind = math.sqrt(sum(get(f"atmosphere/wind-{a}-fps") ** 2 for a in ("north", "east", "down")))
+        if wind > WIND_MIN_FPS:
+            why.append(f"steady wind {wind:.3g} ft/s")
+        return (True, "turbulence (" + "; ".join(why) + ")") if why else (False, "calm")
+
     def _refusal(self) -> str | None:
         cfg = self.config
         r = self._reads
@@ -304,25 +371,30 @@ class Autopilot:
     def _build(self, carry: dict[str, float] | None) -> None:
         """Identify (or re-identify), build the law at the measured state, set its state and the command offsets
         so the first commands equal the current ones; open a new log segment."""
-        from autopilot.host import aircraft_law, wiring
+        from autopilot.host import wiring
 
         f, cfg = self.fdm, self.config
         r = self._reads
         phi, p, q, rr, alpha, ad, beta, bd, gamma, psi_raw, vt, h, vc, _th, _thr = (g() for g in r)
         gamma_dot, psi_dot, _ = self._rates()
-        d, src, gains = self._identify(h, vc, gamma)
+        # the law autopilot fly flies (wiring.law_factory: the aircraft's configured law where inner_loop is None),
+        # the flight file's table being none here; in JSBSim's turbulence or a steady wind, the turbulence
+        # configuration a campaign there flies (the robust bases and the aircraft's [autopilot.turbulence] keys)
+        turbulent, self.configuration = self._atmosphere()
+        host_base, direct_base = cfg.host_config, cfg.direct_config
+        if turbulent:
+            from autopilot.laws.direct.six_dof import DirectHostConfig
+            from autopilot.laws.paper.six_dof import HostConfig
+
+            host_base = host_base if host_base is not None else HostConfig.robust()
+            direct_base = direct_base if direct_base is not None else DirectHostConfig.robust()
+        choice, make, units = wiring.law_factory(f.name, {}, cfg.inner_loop, direct_base, turbulence=turbulent)
+        d, src, gains, stall_fps = self._identify(h, vc, gamma, carry["psi_rad"] if carry else psi_raw, choice, make)
         for a, g in gains.items():
             if not (math.isfinite(g) and abs(g) > 1e-9):
                 raise EngagementRefused(f"{a} gain d(position)/d(command) = {g!r} at this condition")
         unit = d.meta.get("control_unit", "rad")
-        # the law autopilot fly flies (the aircraft's configured law where inner_loop is None), the flight file's
-        # table being none here
-        choice, table = aircraft_law.resolve(f.name, {}, cfg.inner_loop)
-        if choice == "direct":
-            make = wiring.factory(cfg.direct_config, table, discovered_base=True)
-        else:
-            make = wiring.selecting_factory(choice, cfg.direct_config, table=table)
-        if unit != "rad" and choice == "paper":
+        if unit not in units:
             raise EngagementRefused(f"derivatives per normalized surface position (control_unit {unit!r}); the paper's law "
                                     "needs them per rad")
         limits = flight._limits(f, gains, unit)
@@ -350,10 +422,12 @@ class Autopilot:
             self.switched_properties = switch
         psi = carry["psi_rad"] if carry is not None else psi_raw
         vt_hold = carry["vt_fps"] if carry is not None else vt  # the autothrottle holds the engagement's airspeed
+        # phi_rad None: not a trim (the engagement offsets below make it bumpless, not integrator presets)
         tc = TrimCommands(elevator_rad=pos["elevator"], aileron_rad=pos["aileron"], rudder_rad=pos["rudder"],
                           throttle_norm=thr_now, vt_fps=vt_hold, gamma_rad=gamma, psi_rad=psi, alpha_rad=alpha,
-                          qbar_psf=float(f.get("aero/qbar-psf")))
-        law = make(d, tc, limits, cfg.host_config)
+                          beta_rad=beta, altitude_ft=h, qbar_psf=float(f.get("aero/qbar-psf")),
+                          stall_speed_fps=stall_fps)
+        law = make(d, tc, limits, host_base)
         names = tuple(law.state_names)
         x = list(law.initial_state())
         # a bank beyond turn_bank_min_deg is a turn in progress: it goes on at the coordinated rate of that bank,
@@ -428,7 +502,8 @@ class Autopilot:
         self._n_lo, self._n_tol = zero_g_stop_band(law) if self._i_n >= 0 else (-1.0, 0.0)
         self.derivatives_source = src
         self._seg = {"law": law, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
-                     "selection": getattr(getattr(law, "selection", None), "report", "")}
+                     "selection": getattr(getattr(law, "selection", None), "report", ""),
+                     "configuration": self.configuration, "pole_rule": d.meta.get("pole_rule", "")}
         self._segments.append(self._seg)
         self._last_check_t = self._r_time()
         self._frame_fn = self._compile_frame()
@@ -531,6 +606,11 @@ class Autopilot:
         rows = self._seg["rows"]
         app = rows.append
         i_n, n_lo, n_tol = self._i_n, self._n_lo, self._n_tol
+        # a zero-g stop needs |n| below tol for more than the law's zero_g_persist_s (0: the first frame), as in
+        # flight.fly (the turbulence configurations: 0.5 s)
+        zg_frames = int(round(float(getattr(getattr(self.law, "config", None), "zero_g_persist_s", 0.0) or 0.0)
+                              / self._dt))
+        zg = 0
         alpha_max = cfg.alpha_stop_deg * RAD_PER_DEG
         agl_min = cfg.min_altitude_agl_ft
         gt0 = self._gt0
@@ -547,7 +627,7 @@ class Autopilot:
             return (*track(), gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x)
 
         def frame() -> bool:
-            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check
+            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check, zg
             # commands: gamma (or the altitude select) and the track, ramped at their rates
             if r_ahold() >= 0.5:
                 gt = altitude_gamma_cmd_rad(r_h(), r_acmd(), r_vt(), 8.0, 5.0 * d2r)
@@ -593,8 +673,13 @@ class Autopilot:
                 me._stop("non-finite state" if h != h else f"ground contact: below {agl_min:g} ft above ground")
                 return run()
             if i_n >= 0 and n_lo < abs(out[i_n]) < n_tol:
-                me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s")
-                return run()
+                zg += 1
+                if zg > zg_frames:
+                    me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s"
+                             + (f" for {zg * dt:.3g} s" if zg_frames else ""))
+                    return run()
+            elif zg:
+                zg = 0
             if t - t_check >= 1.0:
                 t_check = t
                 if abs(r_vc() - vc_id) > dv_id or abs(h - h_id) > dh_id:
@@ -651,12 +736,14 @@ class Autopilot:
                                "derivatives": self.derivatives_source,
                                "identify_s": [float(v) for v in self.identify_s], "frames": int(len(log))}
         out["law_backend"] = getattr(self, "law_backend", "python")
+        out["configuration"] = self.configuration
         for key in ("gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg", "max_abs_bank_deg",
                     "altitude_dev_ft", "airspeed_dev_kt", "engage_gamma_dev_deg", "engage_bank_dev_deg"):
             vals = [e[key] for e in per if key in e and e[key] == e[key]]
             if vals:
                 out[key] = float(max(vals))
         out["completed"] = bool(per) and all(e.get("completed", False) for e in per)
+        out["held"] = bool(per) and all(e.get("held", False) for e in per)
         return out
 
 
@@ -721,17 +808,50 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
     completed = stop is None
     reason = "completed" if completed else stop
     if not len(log):
-        return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"])}
+        return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"]),
+                "held": False, "held_reason": "no engaged frame"}
     g_ref = log.ctl_gamma_ref_rad.to_numpy()
     p_ref = log.ctl_psi_ref_rad.to_numpy()
     s = metrics.summarize(log, g_ref, p_ref, completed, reason)
     s["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft.to_numpy() - log.h_ref_ft.to_numpy())))
     s["airspeed_dev_kt"] = float(np.max(np.abs(log.vt_fps.to_numpy() - segs[0]["vt_fps"])) / KT_TO_FPS)
     s.update(engagement_transient(log, eng))
+    from autopilot.host.monitor import held_verdict
+
+    s.update(held_verdict(s, log=log))  # as flight.fly's summary: completed and within HELD_TOLERANCES
     s["t_engage_s"] = float(eng["t_s"])
     s["derivatives"] = [seg["src"] for seg in segs]
     s["selection"] = segs[0]["selection"] if segs else ""
+    s["configuration"] = [seg["configuration"] for seg in segs]
+    s["pole_rule"] = [seg["pole_rule"] for seg in segs]
     return s
+
+
+IDENTIFICATION_GRID: dict[str, float] = {"altitude_ft": 10.0, "speed_kcas": 0.5, "gamma_deg": 0.05,
+                                         "heading_deg": 1.0}
+"""The steps the measured condition is rounded to before identifying (:func:`identification_plan`): far inside the
+re-identification thresholds (2000 ft, 10 KCAS), and an engagement at a flight file's condition (a round altitude,
+airspeed, gamma and heading, as a user's own trim holds it) is identified as ``autopilot fly`` identifies it there:
+on an aircraft without a configuration the same central differences on a fresh FDM, so the same derivatives and the
+same cache key of the pole rule's law shape (a cache hit after fly, or after an earlier engagement there); on a
+configured one the same too with ``method="auto"``."""
+
+
+def identification_plan(aircraft: str, h_ft: float, vc_kts: float, gamma_rad: float, psi_rad: float, dt_s: float,
+                        derivatives: str = "central") -> FlightPlan:
+    """The flight file ``autopilot fly`` would fly at the measured condition: altitude, calibrated airspeed,
+    gamma (within +-10 deg) and ground track rounded to :data:`IDENTIFICATION_GRID`, the FDM's frame, no
+    ``[autopilot]`` table (the plugin's law has none), ``derivatives`` as :class:`AttachConfig`'s ``method``."""
+    g = IDENTIFICATION_GRID
+
+    def grid(v: float, step: float) -> float:
+        return round(v / step) * step if step >= 1.0 else round(v * round(1.0 / step)) / round(1.0 / step)
+
+    gamma_deg = max(-10.0, min(10.0, gamma_rad * DEG_PER_RAD))
+    return FlightPlan(name="plugin", aircraft=aircraft, duration_s=1.0, altitude_ft=grid(h_ft, g["altitude_ft"]),
+                      speed_kcas=grid(vc_kts, g["speed_kcas"]), gamma_deg=grid(gamma_deg, g["gamma_deg"]) + 0.0,
+                      heading_deg=grid((psi_rad * DEG_PER_RAD) % 360.0, g["heading_deg"]) % 360.0, dt_s=dt_s,
+                      derivatives=derivatives)
 
 
 def attach(fdm: Any, aircraft: str | None = None, **config) -> Autopilot:

@@ -45,7 +45,9 @@ c172p's all-loop delay margin to 0.105 s but double the turns' peak sideslip (0.
 Fig. 3c superposition (0.05-0.06 deg). Reference poles: gamma -3, -3 +- 3j
 (the teammates' Eq. 31 default); psi -0.6, -0.6 +- 0.6j: the Fig. 3a turn reversal at 40 deg of bank swings the bank by 80-95 deg, with a
 peak roll acceleration that grows with the square of this radius; at 1 rad/s the 737's ailerons saturate for 3.5 s
-(superposition 0.57 deg), at 0.6 they do not (0.03 deg).
+(superposition 0.57 deg), at 0.6 they do not (0.03 deg). Aircraft without a configuration take the gamma error poles'
+shape from the margins at trim (:mod:`autopilot.margins.pole_rule`), among them :func:`airframe_error_poles` (the
+model's pitch poles kept, an unstable one mirrored: the statically unstable XB-70).
 """
 
 from __future__ import annotations
@@ -175,7 +177,7 @@ class DirectGains:
         within the deflections of the turn) is rejected the better the further apart the two are.
 
         ``gamma_radius_rad_s`` (aircraft without a configuration: chosen by the elevator loop's margins at trim,
-        :mod:`autopilot.identification.pole_rule`): the gamma error poles' scale ``omega_g`` itself, in place of
+        :mod:`autopilot.margins.pole_rule`): the gamma error poles' scale ``omega_g`` itself, in place of
         ``clip(fraction * z, 1.5, 6)`` (None: that rule)."""
         if not 0.0 < gamma_zero_fraction <= 0.5:
             raise UserInputError(f"gamma_zero_fraction = {gamma_zero_fraction!r} must be in (0, 0.5] (omega_B < z/2)")
@@ -456,18 +458,88 @@ def rhp_zero(c: IdealConstants) -> float | None:
     return max(pos) if pos else None
 
 
+def _pitch_jacobian():
+    """The q_w and q rows of :func:`~autopilot.models.ideal_aircraft.direct_system` linearized in (q_w, q) at wings
+    level (p = phi = 0), derived from the system (not retyped) and compiled once (disk-cached):
+    ``fn(*params) -> [J00, J01, J10, J11]`` (params in the system's order)."""
+    from autopilot.theory.codecache import compiled
+
+    def build():
+        import sympy as sp
+
+        from autopilot.models import ideal_aircraft
+
+        system = ideal_aircraft.direct_system()
+        q_w, q, p, phi = system.states[:4]
+        J = system.f[:2, :].jacobian([q_w, q]).subs({p: 0, phi: 0})
+        return sp.lambdify(list(system.params), [J[0, 0], J[0, 1], J[1, 0], J[1, 1]], modules="math")
+
+    return compiled("direct_pitch_jacobian", (), build)
+
+
+def model_pitch_poles(c: IdealConstants) -> tuple[complex, complex]:
+    """The model's own pitch (short-period) poles at trim, 1/s: the eigenvalues of the (q_w, q) rows of the direct
+    system at wings level, ``[[-Z_alpha, Z_alpha], [Mbar_qw, Mbar_q]]`` (Eq. 16 without Z_de). A statically
+    unstable airframe has a real pair, one of them positive (XB-70 at 35000 ft / 230 KCAS: +0.78 and -8.80 1/s,
+    the linearized JSBSim airframe's +0.786 and -8.796)."""
+    fn, names = _pitch_jacobian(), _generic()[1]
+    cd = c.as_dict()
+    J = np.array(fn(*(float(cd[n]) for n in names)), dtype=float).reshape(2, 2)
+    return tuple(complex(z) for z in np.linalg.eigvals(J))  # type: ignore[return-value]
+
+
+AIRFRAME_MIN_REAL_FRACTION = 0.1
+""":func:`airframe_error_poles`: a reflected pitch pole's real part is at most ``-fraction x omega`` (an airframe
+near neutral static stability has a pitch pole near 0, which the error dynamics cannot keep)."""
+
+
+def airframe_error_poles(c: IdealConstants, omega_rad_s: float) -> tuple[complex, ...]:
+    """Gamma error poles (Eq. 15's four with the integrator, :attr:`DirectGains.gamma_error_poles`) that leave the
+    airframe's pitch dynamics as they are, reflected into the left half plane:
+    the model's pitch poles (:func:`model_pitch_poles`) with their real parts made negative (an unstable pole at its
+    mirror image), and a double real pole at ``-omega`` for the flight path and its integrator.
+
+    Why (issue 13, the XB-70). With the loop broken at the elevator input the law is a state feedback on the
+    airframe, and its return difference is ``1 + L = det(closed loop) / det(open loop)``; with these poles, on the
+    model, the stable pitch pole cancels and the mirrored one is an all-pass factor, so
+    ``|1 + L| = |(s + omega)^2 / s^2| >= 1``: at least 60 deg (the linear-quadratic regulator's guarantee, whose
+    expensive-control limit the mirror image is). What the model leaves out is the elevator's direct lift (Z_de, the
+    right-half-plane zero of the flight path, XB-70 7.0 1/s), which acts through the law's flight-path and integral
+    feedback. The pitch-rate gain (the loop's high-frequency gain, the crossover) is set by the sum of the poles, the
+    flight-path and integral gains by their products: a fixed pattern of the same sum (a four-fold pole) re-places
+    the airframe's fast pitch-damping pole (-8.8 1/s) among slow ones and feeds the flight path back 2.4 times and
+    its integral 4.8 times as hard (XB-70, omega 2), so the zero costs more phase at the crossover. Measured
+    (``autopilot margins``, XB-70 at 35000 ft / 230 KCAS, the 2-s alpha_dot blend): the best fixed pattern 34.1 deg
+    at 5.2 rad/s; this one 54.3 deg at 5.6 rad/s (omega 2.82), 55-56 deg for omega 1.0-2.5."""
+    poles = []
+    for z in model_pitch_poles(c):
+        re = -max(abs(z.real), AIRFRAME_MIN_REAL_FRACTION * omega_rad_s)
+        poles.append(complex(re, z.imag))
+    return tuple(poles) + (complex(-omega_rad_s), complex(-omega_rad_s))
+
+
 # ---------------------------------------------------------------------------------------------- gain scheduling
 @functools.lru_cache(maxsize=16)
 def _parametric(gamma_abc: tuple[float, float, float], psi_abc: tuple[float, float, float]):
     """Eq. 14 of :func:`~autopilot.models.ideal_aircraft.direct_system` with the ideal constants as run-time
-    arguments: ``fn(*x, *v, *params)`` (params in the order of the system's parameters)."""
-    import sympy as sp
+    arguments: ``fn(*x, *v, *params)`` (params in the order of the system's parameters). Cached on disk
+    (:mod:`autopilot.theory.codecache`: a compiled row, which the C step translates)."""
+    from autopilot.theory.codecache import compiled, stored
 
-    an = _analysis()
-    (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
-    law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
-    args = list(an.system.states) + list(law.commands) + list(an.system.params)
-    return sp.lambdify(args, list(law.expr), modules="math", cse=True), tuple(s.name for s in an.system.params)
+    def build():
+        import sympy as sp
+
+        an = _analysis()
+        (a1, b1, c1), (a2, b2, c2) = gamma_abc, psi_abc
+        law = an.control_law(K=[[-a1, -b1, -c1], [-a2, -b2, -c2]], Lambda=[a1, a2])
+        args = list(an.system.states) + list(law.commands) + list(an.system.params)
+        return sp.lambdify(args, list(law.expr), modules="math", cse=True)
+
+    def names():
+        return [s.name for s in _analysis().system.params]
+
+    return (compiled("direct_law_parametric", (tuple(gamma_abc), tuple(psi_abc)), build),
+            tuple(stored("direct_law_parametric_params", (), names)))
 
 
 class Schedule:
@@ -479,7 +551,9 @@ class Schedule:
         At least two, distinct altitudes; all with the same rudder form (:func:`choose_rudder`).
 
     :meth:`at` returns the law's and the rudder's parameter tuples at an altitude (clamped to the grid's range),
-    so a scheduled law evaluates with the derivatives of where the aircraft is.
+    so a scheduled law evaluates with the derivatives of where the aircraft is. The tables are tuples of floats and
+    :meth:`at` is plain arithmetic over them (its loops run over the grid, whose size the instance fixes), so the
+    fused law step inlines it and the C step translates it (:func:`autopilot.theory.fuse.fuse` unrolls the loops).
     """
 
     def __init__(self, points: Sequence[tuple[float, Derivatives]], rudder_form: str, law_param_names: Sequence[str]):
@@ -496,8 +570,8 @@ class Schedule:
             law_rows.append(tuple(float(c[n]) for n in law_param_names))
             rv = sideslip_rudder.param_values(d)
             rud_rows.append(tuple(rv[n] for n in sideslip_rudder._PARAM_NAMES) + (rv["g_over_V"],))
-        self._law = np.array(law_rows)
-        self._rud = np.array(rud_rows)
+        self.law_rows = tuple(tuple(float(v) for v in row) for row in law_rows)
+        self.rudder_rows = tuple(tuple(float(v) for v in row) for row in rud_rows)
 
     @classmethod
     def from_file(cls, path, rudder_form: str, law_param_names: Sequence[str]) -> Schedule:
@@ -509,13 +583,21 @@ class Schedule:
         return cls(pts, rudder_form, law_param_names)
 
     def at(self, altitude_ft: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        hs = self.altitudes_ft
+        """``(law parameters, rudder parameters)`` linearly interpolated at ``altitude_ft`` (clamped to the grid):
+        on the segment ``[h_i, h_i+1]`` with ``h_i <= h`` (the last segment from its lower end up),
+        ``(1 - w) row_i + w row_i+1``, ``w = (h - h_i) / (h_i+1 - h_i)``."""
+        hs, law_rows, rud_rows = self.altitudes_ft, self.law_rows, self.rudder_rows
+        n_law, n_rud = len(law_rows[0]), len(rud_rows[0])
         h = min(max(altitude_ft, hs[0]), hs[-1])
-        i = min(int(np.searchsorted(hs, h, side="right")) - 1, len(hs) - 2)
-        w = (h - hs[i]) / (hs[i + 1] - hs[i])
-        law = (1.0 - w) * self._law[i] + w * self._law[i + 1]
-        rud = (1.0 - w) * self._rud[i] + w * self._rud[i + 1]
-        return tuple(law.tolist()), tuple(rud.tolist())
+        h0, h1, law0, law1, rud0, rud1 = hs[0], hs[1], law_rows[0], law_rows[1], rud_rows[0], rud_rows[1]
+        for i in range(1, len(hs) - 1):
+            if h >= hs[i]:
+                h0, h1, law0, law1, rud0, rud1 = hs[i], hs[i + 1], law_rows[i], law_rows[i + 1], rud_rows[i], \
+                    rud_rows[i + 1]
+        w = (h - h0) / (h1 - h0)
+        law = tuple((1.0 - w) * law0[k] + w * law1[k] for k in range(n_law))
+        rud = tuple((1.0 - w) * rud0[k] + w * rud1[k] for k in range(n_rud))
+        return law, rud
 
 
 class ScheduledDirectAutopilot(DirectAutopilot):
