@@ -84,36 +84,34 @@ def _fly_series(sp, vt_series, dt=0.01, vt_ref=180.0, gamma=0.0, gamma_cmd=0.0):
     return outs
 
 
-def test_turbulence_rate_filter_keeps_a_horizontal_gust_out_and_a_deficit_in():
-    """c172x, V_s 71 ft/s, floor 92 ft/s, full throttle at 115 ft/s (1.6 V_s, 20 % trigger long passed), the
+def test_turbulence_allowance_eases_a_horizontal_gusts_limit_and_keeps_a_severe_deficits():
+    """c172x, V_s 71 ft/s, floor 92 ft/s, full throttle at 118 ft/s (1.6 V_s, the 20 % trigger long passed), the
     energy deficit of a moderate downdraft (-2 ft/s^2) plus a u gust taking 11 ft/s off in 1.2 s and giving it back
-    (moderate draw 123 at 31 s): the calm filter and allowance (1 s, k_v 0.2) read it as a decay beyond the
-    allowance and limit the command by more than 1.5 deg; the turbulence configuration's (2-s rate filter, k_v
-    0.25) by less than 0.5 deg (measured -3.4 / -0.37 deg). The cost: a severe downdraft's deficit (12 ft/s^2 from
-    140 ft/s) is limited by both, the turbulence configuration's about 0.8 s later (the filter's lag; at most 1 s)
-    and, 4 s in, by more than 8 deg (measured -11.5 deg against the calm form's -15.8)."""
-    from autopilot.laws.common.speed_protection import TURBULENCE_RATE_TAU_S, TURBULENCE_STALL_K_V_1_S
+    (moderate draw 123 at 31 s): with the calm allowance (k_v 0.2) the bound limits the command by 3.4 deg (flown:
+    3.45); with the turbulence configuration's k_v = 0.25 (an allowance 1.15 ft/s^2 larger, 2 deg of gamma) by at
+    least 0.5 deg less (2.6 deg; flown, this halves the flight's altitude deviation, 8.2 -> 4.0 ft, the law's
+    reference following a shallower, shorter dip). A severe deficit (12 ft/s^2 from 140 ft/s) is limited by both,
+    the turbulence one at most 0.3 s later and, 4 s in, within 1.5 deg."""
+    from autopilot.laws.common.speed_protection import TURBULENCE_STALL_K_V_1_S
 
     kw = dict(rate_g=0.3, smooth_release=True, margin_fraction=0.2, trigger_fraction=1.0, stall_factor=1.3,
               stall_speed_fps=71.0, stall_rate_g=0.5)
     calm = SpeedProtection(**kw)
-    turb = SpeedProtection(rate_tau_s=TURBULENCE_RATE_TAU_S, k_v_1_s=TURBULENCE_STALL_K_V_1_S, **kw)
+    turb = SpeedProtection(k_v_1_s=TURBULENCE_STALL_K_V_1_S, **kw)
     dt = 0.01
     t = [k * dt for k in range(int(8.0 / dt))]
     # 3 s of the deficit alone (the filter settled), then the gust's dip: a raised cosine of 11 ft/s over 2.4 s
     gust = [(-5.5 * (1.0 - math.cos(2.0 * math.pi * (x - 3.0) / 2.4)) if 3.0 <= x <= 5.4 else 0.0) for x in t]
     vt = [118.0 - 2.0 * (x - 3.0) + g for x, g in zip(t, gust)]
-    lim_calm = min(_fly_series(calm, vt, dt))
-    lim_turb = min(_fly_series(turb, vt, dt))
-    assert math.degrees(lim_calm) < -2.5, math.degrees(lim_calm)  # -3.4 (flown: -3.45)
-    assert math.degrees(lim_turb) > -0.5, math.degrees(lim_turb)  # -0.37
+    lim_calm = math.degrees(min(_fly_series(calm, vt, dt)))
+    lim_turb = math.degrees(min(_fly_series(turb, vt, dt)))
+    assert lim_calm < -2.5, lim_calm
+    assert lim_calm + 0.5 < lim_turb <= 0.0, (lim_calm, lim_turb)  # -2.6: the bound moves for a shorter time
     severe = [140.0 - 12.0 * max(0.0, x - 1.0) for x in t[:int(5.0 / dt)]]
     oc, ot = _fly_series(calm, severe, dt), _fly_series(turb, severe, dt)
     first = [next(i for i, o in enumerate(out) if o < -math.radians(1.0)) * dt for out in (oc, ot)]
-    assert 0.0 < first[1] - first[0] < 1.0, first  # 0.8 s: the filter's lag
-    assert math.degrees(ot[-1]) < -8.0 and math.degrees(oc[-1]) < -8.0, (math.degrees(ot[-1]), math.degrees(oc[-1]))
-    with pytest.raises(Exception):
-        SpeedProtection(rate_tau_s=-1.0)
+    assert 0.0 <= first[1] - first[0] <= 0.3, first  # 0.26 s: the larger allowance is crossed later
+    assert abs(math.degrees(ot[-1] - oc[-1])) < 1.5, (math.degrees(ot[-1]), math.degrees(oc[-1]))
 
 
 # ------------------------------------------------------------------ JSBSim
@@ -159,15 +157,15 @@ def _fly(campaign, draw_index, twin, autopilot="decoupling", table=None):
 def test_c172x_holds_altitude_in_a_moderate_downdraft_within_its_stall_margin():
     """Moderate draw 123 (the c172x turn90): a downdraft of 20-32 ft/s for about 15 s at 100 KCAS, full throttle.
     The airspeed decays to about 110 ft/s (1.55 V_s; the classical baseline's 105) and the stall-based protection
-    lets it (its floor is 1.3 V_s = 92 ft/s once the turn is done): altitude held within 4 ft (measured 2.1 ft; with
-    the 1-s rate filter and k_v 0.2, 7.8 ft: a u gust at 31 s read as a decay beyond the allowance; with the
+    lets it (its floor is 1.3 V_s = 92 ft/s once the turn is done): altitude held within 5 ft (measured 4.0 ft; with
+    the calm allowance k_v 0.2, 8.2 ft: a u gust at 31 s read as a decay beyond the allowance; with the
     20 %-of-reference protection 147 ft; the classical baseline 9.9 ft; the protection off 1.95 ft)."""
     res, host = _fly("turbulence_moderate", 123, twin=False)
     law = getattr(host.law, "inner", host.law)
     vs = law._speed_protection.stall_speed_fps  # noqa: SLF001 - the stall speed that flew
     assert 65.0 < vs < 77.0, vs  # the c172x's measured 1-g stall speed at 4000 ft (71 ft/s)
     assert res.completed, res.stop_reason
-    assert res.summary["altitude_dev_ft"] < 4.0, res.summary["altitude_dev_ft"]
+    assert res.summary["altitude_dev_ft"] < 5.0, res.summary["altitude_dev_ft"]
     assert res.log.vt_fps.min() > TURBULENCE_STALL_FACTOR * vs
 
 

@@ -122,9 +122,6 @@ class SpeedProtection:
         With the stall-based form, the floor is also at least this factor times the stall speed at the *measured*
         load factor (gusts included; capped at 4 g): the gusts' lift peaks then stay below C_Lmax / factor^2 (0: off;
         the turbulence configurations: :data:`TURBULENCE_STALL_GUST_FACTOR`).
-    rate_tau_s : float
-        When > 0, the time constant of the airspeed-rate filter alone (``vt_dot``), the bounds keeping ``tau_s``
-        (0: ``tau_s`` for both). The turbulence configurations: :data:`TURBULENCE_RATE_TAU_S`.
     """
 
     margin_kt: float = 3.0
@@ -142,7 +139,6 @@ class SpeedProtection:
     stall_speed_fps: float = 0.0
     stall_rate_g: float = 0.0
     stall_gust_factor: float = 0.0
-    rate_tau_s: float = 0.0
 
     def __post_init__(self):
         if self.margin_kt < 0:
@@ -165,8 +161,6 @@ class SpeedProtection:
                                  "or [1, 3]")
         if not 0.0 <= self.stall_rate_g <= 1.0:
             raise UserInputError(f"speed protection stall_rate_g = {self.stall_rate_g!r}: allowed 0 (rate_g) to 1")
-        if not (math.isfinite(self.rate_tau_s) and 0.0 <= self.rate_tau_s <= 60.0):
-            raise UserInputError(f"speed protection rate_tau_s = {self.rate_tau_s!r}: allowed 0 (tau_s) to 60 s")
         if not 0.0 <= self.rate_g <= 1.0:
             raise UserInputError(f"speed protection rate_g = {self.rate_g!r}: allowed 0 (off: rate_deg_s) to 1")
 
@@ -185,7 +179,7 @@ class SpeedProtection:
         """``(gamma_cmd_limited_rad, active, state_dot)`` with ``state = (vt_filt_fps, gamma_hi_rad, gamma_lo_rad)``
         (the bank ``phi_rad`` and the measured load factor ``load_g`` set the stall-based floor)."""
         vt_filt, g_hi, g_lo = state
-        vt_dot = (vt_fps - vt_filt) / (self.rate_tau_s if self.rate_tau_s > 0.0 else self.tau_s)
+        vt_dot = (vt_fps - vt_filt) / self.tau_s
         margin, clear, rate = self._constants
         stall_based = self.stall_factor > 0.0 and self.stall_speed_fps > 0.0
         if self.rate_g > 0.0:
@@ -264,21 +258,15 @@ TURBULENCE_STALL_GUST_FACTOR: float = 1.0
 """The turbulence configurations' floor at the measured load factor, in stall speeds
 (:attr:`SpeedProtection.stall_gust_factor`)."""
 
-TURBULENCE_RATE_TAU_S: float = 2.0
-"""The turbulence configurations' airspeed-rate filter (:attr:`SpeedProtection.rate_tau_s`), s. The airspeed's rate
-carries the horizontal gusts' rate; through a first-order filter of time constant tau its rms is
-``sigma_u / sqrt(tau (T + tau))`` for a Dryden u gust of time scale T = L_u / V (about 10 s on a c172 above 2000 ft),
-so 2 s instead of 1 s takes it down by 0.68 while a severe downdraft's deficit (10-20 ft/s^2 for seconds) is still
-seen within about a second. Measured (issue 12, helper c172x): moderate draw 123 of the c172x, 115 ft/s (1.6 V_s) at
-full throttle in a 25-ft/s downdraft, a u gust of +11 ft/s in 1.5 s read as -9.5 ft/s^2 through the 1-s filter
-(the energy deficit itself -1.5 to -2 ft/s^2) and set the bound to -3.5 deg for 1.2 s: 7.8 ft of the flight's
-altitude deviation (1.95 ft with the protection off)."""
-
 TURBULENCE_STALL_K_V_1_S: float = 0.25
-"""The turbulence configurations' decay allowance rate (:attr:`SpeedProtection.k_v_1_s`: the speed may decay at
-``k_v (V - floor)``), 1/s: 0.25 (4-s approach to the floor; the calm protection's 0.2, 5 s) puts the allowance at
-1.25 V_s-floor distance of 23 ft/s (draw 123's state) at 5.8 ft/s^2, above the 2-s filter's reading of that gust
-(about -5 to -6 ft/s^2 with the deficit), so a moderate horizontal gust far from the floor sets nothing off."""
+"""The turbulence configurations' decay allowance rate (:attr:`SpeedProtection.k_v_1_s` of the stall-based form: the
+speed may decay at ``k_v (V - floor)``, i.e. the bound acts once the present decay would reach the floor within
+``1/k_v``), 1/s: 0.25 (4 s; the calm protection's 0.2, 5 s). The airspeed's rate carries the horizontal gusts' rate.
+Measured (issue 12, helper c172x): moderate draw 123 of the c172x, 115 ft/s (1.6 V_s, 23 ft/s above the 1.3 V_s
+floor) at full throttle in a 25-ft/s downdraft, a u gust of +11 ft/s in 1.5 s read as -9.5 ft/s^2 (the energy
+deficit itself -1.5 to -2) against an allowance of 4.6 ft/s^2 and set the bound to -3.5 deg for 1.2 s: 8.2 ft of
+altitude deviation (1.95 ft with the protection off); with 0.25, 4.0 ft. 0.3, or the rate through a 2-s filter,
+took it to 2 ft but made severe draw 45 or 49 of the c172x an attitude upset (README, "The c172x's moderate tail")."""
 
 TURBULENCE_MARGIN_FRACTION: float = 0.2
 """The speed protection's margin in the turbulence configurations, as a fraction of the reference airspeed

@@ -31,8 +31,8 @@ from autopilot.laws.direct.pole_schedule import PoleSchedule, scaled
 from autopilot.laws.direct.sideslip_rudder import DEFAULT_POLES as RUDDER_POLES
 from autopilot.laws.direct.sideslip_rudder import choose_rudder
 from autopilot.laws.common.speed_protection import (TURBULENCE_MARGIN_FRACTION, TURBULENCE_RATE_G,
-                                                     TURBULENCE_RATE_TAU_S, TURBULENCE_STALL_FACTOR,
-                                                     TURBULENCE_STALL_GUST_FACTOR, TURBULENCE_STALL_K_V_1_S,
+                                                     TURBULENCE_STALL_FACTOR, TURBULENCE_STALL_GUST_FACTOR,
+                                                     TURBULENCE_STALL_K_V_1_S,
                                                      TURBULENCE_STALL_RATE_G, SpeedProtection)
 from autopilot.laws.common.track_fade import (TURBULENCE_BANK_MARGIN_DEG, TURBULENCE_ROLL_OBSERVER_RAD_S, TrackFade,
                                               gamma_row)
@@ -126,8 +126,7 @@ class DirectHostConfig:
         of the reference's, held there against the roll the model misses by the roll-disturbance observer,
         :mod:`autopilot.laws.common.track_fade`); the speed protection for severe gusts, on the
         stall margin (at the throttle stop, 20 % below the reference airspeed, the airspeed may decay at most at
-        k_v (V - 1.3 V_s(n)), k_v = 0.25 1/s, its airspeed rate through a 2-s filter that keeps most of the horizontal
-        gusts' rate out, V_s the aircraft's measured 1-g stall speed; tightening and releasing at 0.5 g: a c172 in a 40-65 ft/s downdraft
+        k_v (V - 1.3 V_s(n)), k_v = 0.25 1/s, V_s the aircraft's measured 1-g stall speed; tightening and releasing at 0.5 g: a c172 in a 40-65 ft/s downdraft
         descends with the air instead of holding altitude into a stall, and holds altitude in a moderate one,
         README "Flight in turbulence"; without a measured stall speed: 20 % below the reference)."""
         kw = dict(alpha_dot="blend", alpha_blend_tau_s=2.0, det_floor_g=0.2, zero_g_persist_s=0.5,
@@ -137,7 +136,7 @@ class DirectHostConfig:
                       rate_g=TURBULENCE_RATE_G, smooth_release=True, margin_fraction=TURBULENCE_MARGIN_FRACTION,
                       trigger_fraction=1.0, stall_factor=TURBULENCE_STALL_FACTOR,
                       stall_rate_g=TURBULENCE_STALL_RATE_G, stall_gust_factor=TURBULENCE_STALL_GUST_FACTOR,
-                      rate_tau_s=TURBULENCE_RATE_TAU_S, k_v_1_s=TURBULENCE_STALL_K_V_1_S))
+                      k_v_1_s=TURBULENCE_STALL_K_V_1_S))
         kw.update(changes)
         return cls(**kw)
 
