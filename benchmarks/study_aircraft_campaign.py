@@ -4,8 +4,8 @@ The campaign's draws are a function of ``(seed, draw index)`` over the whole fil
 flight would fly other draws; this script flies exactly the jobs of the named aircraft in the campaign file (the
 same ``fly_job`` as ``autopilot campaign``), or with ``--seed`` the same file with another seed (an independent
 check that a change is not fitted to the shipped draws). Printed: per draw, each autopilot's altitude_dev_ft (and
-the decoupling law's coupling, twin altitude, minimum airspeed where the log is read), then the p50 / p99 over
-completed flights as ``campaign.json`` computes them (``numpy.percentile``), and ours / each baseline's p99.
+the decoupling law's coupling_gamma_per_bank and its twin's altitude_dev_ft, and any stop's reason), then the p50 /
+p99 over completed flights as ``campaign.json`` computes them (``numpy.percentile``), and ours / each baseline's p99.
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/study_aircraft_campaign.py runs/campaigns/turbulence_moderate.toml
 --aircraft c172x [--seed 4242] [--autopilots decoupling,classical] [--workers 2] [--json out.json]``.
