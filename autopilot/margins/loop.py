@@ -7,12 +7,12 @@ models with integration suspended so that ``aero/alphadot-rad_sec`` settles), ex
 reads the ground track) and by the snapshot the law reads (:data:`SNAPSHOT_NAMES`, read from the very properties
 the host reads, :data:`autopilot.host.flight.SIGNAL_PATHS`): ``x_dot = A x + B u``, ``s = C x + D u`` with
 states :data:`PLANT_STATES` and inputs :data:`ACTUATORS` in the law's units (surface rad, or normalized position
-on the T38, through the host's surface gains at trim; throttle 0..1 to every engine). Actuators: the configured
-aircraft's surface paths have no lag; the f16's rate limiters pass a small signal in one frame (their small-signal
-gain is 1), which is what the trim-flagged control columns measure. Where the throttle moves nothing with the
-engine held at trim (the c172p: its propeller RPM is a state of its own), the engine's lag is measured by a flown
-throttle step and carried as a plant state (:func:`engine_lag`); the jets' thrust follows the throttle within a
-frame.
+on the T38, through the host's surface gains at trim; throttle 0..1 to every engine, at the host's throttle inputs
+``FDM.throttle_paths``). Actuators: the configured aircraft's surface paths have no lag; the f16's rate limiters
+pass a small signal in one frame (their small-signal gain is 1), which is what the trim-flagged control columns
+measure. Where the throttle moves nothing with the engine held at trim (the c172p: its propeller RPM is a state
+of its own), the engine's lag is measured by a flown throttle step and carried as a plant state
+(:func:`engine_lag`); the jets' thrust follows the throttle within a frame.
 
 **Law.** The host's law (built by :func:`autopilot.host.wiring.prepare`, exactly as ``autopilot fly`` does)
 is a pure ``step(snapshot, state, gamma_cmd, psi_cmd) -> (outputs, state_dot)``; its Jacobians with respect to
@@ -130,7 +130,9 @@ def linearize_plant(host: Host, dv_fps: float = 0.5, dangle_rad: float = 1e-3, d
     n, ny = len(PLANT_STATES), len(SNAPSHOT_NAMES)
     dX, dF, dY = np.zeros((n, n)), np.zeros((n, n)), np.zeros((ny, n))
     cmd_nodes = [[fdm.node(fdm.config.surfaces[a].command)] for a in ACTUATORS[:3]]
-    cmd_nodes.append([fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)])
+    # the throttle the host writes (FDM.throttle_paths: the p51d's is its manifold-pressure governor's input; its
+    # fcs/throttle-cmd-norm, perturbed before, is overwritten by that governor and moved nothing)
+    cmd_nodes.append([fdm.node(p) for p in fdm.throttle_paths])
     B, D = np.zeros((n, 4)), np.zeros((ny, 4))
     with quiet_stdout():
         try:
@@ -232,7 +234,7 @@ def engine_lag(fdm, read, A: np.ndarray, at_trim, du_norm: float = ENGINE_STEP_N
     at_trim()
     fdm.set_dt(fdm.dt_s)
     thrust = [fdm.node(f"propulsion/engine[{i}]/thrust-lbs") for i in range(fdm.n_engines)]
-    thr = [fdm.node(f"fcs/throttle-cmd-norm[{i}]") for i in range(fdm.n_engines)]
+    thr = [fdm.node(p) for p in fdm.throttle_paths]  # the host's throttle input, as linearize_plant's
     base = [nd.get_double_value() for nd in thr]
     x0, f0 = read()
     t0 = sum(nd.get_double_value() for nd in thrust)

@@ -258,6 +258,16 @@ TURBULENCE_STALL_GUST_FACTOR: float = 1.0
 """The turbulence configurations' floor at the measured load factor, in stall speeds
 (:attr:`SpeedProtection.stall_gust_factor`)."""
 
+TURBULENCE_STALL_K_V_1_S: float = 0.25
+"""The turbulence configurations' decay allowance rate (:attr:`SpeedProtection.k_v_1_s` of the stall-based form: the
+speed may decay at ``k_v (V - floor)``, i.e. the bound acts once the present decay would reach the floor within
+``1/k_v``), 1/s: 0.25 (4 s; the calm protection's 0.2, 5 s). The airspeed's rate carries the horizontal gusts' rate.
+Measured (issue 12, helper c172x): moderate draw 123 of the c172x, 115 ft/s (1.6 V_s, 23 ft/s above the 1.3 V_s
+floor) at full throttle in a 25-ft/s downdraft, a u gust of +11 ft/s in 1.5 s read as -9.5 ft/s^2 (the energy
+deficit itself -1.5 to -2) against an allowance of 4.6 ft/s^2 and set the bound to -3.5 deg for 1.2 s: 8.2 ft of
+altitude deviation (1.95 ft with the protection off); with 0.25, 4.0 ft. 0.3, or the rate through a 2-s filter,
+took it to 2 ft but made severe draw 45 or 49 of the c172x an attitude upset (README, "The c172x's moderate tail")."""
+
 TURBULENCE_MARGIN_FRACTION: float = 0.2
 """The speed protection's margin in the turbulence configurations, as a fraction of the reference airspeed
 (:attr:`SpeedProtection.margin_fraction`)."""
