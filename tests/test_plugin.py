@@ -79,8 +79,10 @@ def test_api_on_users_trimmed_c172p_levels_off_and_turns():
 
 def test_api_on_users_f16():
     """The user's stock f16 (its fly-by-wire on): the plugin switches fcs/fbw-override at engagement from the
-    measured surfaces. The stock yaw and roll loops stay in the loop (the project flies a bare airframe), so
-    beta is larger than on the flight-file f16; gamma/bank is held."""
+    measured surfaces. The stock yaw PID (yaw rate and lateral load) stays in the loop even so (the project flies a
+    bare airframe): in a turn it opposes the turn's yaw rate, the law's rudder command winds up to its stop while
+    the rudder stays where the stock loop puts it, and fly's loss-of-control monitor stops the flight (the yaw
+    channel saturated for 5 s: no authority left there). Until then gamma/bank is held."""
     import autopilot
 
     fdm = user_fdm("f16", 10000.0, 400.0, psi_deg=0.0)
@@ -91,10 +93,13 @@ def test_api_on_users_f16():
     fly(ap, 3)
     ap.command(psi_deg=90.0, rate_deg_s=3.0)
     fly(ap, 40)
-    # measured: gamma/bank 4.8e-4, max beta 1.9 deg, psi_dev 0.52 deg (stock yaw loop)
-    assert_decoupled(ap, gamma_per_bank=0.002, max_beta_deg=3.0)
+    # measured 2026-12-15: rudder command -1 (norm) from t = 8.6 s, rudder +0.07 rad, stop at 13.6 s
+    assert ap.status == -2 and fdm["ap/decoupling/status"] == -2
+    assert "yaw channel saturated: rudder command at its lower limit" in ap.status_reason
+    s = ap.summary()
+    assert not s["completed"] and not s["held"]
+    assert s["gamma_per_bank"] <= 0.002  # measured 4.8e-4 before the monitor (max beta 1.9 deg)
     assert_bumpless(ap)
-    assert math.degrees(fdm["flight-path/psi-gt-rad"]) == pytest.approx(90.0, abs=0.5)
 
 
 def test_engage_from_a_full_power_climb():

@@ -125,26 +125,45 @@ class LossOfControlMonitor:
     gamma_cmd_rad, psi_cmd_rad : the commands at every frame (the loop's own lists)
     vt_fps : trim true airspeed
     guidance : the flight file's ``[guidance]`` table (no tracking stops when it is not empty)
+
+    **Live references** (:meth:`live`, the plugin's mode, :mod:`autopilot.host.plugin`): commands that arrive
+    during the flight have no profile to precompute, so the references are the ones the law is tracking at each
+    frame, its own Eq. 31 reference states ``gamma_ref_rad`` / ``psi_ref_rad`` (its commands after their shaping;
+    after its speed protection's limit where it has one), read from the law's state passed to :meth:`check`. The
+    bank the commands need is then the running maximum over the flight of ``atan(V psi_ref_rate / g)`` (the live
+    counterpart of the profile's largest track rate; from the first frame, so a turn in progress at engagement
+    needs its bank). Every criterion, tolerance and persistence is the table's.
     """
 
-    def __init__(self, law: Any, limits: Sequence[Any], dt_s: float, gamma_cmd_rad: Sequence[float],
-                 psi_cmd_rad: Sequence[float], vt_fps: float, guidance: dict | None = None):
+    def __init__(self, law: Any, limits: Sequence[Any], dt_s: float, gamma_cmd_rad: Sequence[float] | None,
+                 psi_cmd_rad: Sequence[float] | None, vt_fps: float, guidance: dict | None = None,
+                 state0: Sequence[float] | None = None):
         self.dt_s = dt_s
+        self.vt_fps = vt_fps
         self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
-        n = len(gamma_cmd_rad)
-        guided = bool(guidance) or "gamma_guidance_cmd_rad" in tuple(getattr(law, "output_names", ()))
-        self.tracking = not guided and n > 1 and getattr(law, "follows_reference", True)
-        if self.tracking:
-            kg, kp = reference_coefficients(law)
-            t = np.arange(n) * dt_s
-            # arrays (read at 10 Hz only): a one-hour flight's references as lists would take 20 MB
-            self.gamma_ref = np.asarray(metrics.reference_response(t, gamma_cmd_rad, kg, y0=float(gamma_cmd_rad[0])))
-            self.psi_ref = np.asarray(metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])))
-        self.phi_need_rad = bank_needed_rad(psi_cmd_rad, dt_s, vt_fps, guidance)
-        need_deg = self.phi_need_rad * DEG_PER_RAD
-        self.phi_upset_rad = min(max(need_deg + UPSET_BANK_MARGIN_DEG, UPSET_BANK_MIN_DEG),
-                                 UPSET_BANK_MAX_DEG) * RAD_PER_DEG
-        self.phi_excess_rad = self.phi_need_rad + BANK_MARGIN_DEG * RAD_PER_DEG
+        self.live = gamma_cmd_rad is None
+        self._i_ref = (-1, -1, -1)
+        if self.live:  # references from the law's state at each check (the class docstring)
+            names = tuple(getattr(law, "state_names", ()))
+            if all(k in names for k in ("gamma_ref_rad", "psi_ref_rad", "psi_ref_rate_rad_s")):
+                self._i_ref = tuple(names.index(k) for k in ("gamma_ref_rad", "psi_ref_rad", "psi_ref_rate_rad_s"))
+            self.tracking = self._i_ref[0] >= 0 and getattr(law, "follows_reference", True)
+            self.phi_need_rad = 0.0
+        else:
+            n = len(gamma_cmd_rad)
+            guided = bool(guidance) or "gamma_guidance_cmd_rad" in tuple(getattr(law, "output_names", ()))
+            self.tracking = not guided and n > 1 and getattr(law, "follows_reference", True)
+            if self.tracking:
+                kg, kp = reference_coefficients(law)
+                t = np.arange(n) * dt_s
+                # arrays (read at 10 Hz only): a one-hour flight's references as lists would take 20 MB
+                self.gamma_ref = np.asarray(metrics.reference_response(t, gamma_cmd_rad, kg,
+                                                                       y0=float(gamma_cmd_rad[0])))
+                self.psi_ref = np.asarray(metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])))
+            self.phi_need_rad = bank_needed_rad(psi_cmd_rad, dt_s, vt_fps, guidance)
+        self._set_need(self.phi_need_rad)
+        if self.live and state0 is not None and self._i_ref[2] >= 0:
+            self._need_at(abs(state0[self._i_ref[2]]))
         self.gamma_upset_rad = UPSET_GAMMA_DEG * RAD_PER_DEG
         outn = tuple(getattr(law, "output_names", ()))
         # the law's own reference of the gamma command it flies (limited by its speed protection), if it has one
@@ -165,13 +184,46 @@ class LossOfControlMonitor:
         self._dev0: tuple[float, float] | None = None
         self._next_k = 0
 
+    @classmethod
+    def live(cls, law: Any, limits: Sequence[Any], dt_s: float, vt_fps: float,
+             state0: Sequence[float] | None = None) -> "LossOfControlMonitor":
+        """The monitor of a flight whose commands arrive live (class docstring): :meth:`check` then takes the law's
+        state (``state0``: the law's state at engagement, for the bank of a turn in progress)."""
+        return cls(law, limits, dt_s, None, None, vt_fps, state0=state0)
+
+    def continue_from(self, other: "LossOfControlMonitor") -> None:
+        """Carry the persistence counters, the deviations at t = 0, the air-mass window and the bank needed so far
+        over from ``other`` (the same flight's monitor before the law was rebuilt: a re-identification)."""
+        self._count = dict(other._count)
+        self._dev0, self._dev0_law = other._dev0, other._dev0_law
+        self._air.extend(other._air)
+        self._need_at_rad(other.phi_need_rad)
+
+    def _set_need(self, phi_need_rad: float) -> None:
+        self.phi_need_rad = phi_need_rad
+        need_deg = phi_need_rad * DEG_PER_RAD
+        self.phi_upset_rad = min(max(need_deg + UPSET_BANK_MARGIN_DEG, UPSET_BANK_MIN_DEG),
+                                 UPSET_BANK_MAX_DEG) * RAD_PER_DEG
+        self.phi_excess_rad = phi_need_rad + BANK_MARGIN_DEG * RAD_PER_DEG
+
+    def _need_at_rad(self, phi_rad: float) -> None:
+        if phi_rad > self.phi_need_rad:
+            self._set_need(phi_rad)
+
+    def _need_at(self, psi_rate_rad_s: float) -> None:
+        """The live bank needed: at least that of a level coordinated turn at ``psi_rate_rad_s``."""
+        if psi_rate_rad_s == psi_rate_rad_s:
+            self._need_at_rad(math.atan(self.vt_fps * psi_rate_rad_s / G_FTPS2))
+
     def _frames(self, seconds: float) -> int:
         """Consecutive sustained checks that make ``seconds``."""
         return max(1, int(math.ceil(seconds / (self.check_every * self.dt_s) - 1e-9)))
 
     # ------------------------------------------------------------ the per-frame call
-    def check(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
-        """Stop reason at frame ``k`` (snapshot in SNAPSHOT_NAMES order, the law's outputs), else None."""
+    def check(self, k: int, snap: Sequence[float], out: Sequence[float],
+              state: Sequence[float] | None = None) -> str | None:
+        """Stop reason at frame ``k`` (snapshot in SNAPSHOT_NAMES order, the law's outputs; live: the law's state
+        of that frame), else None."""
         phi = snap[0]
         lim = self.phi_upset_rad
         if not -lim < phi < lim or not -self.gamma_upset_rad < snap[8] < self.gamma_upset_rad:
@@ -179,7 +231,7 @@ class LossOfControlMonitor:
         if k < self._next_k:
             return None
         self._next_k = k + self.check_every
-        return self._sustained(k, snap, out)
+        return self._sustained(k, snap, out, state)
 
     def attitude_reason(self, snap: Sequence[float]) -> str | None:
         """``attitude upset: ...`` when the snapshot's bank or flight-path angle is beyond the upset limits (also
@@ -242,9 +294,12 @@ class LossOfControlMonitor:
                              f"the frame rate)")
         return reason + ("; " + "; ".join(notes) if notes else "")
 
-    def _sustained(self, k: int, snap: Sequence[float], out: Sequence[float]) -> str | None:
+    def _sustained(self, k: int, snap: Sequence[float], out: Sequence[float],
+                   state: Sequence[float] | None = None) -> str | None:
         c, n = self._count, self._n
         period = self.check_every * self.dt_s
+        if self.live and self._i_ref[2] >= 0:
+            self._need_at(abs(state[self._i_ref[2]]))
         phi, beta = snap[0], snap[6]
         if abs(phi) > self.phi_excess_rad:
             c["bank"] += 1
@@ -274,10 +329,16 @@ class LossOfControlMonitor:
                             f"({(lo if side == 'lower' else hi):.3g}) for {c[axis] * period:.1f} s")
             else:
                 c[axis] = 0
-        if not self.tracking or k >= len(self.gamma_ref):
+        if not self.tracking:
             return None
-        dg = snap[8] - float(self.gamma_ref[k])
-        dp = snap[9] - float(self.psi_ref[k])
+        if self.live:
+            dg = snap[8] - state[self._i_ref[0]]
+            dp = snap[9] - state[self._i_ref[1]]
+        elif k < len(self.gamma_ref):
+            dg = snap[8] - float(self.gamma_ref[k])
+            dp = snap[9] - float(self.psi_ref[k])
+        else:
+            return None
         i_lr = self._i_law_ref
         dl = snap[8] - out[i_lr] if i_lr >= 0 else 0.0
         if self._dev0 is None:

@@ -59,8 +59,13 @@ fly's ``held`` verdict (:func:`autopilot.host.monitor.held_verdict`), the ``conf
 
 **Disengagement** leaves every command where it is (the surfaces stay put, the throttle too); a flight that loses
 control (stall, ground, zero-g singularity below the tolerance for longer than the law's ``zero_g_persist_s``,
-non-finite state) disengages with status -2 and its reason. (Not here: :class:`autopilot.host.monitor.LossOfControlMonitor`'s
-attitude, sideslip, tracking and saturation stops, which ``flight.fly`` runs on its precomputed command profile.)
+non-finite state) disengages with status -2 and its reason; so does one that :class:`autopilot.host.monitor.LossOfControlMonitor`
+finds departed, with ``flight.fly``'s criteria and tolerances (attitude upset, bank beyond what the commands need,
+sideslip departure, lost gamma / track command, a saturated channel) in its live mode: against the Eq. 31 references
+the law is tracking at each frame (its state's ``gamma_ref_rad`` / ``psi_ref_rad``, the live commands after their
+shaping), the bank needed the largest of a coordinated turn at the reference's track rate so far (a turn in
+progress at engagement included). A stall, ground or zero-g stop names the departure that led to it
+(:meth:`~autopilot.host.monitor.LossOfControlMonitor.explain`), as fly's does.
 """
 
 from __future__ import annotations
@@ -502,10 +507,16 @@ class Autopilot:
         self._step, self.law_backend, _note = select_step(law, 12)  # C or Python (autopilot.host.law_backend)
         outn = law.output_names
         self._i_n = outn.index("n_rad_s") if "n_rad_s" in outn else -1
-        from autopilot.host.monitor import zero_g_stop_band
+        from autopilot.host.monitor import LossOfControlMonitor, zero_g_stop_band
 
         # |n| in (lo, tol): where the law inverts D (not below a track fade's lo_g)
         self._n_lo, self._n_tol = zero_g_stop_band(law) if self._i_n >= 0 else (-1.0, 0.0)
+        # fly's loss-of-control stops against the references the law tracks (the live mode); one per engagement,
+        # carried over a re-identification
+        monitor = LossOfControlMonitor.live(law, limits, f.dt_s, vt_hold, state0=x)
+        if carry is not None and getattr(self, "_monitor", None) is not None:
+            monitor.continue_from(self._monitor)
+        self._monitor = monitor
         self.derivatives_source = src
         self._seg = {"law": law, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
                      "selection": getattr(getattr(law, "selection", None), "report", ""),
@@ -617,6 +628,9 @@ class Autopilot:
         zg_frames = int(round(float(getattr(getattr(self.law, "config", None), "zero_g_persist_s", 0.0) or 0.0)
                               / self._dt))
         zg = 0
+        k = 0
+        monitor = self._monitor
+        loss_of_control, explain = monitor.check, monitor.explain
         alpha_max = cfg.alpha_stop_deg * RAD_PER_DEG
         agl_min = cfg.min_altitude_agl_ft
         gt0 = self._gt0
@@ -633,7 +647,7 @@ class Autopilot:
             return (*track(), gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x)
 
         def frame() -> bool:
-            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check, zg
+            nonlocal gcmd, pcmd, pcmd_written, turn_rate, off, uncommanded, x, t_check, zg, k
             # commands: gamma (or the altitude select) and the track, ramped at their rates
             if r_ahold() >= 0.5:
                 gt = altitude_gamma_cmd_rad(r_h(), r_acmd(), r_vt(), 8.0, 5.0 * d2r)
@@ -669,20 +683,27 @@ class Autopilot:
                     off = 0.0
             t = r_time()
             app((t, snap, out, x, (r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), gcmd, pcmd)))
+            # fly's loss-of-control stops (autopilot.host.monitor), against the law's own references in x
+            lost = loss_of_control(k, snap, out, x)
+            k += 1
+            if lost is not None:
+                me._stop(lost)
+                return run()
             alpha = snap[4]
             if not alpha < alpha_max:
                 me._stop("non-finite state" if alpha != alpha else
-                         f"stall: alpha {alpha * r2d:.1f} deg > {cfg.alpha_stop_deg:g} deg")
+                         explain(snap, f"stall: alpha {alpha * r2d:.1f} deg > {cfg.alpha_stop_deg:g} deg"))
                 return run()
             h = snap[11]
             if not h > h_min:
-                me._stop("non-finite state" if h != h else f"ground contact: below {agl_min:g} ft above ground")
+                me._stop("non-finite state" if h != h else
+                         explain(snap, f"ground contact: below {agl_min:g} ft above ground"))
                 return run()
             if i_n >= 0 and n_lo < abs(out[i_n]) < n_tol:
                 zg += 1
                 if zg > zg_frames:
-                    me._stop(f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < {n_tol:.3g} rad/s"
-                             + (f" for {zg * dt:.3g} s" if zg_frames else ""))
+                    me._stop(explain(snap, f"zero-g singularity: |det D| = {abs(out[i_n]):.3g} rad/s < "
+                                           f"{n_tol:.3g} rad/s" + (f" for {zg * dt:.3g} s" if zg_frames else "")))
                     return run()
             elif zg:
                 zg = 0
