@@ -251,7 +251,9 @@ def test_shipped_script_end_to_end(tmp_path, capsys):
 
     out = tmp_path / "run"
     code = main(["fly", str(RUNS_DIR / "c172p-reset01-leveloff-turn.xml"), "--out", str(out)])
-    assert code == 0, capsys.readouterr()
+    printed = capsys.readouterr()
+    assert code == 0, printed
+    assert any(line.split() == ["held", "True"] for line in printed.out.splitlines()), printed.out
     for name in ("log.parquet", "summary.json", "script.xml", "fig3-layout.png", "deviation.png", "flight.png"):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())

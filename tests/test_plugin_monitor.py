@@ -199,3 +199,25 @@ def test_engagement_in_a_45_deg_bank_turn_does_not_trip():
     assert ap.status == 1 and ap.active, ap.status_reason
     assert fdm["attitude/phi-deg"] == pytest.approx(phi0, abs=5.0)  # still turning
     assert ap.summary()["completed"]
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_cli_verdict_is_the_same_for_a_flight_file_and_a_script(tmp_path, capsys):
+    """``autopilot fly``: exit 0 for a completed flight (no loss-of-control stop), and a printed ``held`` verdict with
+    its reason when not held: a flight file and a JSBSim script alike. The c172x take-off script completes with a
+    2.04-deg sideslip (measured 2026-12-15), over the held tolerance of 2 deg: "completed, not held"."""
+    from autopilot.cli import main
+    from autopilot.scenarios.flight_file import RUNS_DIR
+
+    assert main(["fly", str(RUNS_DIR / "c172p-turn90.toml"), "--out", str(tmp_path / "a"), "--no-plots",
+                 "--quiet"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.split() == ["held", "True"] for line in lines), lines
+    assert not any(line.startswith("held_reason") for line in lines)
+    assert main(["fly", str(RUNS_DIR / "c172x-takeoff-engage.xml"), "--out", str(tmp_path / "b"), "--no-plots"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.split() == ["completed", "True"] for line in lines), lines
+    assert any(line.split() == ["held", "False"] for line in lines), lines
+    reason = next(line for line in lines if line.startswith("held_reason"))
+    assert "max_abs_beta_deg" in reason and "> 2" in reason

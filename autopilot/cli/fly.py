@@ -5,7 +5,9 @@ Writes ``log.parquet`` (``--log-format csv``: ``log.csv``; read it with ``pd.rea
 ``summary.json``, ``flight.toml`` (the resolved flight) and PNG plots to DIR (default
 ``runs/out/<flight>-<timestamp>/``) and prints the headline figures. The log streams to DIR during the flight.
 Exit code 0 when the flight completed, 1 when it stopped early (the reason is printed; the log up to that moment is
-written), 2 for bad input, 130 on Ctrl-C and 143 on SIGTERM (the flight stops, its log and summary are written;
+written); a completed flight kept control by the loss-of-control monitor's limits, and the printed ``held`` says
+whether it also held its commands within the held tolerances (``held_reason`` says which figure did not: "completed,
+not held" is exit 0 with ``held False``; a flight file and a JSBSim script alike), 2 for bad input, 130 on Ctrl-C and 143 on SIGTERM (the flight stops, its log and summary are written;
 a second interrupt while they are written is held until they are on disk, then the plots are skipped).
 ``--realtime [--rate-factor X]`` paces the flight to the wall clock (to watch it with ``--flightgear``) and reports
 missed frames (:mod:`autopilot.host.pacing`). ``--out`` is checked before anything flies; a rerun into the same
@@ -27,7 +29,7 @@ from autopilot.files import check_output_dir
 from autopilot.scenarios.flight_file import load_flight, load_scenario, scenario_names
 
 HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "psi_lag_s", "gamma_per_bank", "max_abs_beta_deg",
-            "altitude_dev_ft", "airspeed_dev_kt", "completed", "stop_reason", "steps", "wall_s")
+            "altitude_dev_ft", "airspeed_dev_kt", "completed", "stop_reason", "held", "held_reason", "steps", "wall_s")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -64,6 +66,11 @@ def _fmt(v) -> str:
     if isinstance(v, float):
         return "nan" if math.isnan(v) else f"{v:.6g}"
     return str(v)
+
+
+def _shown(summary: dict, key: str) -> bool:
+    """Headline keys printed: ``held_reason`` only when the flight was not held (the verdict's why)."""
+    return key != "held_reason" or not summary.get("held", False)
 
 
 def _at_cruise(plan):
@@ -151,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
             result.signal_name = result.signal_name or exc.label
             result.extra["signum"] = exc.signum
     for key in HEADLINE:
-        if key in result.summary:
+        if key in result.summary and _shown(result.summary, key):
             print(f"{key:22s} {_fmt(result.summary[key])}")
     print(f"{'run folder':22s} {out}")
     if result.interrupted:
@@ -161,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
 
 SCRIPT_HEADLINE = ("max_abs_bank_deg", "gamma_dev_deg", "psi_dev_deg", "gamma_per_bank", "max_abs_beta_deg",
                    "altitude_dev_ft", "engage_gamma_dev_deg", "engage_bank_dev_deg", "completed", "stop_reason",
-                   "sim_time_s")
+                   "held", "held_reason", "sim_time_s")
 
 
 def run_script(args: argparse.Namespace) -> int:
@@ -179,7 +186,7 @@ def run_script(args: argparse.Namespace) -> int:
             print(eng["selection"], file=sys.stderr)
             break
     for key in SCRIPT_HEADLINE:
-        if key in result.summary:
+        if key in result.summary and _shown(result.summary, key):
             print(f"{key:22s} {_fmt(result.summary[key])}")
     print(f"{'engagements':22s} {len(result.summary['engagements'])}")
     print(f"{'run folder':22s} {out}")

@@ -771,6 +771,8 @@ class Autopilot:
                 out[key] = float(max(vals))
         out["completed"] = bool(per) and all(e.get("completed", False) for e in per)
         out["held"] = bool(per) and all(e.get("held", False) for e in per)
+        out["held_reason"] = "; ".join(f"engagement {k}: {e.get('held_reason', '')}" for k, e in enumerate(per)
+                                       if not e.get("held", False)) or ("" if per else "no engagement")
         return out
 
 
