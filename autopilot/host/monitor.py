@@ -23,7 +23,8 @@ stop (reason starts with)  condition                                            
 
 ``gamma_ref``/``psi_ref`` are the Eq. 31 responses of the flight file's commands with the law's own reference
 coefficients (the same references :func:`autopilot.host.flight.summarize_flight` scores against), computed once
-before the loop. A law with a speed protection (output ``gamma_law_ref_rad``: its own Eq. 31 reference of the gamma
+before the loop; for commands that arrive live (the plugin, :mod:`autopilot.host.plugin`), the law's own reference
+states at each frame (:meth:`LossOfControlMonitor.live`), with the same criteria. A law with a speed protection (output ``gamma_law_ref_rad``: its own Eq. 31 reference of the gamma
 command it flies, :mod:`autopilot.laws.common.speed_protection`), flown in gusts the host knows (output
 ``gust_down_fps``, :mod:`autopilot.host.gusts`), has gamma lost only when gamma is off *both* references by more
 than 3 deg, or off the file's by more than 3 deg plus the largest flight-path angle of the vertical air motion
