@@ -23,8 +23,9 @@ stop (reason starts with)  condition                                            
 
 ``gamma_ref``/``psi_ref`` are the Eq. 31 responses of the flight file's commands with the law's own reference
 coefficients (the same references :func:`autopilot.host.flight.summarize_flight` scores against), computed once
-before the loop; for commands that arrive live (the plugin, :mod:`autopilot.host.plugin`), the law's own reference
-states at each frame (:meth:`LossOfControlMonitor.live`), with the same criteria. A law with a speed protection (output ``gamma_law_ref_rad``: its own Eq. 31 reference of the gamma
+before the loop; for commands that arrive live (the plugin, :mod:`autopilot.host.plugin`), the same Eq. 31
+response of the live commands as given, integrated frame by frame from the law's reference states at engagement
+(:meth:`LossOfControlMonitor.live`, :class:`CommandReference`), with the same criteria. A law with a speed protection (output ``gamma_law_ref_rad``: its own Eq. 31 reference of the gamma
 command it flies, :mod:`autopilot.laws.common.speed_protection`), flown in gusts the host knows (output
 ``gust_down_fps``, :mod:`autopilot.host.gusts`), has gamma lost only when gamma is off *both* references by more
 than 3 deg, or off the file's by more than 3 deg plus the largest flight-path angle of the vertical air motion
@@ -60,6 +61,7 @@ import numpy as np
 
 from autopilot import metrics
 from autopilot.conventions import DEG_PER_RAD, G_FTPS2, RAD_PER_DEG
+from autopilot.laws.common.reference import reference_jerk
 
 HELD_TOLERANCES: dict[str, float] = {"gamma_dev_deg": 0.5, "psi_dev_deg": 1.0, "max_abs_beta_deg": 2.0}
 """A completed flight *held* its commands when every one of these summary figures is at most its value: gamma and
@@ -105,6 +107,48 @@ def reference_coefficients(law: Any) -> tuple[Sequence[float], Sequence[float]]:
     return HostConfig().reference_coefficients()
 
 
+REFERENCE_STATES: tuple[str, ...] = ("gamma_ref_rad", "gamma_ref_rate_rad_s", "gamma_ref_acc_rad_s2",
+                                     "psi_ref_rad", "psi_ref_rate_rad_s", "psi_ref_acc_rad_s2")
+"""The law's Eq. 31 reference states a live :class:`CommandReference` starts from (a missing derivative: 0)."""
+
+
+class CommandReference:
+    """The Eq. 31 reference of commands that arrive live (the plugin), integrated frame by frame as the laws
+    integrate their own reference models: :func:`~autopilot.laws.common.reference.reference_jerk` with the law's
+    reference coefficients (:func:`reference_coefficients`), explicit Euler at the controller frame (the host's
+    :func:`~autopilot.host.frame.frame_stepper`), the track offset wrapped to +-pi. Driven by the commands *as
+    given* (not after a speed protection's limit), it is the live counterpart of the profile references fly scores
+    against; where no limit acts it equals the law's own reference to rounding.
+
+    ``state``: ``[gamma, gamma', gamma'', psi, psi', psi'']`` (rad, rad/s, rad/s^2) of the current frame."""
+
+    __slots__ = ("_k", "dt_s", "state")
+
+    def __init__(self, law: Any, dt_s: float, start: Sequence[float]):
+        (gc, gb, ga), (pc, pb, pa) = reference_coefficients(law)
+        self._k = (float(ga), float(gb), float(gc), float(pa), float(pb), float(pc))
+        self.dt_s = dt_s
+        self.state = [float(v) for v in start]
+
+    @classmethod
+    def from_state(cls, law: Any, dt_s: float, state: Sequence[float]) -> "CommandReference | None":
+        """Started where the law's reference states are in ``state`` (None: the law has no gamma/psi reference)."""
+        names = tuple(getattr(law, "state_names", ()))
+        if "gamma_ref_rad" not in names or "psi_ref_rad" not in names:
+            return None
+        return cls(law, dt_s, [float(state[names.index(k)]) if k in names else 0.0 for k in REFERENCE_STATES])
+
+    def step(self, gamma_cmd_rad: float, psi_cmd_rad: float) -> list[float]:
+        """Advance one frame on the commands; returns the state *before* the step (this frame's reference)."""
+        g, g1, g2, p, p1, p2 = now = self.state
+        ga, gb, gc, pa, pb, pc = self._k
+        dt = self.dt_s
+        g3 = reference_jerk(ga, gb, gc, g1, g2, g - gamma_cmd_rad)
+        p3 = reference_jerk(pa, pb, pc, p1, p2, (p - psi_cmd_rad + math.pi) % (2.0 * math.pi) - math.pi)
+        self.state = [g + dt * g1, g1 + dt * g2, g2 + dt * g3, p + dt * p1, p1 + dt * p2, p2 + dt * p3]
+        return now
+
+
 def bank_needed_rad(psi_cmd_rad: Sequence[float], dt_s: float, vt_fps: float, guidance: dict | None = None) -> float:
     """Bank of a level coordinated turn at the largest ground-track rate of the commands, ``atan(V psi_dot / g)``."""
     p = np.asarray(psi_cmd_rad, dtype=float)
@@ -128,12 +172,14 @@ class LossOfControlMonitor:
     guidance : the flight file's ``[guidance]`` table (no tracking stops when it is not empty)
 
     **Live references** (:meth:`live`, the plugin's mode, :mod:`autopilot.host.plugin`): commands that arrive
-    during the flight have no profile to precompute, so the references are the ones the law is tracking at each
-    frame, its own Eq. 31 reference states ``gamma_ref_rad`` / ``psi_ref_rad`` (its commands after their shaping;
-    after its speed protection's limit where it has one), read from the law's state passed to :meth:`check`. The
-    bank the commands need is then the running maximum over the flight of ``atan(V psi_ref_rate / g)`` (the live
-    counterpart of the profile's largest track rate; from the first frame, so a turn in progress at engagement
-    needs its bank). Every criterion, tolerance and persistence is the table's.
+    during the flight have no profile to precompute, so the monitor integrates their Eq. 31 reference frame by
+    frame (:class:`CommandReference`, the commands *as given* to :meth:`check`, not after a speed protection's
+    limit), started from the law's reference states at engagement (``state0``; a law without them gets no
+    tracking stops). The law's own limited reference (output ``gamma_law_ref_rad``) is, as in a profile flight,
+    only the alternative within what the air explains. The bank the commands need is then the running maximum
+    over the flight of ``atan(V psi_ref_rate / g)`` (the live counterpart of the profile's largest track rate;
+    from the first frame, so a turn in progress at engagement needs its bank). Every criterion, tolerance and
+    persistence is the table's.
     """
 
     def __init__(self, law: Any, limits: Sequence[Any], dt_s: float, gamma_cmd_rad: Sequence[float] | None,
@@ -143,12 +189,13 @@ class LossOfControlMonitor:
         self.vt_fps = vt_fps
         self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
         self.live = gamma_cmd_rad is None
-        self._i_ref = (-1, -1, -1)
-        if self.live:  # references from the law's state at each check (the class docstring)
-            names = tuple(getattr(law, "state_names", ()))
-            if all(k in names for k in ("gamma_ref_rad", "psi_ref_rad", "psi_ref_rate_rad_s")):
-                self._i_ref = tuple(names.index(k) for k in ("gamma_ref_rad", "psi_ref_rad", "psi_ref_rate_rad_s"))
-            self.tracking = self._i_ref[0] >= 0 and getattr(law, "follows_reference", True)
+        self._cref: CommandReference | None = None
+        self._ref_now: list[float] | None = None
+        self.reference_rows: list[list[float]] = []
+        if self.live:  # the Eq. 31 reference of the live commands, from the law's at engagement (class docstring)
+            if state0 is not None:
+                self._cref = CommandReference.from_state(law, dt_s, state0)
+            self.tracking = self._cref is not None and getattr(law, "follows_reference", True)
             self.phi_need_rad = 0.0
         else:
             n = len(gamma_cmd_rad)
@@ -163,8 +210,8 @@ class LossOfControlMonitor:
                 self.psi_ref = np.asarray(metrics.reference_response(t, psi_cmd_rad, kp, y0=float(psi_cmd_rad[0])))
             self.phi_need_rad = bank_needed_rad(psi_cmd_rad, dt_s, vt_fps, guidance)
         self._set_need(self.phi_need_rad)
-        if self.live and state0 is not None and self._i_ref[2] >= 0:
-            self._need_at(abs(state0[self._i_ref[2]]))
+        if self._cref is not None:
+            self._need_at(abs(self._cref.state[4]))
         self.gamma_upset_rad = UPSET_GAMMA_DEG * RAD_PER_DEG
         outn = tuple(getattr(law, "output_names", ()))
         # the law's own reference of the gamma command it flies (limited by its speed protection), if it has one
@@ -197,6 +244,8 @@ class LossOfControlMonitor:
         over from ``other`` (the same flight's monitor before the law was rebuilt: a re-identification)."""
         self._count = dict(other._count)
         self._dev0, self._dev0_law = other._dev0, other._dev0_law
+        if self._cref is not None and other._cref is not None:
+            self._cref.state = list(other._cref.state)  # the commands' reference goes on (the law's coefficients)
         self._air.extend(other._air)
         self._need_at_rad(other.phi_need_rad)
 
@@ -222,9 +271,14 @@ class LossOfControlMonitor:
 
     # ------------------------------------------------------------ the per-frame call
     def check(self, k: int, snap: Sequence[float], out: Sequence[float],
-              state: Sequence[float] | None = None) -> str | None:
+              state: Sequence[float] | None = None, gamma_cmd_rad: float = 0.0,
+              psi_cmd_rad: float = 0.0) -> str | None:
         """Stop reason at frame ``k`` (snapshot in SNAPSHOT_NAMES order, the law's outputs; live: the law's state
-        of that frame), else None."""
+        and the commands as given of that frame, called once per frame: the commands' reference advances here and
+        its value at each frame is kept in :attr:`reference_rows`), else None."""
+        if self._cref is not None:
+            self._ref_now = now = self._cref.step(gamma_cmd_rad, psi_cmd_rad)
+            self.reference_rows.append(now)
         phi = snap[0]
         lim = self.phi_upset_rad
         if not -lim < phi < lim or not -self.gamma_upset_rad < snap[8] < self.gamma_upset_rad:
@@ -299,8 +353,9 @@ class LossOfControlMonitor:
                    state: Sequence[float] | None = None) -> str | None:
         c, n = self._count, self._n
         period = self.check_every * self.dt_s
-        if self.live and self._i_ref[2] >= 0:
-            self._need_at(abs(state[self._i_ref[2]]))
+        ref = self._ref_now
+        if ref is not None:
+            self._need_at(abs(ref[4]))
         phi, beta = snap[0], snap[6]
         if abs(phi) > self.phi_excess_rad:
             c["bank"] += 1
@@ -333,8 +388,8 @@ class LossOfControlMonitor:
         if not self.tracking:
             return None
         if self.live:
-            dg = snap[8] - state[self._i_ref[0]]
-            dp = snap[9] - state[self._i_ref[1]]
+            dg = snap[8] - ref[0]
+            dp = snap[9] - ref[3]
         elif k < len(self.gamma_ref):
             dg = snap[8] - float(self.gamma_ref[k])
             dp = snap[9] - float(self.psi_ref[k])

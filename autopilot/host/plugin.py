@@ -62,9 +62,11 @@ control (stall, ground, zero-g singularity below the tolerance for longer than t
 non-finite state) disengages with status -2 and its reason; so does one that :class:`autopilot.host.monitor.LossOfControlMonitor`
 finds departed, with ``flight.fly``'s criteria and tolerances (attitude upset, bank beyond what the commands need,
 sideslip departure, lost gamma / track command, a saturated channel) in its live mode: against the Eq. 31 references
-the law is tracking at each frame (its state's ``gamma_ref_rad`` / ``psi_ref_rad``, the live commands after their
-shaping), the bank needed the largest of a coordinated turn at the reference's track rate so far (a turn in
-progress at engagement included). A stall, ground or zero-g stop names the departure that led to it
+of the live commands as given (their ramps included, not a speed protection's limit), integrated by the monitor
+from the law's reference states at engagement (:class:`~autopilot.host.monitor.CommandReference`), the law's own
+limited reference only fly's alternative within what the air explains; the bank needed the largest of a
+coordinated turn at the reference's track rate so far (a turn in progress at engagement included). The summary's
+``held`` is scored against the same references. A stall, ground or zero-g stop names the departure that led to it
 (:meth:`~autopilot.host.monitor.LossOfControlMonitor.explain`), as fly's does.
 """
 
@@ -518,7 +520,7 @@ class Autopilot:
             monitor.continue_from(self._monitor)
         self._monitor = monitor
         self.derivatives_source = src
-        self._seg = {"law": law, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
+        self._seg = {"law": law, "monitor": monitor, "rows": [], "src": src, "vt_fps": vt_hold, "engagement": len(self._engagements) - 1,
                      "selection": getattr(getattr(law, "selection", None), "report", ""),
                      "configuration": self.configuration, "pole_rule": d.meta.get("pole_rule", "")}
         self._segments.append(self._seg)
@@ -683,8 +685,9 @@ class Autopilot:
                     off = 0.0
             t = r_time()
             app((t, snap, out, x, (r_vc(), r_th(), r_pe(), r_pa(), r_pr(), ce, ca, cr, r_thr(), gcmd, pcmd)))
-            # fly's loss-of-control stops (autopilot.host.monitor), against the law's own references in x
-            lost = loss_of_control(k, snap, out, x)
+            # fly's loss-of-control stops (autopilot.host.monitor), against the Eq. 31 reference of the commands as
+            # given (the monitor integrates it; the law's own, limited one in x is fly's alternative in gusts)
+            lost = loss_of_control(k, snap, out, x, gcmd, pcmd)
             k += 1
             if lost is not None:
                 me._stop(lost)
@@ -751,7 +754,7 @@ class Autopilot:
 
     def summary(self) -> dict[str, Any]:
         """Figures per engagement (``engagements``) and the worst over them at the top level: the flight-file
-        metrics (gamma/psi deviation from the law's own Eq. 31 references, gamma/bank, max beta, altitude and
+        metrics (gamma/psi deviation from the Eq. 31 references of the commands as given, gamma/bank, max beta, altitude and
         airspeed deviation) and the engagement transient (:func:`engagement_transient`)."""
         log = self.log()
         per = []
@@ -791,9 +794,15 @@ def _segment_frame(seg: dict[str, Any], index: int) -> pd.DataFrame:
         for i, c in enumerate(names):
             parts[c] = arr[:, i]
     parts["q_w_rad_s"] = parts["q_rad_s"] - parts["alpha_dot_rad_s"]
-    # the law's own Eq. 31 references (they start from the measured state at engagement)
-    parts["gamma_ref_rad"] = parts["ctl_gamma_ref_rad"]
-    parts["psi_ref_rad"] = parts["ctl_psi_ref_rad"]
+    # the Eq. 31 references of the commands as given, the monitor's (from the law's reference states at
+    # engagement, so from the measured state); the law's own (after a speed protection's limit) stay in ctl_*
+    ref = seg["monitor"].reference_rows
+    if len(ref) == n:
+        arr = np.array(ref, dtype=float).reshape(n, 6)
+        parts["gamma_ref_rad"], parts["psi_ref_rad"] = arr[:, 0], arr[:, 3]
+    else:  # a law without reference states (no tracking): its own columns, if any
+        parts["gamma_ref_rad"] = parts.get("ctl_gamma_ref_rad", np.full(n, np.nan))
+        parts["psi_ref_rad"] = parts.get("ctl_psi_ref_rad", np.full(n, np.nan))
     parts["gamma_dev_rad"] = parts["gamma_rad"] - parts["gamma_ref_rad"]
     parts["psi_dev_rad"] = parts["psi_rad"] - parts["psi_ref_rad"]
     if "n_rad_s" in parts:
@@ -830,8 +839,9 @@ def engagement_transient(log: pd.DataFrame, eng: dict[str, Any], window_s: float
 
 
 def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, index: int) -> dict[str, Any]:
-    """The flight-file figures of one engagement, scored against the law's own Eq. 31 references
-    (``ctl_gamma_ref_rad``, ``ctl_psi_ref_rad``: they start from the measured state), plus the transient."""
+    """The flight-file figures of one engagement, scored as fly scores a flight: against the Eq. 31 references of
+    the commands as given (``gamma_ref_rad``, ``psi_ref_rad``: the live monitor's, started from the law's reference
+    states at engagement, so from the measured state), plus the transient."""
     segs = [s for s in ap._segments if s["engagement"] == index]
     stop = next((s["stop_reason"] for s in segs if "stop_reason" in s), None)
     completed = stop is None
@@ -839,8 +849,8 @@ def summarize_engagement(log: pd.DataFrame, eng: dict[str, Any], ap: Autopilot, 
     if not len(log):
         return {"completed": False, "stop_reason": reason or "no engaged frame", "t_engage_s": float(eng["t_s"]),
                 "held": False, "held_reason": "no engaged frame"}
-    g_ref = log.ctl_gamma_ref_rad.to_numpy()
-    p_ref = log.ctl_psi_ref_rad.to_numpy()
+    g_ref = log.gamma_ref_rad.to_numpy()
+    p_ref = log.psi_ref_rad.to_numpy()
     s = metrics.summarize(log, g_ref, p_ref, completed, reason)
     s["altitude_dev_ft"] = float(np.max(np.abs(log.h_ft.to_numpy() - log.h_ref_ft.to_numpy())))
     s["airspeed_dev_kt"] = float(np.max(np.abs(log.vt_fps.to_numpy() - segs[0]["vt_fps"])) / KT_TO_FPS)
