@@ -319,3 +319,32 @@ def test_a_climb_beyond_the_thrust_stops_as_fly_stops_it():
     assert not s["completed"] and not s["held"]
     assert s["gamma_dev_deg"] > 3.0  # scored against the commands' reference, not the law's limited one
     assert float(np.max(np.abs(log.gamma_ref_rad - log.ctl_gamma_ref_rad))) > math.radians(3.0)
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_engagement_while_rolling_starts_the_roll_observer_at_a_zero_estimate():
+    """Review finding 4: the turbulence configuration's roll-disturbance observer (``d_hat = L p - w``) started at
+    ``w = 0``, so an engagement while rolling began with ``d_hat = L p`` (here 9 x 0.30 rad/s = 2.7 rad/s^2, a
+    bank-barrier shift of 17 deg at omega = 3 rad/s) whatever the air did; the plugin now sets ``w = L p``
+    (:meth:`TrackFade.roll_observer_state`): the estimate starts at zero, as fly's does from its trim."""
+    import autopilot
+
+    fdm = _user_c172p()
+    ap = autopilot.attach(fdm, turbulence=True)
+    a0 = fdm["fcs/aileron-cmd-norm"]
+    for _ in range(int(20 * HZ)):  # the user's own roll-in, engaged at 15 deg of bank (measured p 17 deg/s)
+        fdm["fcs/aileron-cmd-norm"] = a0 + 0.3
+        ap.run()
+        if fdm["attitude/phi-deg"] > 15.0:
+            break
+    p0 = fdm["velocities/p-rad_sec"]
+    assert math.degrees(p0) > 10.0
+    assert ap.engage(), ap.status_reason
+    fade = ap.law.config.track_fade
+    assert fade.roll_observer_rad_s > 0.0
+    _fly(ap, 2)
+    assert ap.status == 1 and ap.active, ap.status_reason
+    log = ap.log()
+    d0 = fade.roll_disturbance(float(log.ctl_roll_observer_rad_s2.iloc[0]), float(log.p_rad_s.iloc[0]))
+    assert abs(d0) < 1e-9 < fade.roll_observer_rad_s * abs(p0) - 1.5  # not L p (> 1.5 rad/s^2)

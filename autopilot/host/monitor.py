@@ -112,6 +112,9 @@ REFERENCE_STATES: tuple[str, ...] = ("gamma_ref_rad", "gamma_ref_rate_rad_s", "g
 """The law's Eq. 31 reference states a live :class:`CommandReference` starts from (a missing derivative: 0)."""
 
 
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+
+
 class CommandReference:
     """The Eq. 31 reference of commands that arrive live (the plugin), integrated frame by frame as the laws
     integrate their own reference models: :func:`~autopilot.laws.common.reference.reference_jerk` with the law's
@@ -128,7 +131,7 @@ class CommandReference:
         (gc, gb, ga), (pc, pb, pa) = reference_coefficients(law)
         self._k = (float(ga), float(gb), float(gc), float(pa), float(pb), float(pc))
         self.dt_s = dt_s
-        self.state = [float(v) for v in start]
+        self.state = tuple(float(v) for v in start)
 
     @classmethod
     def from_state(cls, law: Any, dt_s: float, state: Sequence[float]) -> "CommandReference | None":
@@ -138,14 +141,14 @@ class CommandReference:
             return None
         return cls(law, dt_s, [float(state[names.index(k)]) if k in names else 0.0 for k in REFERENCE_STATES])
 
-    def step(self, gamma_cmd_rad: float, psi_cmd_rad: float) -> list[float]:
+    def step(self, gamma_cmd_rad: float, psi_cmd_rad: float) -> tuple[float, ...]:
         """Advance one frame on the commands; returns the state *before* the step (this frame's reference)."""
         g, g1, g2, p, p1, p2 = now = self.state
         ga, gb, gc, pa, pb, pc = self._k
         dt = self.dt_s
-        g3 = reference_jerk(ga, gb, gc, g1, g2, g - gamma_cmd_rad)
-        p3 = reference_jerk(pa, pb, pc, p1, p2, (p - psi_cmd_rad + math.pi) % (2.0 * math.pi) - math.pi)
-        self.state = [g + dt * g1, g1 + dt * g2, g2 + dt * g3, p + dt * p1, p1 + dt * p2, p2 + dt * p3]
+        self.state = (g + dt * g1, g1 + dt * g2, g2 + dt * reference_jerk(ga, gb, gc, g1, g2, g - gamma_cmd_rad),
+                      p + dt * p1, p1 + dt * p2,
+                      p2 + dt * reference_jerk(pa, pb, pc, p1, p2, (p - psi_cmd_rad + _PI) % _TWO_PI - _PI))
         return now
 
 
@@ -190,8 +193,8 @@ class LossOfControlMonitor:
         self.check_every = max(1, int(round(CHECK_PERIOD_S / dt_s)))
         self.live = gamma_cmd_rad is None
         self._cref: CommandReference | None = None
-        self._ref_now: list[float] | None = None
-        self.reference_rows: list[list[float]] = []
+        self._ref_now: tuple[float, ...] | None = None
+        self.reference_rows: list[tuple[float, ...]] = []
         if self.live:  # the Eq. 31 reference of the live commands, from the law's at engagement (class docstring)
             if state0 is not None:
                 self._cref = CommandReference.from_state(law, dt_s, state0)
@@ -245,7 +248,7 @@ class LossOfControlMonitor:
         self._count = dict(other._count)
         self._dev0, self._dev0_law = other._dev0, other._dev0_law
         if self._cref is not None and other._cref is not None:
-            self._cref.state = list(other._cref.state)  # the commands' reference goes on (the law's coefficients)
+            self._cref.state = other._cref.state  # the commands' reference goes on (the law's coefficients)
         self._air.extend(other._air)
         self._need_at_rad(other.phi_need_rad)
 

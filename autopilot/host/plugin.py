@@ -456,6 +456,9 @@ class Autopilot:
         if carry is None:
             start = {"gamma_ref_rate_rad_s": gamma_dot,
                      "psi_ref_rate_rad_s": psi_dot if (turn_rate and cfg.turn_rate == "arrest") else turn_rate}
+            track_fade = getattr(getattr(law, "config", None), "track_fade", None)
+            if track_fade is not None:  # the roll-disturbance observer's estimate starts at zero, not at L p
+                start["roll_observer_rad_s2"] = track_fade.roll_observer_state(p)
             for k, v in start.items():
                 if k in names:
                     x[names.index(k)] = v

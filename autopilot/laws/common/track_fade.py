@@ -138,6 +138,12 @@ class TrackFade:
         the observer off)."""
         return self.roll_observer_rad_s * p_rad_s - w_rad_s2 if self.roll_observer_rad_s > 0.0 else 0.0
 
+    def roll_observer_state(self, p_rad_s: float) -> float:
+        """The observer state at which the estimate :meth:`roll_disturbance` is zero at the roll rate ``p_rad_s``,
+        ``w = L p`` (rad/s^2; 0 with the observer off): its start at an engagement while rolling (from rest it would
+        start at ``d_hat = L p``, a bank-barrier shift of ``L p / omega^2`` until it settles at ``L``)."""
+        return self.roll_observer_rad_s * p_rad_s if self.roll_observer_rad_s > 0.0 else 0.0
+
     def roll_observer_rate(self, w_rad_s2: float, p_rad_s: float, p_dot_model_rad_s2: float) -> float:
         """``w_dot = L (p_dot_model + d_hat)`` (rad/s^3), ``p_dot_model`` the model's roll acceleration for the
         aileron that flies: then ``d_hat_dot = L (p_dot - p_dot_model - d_hat)``, a first-order lag of the
