@@ -215,6 +215,8 @@ class LossOfControlMonitor:
         self._set_need(self.phi_need_rad)
         if self._cref is not None:
             self._need_at(abs(self._cref.state[4]))
+        self._ref_step = self._cref.step if self._cref is not None else None  # bound once: called every frame
+        self._ref_append = self.reference_rows.append
         self.gamma_upset_rad = UPSET_GAMMA_DEG * RAD_PER_DEG
         outn = tuple(getattr(law, "output_names", ()))
         # the law's own reference of the gamma command it flies (limited by its speed protection), if it has one
@@ -279,9 +281,10 @@ class LossOfControlMonitor:
         """Stop reason at frame ``k`` (snapshot in SNAPSHOT_NAMES order, the law's outputs; live: the law's state
         and the commands as given of that frame, called once per frame: the commands' reference advances here and
         its value at each frame is kept in :attr:`reference_rows`), else None."""
-        if self._cref is not None:
-            self._ref_now = now = self._cref.step(gamma_cmd_rad, psi_cmd_rad)
-            self.reference_rows.append(now)
+        step = self._ref_step
+        if step is not None:
+            self._ref_now = now = step(gamma_cmd_rad, psi_cmd_rad)
+            self._ref_append(now)
         phi = snap[0]
         lim = self.phi_upset_rad
         if not -lim < phi < lim or not -self.gamma_upset_rad < snap[8] < self.gamma_upset_rad:
