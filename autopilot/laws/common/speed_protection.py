@@ -259,7 +259,8 @@ TURBULENCE_STALL_GUST_FACTOR: float = 1.0
 (:attr:`SpeedProtection.stall_gust_factor`)."""
 
 TURBULENCE_STALL_K_V_1_S: float = 0.25
-"""The turbulence configurations' decay allowance rate (:attr:`SpeedProtection.k_v_1_s` of the stall-based form: the
+"""The turbulence configurations' decay allowance rate (:attr:`SpeedProtection.k_v_1_s`, the one rate of all three
+energy bounds: the stall-based and reference-margin climb bounds and the descent bound at idle; of the stall-based form: the
 speed may decay at ``k_v (V - floor)``, i.e. the bound acts once the present decay would reach the floor within
 ``1/k_v``), 1/s: 0.25 (4 s; the calm protection's 0.2, 5 s). The airspeed's rate carries the horizontal gusts' rate.
 Measured (issue 12, helper c172x): moderate draw 123 of the c172x, 115 ft/s (1.6 V_s, 23 ft/s above the 1.3 V_s

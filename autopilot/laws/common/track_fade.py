@@ -24,7 +24,10 @@ hands its authority over to a wings-level roll hold while the load is low:
   and no gust rolling moment. With ``roll_observer_rad_s`` > 0 a first-order disturbance observer estimates what
   the model misses, ``d = p_dot - p_dot_model`` (state ``w``, ``d_hat = L p - w``, ``w_dot = L (p_dot_model +
   d_hat)``, so ``d_hat_dot = L (d - d_hat)`` without differentiating p), and the barrier asks the model for
-  ``barrier - d_hat``: the bank is then held at the margin, not where the unmodelled moment leaves it. Measured
+  ``barrier - d_hat``: the bank is then held at the margin, not where the unmodelled moment leaves it. The
+  observer acts only through the barrier, which is inactive at a wings-level trim: ``autopilot margins`` linearizes
+  there and so does not see the barrier-plus-observer loop (its state moves no surface at trim; a review check).
+  Measured
   (c172p severe draw 4 on the code before the observer, ``benchmarks/study_psi_channel.py --t0 25.6 --t1 30.6``):
   over the 5 s before its lost-track stop (12.8 deg) the barrier set the roll command in 82 % of the frames (the
   fade's roll hold in 18 %), the track channel asking for 100-6000 rad/s^2 against the barrier's 0.1-2.5; the
