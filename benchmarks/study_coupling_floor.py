@@ -33,19 +33,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-FLIGHTS = {"c172p": "runs/compare/c172p_turn90.toml", "f16": "runs/turn90.toml", "737": "runs/737-turn90.toml",
-           "T38": "runs/T38-turn90.toml", "c172x": "runs/compare/c172x_turn90.toml",
-           "A320": "runs/fleet/A320-turn90.toml", "global5000": "runs/fleet/global5000-turn90.toml",
-           "t6texan2": "runs/fleet/t6texan2-turn90.toml"}
+sys.path.insert(0, str(Path(__file__).parent))
+from study_gust_axes import FLIGHTS, MODERATE, ROOT, moderate_data  # noqa: E402  (the moderate campaign's flights, one source)
 ENVS = ("base", "no_noise", "no_delay", "exact", "no_wind", "ideal", "no_ic")
 CHANNEL_NAMES = {"g": "gamma", "p": "psi", "r": "rudder", "a": "airframe"}
 OUT = ROOT / "runs/out/study_coupling_floor"
@@ -70,13 +67,7 @@ def parse_variant(v: str) -> tuple[tuple[str, ...], dict[str, float]]:
 def spec_for(envs: tuple[str, ...], aircraft: list[str], draws: int, autopilot: str = "decoupling"):
     from autopilot.campaign.spec import parse_campaign
 
-    src = ROOT / "runs/campaigns/turbulence_moderate.toml"
-    data = tomllib.loads(src.read_text())
-    data.pop("autopilots", None)
-    data["autopilot"] = autopilot
-    data["flights"] = [str(ROOT / FLIGHTS[a]) for a in aircraft]
-    data["n_per_flight"] = draws
-    data["name"] = "study_coupling_floor"
+    data = moderate_data(aircraft, draws, autopilot, "study_coupling_floor")
     pt = data["perturbations"]
     pt["gust_axes"] = "body"
     for e in envs:
@@ -90,7 +81,7 @@ def spec_for(envs: tuple[str, ...], aircraft: list[str], draws: int, autopilot: 
             pt["wind_kt"] = 0.0
         if e == "no_ic":
             pt["initial"] = {k: 0.0 for k in pt["initial"]}
-    return parse_campaign(data, name=data["name"], source=str(src))
+    return parse_campaign(data, name=data["name"], source=str(MODERATE))
 
 
 _CONSTANTS: dict = {}

@@ -47,22 +47,30 @@ FLIGHTS = {"c172p": "runs/compare/c172p_turn90.toml", "f16": "runs/turn90.toml",
 VARIANTS = ("calm",) + tuple(f"{a}:{c}" for a in ("ned", "path", "body") for c in ("uvw", "u", "v", "w"))
 
 
-def spec_for(variant: str, aircraft: list[str], draws: int, autopilot: str):
-    from autopilot.campaign.spec import parse_campaign
+MODERATE = ROOT / "runs/campaigns/turbulence_moderate.toml"
 
-    src = ROOT / "runs/campaigns/turbulence_moderate.toml"
-    data = tomllib.loads(src.read_text())
+
+def moderate_data(aircraft: list[str], draws: int, autopilot: str, name: str) -> dict:
+    """The moderate campaign file's table, flown by one ``autopilot`` on ``aircraft`` (``draws`` each) as ``name``."""
+    data = tomllib.loads(MODERATE.read_text())
     data.pop("autopilots", None)
     data["autopilot"] = autopilot
     data["flights"] = [str(ROOT / FLIGHTS[a]) for a in aircraft]
     data["n_per_flight"] = draws
-    data["name"] = f"study_gust_axes_{variant}"
+    data["name"] = name
+    return data
+
+
+def spec_for(variant: str, aircraft: list[str], draws: int, autopilot: str):
+    from autopilot.campaign.spec import parse_campaign
+
+    data = moderate_data(aircraft, draws, autopilot, f"study_gust_axes_{variant}")
     pt = data["perturbations"]
     if variant == "calm":
         pt["turbulence"] = "none"
     else:
         pt["gust_axes"] = variant.split(":")[0]
-    return parse_campaign(data, name=data["name"], source=str(src))
+    return parse_campaign(data, name=data["name"], source=str(MODERATE))
 
 
 _COMPONENTS = "uvw"
