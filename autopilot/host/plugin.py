@@ -396,11 +396,9 @@ class Autopilot:
         turbulent, self.configuration = self._atmosphere()
         host_base, direct_base = cfg.host_config, cfg.direct_config
         if turbulent:
-            from autopilot.laws.direct.six_dof import DirectHostConfig
-            from autopilot.laws.paper.six_dof import HostConfig
-
-            host_base = host_base if host_base is not None else HostConfig.robust()
-            direct_base = direct_base if direct_base is not None else DirectHostConfig.robust()
+            robust_host, robust_direct = wiring.robust_bases()
+            host_base = host_base if host_base is not None else robust_host
+            direct_base = direct_base if direct_base is not None else robust_direct
         choice, make, units = wiring.law_factory(f.name, {}, cfg.inner_loop, direct_base, turbulence=turbulent)
         d, src, gains, stall_fps = self._identify(h, vc, gamma, carry["psi_rad"] if carry else psi_raw, choice, make)
         for a, g in gains.items():

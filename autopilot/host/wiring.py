@@ -329,6 +329,13 @@ def inner_loop_of(plan, inner_loop: str | None = None) -> str:
     return choice
 
 
+def robust_bases() -> tuple[HostConfig, DirectHostConfig]:
+    """The two laws' bases in the turbulence configuration (:meth:`HostConfig.robust`,
+    :meth:`DirectHostConfig.robust`): what ``autopilot margins --robust`` and the plugin in JSBSim's turbulence fly,
+    the aircraft's ``[autopilot.turbulence]`` keys going on top (:func:`law_factory` with ``turbulence=True``)."""
+    return HostConfig.robust(), DirectHostConfig.robust()
+
+
 def law_factory(aircraft: str, plan_table: Mapping[str, Any], inner_loop: str | None = None,
                 direct_config: DirectHostConfig | None = None, report=None, turbulence: bool = False):
     """The law choice, the law factory and the control units it accepts for a flight of ``aircraft`` whose flight

@@ -131,11 +131,11 @@ def law_configs(plan, robust: bool) -> dict:
     ``[autopilot]`` table goes on): the defaults (as ``autopilot fly``), or the robust ones (as a campaign)."""
     if not robust:
         return {}
-    from autopilot.laws.direct.six_dof import DirectHostConfig
-    from autopilot.laws.paper.six_dof import HostConfig
+    from autopilot.host.wiring import robust_bases
 
+    host_base, direct_base = robust_bases()
     # the aircraft's [autopilot.turbulence] keys too, as campaigns fly them (autopilot.host.aircraft_law)
-    return {"config": HostConfig.robust(), "direct_config": DirectHostConfig.robust(), "turbulence": True}
+    return {"config": host_base, "direct_config": direct_base, "turbulence": True}
 
 
 def margins_grid(aircraft: str, altitudes_ft, speeds_kcas, inner_loop: str | None = None,
